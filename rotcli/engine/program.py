@@ -76,14 +76,17 @@ def get_program(context, name: str, precision: str, vector_width: int, clang_sqr
     if prog is not None:
         return prog
     src = kernel_source(name)
+    options = build_options(precision, vector_width, clang_sqrt) + list(defines)
+    prog = _from_binary_cache(context, src, options)
+    if prog is not None:
+        _programs[key] = prog
+        return prog
     try:
         with warnings.catch_warnings(), _compiler_output_hidden():
             # PoCL prints ABI notes about wide vector arguments, and its compiler writes
             # warnings straight to file descriptor 2; they are not for users
             warnings.simplefilter("ignore")
-            prog = cl.Program(context, src).build(
-                options=build_options(precision, vector_width, clang_sqrt) + list(defines)
-            )
+            prog = cl.Program(context, src).build(options=options)
     except cl.Error as exc:
         first = str(exc).strip().splitlines()
         raise KernelBuildError(
@@ -91,7 +94,86 @@ def get_program(context, name: str, precision: str, vector_width: int, clang_sqr
             f"{first[0] if first else exc}"
         ) from None
     _programs[key] = prog
+    _to_binary_cache(context, src, options, prog)
     return prog
+
+
+def _binary_path(context, src: str, options: list[str]):
+    import hashlib
+
+    import pyopencl as cl
+
+    from .device import cache_dir
+
+    dev = context.devices[0]
+    h = hashlib.sha256()
+    for part in (src, " ".join(options), dev.name, dev.version, dev.driver_version,
+                 dev.platform.name, dev.platform.version, cl.VERSION_TEXT):
+        h.update(part.encode("utf-8", "replace") + b"\0")
+    return cache_dir() / "programs" / (h.hexdigest() + ".bin")
+
+
+def _from_binary_cache(context, src: str, options: list[str]):
+    """The program from rotcli's binary cache, or None (not there yet, or unusable).
+
+    The driver's own cache (PoCL's) still has to preprocess the source to find its
+    entry, about 40 ms a program; loading the binary skips that."""
+    import pyopencl as cl
+
+    try:
+        path = _binary_path(context, src, options)
+        binary = path.read_bytes()
+    except (OSError, cl.Error):
+        return None
+    if not binary:
+        return None  # seen once: the next source build stores the binary
+    try:
+        with warnings.catch_warnings(), _compiler_output_hidden():
+            warnings.simplefilter("ignore")
+            return cl.Program(context, context.devices, [binary]).build(options=options)
+    except cl.Error:
+        _remove(path)
+        return None
+
+
+def _to_binary_cache(context, src: str, options: list[str], prog) -> None:
+    """Keep the binary of a program just built from source.
+
+    Asking PoCL for the binary of a program it has just compiled from scratch costs
+    another 0.4-0.5 s (it compiles the kernels then), and nothing when the program came
+    from its cache.  So the first build only leaves an empty marker, and the second
+    build (by then from PoCL's cache) stores the binary."""
+    import pyopencl as cl
+
+    try:
+        path = _binary_path(context, src, options)
+        if not path.exists():
+            path.parent.mkdir(parents=True, exist_ok=True)
+            _write_atomic(path, b"")
+            return
+        binary = prog.binaries[0]
+        if binary:
+            _write_atomic(path, bytes(binary))
+    except (OSError, cl.Error, IndexError):
+        pass
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        _remove(Path(tmp))
+        raise
+
+
+def _remove(path: Path) -> None:
+    try:
+        path.unlink()
+    except OSError:
+        pass
 
 
 class KernelBuildError(RotcliError):

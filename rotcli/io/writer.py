@@ -288,11 +288,12 @@ class TableSink:
 
     def _conform(self, col, target, field):
         import pyarrow as pa
-        import pyarrow.compute as pc
 
         if col.type == target.type:
             return col
         if _is_raw_text(field) and self.infer_text and pa.types.is_string(col.type):
+            import pyarrow.compute as pc  # 30 ms to import: only when needed
+
             col = pc.utf8_trim_whitespace(col)  # as infer_column: padded numbers are numbers
             empty = pc.equal(col, "")
             vals = pc.if_else(empty, pa.scalar(None, pa.string()), col)
