@@ -49,7 +49,28 @@ typedef CAT(long, VW) iv;
 typedef CAT(float, VW) rv;
 typedef CAT(int, VW) iv;
 #endif
-#define ANY(m) any(m)
+/* any(m) was a call into PoCL's kernel library (a quarter of the time of the plain
+ * arithmetic kernels, by perf): OR the halves together instead.  True lanes are -1. */
+INLINE int vany(iv m)
+{
+#if VW == 2
+    ireal r = m.s0 | m.s1;
+#elif VW == 4
+    CAT(IREAL_NAME, 2) h = m.lo | m.hi;
+    ireal r = h.s0 | h.s1;
+#elif VW == 8
+    CAT(IREAL_NAME, 4) q = m.lo | m.hi;
+    CAT(IREAL_NAME, 2) h = q.lo | q.hi;
+    ireal r = h.s0 | h.s1;
+#else
+    CAT(IREAL_NAME, 8) o = m.lo | m.hi;
+    CAT(IREAL_NAME, 4) q = o.lo | o.hi;
+    CAT(IREAL_NAME, 2) h = q.lo | q.hi;
+    ireal r = h.s0 | h.s1;
+#endif
+    return r < 0;
+}
+#define ANY(m) vany(m)
 /* Element-wise vector loads/stores: PoCL does not inline vloadN/vstoreN (each became a
  * call into its kernel library, and the data went through the stack); these compile to
  * plain (unaligned) vector moves.  `p` may point to any address space. */
