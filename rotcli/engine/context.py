@@ -66,6 +66,7 @@ class DeviceContext:
         native = dev.native_vector_width_double if precision == "double" else dev.native_vector_width_float
         self.convert_vector_width = _pow2_width(native)
         self._kernels: dict = {}
+        self._typed: set = set()
 
     def kernel(self, program_name: str, kernel_name: str, vector_width: int | None = None,
                defines: tuple = ()):
@@ -79,6 +80,17 @@ class DeviceContext:
             k = getattr(prog, kernel_name)
             self._kernels[key] = k
         return k
+
+    def launch(self, kern, global_size: int, *args):
+        """Enqueue ``kern`` over ``global_size`` work-items with ``args``.
+
+        NumPy scalars are packed by their dtype, declared once per kernel: pyopencl's
+        untyped path took 12 us an argument on PoCL (a quarter of a 1e6-row conversion's
+        fixed cost), the typed one 0.2 us."""
+        if id(kern) not in self._typed:
+            kern.set_scalar_arg_dtypes([a.dtype if isinstance(a, np.generic) else None for a in args])
+            self._typed.add(id(kern))  # kernels stay in self._kernels: ids are not reused
+        return kern(self.queue, (global_size,), (self.local_size,), *args)
 
     def global_size(self, items: int) -> int:
         ls = self.local_size

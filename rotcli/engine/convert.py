@@ -83,10 +83,8 @@ def convert_cl(
         m = stop - start
         try:
             bi, bo, bs = ctx.in_buffer(ai), ctx.out_buffer(oi), ctx.out_buffer(si)
-            kern(
-                ctx.queue,
-                (ctx.global_size(-(-m // vw)),),
-                (ctx.local_size,),
+            ctx.launch(
+                kern, ctx.global_size(-(-m // vw)),
                 bi, bo, bs, np.int32(m),
                 np.int32(in_flag), np.int32(in_a[0]), np.int32(in_a[1]),
                 np.int32(in_a[2]), real(src.angle_scale),

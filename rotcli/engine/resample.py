@@ -80,8 +80,8 @@ def segment_table_cl(ctx: DeviceContext, times: np.ndarray, q: np.ndarray, metho
     kern = ctx.kernel("resample.cl", "segments")
     b_seg = ctx.out_buffer(seg)
     try:
-        kern(
-            ctx.queue, (ctx.global_size(-(-(n - 1) // ctx.vector_width)),), (ctx.local_size,),
+        ctx.launch(
+            kern, ctx.global_size(-(-(n - 1) // ctx.vector_width)),
             ctx.in_buffer(qk), ctx.in_buffer(dt), b_seg, np.int32(sw), np.int32(method == "squad"),
             np.int32(n),
         )
@@ -174,10 +174,8 @@ def resample_cl(ctx: DeviceContext, track: PreparedTrack, new_times: np.ndarray,
         oi = out[start:stop]
         try:
             b_out = ctx.out_buffer(oi)
-            kern(
-                ctx.queue,
-                (ctx.global_size(-(-k // vw)),),
-                (ctx.local_size,),
+            ctx.launch(
+                kern, ctx.global_size(-(-k // vw)),
                 b_kt, b_lo, b_seg, np.int32(track.seg.shape[1]), np.int32(track.method == "squad"),
                 ctx.in_buffer(hi), ctx.in_buffer(lo), np.int32(track.split),
                 ctx.in_buffer(bounds), np.int32(bool(is_sorted)),
