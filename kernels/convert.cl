@@ -35,7 +35,8 @@ INLINE qv qcanon(qv q)
 }
 
 /* Shepperd's method on an orthonormal matrix (branch on the largest of trace and
- * diagonal), as scipy does; stays exact at and near 180 degrees. */
+ * diagonal), as scipy does; stays exact at and near 180 degrees.  The quaternion is
+ * returned unnormalised (its length is 2 to 4): see RAW_IN. */
 INLINE qv quat_from_rotmat(const rv m[9])
 {
     rv m00 = m[0], m01 = m[1], m02 = m[2];
@@ -72,8 +73,6 @@ INLINE qv quat_from_rotmat(const rv m[9])
     q.y = SEL(q.y, m02 - m20, c3);
     q.z = SEL(q.z, m10 - m01, c3);
     q.w = SEL(q.w, K(1.0) + tr, c3);
-    rv inv = K(1.0) / SQRT(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
-    q.w *= inv; q.x *= inv; q.y *= inv; q.z *= inv;
     return q;
 }
 
@@ -173,9 +172,20 @@ INLINE void polar_factor(rv m[9], iv need)
 #define BLK_AT(s, e, j) LANE((s)[(e) / VW], (e) % VW)
 #define OUT_AT(s, e, j) LANE((s)[(e) % k], (e) / k)
 
+/* PoCL on a CPU (-DROTCLI_PREFETCH=d): ask for the cache lines of the block d
+ * work-items ahead, for reading (rw 0) or writing (rw 1).  Measured on a 2-core EPYC
+ * (1e6 rows, double): matrix -> quat 7.6 -> 5.8 ms, quat -> matrix 4.2 -> 3.8 ms; the
+ * hardware prefetcher alone left the loads of 9-column rows waiting on memory. */
+#define PREFETCH_BLOCKS(p, rw)                                                             \
+    _Pragma("unroll") for (int b_ = 0; b_ < VW * k * (int)sizeof(real); b_ += 64)          \
+        __builtin_prefetch((__global const char *)(p) + ROTCLI_PREFETCH * VW * k * (int)sizeof(real) + b_, rw)
+
 INLINE void load_rows(__global const real *p, int base, int n, const int k, rv v[9])
 {
     __global const real *src = p + (size_t)base * k;
+#ifdef ROTCLI_PREFETCH
+    PREFETCH_BLOCKS(src, 0);
+#endif
     if (base + VW <= n) {
         rv blk[9];
         _Pragma("unroll") for (int i = 0; i < 9; i++)
@@ -192,6 +202,9 @@ INLINE void load_rows(__global const real *p, int base, int n, const int k, rv v
 INLINE void store_rows(__global real *p, int base, int n, const int k, const rv o[9])
 {
     __global real *dst = p + (size_t)base * k;
+#ifdef ROTCLI_PREFETCH
+    PREFETCH_BLOCKS(dst, 1);
+#endif
     if (base + VW <= n) {
         _Pragma("unroll") for (int i = 0; i < 9; i++) {
             if (i < k) {
@@ -210,7 +223,15 @@ INLINE void store_rows(__global real *p, int base, int n, const int k, const rv 
     }
 }
 
-/* Rows of the input -> unit quaternions; *bad marks rows that are not rotations. */
+/* Input kinds whose quaternion to_quat leaves unnormalised (a positive multiple of the
+ * unit one, of length within 1e-15..1e15): each output normalises only as far as it
+ * must (Euler angles, rotation vectors and Gibbs vectors not at all, matrices with one
+ * division and no square root), which saves a square root and divisions per row. */
+#define RAW_IN(kind) ((kind) == KIND_QUAT || (kind) == KIND_MATRIX || (kind) == KIND_6D || \
+                      (kind) == KIND_MRP || (kind) == KIND_GIBBS)
+
+/* Rows of the input -> quaternions (unit, or unnormalised for RAW_IN kinds); *bad
+ * marks rows that are not rotations. */
 INLINE qv to_quat(__global const real *in, int base, int n, int kind, int flag,
                   int a0, int a1, int a2, real scale, iv *bad)
 {
@@ -241,10 +262,7 @@ INLINE qv to_quat(__global const real *in, int base, int n, int kind, int flag,
             b = b || !(big > K(0.0));
             rv s = SEL((rv)(K(1.0)), K(1.0) / SEL(big, (rv)(K(1.0)), b), odd);
             q.w *= s; q.x *= s; q.y *= s; q.z *= s;
-            n2 = q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z;
         }
-        rv inv = K(1.0) / SQRT(n2);
-        q.w *= inv; q.x *= inv; q.y *= inv; q.z *= inv;
     } else if (kind == KIND_MATRIX || kind == KIND_6D) {
         rv m[9];
         if (kind == KIND_MATRIX) {
@@ -321,19 +339,24 @@ INLINE qv to_quat(__global const real *in, int base, int n, int kind, int flag,
                    K(0.5) - a2 / K(48.0) + a2 * a2 / K(3840.0), small);
         q.w = c; q.x = x * f; q.y = y * f; q.z = z * f;
     } else if (kind == KIND_MRP) {
+        /* (1 - s, 2 p), of length 1 + s; divided by 1 + s where that is large */
         rv s = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-        rv d = K(1.0) / (K(1.0) + s);
-        q.w = (K(1.0) - s) * d;
-        q.x = K(2.0) * v[0] * d; q.y = K(2.0) * v[1] * d; q.z = K(2.0) * v[2] * d;
-        /* renormalise: (1-s)/(1+s) loses digits for large s */
-        rv inv = K(1.0) / SQRT(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
-        q.w *= inv; q.x *= inv; q.y *= inv; q.z *= inv;
-    } else { /* KIND_GIBBS: (1, g) normalised, divided by max(1, |g_i|) first so that the
-              * huge vectors of rotations near 180 degrees do not overflow */
-        rv big = vmax(vmax((rv)(K(1.0)), vabs(v[0])), vmax(vabs(v[1]), vabs(v[2])));
-        rv iw = K(1.0) / big, x = v[0] * iw, y = v[1] * iw, z = v[2] * iw;
-        rv s = K(1.0) / SQRT(iw * iw + x * x + y * y + z * z);
-        q.w = iw * s; q.x = x * s; q.y = y * s; q.z = z * s;
+        q.w = K(1.0) - s;
+        q.x = K(2.0) * v[0]; q.y = K(2.0) * v[1]; q.z = K(2.0) * v[2];
+        iv large = s > K(1e14);
+        if (ANY(large)) {
+            rv d = SEL((rv)(K(1.0)), K(1.0) / (K(1.0) + s), large);
+            q.w *= d; q.x *= d; q.y *= d; q.z *= d;
+        }
+    } else { /* KIND_GIBBS: (1, g), divided by max |g_i| where that is large (the huge
+              * vectors of rotations near 180 degrees would overflow the squares) */
+        q.w = (rv)(K(1.0)); q.x = v[0]; q.y = v[1]; q.z = v[2];
+        rv big = vmax(vabs(v[0]), vmax(vabs(v[1]), vabs(v[2])));
+        iv large = big > K(1e14);
+        if (ANY(large)) {
+            rv d = SEL((rv)(K(1.0)), K(1.0) / big, large);
+            q.w *= d; q.x *= d; q.y *= d; q.z *= d;
+        }
     }
     b = b || NOTFIN(q.w) || NOTFIN(q.x) || NOTFIN(q.y) || NOTFIN(q.z);
     *bad = b;
@@ -405,23 +428,30 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
     qv q = to_quat(in, base, n, in_kind, in_flag, in_a0, in_a1, in_a2, in_scale, &bad);
     iv gimbal = (iv)(0);
     const int k = NCOLS(out_kind);
+    const int raw = RAW_IN(in_kind);
+    rv n2 = raw ? q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z : (rv)(K(1.0));
     rv o[9];
     if (out_kind == KIND_QUAT) {
+        if (raw) {
+            rv inv = K(1.0) / SQRT(n2);
+            q.w *= inv; q.x *= inv; q.y *= inv; q.z *= inv;
+        }
         if (out_flag & 2) q = qcanon(q);
         if (out_flag & 1) { o[0] = q.x; o[1] = q.y; o[2] = q.z; o[3] = q.w; }
         else              { o[0] = q.w; o[1] = q.x; o[2] = q.y; o[3] = q.z; }
     } else if (out_kind == KIND_MATRIX || out_kind == KIND_6D) {
         rv w = q.w, x = q.x, y = q.y, z = q.z;
+        rv t = raw ? K(2.0) / n2 : (rv)(K(2.0)); /* 2 / |q|^2 */
         rv r[9];
-        r[0] = K(1.0) - K(2.0) * (y * y + z * z);
-        r[1] = K(2.0) * (x * y - z * w);
-        r[2] = K(2.0) * (x * z + y * w);
-        r[3] = K(2.0) * (x * y + z * w);
-        r[4] = K(1.0) - K(2.0) * (x * x + z * z);
-        r[5] = K(2.0) * (y * z - x * w);
-        r[6] = K(2.0) * (x * z - y * w);
-        r[7] = K(2.0) * (y * z + x * w);
-        r[8] = K(1.0) - K(2.0) * (x * x + y * y);
+        r[0] = K(1.0) - t * (y * y + z * z);
+        r[1] = t * (x * y - z * w);
+        r[2] = t * (x * z + y * w);
+        r[3] = t * (x * y + z * w);
+        r[4] = K(1.0) - t * (x * x + z * z);
+        r[5] = t * (y * z - x * w);
+        r[6] = t * (x * z - y * w);
+        r[7] = t * (y * z + x * w);
+        r[8] = K(1.0) - t * (x * x + y * y);
         if (out_kind == KIND_6D) {
             o[0] = r[0]; o[1] = r[3]; o[2] = r[6]; o[3] = r[1]; o[4] = r[4]; o[5] = r[7];
         } else if (out_flag & 1) {
@@ -431,12 +461,12 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
             for (int i = 0; i < 9; i++) o[i] = r[i];
         }
     } else if (out_kind == KIND_EULER) {
-        rv e[3];
+        rv e[3]; /* the angles do not depend on the length of q */
         quat_to_euler(q, out_a0, out_a1, out_a2, out_flag & 1, e, &gimbal);
         o[0] = e[0] * out_scale; o[1] = e[1] * out_scale; o[2] = e[2] * out_scale;
         gimbal = gimbal && !bad;
     } else {
-        q = qcanon(q);
+        q = qcanon(q); /* these too need no unit q, but MRP (through |q|) */
         rv s = SQRT(q.x * q.x + q.y * q.y + q.z * q.z);
         if (out_kind == KIND_AXISANGLE) {
             iv zero = !(s > K(0.0));
@@ -447,20 +477,26 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
             o[3] = K(2.0) * ratan2(s, q.w) * out_scale;
         } else if (out_kind == KIND_ROTVEC) {
             rv ang = K(2.0) * ratan2(s, q.w);
+            /* angle / |v|, and |v| = |q| sin(angle/2) */
+            rv f = ang / SEL(s, (rv)(K(1.0)), s == K(0.0));
             iv small = ang <= K(1e-3);
-            rv a2 = ang * ang;
-            /* angle / sin(angle/2), and sin(angle/2) is |v| itself (q is unit, w >= 0) */
-            rv f = SEL(ang / SEL(s, (rv)(K(1.0)), small),
-                       K(2.0) + a2 / K(12.0) + K(7.0) * a2 * a2 / K(2880.0), small);
+            if (ANY(small)) {
+                /* where |v|^2 underflows, s is 0: the series of angle / sin(angle/2) */
+                rv a2 = ang * ang;
+                rv g = K(2.0) + a2 / K(12.0) + K(7.0) * a2 * a2 / K(2880.0);
+                if (raw) g = g / SQRT(n2);
+                f = SEL(f, g, small);
+            }
             f *= out_scale;
             o[0] = q.x * f; o[1] = q.y * f; o[2] = q.z * f;
         } else if (out_kind == KIND_MRP) {
-            rv d = K(1.0) / (K(1.0) + q.w);
+            rv d = K(1.0) / ((raw ? SQRT(n2) : (rv)(K(1.0))) + q.w); /* v / (|q| + w) */
             o[0] = q.x * d; o[1] = q.y * d; o[2] = q.z * d;
-        } else { /* gibbs: infinite at 180 degrees; 0/0 there is 0 */
-            o[0] = SEL(q.x / q.w, (rv)(K(0.0)), q.x == K(0.0));
-            o[1] = SEL(q.y / q.w, (rv)(K(0.0)), q.y == K(0.0));
-            o[2] = SEL(q.z / q.w, (rv)(K(0.0)), q.z == K(0.0));
+        } else { /* gibbs: infinite at 180 degrees (1/w is inf); 0/0 there is 0 */
+            rv iw = K(1.0) / q.w;
+            o[0] = SEL(q.x * iw, (rv)(K(0.0)), q.x == K(0.0));
+            o[1] = SEL(q.y * iw, (rv)(K(0.0)), q.y == K(0.0));
+            o[2] = SEL(q.z * iw, (rv)(K(0.0)), q.z == K(0.0));
         }
     }
     if (ANY(bad)) {

@@ -58,6 +58,8 @@ class DeviceContext:
         # PoCL compiles with clang: there the LLVM square root keeps one-row-per-item
         # kernels vectorisable (see kernels/rotmath.h)
         self.clang_sqrt = "portable computing language" in choice.info.platform.lower()
+        # and on a CPU there, software prefetch of the rows ahead (kernels/convert.cl)
+        self.defines = ("-DROTCLI_PREFETCH=8",) if self.clang_sqrt and _is_cpu(dev, cl) else ()
         self.max_alloc = int(dev.max_mem_alloc_size)
         self.local_size = max(1, min(LOCAL_SIZE, int(dev.max_work_group_size)))
         # Rows per work-item of the conversion kernels: one native SIMD register of
@@ -76,7 +78,8 @@ class DeviceContext:
         key = (program_name, kernel_name, vw, tuple(defines))
         k = self._kernels.get(key)
         if k is None:
-            prog = get_program(self.context, program_name, self.precision, vw, self.clang_sqrt, tuple(defines))
+            prog = get_program(self.context, program_name, self.precision, vw, self.clang_sqrt,
+                               tuple(defines) + self.defines)
             k = getattr(prog, kernel_name)
             self._kernels[key] = k
         return k
@@ -121,6 +124,13 @@ class DeviceContext:
             self.queue, buf, cl.map_flags.READ, 0, arr.shape, arr.dtype, is_blocking=True
         )
         mapped.base.release()
+
+
+def _is_cpu(dev, cl) -> bool:
+    try:
+        return bool(int(dev.type) & int(cl.device_type.CPU))
+    except (cl.Error, TypeError, ValueError, AttributeError):
+        return False
 
 
 def _pow2_width(native) -> int:
