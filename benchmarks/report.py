@@ -35,13 +35,15 @@ def bars(row, bw):
     return ok2, ok5, t5
 
 
-def markdown(rows, res, e2e, bw, machine, device, sizes, elapsed, quick=False):
+def markdown(rows, res, e2e, bw, machine, device, sizes, elapsed, quick=False, copies=None):
     L = ["# rotcli benchmarks", ""]
     if quick:
         L += ["*Quick mode (`--quick`): small sizes, numbers not meaningful.*", ""]
     L += [f"- Machine: {machine}", f"- Device: {device}",
-          f"- Memory-copy bandwidth (OpenCL copy kernel, zero-copy host buffers, read + write): "
-          + (f"**{bw / 1e9:.1f} GB/s**" if bw else "n/a"),
+          f"- Memory-copy bandwidth (read + write, zero-copy host buffers, the best of "
+          f"the copies measured): " + (f"**{bw / 1e9:.1f} GB/s**" if bw else "n/a")
+          + (" (" + ", ".join(f"{k} {v / 1e9:.1f}" for k, v in copies.items()) + " GB/s)"
+             if copies else ""),
           f"- Whole run: {elapsed:.0f} s.  Command: `python -m benchmarks.run`" + (" --quick" if quick else ""),
           "- Times: median wall-clock milliseconds, in-process, warm (kernels built, output "
           "buffers reused), same input arrays for every peer. 'scipy+np' marks families "

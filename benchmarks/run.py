@@ -21,9 +21,14 @@ import time
 import warnings
 from pathlib import Path
 
-import numpy as np
+# OpenBLAS's threads busy-wait after any BLAS call (the inputs are made with one); on 2
+# cores they took about 5% of the time from whichever engine ran next (perf).  No peer's
+# timed path uses BLAS: scipy's Rotation took the same time with 1 thread or 2.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from .timing import median_time
+import numpy as np  # noqa: E402
+
+from .timing import median_time  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 FULL_SIZES = (10_000, 1_000_000, 10_000_000)
@@ -157,16 +162,19 @@ def main(argv=None):
     machine = machine_line()
     log(f"machine: {machine}")
     log(f"device:  {device} ({conv.precision})")
-    bw = None
+    bw, copies = None, None
     if not conv.choice.is_numpy:
-        bw = copybw.copy_bandwidth(conv._ctx, n_doubles=400_000 if args.quick else 40_000_000,
-                                   budget_s=budget)
-        log(f"copy kernel: {bw / 1e9:.1f} GB/s (read + write)")
+        copies = copybw.copy_bandwidths(conv._ctx, n_doubles=400_000 if args.quick else 40_000_000,
+                                        budget_s=budget)
+        bw = max(copies.values())
+        log("copy bandwidth (read + write): "
+            + ", ".join(f"{k} {v / 1e9:.1f} GB/s" for k, v in copies.items()))
     rows = bench_conversions(sizes, budget, log)
     res = [] if args.no_resample else bench_resample(sizes, log)
     e2e_res = None if args.no_e2e else e2e.run(quick=args.quick, log=log)
     elapsed = time.perf_counter() - t_start
-    md = report.markdown(rows, res, e2e_res, bw, machine, device, sizes, elapsed, quick=args.quick)
+    md = report.markdown(rows, res, e2e_res, bw, machine, device, sizes, elapsed, quick=args.quick,
+                         copies=copies)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     png = report.plot(rows, res, out.with_suffix(".png"))

@@ -20,7 +20,10 @@ def test_quick_benchmark_writes_report(tmp_path, capsys):
     assert "# rotcli benchmarks" in text and "Device:" in text and "## N = 300" in text
     for fam in families():
         assert f"| {fam.name} |" in text, fam.name
-    assert "copy kernel" in capsys.readouterr().out or "numpy (no OpenCL device)" in text
+    if "numpy (no OpenCL device)" not in text:
+        printed = capsys.readouterr().out
+        for method in ("OpenCL copy_v", "OpenCL copy_blk", "numpy copyto"):
+            assert method in printed and method in text, method
 
 
 def test_bars_flag_misses():
