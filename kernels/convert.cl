@@ -331,12 +331,27 @@ INLINE qv to_quat(__global const real *in, int base, int n, int kind, int flag,
         q.w = c; q.x = ux * f; q.y = uy * f; q.z = uz * f;
     } else if (kind == KIND_ROTVEC) {
         rv x = v[0] * scale, y = v[1] * scale, z = v[2] * scale;
-        rv ang = SQRT(x * x + y * y + z * z);
-        iv small = ang <= K(1e-3);
-        rv a2 = ang * ang;
-        rv c, s = SINCOS(ang * K(0.5), &c);
-        rv f = SEL(s / SEL(ang, (rv)(K(1.0)), small),
-                   K(0.5) - a2 / K(48.0) + a2 * a2 / K(3840.0), small);
+        rv a2 = x * x + y * y + z * z;
+        /* angle <= pi (nearly every row): cos(angle/2) and sin(angle/2)/angle as series
+         * in angle^2 (truncation below 2e-17), so no square root, sin/cos or division */
+        rv c = K(3.919904349624791e-25), f = K(9.333105594344741e-27);
+        c = c * a2 + K(-5.958254611429682e-22); f = f * a2 + K(-1.5679617398499164e-23);
+        c = c * a2 + K(7.292903644389931e-19);  f = f * a2 + K(2.1449716601146855e-20);
+        c = c * a2 + K(-7.001187498614334e-16); f = f * a2 + K(-2.333729166204778e-17);
+        c = c * a2 + K(5.096864498991235e-13);  f = f * a2 + K(1.9603324996120133e-14);
+        c = c * a2 + K(-2.691144455467372e-10); f = f * a2 + K(-1.2232474797578965e-11);
+        c = c * a2 + K(9.68812003968254e-08);   f = f * a2 + K(5.382288910934745e-09);
+        c = c * a2 + K(-2.170138888888889e-05); f = f * a2 + K(-1.5500992063492063e-06);
+        c = c * a2 + K(0.0026041666666666665);  f = f * a2 + K(0.00026041666666666666);
+        c = c * a2 + K(-0.125);                 f = f * a2 + K(-0.020833333333333332);
+        c = c * a2 + K(1.0);                    f = f * a2 + K(0.5);
+        iv wide = !(a2 <= K(9.869604401089358)); /* pi^2 */
+        if (ANY(wide)) {
+            rv ang = SQRT(a2);
+            rv cw, sw = SINCOS(ang * K(0.5), &cw);
+            c = SEL(c, cw, wide);
+            f = SEL(f, sw / SEL(ang, (rv)(K(1.0)), !wide), wide);
+        }
         q.w = c; q.x = x * f; q.y = y * f; q.z = z * f;
     } else if (kind == KIND_MRP) {
         /* (1 - s, 2 p), of length 1 + s; divided by 1 + s where that is large */
@@ -483,7 +498,7 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
             if (ANY(small)) {
                 /* where |v|^2 underflows, s is 0: the series of angle / sin(angle/2) */
                 rv a2 = ang * ang;
-                rv g = K(2.0) + a2 / K(12.0) + K(7.0) * a2 * a2 / K(2880.0);
+                rv g = K(2.0) + a2 * K(1.0 / 12.0) + a2 * a2 * K(7.0 / 2880.0);
                 if (raw) g = g / SQRT(n2);
                 f = SEL(f, g, small);
             }

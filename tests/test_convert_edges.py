@@ -652,3 +652,42 @@ def test_large_angles_reduce_exactly(conv64, scale):
     err = 2 * np.arctan2(np.linalg.norm(got - sgn * want, axis=1), np.linalg.norm(got + sgn * want, axis=1))
     # |rv| itself is only known to an ulp or so (it is a rounded norm): 4 ulps of the angle
     assert np.all(err <= 1e-12 + 4 * np.finfo(float).eps * np.linalg.norm(rv, axis=1))
+
+
+@pytest.mark.parametrize("src", ["rotvec", "quat", "mrp", "gibbs"])
+def test_rare_paths_do_not_change_the_neighbouring_rows(conv, src):
+    """A row on a rare path (rotvec beyond pi, huge quaternion/MRP/Gibbs) shares its
+    vector block with ordinary rows: theirs stay bit-identical to a run without it, and
+    the rare rows themselves are right."""
+    base = Rotation.random(64, random_state=3)
+    a = {"rotvec": base.as_rotvec(), "quat": base.as_quat(scalar_first=True), "mrp": base.as_mrp(),
+         "gibbs": run(conv, base.as_quat(scalar_first=True), "quat", "gibbs").values}[src]
+    a = np.asarray(a, dtype=conv.dtype)
+    odd = a.copy()
+    rare = np.random.default_rng(5).choice(64, size=9, replace=False)
+    odd[rare] *= {"rotvec": 2.5, "quat": 1e20, "mrp": 1e9, "gibbs": 1e16}[src]
+    keep = np.setdiff1d(np.arange(64), rare)
+    for dst in ("quat", "matrix", "rotvec", "mrp", "euler:ZYX"):
+        plain = run(conv, a, src, dst).values
+        mixed = run(conv, odd, src, dst).values
+        assert np.array_equal(plain[keep], mixed[keep]), (src, dst)
+    got = Rotation.from_quat(run(conv, odd, src, "quat").values.astype(float), scalar_first=True)
+    x = odd.astype(float)
+    truth = {"rotvec": Rotation.from_rotvec, "quat": lambda v: Rotation.from_quat(v, scalar_first=True),
+             "mrp": Rotation.from_mrp,
+             "gibbs": lambda v: Rotation.from_quat(np.hstack([np.ones((64, 1)), v]), scalar_first=True)}[src](x)
+    err = (got.inv() * truth).magnitude()
+    assert err.max() < tol(conv), (src, err.max())
+
+
+def test_rotvec_around_pi_where_the_series_hands_over(conv):
+    """Rotation vectors within a few ulps to 1e-6 of pi, either side (the series in
+    angle^2 below, sin/cos above), agree with scipy."""
+    rng = np.random.default_rng(8)
+    axis = rng.normal(size=(200, 3))
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    rel = np.array([1e-15, 1e-12, 1e-9, 1e-6] * 50)[:, None]
+    rv = np.asarray(axis * np.pi * (1 + rng.uniform(-1, 1, size=(200, 1)) * rel), dtype=conv.dtype)
+    got = Rotation.from_quat(run(conv, rv, "rotvec", "quat").values.astype(float), scalar_first=True)
+    err = (got.inv() * Rotation.from_rotvec(rv.astype(float))).magnitude()
+    assert err.max() < tol(conv), err.max()
