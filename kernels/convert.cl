@@ -28,9 +28,11 @@
  * (scipy's canonical form: unique rotvec/mrp/axis-angle at 180 degrees). */
 INLINE qv qcanon(qv q)
 {
-    iv neg = (q.w < K(0.0)) ||
-             (q.w == K(0.0) && (q.x < K(0.0) ||
-                                (q.x == K(0.0) && (q.y < K(0.0) || (q.y == K(0.0) && q.z < K(0.0))))));
+    iv neg = q.w < K(0.0);
+    iv w0 = q.w == K(0.0);
+    if (ANY(w0)) /* rare: exactly 180 degrees */
+        neg = neg || (w0 && (q.x < K(0.0) ||
+                             (q.x == K(0.0) && (q.y < K(0.0) || (q.y == K(0.0) && q.z < K(0.0))))));
     return qneg_where(q, neg);
 }
 
@@ -237,10 +239,12 @@ INLINE qv to_quat(__global const real *in, int base, int n, int kind, int flag,
 {
     const int k = NCOLS(kind);
     rv v[9];
-    iv nf = (iv)(0);
     load_rows(in, base, n, k, v);
+    /* x - x is 0 for finite x and NaN otherwise: one test for the whole row */
+    rv fin = K(0.0);
     _Pragma("unroll") for (int c = 0; c < 9; c++)
-        if (c < k) nf = nf || NOTFIN(v[c]);
+        if (c < k) fin += v[c] - v[c];
+    iv nf = !(fin == K(0.0));
     /* rows with a NaN/Inf become zeros before any math: their output is NaN anyway, and
      * a NaN lane can change the other lanes' results of PoCL's vector math functions
      * (seen in float: 1 ulp), so a row's output must not depend on its neighbours */
@@ -373,7 +377,9 @@ INLINE qv to_quat(__global const real *in, int base, int n, int kind, int flag,
             q.w *= d; q.x *= d; q.y *= d; q.z *= d;
         }
     }
-    b = b || NOTFIN(q.w) || NOTFIN(q.x) || NOTFIN(q.y) || NOTFIN(q.z);
+    /* the components are below 1e15 in size (RAW_IN) or unit: their sum overflows only
+     * where one of them is not finite */
+    b = b || NOTFIN(q.w + q.x + q.y + q.z);
     *bad = b;
     return q;
 }
@@ -429,6 +435,10 @@ INLINE void quat_to_euler(qv q, int s0, int s1, int s2, int extrinsic, rv ang[3]
     }
     *gimbal = !case0;
 }
+
+#if VW > 1
+typedef CAT(uchar, VW) uchar_vu __attribute__((aligned(1))); /* any address */
+#endif
 
 INLINE void convert_rows(__global const real *in, __global real *out, __global uchar *status,
                          const int n,
@@ -525,9 +535,14 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
 #else
     /* true lanes of a mask are -1: bit 0 from bad, bit 1 from gimbal */
     iv st = (bad & (iv)(1)) | (gimbal & (iv)(2));
-    const int rows = base + VW <= n ? VW : n - base;
-    _Pragma("unroll") for (int j = 0; j < VW; j++)
-        if (j < rows) status[base + j] = (uchar)LANE(st, j);
+    if (base + VW <= n) {
+        /* one store of VW bytes (the byte-by-byte stores were not merged) */
+        *(__global uchar_vu *)(status + base) = CAT(convert_uchar, VW)(st);
+    } else {
+        const int rows = n - base;
+        _Pragma("unroll") for (int j = 0; j < VW; j++)
+            if (j < rows) status[base + j] = (uchar)LANE(st, j);
+    }
 #endif
 }
 
