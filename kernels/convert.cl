@@ -45,36 +45,30 @@ INLINE qv quat_from_rotmat(const rv m[9])
     rv m10 = m[3], m11 = m[4], m12 = m[5];
     rv m20 = m[6], m21 = m[7], m22 = m[8];
     rv tr = m00 + m11 + m22;
-    /* choice: 0,1,2 = diagonal element, 3 = trace */
-    iv c1 = m11 > m00;
-    rv best = vmax(m00, m11);
-    iv c2 = m22 > best;
-    best = vmax(best, m22);
-    iv c3 = tr > best;
-    c2 = c2 && !c3;
-    c1 = c1 && !c2 && !c3;
-
+    /* the largest of m00, m11, m22, tr picks the case; each case overrides the ones
+     * before it (plain selects, no mask algebra) */
     qv q;
-    /* case 0 */
-    q.x = K(1.0) - tr + K(2.0) * m00;
+    q.x = K(1.0) - tr + K(2.0) * m00; /* case 0: m00 */
     q.y = m10 + m01;
     q.z = m20 + m02;
     q.w = m21 - m12;
-    /* case 1 */
-    q.x = SEL(q.x, m10 + m01, c1);
-    q.y = SEL(q.y, K(1.0) - tr + K(2.0) * m11, c1);
-    q.z = SEL(q.z, m21 + m12, c1);
-    q.w = SEL(q.w, m02 - m20, c1);
-    /* case 2 */
-    q.x = SEL(q.x, m20 + m02, c2);
-    q.y = SEL(q.y, m21 + m12, c2);
-    q.z = SEL(q.z, K(1.0) - tr + K(2.0) * m22, c2);
-    q.w = SEL(q.w, m10 - m01, c2);
-    /* case 3 */
-    q.x = SEL(q.x, m21 - m12, c3);
-    q.y = SEL(q.y, m02 - m20, c3);
-    q.z = SEL(q.z, m10 - m01, c3);
-    q.w = SEL(q.w, K(1.0) + tr, c3);
+    iv c = m11 > m00;                 /* case 1: m11 */
+    q.x = SEL(q.x, m10 + m01, c);
+    q.y = SEL(q.y, K(1.0) - tr + K(2.0) * m11, c);
+    q.z = SEL(q.z, m21 + m12, c);
+    q.w = SEL(q.w, m02 - m20, c);
+    rv best = vmax(m00, m11);
+    c = m22 > best;                   /* case 2: m22 */
+    q.x = SEL(q.x, m20 + m02, c);
+    q.y = SEL(q.y, m21 + m12, c);
+    q.z = SEL(q.z, K(1.0) - tr + K(2.0) * m22, c);
+    q.w = SEL(q.w, m10 - m01, c);
+    best = vmax(best, m22);
+    c = tr > best;                    /* case 3: the trace */
+    q.x = SEL(q.x, m21 - m12, c);
+    q.y = SEL(q.y, m02 - m20, c);
+    q.z = SEL(q.z, m10 - m01, c);
+    q.w = SEL(q.w, K(1.0) + tr, c);
     return q;
 }
 
@@ -288,18 +282,36 @@ INLINE qv to_quat(__global const real *in, int base, int n, int kind, int flag,
             iv need = (err > K(16.0) * REAL_EPS) && !b;
             if (ANY(need)) polar_factor(m, need);
         } else {
-            /* 6d: first two columns, Gram-Schmidt */
+            /* 6d: first two columns, Gram-Schmidt as a, c = |a|^2 b - (a.b) a, then
+             * both divided by their lengths through one division 1 / (|a| |c|): two
+             * square roots side by side, where normalising a before c made a chain */
             rv ax = v[0], ay = v[1], az = v[2], bx = v[3], by = v[4], bz = v[5];
-            rv na = SQRT(ax * ax + ay * ay + az * az);
-            b = b || !(na > K(0.0));
-            rv ia = K(1.0) / na;
-            ax *= ia; ay *= ia; az *= ia;
+            rv sa = ax * ax + ay * ay + az * az;
             rv d = ax * bx + ay * by + az * bz;
-            bx -= d * ax; by -= d * ay; bz -= d * az;
-            rv nb = SQRT(bx * bx + by * by + bz * bz);
-            b = b || !(nb > K(0.0)) || NOTFIN(K(1.0) / nb);
-            rv ib = K(1.0) / nb;
-            bx *= ib; by *= ib; bz *= ib;
+            rv cx = sa * bx - d * ax, cy = sa * by - d * ay, cz = sa * bz - d * az;
+            rv sc = cx * cx + cy * cy + cz * cz;
+            rv na = SQRT(sa), nc = SQRT(sc);
+            /* |a|^2 and |c|^2 (~|a|^4 |b|^2) where their product stays in range */
+            const real lo = USE_DOUBLE ? K(1e-30) : K(1e-15), hi = USE_DOUBLE ? K(1e30) : K(1e15);
+            iv ok = sa > lo && sa < hi && sc > lo && sc < hi;
+            rv r = K(1.0) / (na * nc);
+            rv ia = nc * r, ic = na * r;
+            ax *= ia; ay *= ia; az *= ia;
+            bx = cx * ic; by = cy * ic; bz = cz * ic;
+            if (ANY(!ok)) {
+                /* huge, tiny or nearly parallel columns: normalise a first */
+                rv ux = v[0], uy = v[1], uz = v[2], wx = v[3], wy = v[4], wz = v[5];
+                rv nu = SQRT(ux * ux + uy * uy + uz * uz);
+                rv iu = K(1.0) / nu;
+                ux *= iu; uy *= iu; uz *= iu;
+                rv e = ux * wx + uy * wy + uz * wz;
+                wx -= e * ux; wy -= e * uy; wz -= e * uz;
+                rv nw = SQRT(wx * wx + wy * wy + wz * wz);
+                rv iw = K(1.0) / nw;
+                b = b || (!ok && (!(nu > K(0.0)) || !(nw > K(0.0)) || NOTFIN(iw)));
+                ax = SEL(ax, ux, !ok); ay = SEL(ay, uy, !ok); az = SEL(az, uz, !ok);
+                bx = SEL(bx, wx * iw, !ok); by = SEL(by, wy * iw, !ok); bz = SEL(bz, wz * iw, !ok);
+            }
             m[0] = ax; m[3] = ay; m[6] = az;
             m[1] = bx; m[4] = by; m[7] = bz;
             m[2] = ay * bz - az * by;

@@ -414,6 +414,32 @@ def test_6d_reads_back_by_gram_schmidt(conv):
     assert list(res.status) == [1, 1, 1] and np.all(np.isnan(res.values))
 
 
+def test_6d_of_any_size_and_nearly_parallel_columns(conv):
+    """Columns far from unit length, or nearly parallel, take the kernels' rare path
+    (normalise the first column first); mixed into blocks of ordinary rows, each row
+    still gives its own Gram-Schmidt rotation, and the ordinary rows are unchanged."""
+    truth = oracle.random_rotations(64, seed=4)
+    m = truth.as_matrix()
+    six = np.concatenate([m[:, :, 0], m[:, :, 1]], axis=1)
+    odd = six.copy()
+    big = 1e60 if conv.precision == "double" else 1e9  # |c|^2 ~ big^6 overflows
+    odd[0:64:7] *= big
+    odd[1:64:7] /= big
+    # the second column nearly the first (ill-conditioned: the angle between them is all
+    # the input says, so the tolerance allows only a mild case in single precision)
+    near = 1e-3 if conv.precision == "double" else 0.1
+    odd[2:64:7, 3:] = odd[2:64:7, :3] + near * odd[2:64:7, 3:]
+    odd[3:64:7, :3] *= big  # only the first column huge
+    plain = run(conv, six, "6d", "quat").values
+    mixed = run(conv, odd, "6d", "quat")
+    rare = np.zeros(64, dtype=bool)
+    for k in range(4):
+        rare[k:64:7] = True
+    assert np.array_equal(plain[~rare], mixed.values[~rare])
+    truth = oracle.from_values("6d", odd.astype(conv.dtype).astype(float))
+    assert_rotation(conv, "quat", mixed, truth, "6d of any size")
+
+
 def test_reflected_and_singular_matrices_are_nan_rows(conv):
     r = oracle.random_rotations(1, seed=2).as_matrix()[0]
     good = r.reshape(9)
