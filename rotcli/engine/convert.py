@@ -24,13 +24,22 @@ def _spec_args(spec: Spec, positive: bool = False):
     return flag, a
 
 
+# Kinds whose conversion is long chains of dependent arithmetic (atan2, sin/cos, the
+# series of rotation vectors, Gram-Schmidt): two registers of rows per work-item give
+# the core independent work to overlap.
+_LONG_CHAINS_IN = frozenset({"euler", "axisangle", "rotvec", "6d"})
+_LONG_CHAINS_OUT = frozenset({"euler", "axisangle", "rotvec"})
+
+
 def rows_per_item(ctx: DeviceContext, src: Spec, dst: Spec) -> int:
     """Rows per work-item: one native SIMD register of lanes (4 doubles / 8 floats with
-    AVX2; 1 on GPUs), and two registers' worth in double when a row is narrow (input
-    plus output columns <= 8: quat->quat 5.2 -> 4.1 ms, quat->euler 12.0 -> 9.6 ms per 1e6
-    rows; wider pairs such as quat->matrix ran slower that way, 5.9 -> 8.0 ms)."""
+    AVX2; 1 on GPUs), or two registers' worth in double where the conversion is long
+    dependency chains.  Measured on PoCL, 2-core EPYC, 1e6 rows, 4 -> 8 rows: quat->euler
+    8.8 -> 7.9 ms, euler->quat 8.4 -> 7.2, rotvec->quat 3.9 -> 2.8, quat->rotvec 5.9 ->
+    4.9, axisangle->quat 5.3 -> 4.1, 6d->quat 7.5 -> 7.1; and the other way for plain
+    arithmetic: quat->mrp 2.1 -> 2.5, quat->matrix 4.1 -> 4.5, matrix->quat 5.5 -> 5.8."""
     vw = ctx.convert_vector_width
-    if vw > 1 and ctx.precision == "double" and src.ncols + dst.ncols <= 8:
+    if vw > 1 and ctx.precision == "double" and (src.kind in _LONG_CHAINS_IN or dst.kind in _LONG_CHAINS_OUT):
         return 2 * vw
     return vw
 
