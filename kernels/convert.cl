@@ -505,21 +505,22 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
     } else {
         q = qcanon(q); /* these too need no unit q, but MRP (through |q|) */
         rv s = SQRT(q.x * q.x + q.y * q.y + q.z * q.z);
+        rv inv; /* 1/s: one division with the atan2's */
+        rv ang = K(2.0) * ratan2_q1(s, q.w, &inv);
         if (out_kind == KIND_AXISANGLE) {
             iv zero = !(s > K(0.0));
-            rv inv = K(1.0) / SEL(s, (rv)(K(1.0)), zero);
             o[0] = SEL(q.x * inv, (rv)(K(1.0)), zero);
             o[1] = SEL(q.y * inv, (rv)(K(0.0)), zero);
             o[2] = SEL(q.z * inv, (rv)(K(0.0)), zero);
-            o[3] = K(2.0) * ratan2(s, q.w) * out_scale;
+            o[3] = SEL(ang, (rv)(K(0.0)), zero) * out_scale;
         } else if (out_kind == KIND_ROTVEC) {
-            rv ang = K(2.0) * ratan2(s, q.w);
             /* angle / |v|, and |v| = |q| sin(angle/2) */
-            rv f = ang / SEL(s, (rv)(K(1.0)), s == K(0.0));
-            iv small = ang <= K(1e-3);
+            rv f = ang * inv;
+            iv small = !(ang > K(1e-3)); /* also s = 0, where ang is NaN */
             if (ANY(small)) {
-                /* where |v|^2 underflows, s is 0: the series of angle / sin(angle/2) */
-                rv a2 = ang * ang;
+                /* the series of angle / sin(angle/2) (where |v|^2 underflows, s is 0) */
+                rv a = K(2.0) * ratan2(s, q.w);
+                rv a2 = a * a;
                 rv g = K(2.0) + a2 * K(1.0 / 12.0) + a2 * a2 * K(7.0 / 2880.0);
                 if (raw) g = g / SQRT(n2);
                 f = SEL(f, g, small);

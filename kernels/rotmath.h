@@ -190,15 +190,10 @@ INLINE void scatter(__global real *p, rv v, int base, int c, int k, int n)
  * library's atan2 is a call on PoCL and took ~70% of a quaternion -> Euler kernel).
  * Reduced to u in [-tan(pi/8), tan(pi/8)] by swapping and by atan t = pi/4 +
  * atan((t-1)/(t+1)); there atan u = u + u^3 P(u^2), a degree-9 Chebyshev fit
- * (max error 1.5e-16 against extended precision).  x = y = 0 gives 0 or +-pi. */
-INLINE rv ratan2(rv y, rv x)
+ * (max error 1.5e-16 against extended precision).  x = y = 0 gives 0 or +-pi.
+ * atan_reduced: that fit, for |u| <= tan(pi/8). */
+INLINE rv atan_reduced(rv u)
 {
-    rv ax = vabs(x), ay = vabs(y);
-    iv swap = ay > ax;
-    rv num = SEL(ay, ax, swap), den = SEL(ax, ay, swap); /* num <= den */
-    iv big = num > K(0.41421356237309503) * den;         /* num/den > tan(pi/8) */
-    rv un = SEL(num, num - den, big), ud = SEL(den, num + den, big);
-    rv u = un / SEL(ud, (rv)(K(1.0)), ud == K(0.0));
     rv z = u * u;
     rv p = K(0.022753072847294123);
     p = p * z + K(-0.044838630120351504);
@@ -210,11 +205,38 @@ INLINE rv ratan2(rv y, rv x)
     p = p * z + K(-0.1428571426424);
     p = p * z + K(0.1999999999986884);
     p = p * z + K(-0.33333333333333154);
-    rv r = u + u * z * p;
+    return u + u * z * p;
+}
+
+INLINE rv ratan2(rv y, rv x)
+{
+    rv ax = vabs(x), ay = vabs(y);
+    iv swap = ay > ax;
+    rv num = SEL(ay, ax, swap), den = SEL(ax, ay, swap); /* num <= den */
+    iv big = num > K(0.41421356237309503) * den;         /* num/den > tan(pi/8) */
+    rv un = SEL(num, num - den, big), ud = SEL(den, num + den, big);
+    rv r = atan_reduced(un / SEL(ud, (rv)(K(1.0)), ud == K(0.0)));
     r = SEL(r, r + PI_R * K(0.25), big);
     r = SEL(r, PI_R * K(0.5) - r, swap);
     r = SEL(r, PI_R - r, SIGNBIT(x));
     return SEL(r, -r, SIGNBIT(y));
+}
+
+/* atan2(s, w) for s > 0, w >= 0 (the half angle of a quaternion with w >= 0, s = |v|),
+ * and 1/s from the same division: 1 / (ud s) gives both 1/ud (for the reduced argument)
+ * and 1/s.  Where s is 0, both are NaN/inf: callers select their own value there.  ud s
+ * stays normal for the s and |q| the kernels pass (s >= 1e-162 or 0, |q| >= 1e-15). */
+INLINE rv ratan2_q1(rv s, rv w, rv *inv_s)
+{
+    iv swap = s > w;
+    rv num = SEL(s, w, swap), den = SEL(w, s, swap);
+    iv big = num > K(0.41421356237309503) * den;
+    rv un = SEL(num, num - den, big), ud = SEL(den, num + den, big);
+    rv r1 = K(1.0) / (ud * s);
+    *inv_s = ud * r1;
+    rv r = atan_reduced(un * s * r1);
+    r = SEL(r, r + PI_R * K(0.25), big);
+    return SEL(r, PI_R * K(0.5) - r, swap);
 }
 
 /* sin and cos of x together, inline (the library's is a call on PoCL).  Double only:
