@@ -470,7 +470,7 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
     rv o[9];
     if (out_kind == KIND_QUAT) {
         if (raw) {
-            rv inv = K(1.0) / SQRT(n2);
+            rv inv = rnorm(n2, in_kind == KIND_QUAT);
             q.w *= inv; q.x *= inv; q.y *= inv; q.z *= inv;
         }
         if (out_flag & 2) q = qcanon(q);
@@ -503,32 +503,24 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
         o[0] = e[0] * out_scale; o[1] = e[1] * out_scale; o[2] = e[2] * out_scale;
         gimbal = gimbal && !bad;
     } else {
-        q = qcanon(q); /* these too need no unit q, but MRP (through |q|) */
-        rv s = SQRT(q.x * q.x + q.y * q.y + q.z * q.z);
-        rv inv; /* 1/s: one division with the atan2's */
-        rv ang = K(2.0) * ratan2_q1(s, q.w, &inv);
-        if (out_kind == KIND_AXISANGLE) {
+        q = qcanon(q); /* w >= 0 */
+        if (out_kind == KIND_ROTVEC) {
+            /* angle * v / |v| = 2 acos(w) / sin(angle/2) * v, of the unit quaternion */
+            rv inv = raw ? rnorm(n2, in_kind == KIND_QUAT) : (rv)(K(1.0));
+            rv f = K(2.0) * acos_over_sin(q.w * inv) * inv * out_scale;
+            o[0] = q.x * f; o[1] = q.y * f; o[2] = q.z * f;
+        } else if (out_kind == KIND_AXISANGLE) {
+            rv s = SQRT(q.x * q.x + q.y * q.y + q.z * q.z);
+            rv inv; /* 1/s: one division with the atan2's */
+            rv ang = K(2.0) * ratan2_q1(s, q.w, &inv);
             iv zero = !(s > K(0.0));
             o[0] = SEL(q.x * inv, (rv)(K(1.0)), zero);
             o[1] = SEL(q.y * inv, (rv)(K(0.0)), zero);
             o[2] = SEL(q.z * inv, (rv)(K(0.0)), zero);
             o[3] = SEL(ang, (rv)(K(0.0)), zero) * out_scale;
-        } else if (out_kind == KIND_ROTVEC) {
-            /* angle / |v|, and |v| = |q| sin(angle/2) */
-            rv f = ang * inv;
-            iv small = !(ang > K(1e-3)); /* also s = 0, where ang is NaN */
-            if (ANY(small)) {
-                /* the series of angle / sin(angle/2) (where |v|^2 underflows, s is 0) */
-                rv a = K(2.0) * ratan2(s, q.w);
-                rv a2 = a * a;
-                rv g = K(2.0) + a2 * K(1.0 / 12.0) + a2 * a2 * K(7.0 / 2880.0);
-                if (raw) g = g / SQRT(n2);
-                f = SEL(f, g, small);
-            }
-            f *= out_scale;
-            o[0] = q.x * f; o[1] = q.y * f; o[2] = q.z * f;
         } else if (out_kind == KIND_MRP) {
-            rv d = K(1.0) / ((raw ? SQRT(n2) : (rv)(K(1.0))) + q.w); /* v / (|q| + w) */
+            /* v / (|q| + w), |q| = n2 / sqrt(n2) */
+            rv d = K(1.0) / ((raw ? n2 * rnorm(n2, in_kind == KIND_QUAT) : (rv)(K(1.0))) + q.w);
             o[0] = q.x * d; o[1] = q.y * d; o[2] = q.z * d;
         } else { /* gibbs: infinite at 180 degrees (1/w is inf); 0/0 there is 0 */
             rv iw = K(1.0) / q.w;

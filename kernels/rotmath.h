@@ -239,6 +239,53 @@ INLINE rv ratan2_q1(rv s, rv w, rv *inv_s)
     return SEL(r, PI_R * K(0.5) - r, swap);
 }
 
+/* 1/sqrt(n2).  near1 (a compile-time flag): n2 is usually within 2e-3 of 1 (quaternions
+ * read from files), and there the binomial series to e^6 (e = n2 - 1, truncation below
+ * 3e-20) replaces a square root and a division, which wait for each other; lanes
+ * further out take them, behind a block-uniform branch. */
+INLINE rv rnorm(rv n2, int near1)
+{
+    if (!near1)
+        return K(1.0) / SQRT(n2);
+    rv e = n2 - K(1.0);
+    rv r = K(0.2255859375);                    /* 231/1024 */
+    r = r * e + K(-0.24609375);
+    r = r * e + K(0.2734375);
+    r = r * e + K(-0.3125);
+    r = r * e + K(0.375);
+    r = r * e + K(-0.5);
+    r = r * e + K(1.0);
+    iv far = !(vabs(e) <= K(2e-3));
+    if (ANY(far))
+        r = SEL(r, K(1.0) / SQRT(n2), far);
+    return r;
+}
+
+/* acos(w) / sqrt(1 - w^2) for 0 <= w <= 1: the half angle of a unit quaternion with
+ * w >= 0 over |v|, so a rotation vector is 2 * this * v, with no square root, division
+ * or atan2.  Analytic on [0, 1] (1 at w = 1); a degree-21 Chebyshev interpolant in
+ * y = w - 1/2 (error 9e-18, about 1 ulp as evaluated), by Estrin's scheme so that the
+ * terms do not wait for each other. */
+INLINE rv acos_over_sin(rv w)
+{
+    rv y = w - K(0.5);
+    rv y2 = y * y, y4 = y2 * y2, y8 = y4 * y4, y16 = y8 * y8;
+    rv p0 = K(1.2091995761561452) + K(-0.5272002825625699) * y;
+    rv p1 = K(0.2789327682081878) + K(-0.15869717537984313) * y;
+    rv p2 = K(0.09378606359930279) + K(-0.05673371075439777) * y;
+    rv p3 = K(0.03486553524128977) + K(-0.021671673310520223) * y;
+    rv p4 = K(0.013586868002035497) + K(-0.00857556037034955) * y;
+    rv p5 = K(0.00544183045476119) + K(-0.003468585678019203) * y;
+    rv p6 = K(0.002219447772147238) + K(-0.0014243650267017863) * y;
+    rv p7 = K(0.0009135482720474192) + K(-0.0005892147626322888) * y;
+    rv p8 = K(0.0003953237101842806) + K(-0.0002560417122437251) * y;
+    rv p9 = K(0.00012283334015718888) + K(-7.964563657263701e-05) * y;
+    rv p10 = K(0.00012457839720996145) + K(-8.121007252839173e-05) * y;
+    rv q0 = p0 + p1 * y2, q1 = p2 + p3 * y2, q2 = p4 + p5 * y2, q3 = p6 + p7 * y2, q4 = p8 + p9 * y2;
+    rv o0 = q0 + q1 * y4, o1 = q2 + q3 * y4, o2 = q4 + p10 * y4;
+    return (o0 + o1 * y8) + o2 * y16;
+}
+
 /* sin and cos of x together, inline (the library's is a call on PoCL).  Double only:
  * x = k pi/2 + r with k rounded by the 1.5 * 2^52 trick and r from a four-part pi/2
  * (Cody & Waite), then Taylor series on |r| <= pi/4 to x^17 / x^18 (truncation below

@@ -717,3 +717,19 @@ def test_rotvec_around_pi_where_the_series_hands_over(conv):
     got = Rotation.from_quat(run(conv, rv, "rotvec", "quat").values.astype(float), scalar_first=True)
     err = (got.inv() * Rotation.from_rotvec(rv.astype(float))).magnitude()
     assert err.max() < tol(conv), err.max()
+
+
+def test_nearly_unit_quaternions_either_side_of_the_series_switch(conv):
+    """|q|^2 within 2e-3 of 1 is normalised by a series, further out by a square root:
+    quaternions on both sides (and mixed in one block) give scipy's rotation."""
+    base = Rotation.random(240, random_state=12)
+    q = base.as_quat(scalar_first=True)
+    e = np.array([1e-12, -1e-7, 1e-4, -1e-4, 1.9e-3, -1.9e-3, 2.1e-3, -2.1e-3, 0.3, -0.3, 3.0, 1e-16])
+    q = np.asarray(q * np.sqrt(1 + np.tile(e, 20))[:, None], dtype=conv.dtype)
+    truth = Rotation.from_quat(q.astype(float), scalar_first=True)
+    for dst in ("quat", "rotvec", "mrp", "matrix", "axisangle"):
+        assert_rotation(conv, dst, run(conv, q, "quat", dst), truth, f"nearly unit -> {dst}")
+    norm = np.linalg.norm(run(conv, q, "quat", "quat:xyzw").values.astype(float), axis=1)
+    assert np.abs(norm - 1).max() <= 8 * np.finfo(conv.dtype).eps
+    m = run(conv, q, "quat", "matrix").values.astype(float).reshape(-1, 3, 3)
+    assert np.abs(m @ m.transpose(0, 2, 1) - np.eye(3)).max() <= 16 * np.finfo(conv.dtype).eps
