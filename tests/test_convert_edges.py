@@ -733,3 +733,25 @@ def test_nearly_unit_quaternions_either_side_of_the_series_switch(conv):
     assert np.abs(norm - 1).max() <= 8 * np.finfo(conv.dtype).eps
     m = run(conv, q, "quat", "matrix").values.astype(float).reshape(-1, 3, 3)
     assert np.abs(m @ m.transpose(0, 2, 1) - np.eye(3)).max() <= 16 * np.finfo(conv.dtype).eps
+
+
+def test_axis_angle_rare_rows_leave_their_neighbours_alone(conv):
+    """Axis-angle rows with angles beyond pi or axes far from unit length (the kernels'
+    rare paths) are right, and the ordinary rows of their blocks stay bit-identical."""
+    rv = Rotation.random(64, random_state=21).as_rotvec()
+    ang = np.linalg.norm(rv, axis=1, keepdims=True)
+    a = np.hstack([rv / ang, ang])
+    odd = a.copy()
+    odd[0:64:5, 3] += 2 * np.pi * np.array([1, -1, 2, -3, 1, 1, -1, 2, 1, -1, 1, 3, 1])[:, None][:, 0]
+    odd[1:64:5, :3] *= 7.0
+    odd[2:64:5, :3] *= 1e-3
+    a, odd = (np.asarray(x, dtype=conv.dtype) for x in (a, odd))
+    keep = np.ones(64, dtype=bool)
+    for k in range(3):
+        keep[k:64:5] = False
+    for dst in ("quat", "matrix", "rotvec"):
+        assert np.array_equal(run(conv, a, "axisangle", dst).values[keep],
+                              run(conv, odd, "axisangle", dst).values[keep]), dst
+    x = odd.astype(float)
+    truth = Rotation.from_rotvec(x[:, :3] / np.linalg.norm(x[:, :3], axis=1, keepdims=True) * x[:, 3:])
+    assert_rotation(conv, "quat", run(conv, odd, "axisangle", "quat"), truth, "axis-angle rare rows")
