@@ -304,8 +304,9 @@ INLINE qv to_quat(__global const real *in, int base, int n, int kind, int flag,
             if (ANY(need)) polar_factor(m, need);
         } else {
             /* 6d: first two columns, Gram-Schmidt as a, c = |a|^2 b - (a.b) a, then
-             * both divided by their lengths through one division 1 / (|a| |c|): two
-             * square roots side by side, where normalising a before c made a chain */
+             * both divided by their lengths, 1/|a| = |a| / |a|^2: the square roots and
+             * divisions do not wait for each other, where normalising a before c made
+             * a chain of them */
             rv ax = v[0], ay = v[1], az = v[2], bx = v[3], by = v[4], bz = v[5];
             rv sa = ax * ax + ay * ay + az * az;
             rv d = ax * bx + ay * by + az * bz;
@@ -315,8 +316,7 @@ INLINE qv to_quat(__global const real *in, int base, int n, int kind, int flag,
             /* |a|^2 and |c|^2 (~|a|^4 |b|^2) where their product stays in range */
             const real lo = USE_DOUBLE ? K(1e-30) : K(1e-15), hi = USE_DOUBLE ? K(1e30) : K(1e15);
             iv ok = sa > lo && sa < hi && sc > lo && sc < hi;
-            rv r = K(1.0) / (na * nc);
-            rv ia = nc * r, ic = na * r;
+            rv ia = na * (K(1.0) / sa), ic = nc * (K(1.0) / sc);
             ax *= ia; ay *= ia; az *= ia;
             bx = cx * ic; by = cy * ic; bz = cz * ic;
             if (ANY(!ok)) {

@@ -239,14 +239,15 @@ INLINE rv ratan2_q1(rv s, rv w, rv *inv_s)
     return SEL(r, PI_R * K(0.5) - r, swap);
 }
 
-/* 1/sqrt(n2).  near1 (a compile-time flag): n2 is usually within 2e-3 of 1 (quaternions
- * read from files), and there the binomial series to e^6 (e = n2 - 1, truncation below
- * 3e-20) replaces a square root and a division, which wait for each other; lanes
- * further out take them, behind a block-uniform branch. */
+/* 1/sqrt(n2), as sqrt(n2) * (1/n2): the square root and the division do not wait for
+ * each other (about 1.5 ulp).  near1 (a compile-time flag): n2 is usually within 2e-3
+ * of 1 (quaternions read from files), and there the binomial series to e^6 (e = n2 - 1,
+ * truncation below 3e-20) replaces both; lanes further out take them, behind a
+ * block-uniform branch. */
 INLINE rv rnorm(rv n2, int near1)
 {
     if (!near1)
-        return K(1.0) / SQRT(n2);
+        return SQRT(n2) * (K(1.0) / n2);
     rv e = n2 - K(1.0);
     rv r = K(0.2255859375);                    /* 231/1024 */
     r = r * e + K(-0.24609375);
@@ -257,7 +258,7 @@ INLINE rv rnorm(rv n2, int near1)
     r = r * e + K(1.0);
     iv far = !(vabs(e) <= K(2e-3));
     if (ANY(far))
-        r = SEL(r, K(1.0) / SQRT(n2), far);
+        r = SEL(r, SQRT(n2) * (K(1.0) / n2), far);
     return r;
 }
 

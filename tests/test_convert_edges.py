@@ -547,7 +547,11 @@ def test_sign_keep_positive(conv):
     # w == 0: the first non-zero of x, y, z is made positive
     zero_w = np.array([[0, -1, 0, 0], [0, 0, -1, 1], [0, 0, 0, -1], [-0.0, 1, 0, 0]], dtype=conv.dtype)
     res = conv.convert_chunk(zero_w, QUAT, QUAT, sign="positive")
-    np.testing.assert_array_equal(np.abs(res.values), np.abs(zero_w) / np.linalg.norm(zero_w, axis=1)[:, None])
+    # magnitudes: the normalised input, to the 4 eps of the keep case above (the kernels
+    # normalise by sqrt(n2) * (1/n2); NumPy's 1/sqrt(2) is the other neighbour of 1/sqrt 2)
+    np.testing.assert_allclose(np.abs(res.values), np.abs(zero_w) / np.linalg.norm(zero_w, axis=1)[:, None],
+                               rtol=0, atol=4 * np.finfo(conv.dtype).eps)
+    assert np.array_equal(res.values == 0, zero_w == 0)
     first_nonzero = res.values[np.arange(4), 1 + np.argmax(res.values[:, 1:] != 0, axis=1)]
     assert np.all(first_nonzero > 0)
 
