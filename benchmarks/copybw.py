@@ -1,14 +1,15 @@
 """Memory-copy bandwidth of an OpenCL device over zero-copy (USE_HOST_PTR) host buffers,
 the same kind of buffers the conversion kernels use: the best of a vload4/vstore4 copy
 (one 32-byte piece per work-item), a blocked copy (256 bytes per work-item) and NumPy's
-single-threaded copy.  On the 2-core EPYC of docs/benchmarks.md they gave 33, 41 and
-34 GB/s: taking only the first would flatter every ratio against it."""
+single-threaded copy, each its fastest of 20 runs.  On the 2-core EPYC of
+docs/benchmarks.md they gave 33, 41 and 34 GB/s: taking only the first would flatter
+every ratio against it."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .timing import median_time
+from .timing import best_time
 
 _SRC = """
 __kernel void copy_v(__global const double *a, __global double *b, const int n)
@@ -28,12 +29,12 @@ __kernel void copy_blk(__global const double *a, __global double *b, const int n
 """
 
 
-def copy_bandwidth(ctx, n_doubles: int = 40_000_000, budget_s: float = 0.5) -> float:
+def copy_bandwidth(ctx, n_doubles: int = 40_000_000, repeat: int = 20) -> float:
     """Bytes read + written per second for a copy of ``n_doubles`` float64 values."""
-    return max(copy_bandwidths(ctx, n_doubles, budget_s).values())
+    return max(copy_bandwidths(ctx, n_doubles, repeat).values())
 
 
-def copy_bandwidths(ctx, n_doubles: int = 40_000_000, budget_s: float = 0.5) -> dict:
+def copy_bandwidths(ctx, n_doubles: int = 40_000_000, repeat: int = 20) -> dict:
     """{method: bytes read + written per second} for each way of copying."""
     cl = ctx.cl
     n_doubles -= n_doubles % 32
@@ -55,10 +56,10 @@ def copy_bandwidths(ctx, n_doubles: int = 40_000_000, budget_s: float = 0.5) -> 
             ctx.queue.finish()
 
         b.fill(0.0)
-        t = median_time(run, budget_s=budget_s, max_repeat=20, min_repeat=5)
+        t = best_time(run, repeat)
         if not np.array_equal(a, b):
             raise RuntimeError(f"copy kernel {name} gave wrong results")
         found[f"OpenCL {name}"] = 2 * a.nbytes / t
-    t = median_time(lambda: np.copyto(b, a), budget_s=budget_s, max_repeat=20, min_repeat=5)
+    t = best_time(lambda: np.copyto(b, a), repeat)
     found["numpy copyto"] = 2 * a.nbytes / t
     return found

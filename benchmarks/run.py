@@ -165,7 +165,7 @@ def main(argv=None):
     bw, copies = None, None
     if not conv.choice.is_numpy:
         copies = copybw.copy_bandwidths(conv._ctx, n_doubles=400_000 if args.quick else 40_000_000,
-                                        budget_s=budget)
+                                        repeat=5 if args.quick else 20)
         bw = max(copies.values())
         log("copy bandwidth (read + write): "
             + ", ".join(f"{k} {v / 1e9:.1f} GB/s" for k, v in copies.items()))

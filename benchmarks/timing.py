@@ -28,3 +28,15 @@ def median_time(fn, budget_s: float = 0.5, max_repeat: int = 15, min_repeat: int
         fn()
         samples.append(time.perf_counter() - t0)
     return statistics.median(samples)
+
+
+def best_time(fn, repeat: int = 20) -> float:
+    """Shortest wall time of ``repeat`` calls of ``fn()`` (after one warm-up call): for a
+    ceiling such as the copy bandwidth, where the median would understate the machine."""
+    fn()
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
