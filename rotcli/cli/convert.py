@@ -48,6 +48,7 @@ def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device,
       cat in.csv | rotcli convert - --from quat --to 6d | head
     """
     from ..io import describe_groups, discover_groups, group_from_columns, open_output, open_table
+    from ..io.readahead import read_ahead
     from ..table import TableConverter
 
     ropts = read_options_from(io_kwargs)
@@ -79,7 +80,7 @@ def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device,
         bar = Progress(enabled=progress, label="converting")
         with open_output(io_kwargs.get("output"), wopts, inputs=[input]) as sink:
             wrote = False
-            for batch in src.batches(numeric=tc.numeric_columns):
+            for batch in read_ahead(src.batches(numeric=tc.numeric_columns)):
                 sink.write(tc.convert_batch(batch))
                 wrote = True
                 bar.update(batch.num_rows)
