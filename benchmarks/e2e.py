@@ -59,8 +59,13 @@ def _wall(cmd, repeat=1):
 
 def _split(inp: Path, out: Path):
     """read / convert / write / other seconds of one in-process CLI run, by module."""
+    import rotcli.io.readahead as readahead
     from rotcli.cli.main import main
 
+    # without the read-ahead thread, which cProfile would not see (the whole-process
+    # times have it: there reading overlaps converting and writing)
+    saved = readahead.read_ahead
+    readahead.read_ahead = lambda items, depth=1: iter(items)
     prof = cProfile.Profile()
     t0 = time.perf_counter()
     prof.enable()
@@ -68,7 +73,9 @@ def _split(inp: Path, out: Path):
         main([CLI_ARGS[0], str(inp), "-o", str(out)] + CLI_ARGS[1:])
     except SystemExit:
         pass
-    prof.disable()
+    finally:
+        prof.disable()
+        readahead.read_ahead = saved
     total = time.perf_counter() - t0
     st = pstats.Stats(prof)
     groups = {"read": 0.0, "convert": 0.0, "write": 0.0}
@@ -122,8 +129,9 @@ def run(quick: bool = False, log=print):
         for inp in (csv, parquet):
             ext = inp.suffix
             out = d / f"out{ext}"
-            ours = _wall([py, "-m", "rotcli", CLI_ARGS[0], str(inp), "-o", str(out)] + CLI_ARGS[1:])
-            theirs = _wall([py, "-c", PANDAS_SCRIPT, str(inp), str(d / f"pd{ext}")])
+            reps = 1 if quick else 3  # best of 3 whole processes each
+            ours = _wall([py, "-m", "rotcli", CLI_ARGS[0], str(inp), "-o", str(out)] + CLI_ARGS[1:], reps)
+            theirs = _wall([py, "-c", PANDAS_SCRIPT, str(inp), str(d / f"pd{ext}")], reps)
             total, g = _split(inp, d / f"split{ext}")
             rows.append((ext[1:], ours, theirs, total, g))
             log(f"e2e {ext[1:]} {n} rows: rotcli {ours:.2f} s, pandas+scipy {theirs:.2f} s; in-process "
@@ -132,9 +140,11 @@ def run(quick: bool = False, log=print):
         lines += [f"`rotcli convert` quat -> euler:ZYX on {n:,d} rows (t, qw, qx, qy, qz), whole process "
                   "(python start included; rotcli byte-compiled as a pip install leaves it), against a "
                   "pandas + scipy script doing the same "
-                  "(read_csv/read_parquet, from_quat().as_euler(), to_csv/to_parquet). The split is one "
-                  "in-process run of the CLI under cProfile, grouped by module (C calls counted for "
-                  "their Python caller; profiling adds some overhead).", "",
+                  "(read_csv/read_parquet, from_quat().as_euler(), to_csv/to_parquet), best of 3 runs "
+                  "each. The split is one in-process run of the CLI under cProfile, grouped by module "
+                  "(C calls counted for their Python caller; profiling adds some overhead), without "
+                  "the read-ahead thread that the whole-process runs use (there the reading of the next "
+                  "chunk overlaps the converting and writing of this one).", "",
                   "| format | rotcli (s) | pandas + scipy (s) | ratio | in-process | read | convert | write | other |",
                   "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
         for fmt, ours, theirs, total, g in rows:
