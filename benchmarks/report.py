@@ -45,6 +45,7 @@ def markdown(rows, res, e2e, bw, machine, device, sizes, elapsed, quick=False, c
           + (" (" + ", ".join(f"{k} {v / 1e9:.1f}" for k, v in copies.items()) + " GB/s)"
              if copies else ""),
           f"- Whole run: {elapsed:.0f} s.  Command: `python -m benchmarks.run`" + (" --quick" if quick else ""),
+          "- What was tuned, measured and left: [performance.md](performance.md).",
           "- Times: median wall-clock milliseconds, in-process, warm (kernels built, output "
           "buffers reused), same input arrays for every peer. 'scipy+np' marks families "
           "scipy lacks, measured as the shortest NumPy glue around scipy. Single precision is "
