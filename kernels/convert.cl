@@ -242,8 +242,9 @@ INLINE iv half_angle_series(rv a2, rv *c_out, rv *f_out)
 
 /* Input kinds whose quaternion to_quat leaves unnormalised (a positive multiple of the
  * unit one, of length within 1e-15..1e15): each output normalises only as far as it
- * must (Euler angles, rotation vectors and Gibbs vectors not at all, matrices with one
- * division and no square root), which saves a square root and divisions per row. */
+ * must (Euler angles, axis-angle and Gibbs vectors not at all, matrices with one
+ * division and no square root, quaternions, rotation vectors and MRPs by 1/|q|, a
+ * series for nearly unit quaternions), which saves square roots and divisions. */
 #define RAW_IN(kind) ((kind) == KIND_QUAT || (kind) == KIND_MATRIX || (kind) == KIND_6D || \
                       (kind) == KIND_MRP || (kind) == KIND_GIBBS)
 
