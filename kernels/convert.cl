@@ -314,7 +314,7 @@ INLINE qv to_quat(__global const real *in, int base, int n, int kind, int flag,
             rv cx = sa * bx - d * ax, cy = sa * by - d * ay, cz = sa * bz - d * az;
             rv sc = cx * cx + cy * cy + cz * cz;
             rv na = SQRT(sa), nc = SQRT(sc);
-            /* |a|^2 and |c|^2 (~|a|^4 |b|^2) where their product stays in range */
+            /* where |a|^2 and |c|^2 (~|a|^4 |b|^2) neither overflow nor underflow */
             const real lo = USE_DOUBLE ? K(1e-30) : K(1e-15), hi = USE_DOUBLE ? K(1e30) : K(1e15);
             iv ok = sa > lo && sa < hi && sc > lo && sc < hi;
             rv ia = na * (K(1.0) / sa), ic = nc * (K(1.0) / sc);
