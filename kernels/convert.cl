@@ -219,27 +219,6 @@ INLINE void store_rows(__global real *p, int base, int n, const int k, const rv 
     }
 }
 
-/* cos(t/2) and sin(t/2)/t for t^2 = a2 <= pi^2, as series in t^2 (truncation below
- * 2e-17): no square root, sin/cos or division.  Returns the lanes where a2 is larger
- * (or NaN); the caller computes those its own way. */
-INLINE iv half_angle_series(rv a2, rv *c_out, rv *f_out)
-{
-    rv c = K(3.919904349624791e-25), f = K(9.333105594344741e-27);
-    c = c * a2 + K(-5.958254611429682e-22); f = f * a2 + K(-1.5679617398499164e-23);
-    c = c * a2 + K(7.292903644389931e-19);  f = f * a2 + K(2.1449716601146855e-20);
-    c = c * a2 + K(-7.001187498614334e-16); f = f * a2 + K(-2.333729166204778e-17);
-    c = c * a2 + K(5.096864498991235e-13);  f = f * a2 + K(1.9603324996120133e-14);
-    c = c * a2 + K(-2.691144455467372e-10); f = f * a2 + K(-1.2232474797578965e-11);
-    c = c * a2 + K(9.68812003968254e-08);   f = f * a2 + K(5.382288910934745e-09);
-    c = c * a2 + K(-2.170138888888889e-05); f = f * a2 + K(-1.5500992063492063e-06);
-    c = c * a2 + K(0.0026041666666666665);  f = f * a2 + K(0.00026041666666666666);
-    c = c * a2 + K(-0.125);                 f = f * a2 + K(-0.020833333333333332);
-    c = c * a2 + K(1.0);                    f = f * a2 + K(0.5);
-    *c_out = c;
-    *f_out = f;
-    return !(a2 <= K(9.869604401089358)); /* pi^2 */
-}
-
 /* Input kinds whose quaternion to_quat leaves unnormalised (a positive multiple of the
  * unit one, of length within 1e-15..1e15): each output normalises only as far as it
  * must (Euler angles, axis-angle and Gibbs vectors not at all, matrices with one

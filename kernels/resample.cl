@@ -78,8 +78,8 @@ inline qv qlerp2(qv p, qv r, rv wa, rv wb)
 inline qv qslerp_known(qv p, qv r, rv h, rv om, rv inv_s)
 {
     iv zero = inv_s == K(0.0);
-    rv wa = SEL(sin((K(1.0) - h) * om) * inv_s, K(1.0) - h, zero);
-    rv wb = SEL(sin(h * om) * inv_s, h, zero);
+    rv wa = SEL(rsin_0pi((K(1.0) - h) * om) * inv_s, K(1.0) - h, zero);
+    rv wb = SEL(rsin_0pi(h * om) * inv_s, h, zero);
     return qlerp2(p, r, wa, wb);
 }
 
@@ -90,11 +90,11 @@ inline qv qslerp(qv p, qv r, rv h)
     rv sw = p.w + r.w, sx = p.x + r.x, sy = p.y + r.y, sz = p.z + r.z;
     rv om = K(2.0) * ratan2(SQRT(dw * dw + dx * dx + dy * dy + dz * dz),
                            SQRT(sw * sw + sx * sx + sy * sy + sz * sz));
-    rv s = sin(om);
+    rv s = rsin_0pi(om);
     iv zero = !(s > K(0.0));
     rv inv_s = K(1.0) / SEL(s, (rv)(K(1.0)), zero);
-    rv wa = SEL(sin((K(1.0) - h) * om) * inv_s, K(1.0) - h, zero);
-    rv wb = SEL(sin(h * om) * inv_s, h, zero);
+    rv wa = SEL(rsin_0pi((K(1.0) - h) * om) * inv_s, K(1.0) - h, zero);
+    rv wb = SEL(rsin_0pi(h * om) * inv_s, h, zero);
     return qlerp2(p, r, wa, wb);
 }
 
@@ -204,7 +204,8 @@ __kernel void resample(__global const real *kt, __global const real *kt_lo,
  * --max-gap.
  */
 
-#define GK(j) p[(size_t)clamp(base + (j) + off, 0, n - 1) * k + c]
+#define CLAMP_ROW(i) ((i) < 0 ? 0 : (i) > n - 1 ? n - 1 : (i)) /* clamp() was a library call */
+#define GK(j) p[(size_t)CLAMP_ROW(base + (j) + off) * k + c]
 #if VW == 1
 #define GATHER_ROWS (GK(0))
 #elif VW == 2
@@ -257,10 +258,17 @@ inline qv qlog(qv q)
 /* exp of a pure quaternion (w ignored) */
 inline qv qexp(qv u)
 {
-    rv a = SQRT(u.x * u.x + u.y * u.y + u.z * u.z);
-    iv zero = !(a > K(0.0));
-    rv c, s = sincos(a, &c);
-    rv f = SEL(s / SEL(a, (rv)(K(1.0)), zero), (rv)(K(1.0)), zero);
+    rv a2 = u.x * u.x + u.y * u.y + u.z * u.z;
+    /* |u| <= pi/2: the half-angle series of 2|u| (sin |u| / |u| = 2 f); else sin/cos */
+    rv c, f;
+    iv wide = half_angle_series(K(4.0) * a2, &c, &f);
+    f = K(2.0) * f;
+    if (ANY(wide)) {
+        rv a = SQRT(a2);
+        rv cw, sw = SINCOS(a, &cw);
+        c = SEL(c, cw, wide);
+        f = SEL(f, sw / SEL(a, (rv)(K(1.0)), !wide), wide);
+    }
     qv q;
     q.w = c;
     q.x = u.x * f; q.y = u.y * f; q.z = u.z * f;
@@ -277,7 +285,7 @@ inline rv sphere_angle(qv p, qv r)
 
 inline rv inv_sin(rv om)
 {
-    rv s = sin(om);
+    rv s = rsin_0pi(om);
     iv pos = s > K(0.0);
     return SEL((rv)(K(0.0)), K(1.0) / SEL((rv)(K(1.0)), s, pos), pos);
 }

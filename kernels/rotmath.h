@@ -346,6 +346,43 @@ INLINE rv rsincos(rv x, rv *cos_out)
 #define SINCOS(x, c) sincos((x), (c))
 #endif
 
+/* cos(t/2) and sin(t/2)/t for t^2 = a2 <= pi^2, as series in t^2 (truncation below
+ * 2e-17): no square root, sin/cos or division.  Returns the lanes where a2 is larger
+ * (or NaN); the caller computes those its own way. */
+INLINE iv half_angle_series(rv a2, rv *c_out, rv *f_out)
+{
+    rv c = K(3.919904349624791e-25), f = K(9.333105594344741e-27);
+    c = c * a2 + K(-5.958254611429682e-22); f = f * a2 + K(-1.5679617398499164e-23);
+    c = c * a2 + K(7.292903644389931e-19);  f = f * a2 + K(2.1449716601146855e-20);
+    c = c * a2 + K(-7.001187498614334e-16); f = f * a2 + K(-2.333729166204778e-17);
+    c = c * a2 + K(5.096864498991235e-13);  f = f * a2 + K(1.9603324996120133e-14);
+    c = c * a2 + K(-2.691144455467372e-10); f = f * a2 + K(-1.2232474797578965e-11);
+    c = c * a2 + K(9.68812003968254e-08);   f = f * a2 + K(5.382288910934745e-09);
+    c = c * a2 + K(-2.170138888888889e-05); f = f * a2 + K(-1.5500992063492063e-06);
+    c = c * a2 + K(0.0026041666666666665);  f = f * a2 + K(0.00026041666666666666);
+    c = c * a2 + K(-0.125);                 f = f * a2 + K(-0.020833333333333332);
+    c = c * a2 + K(1.0);                    f = f * a2 + K(0.5);
+    *c_out = c;
+    *f_out = f;
+    return !(a2 <= K(9.869604401089358)); /* pi^2 */
+}
+
+/* sin x for 0 <= x <= pi (slerp's weights), inline in both precisions: folded to
+ * [0, pi/2] about pi/2 (pi - x from pi in two parts), then the half-angle series of
+ * 2x.  The library's sin was a call on PoCL: 40% of a squad resampling. */
+#if USE_DOUBLE
+#define PI_LO_R K(1.2246467991473532e-16)
+#else
+#define PI_LO_R K(-8.742278e-08)
+#endif
+INLINE rv rsin_0pi(rv x)
+{
+    rv t = SEL(x, (PI_R - x) + PI_LO_R, x > PI_R * K(0.5));
+    rv c, f;
+    half_angle_series(K(4.0) * t * t, &c, &f); /* f = sin(t) / (2 t) */
+    return K(2.0) * t * f;
+}
+
 /* A quaternion of VW lanes, w first. */
 typedef struct { rv w, x, y, z; } qv;
 
