@@ -48,12 +48,12 @@
                            GJ(8), GJ(9), GJ(10), GJ(11), GJ(12), GJ(13), GJ(14), GJ(15)))
 #endif
 
-inline rv gather_rows(__global const real *p, const ireal ix[VW], int sw, int c)
+INLINE rv gather_rows(__global const real *p, const ireal ix[VW], int sw, int c)
 {
     return GATHER_LANES;
 }
 
-inline qv gather_quat(__global const real *seg, const ireal ix[VW], int sw, int c)
+INLINE qv gather_quat(__global const real *seg, const ireal ix[VW], int sw, int c)
 {
     qv q;
     q.w = gather_rows(seg, ix, sw, c);
@@ -64,7 +64,7 @@ inline qv gather_quat(__global const real *seg, const ireal ix[VW], int sw, int 
 }
 
 /* wa * p + wb * r */
-inline qv qlerp2(qv p, qv r, rv wa, rv wb)
+INLINE qv qlerp2(qv p, qv r, rv wa, rv wb)
 {
     qv o;
     o.w = wa * p.w + wb * r.w;
@@ -75,7 +75,7 @@ inline qv qlerp2(qv p, qv r, rv wa, rv wb)
 }
 
 /* slerp with the sphere angle W and 1/sin W known (inv_s == 0 means W == 0). */
-inline qv qslerp_known(qv p, qv r, rv h, rv om, rv inv_s)
+INLINE qv qslerp_known(qv p, qv r, rv h, rv om, rv inv_s)
 {
     iv zero = inv_s == K(0.0);
     rv wa = SEL(rsin_0pi((K(1.0) - h) * om) * inv_s, K(1.0) - h, zero);
@@ -84,7 +84,7 @@ inline qv qslerp_known(qv p, qv r, rv h, rv om, rv inv_s)
 }
 
 /* slerp from p (h = 0) to r (h = 1), angle 2 atan2(|p - r|, |p + r|), no sign flip. */
-inline qv qslerp(qv p, qv r, rv h)
+INLINE qv qslerp(qv p, qv r, rv h)
 {
     rv dw = p.w - r.w, dx = p.x - r.x, dy = p.y - r.y, dz = p.z - r.z;
     rv sw = p.w + r.w, sx = p.x + r.x, sy = p.y + r.y, sz = p.z + r.z;
@@ -220,12 +220,12 @@ __kernel void resample(__global const real *kt, __global const real *kt_lo,
 #endif
 
 /* Column c of rows base+off .. base+off+VW-1 of an (n, k) array, rows clamped to [0, n-1]. */
-inline rv gather_off(__global const real *p, int base, int off, int c, int k, int n)
+INLINE rv gather_off(__global const real *p, int base, int off, int c, int k, int n)
 {
     return GATHER_ROWS;
 }
 
-inline qv gather_key(__global const real *q, int base, int off, int n)
+INLINE qv gather_key(__global const real *q, int base, int off, int n)
 {
     qv r;
     r.w = gather_off(q, base, off, 0, 4, n);
@@ -235,7 +235,7 @@ inline qv gather_key(__global const real *q, int base, int off, int n)
     return r;
 }
 
-inline qv qconj(qv q)
+INLINE qv qconj(qv q)
 {
     q.x = -q.x; q.y = -q.y; q.z = -q.z;
     return q;
@@ -243,7 +243,7 @@ inline qv qconj(qv q)
 
 /* log of a unit quaternion: the half-angle vector (w slot 0). ratan2(|v|, w)/|v| has no
  * cancellation; |v| == 0 gives 1/w. */
-inline qv qlog(qv q)
+INLINE qv qlog(qv q)
 {
     rv s = SQRT(q.x * q.x + q.y * q.y + q.z * q.z);
     iv zero = !(s > K(0.0));
@@ -256,7 +256,7 @@ inline qv qlog(qv q)
 
 
 /* exp of a pure quaternion (w ignored) */
-inline qv qexp(qv u)
+INLINE qv qexp(qv u)
 {
     rv a2 = u.x * u.x + u.y * u.y + u.z * u.z;
     /* |u| <= pi/2: the half-angle series of 2|u| (sin |u| / |u| = 2 f); else sin/cos */
@@ -275,7 +275,7 @@ inline qv qexp(qv u)
     return q;
 }
 
-inline rv sphere_angle(qv p, qv r)
+INLINE rv sphere_angle(qv p, qv r)
 {
     rv dw = p.w - r.w, dx = p.x - r.x, dy = p.y - r.y, dz = p.z - r.z;
     rv sw = p.w + r.w, sx = p.x + r.x, sy = p.y + r.y, sz = p.z + r.z;
@@ -283,7 +283,7 @@ inline rv sphere_angle(qv p, qv r)
                           SQRT(sw * sw + sx * sx + sy * sy + sz * sz));
 }
 
-inline rv inv_sin(rv om)
+INLINE rv inv_sin(rv om)
 {
     rv s = rsin_0pi(om);
     iv pos = s > K(0.0);
