@@ -47,7 +47,8 @@ def markdown(rows, res, e2e, bw, machine, device, sizes, elapsed, quick=False, c
           f"- Whole run: {elapsed:.0f} s.  Command: `python -m benchmarks.run`" + (" --quick" if quick else ""),
           "- What was tuned, measured and left: [performance.md](performance.md).",
           "- Times: median wall-clock milliseconds, in-process, warm (kernels built, output "
-          "buffers reused), same input arrays for every peer. 'scipy+np' marks families "
+          "buffers reused), same input arrays for every peer; for calls under 0.1 s, the "
+          "better of two medians taken seconds apart, for every peer alike. 'scipy+np' marks families "
           "scipy lacks, measured as the shortest NumPy glue around scipy. Single precision is "
           "timed on float32 input.",
           "- Bars (double, OpenCL, N >= 1e6): issue 2 = at least 3x scipy where scipy takes over "

@@ -83,17 +83,27 @@ def bench_conversions(sizes, budget_s, log):
             a = cache[fam.src]
             row = {"family": fam.name, "kind": fam.kind, "n": n, "in_cols": src.ncols, "out_cols": dst.ncols,
                    "glue": fam.scipy_glue}
+            timed = []  # (peer, call, median_time keywords)
             for prec, conv in ocl.items():
                 ai = a.astype(conv.dtype)  # single: a float32 array, as a float32 file gives
                 out = np.empty((n, dst.ncols), conv.dtype)
                 st = np.empty(n, np.uint8)
                 conv.convert_array(ai[:1000], src, dst)  # build the kernel outside the timing
-                row[f"rotcli {prec}"] = median_time(
-                    lambda: conv.convert_array(ai, src, dst, out=out, status=st), budget_s)
-            row["rotcli numpy"] = median_time(lambda: ref.convert_array(a, src, dst), budget_s, max_repeat=5)
-            row["scipy"] = median_time(lambda: fam.scipy(a), budget_s, max_repeat=9)
+                timed.append((f"rotcli {prec}", lambda c=conv, x=ai, o=out, s=st: c.convert_array(
+                    x, src, dst, out=o, status=s), {}))
+            timed.append(("rotcli numpy", lambda: ref.convert_array(a, src, dst), {"max_repeat": 5}))
+            timed.append(("scipy", lambda: fam.scipy(a), {"max_repeat": 9}))
             if fam.npq is not None:
-                row["numpy-quaternion"] = median_time(lambda: fam.npq(a), budget_s, max_repeat=9)
+                timed.append(("numpy-quaternion", lambda: fam.npq(a), {"max_repeat": 9}))
+            for peer, call, kw in timed:
+                row[peer] = median_time(call, budget_s, **kw)
+            # A second median, some seconds later, for every call under 0.1 s (the shared
+            # 2-core machine has stretches where the process gets ~1.35 cores: one median
+            # can fall into one); the better of the two counts.  Slower calls are medians
+            # over long enough a time already.
+            for peer, call, kw in timed:
+                if row[peer] < 0.1:
+                    row[peer] = min(row[peer], median_time(call, budget_s, **kw))
             rows.append(row)
             log(_short_row(row))
         del cache
