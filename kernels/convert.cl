@@ -169,7 +169,8 @@ INLINE void polar_factor(rv m[9], iv need)
 #define OUT_AT(s, e, j) LANE((s)[(e) % k], (e) / k)
 
 /* PoCL on a CPU (-DROTCLI_PREFETCH=d): ask for the cache lines of the block d
- * work-items ahead, for reading (rw 0) or writing (rw 1).  Measured on a 2-core EPYC
+ * work-items ahead (k, the columns of a row, from the caller's scope), for reading
+ * (rw 0) or writing (rw 1).  Measured on a 2-core EPYC
  * (1e6 rows, double): matrix -> quat 7.6 -> 5.8 ms, quat -> matrix 4.2 -> 3.8 ms; the
  * hardware prefetcher alone left the loads of 9-column rows waiting on memory. */
 #define PREFETCH_BLOCKS(p, rw)                                                             \

@@ -77,7 +77,8 @@ def get_program(context, name: str, precision: str, vector_width: int, clang_sqr
         return prog
     src = kernel_source(name)
     options = build_options(precision, vector_width, clang_sqrt) + list(defines)
-    prog = _from_binary_cache(context, src, options)
+    path = _binary_path(context, src, options)
+    prog = _from_binary_cache(context, path, options)
     if prog is not None:
         _programs[key] = prog
         return prog
@@ -94,36 +95,42 @@ def get_program(context, name: str, precision: str, vector_width: int, clang_sqr
             f"{first[0] if first else exc}"
         ) from None
     _programs[key] = prog
-    _to_binary_cache(context, src, options, prog)
+    _to_binary_cache(path, prog)
     return prog
 
 
-def _binary_path(context, src: str, options: list[str]):
+def _binary_path(context, src: str, options: list[str]) -> Path | None:
+    """Where rotcli's binary cache keeps this program (None if the device will not say)."""
     import hashlib
 
     import pyopencl as cl
 
     from .device import cache_dir
 
-    dev = context.devices[0]
+    try:
+        dev = context.devices[0]
+        parts = (src, " ".join(options), dev.name, dev.version, dev.driver_version,
+                 dev.platform.name, dev.platform.version, cl.VERSION_TEXT)
+    except cl.Error:
+        return None
     h = hashlib.sha256()
-    for part in (src, " ".join(options), dev.name, dev.version, dev.driver_version,
-                 dev.platform.name, dev.platform.version, cl.VERSION_TEXT):
+    for part in parts:
         h.update(part.encode("utf-8", "replace") + b"\0")
     return cache_dir() / "programs" / (h.hexdigest() + ".bin")
 
 
-def _from_binary_cache(context, src: str, options: list[str]):
+def _from_binary_cache(context, path: Path | None, options: list[str]):
     """The program from rotcli's binary cache, or None (not there yet, or unusable).
 
     The driver's own cache (PoCL's) still has to preprocess the source to find its
     entry, about 40 ms a program; loading the binary skips that."""
     import pyopencl as cl
 
+    if path is None:
+        return None
     try:
-        path = _binary_path(context, src, options)
         binary = path.read_bytes()
-    except (OSError, cl.Error):
+    except OSError:
         return None
     if not binary:
         return None  # seen once: the next source build stores the binary
@@ -136,7 +143,7 @@ def _from_binary_cache(context, src: str, options: list[str]):
         return None
 
 
-def _to_binary_cache(context, src: str, options: list[str], prog) -> None:
+def _to_binary_cache(path: Path | None, prog) -> None:
     """Keep the binary of a program just built from source.
 
     Asking PoCL for the binary of a program it has just compiled from scratch costs
@@ -145,8 +152,9 @@ def _to_binary_cache(context, src: str, options: list[str], prog) -> None:
     build (by then from PoCL's cache) stores the binary."""
     import pyopencl as cl
 
+    if path is None:
+        return
     try:
-        path = _binary_path(context, src, options)
         if not path.exists():
             path.parent.mkdir(parents=True, exist_ok=True)
             _write_atomic(path, b"")
