@@ -60,6 +60,7 @@ def _inputs(n: int, seed: int = 0):
 
 def bench_conversions(sizes, budget_s, log):
     from rotcli.core import Converter
+    from rotcli.engine.convert import alloc_out
     from rotcli.reference.convert import from_quat
     from rotcli.specs import parse_spec
 
@@ -86,7 +87,7 @@ def bench_conversions(sizes, budget_s, log):
             timed = []  # (peer, call, median_time keywords)
             for prec, conv in ocl.items():
                 ai = a.astype(conv.dtype)  # single: a float32 array, as a float32 file gives
-                out = np.empty((n, dst.ncols), conv.dtype)
+                out = alloc_out(ai, dst.ncols, conv.dtype)  # as the engine allocates its own
                 st = np.empty(n, np.uint8)
                 conv.convert_array(ai[:1000], src, dst)  # build the kernel outside the timing
                 timed.append((f"rotcli {prec}", lambda c=conv, x=ai, o=out, s=st: c.convert_array(

@@ -177,6 +177,34 @@ INLINE void polar_factor(rv m[9], iv need)
     _Pragma("unroll") for (int b_ = 0; b_ < VW * k * (int)sizeof(real); b_ += 64)          \
         __builtin_prefetch((__global const char *)(p) + ROTCLI_PREFETCH * VW * k * (int)sizeof(real) + b_, rw)
 
+#if USE_DOUBLE && VW >= 4 && defined(ROTCLI_NT)
+/* Blocks of 4-column output rows (quaternions), doubles, VW a multiple of 4, PoCL on a
+ * CPU (-DROTCLI_NT): each group of 4 rows is transposed in two stages of two-source
+ * shuffles (pairs of lanes, then halves) and written with non-temporal stores, which
+ * write whole cache lines without first reading them (a copy kernel: 41 -> 63 GB/s).
+ * Measured, 1e7 rows: quat reorder 20.9 -> 17.1 ms, gibbs->quat 17.8 -> 15.5,
+ * mrp->quat 17.9 -> 16.9, matrix->quat 50.0 -> 46.7.  The host asks for it (nt) only
+ * where the output is 32-byte aligned and, for inputs of the same width, does not
+ * trail the input by less than 512 bytes modulo 4096: there the loads ran into the
+ * pending stores' addresses (4K aliasing) and the kernel took twice as long.  The
+ * one-step lane picks of the generic path (LANES) did not gain from these stores. */
+typedef double4 d4;
+INLINE void tr4(d4 a, d4 b, d4 c, d4 d, d4 o[4])
+{
+    d4 t0 = (d4)(a.s0, b.s0, a.s2, b.s2), t1 = (d4)(a.s1, b.s1, a.s3, b.s3);
+    d4 t2 = (d4)(c.s0, d.s0, c.s2, d.s2), t3 = (d4)(c.s1, d.s1, c.s3, d.s3);
+    o[0] = (d4)(t0.lo, t2.lo);
+    o[1] = (d4)(t1.lo, t3.lo);
+    o[2] = (d4)(t0.hi, t2.hi);
+    o[3] = (d4)(t1.hi, t3.hi);
+}
+/* lanes 4g..4g+3 of v */
+#define PART4(v, g) ((d4)(LANE(v, 4 * (g)), LANE(v, 4 * (g) + 1), LANE(v, 4 * (g) + 2), LANE(v, 4 * (g) + 3)))
+#define NT_ROWS4 1
+#else
+#define NT_ROWS4 0
+#endif
+
 INLINE void load_rows(__global const real *p, int base, int n, const int k, rv v[9])
 {
     __global const real *src = p + (size_t)base * k;
@@ -196,13 +224,25 @@ INLINE void load_rows(__global const real *p, int base, int n, const int k, rv v
     }
 }
 
-INLINE void store_rows(__global real *p, int base, int n, const int k, const rv o[9])
+INLINE void store_rows(__global real *p, int base, int n, const int k, const rv o[9], const int nt)
 {
     __global real *dst = p + (size_t)base * k;
 #ifdef ROTCLI_PREFETCH
-    PREFETCH_BLOCKS(dst, 1);
+    if (!(NT_ROWS4 && k == 4 && nt)) /* a line asked for is a line read */
+        PREFETCH_BLOCKS(dst, 1);
 #endif
     if (base + VW <= n) {
+#if NT_ROWS4
+        if (k == 4 && nt) {
+            _Pragma("unroll") for (int g = 0; g < VW / 4; g++) {
+                d4 r[4];
+                tr4(PART4(o[0], g), PART4(o[1], g), PART4(o[2], g), PART4(o[3], g), r);
+                _Pragma("unroll") for (int j = 0; j < 4; j++)
+                    __builtin_nontemporal_store(r[j], (__global d4 *)(dst + 16 * g + 4 * j));
+            }
+            return;
+        }
+#endif
         _Pragma("unroll") for (int i = 0; i < 9; i++) {
             if (i < k) {
                 rv blk = LANES(o, i * VW, 1, OUT_AT);
@@ -456,7 +496,7 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
                          const int in_kind, const int in_flag, const int in_a0, const int in_a1,
                          const int in_a2, const real in_scale,
                          const int out_kind, const int out_flag, const int out_a0, const int out_a1,
-                         const int out_a2, const real out_scale)
+                         const int out_a2, const real out_scale, const int nt)
 {
     const int base = (int)get_global_id(0) * VW;
     if (base >= n) return;
@@ -533,7 +573,7 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
         _Pragma("unroll") for (int c = 0; c < 9; c++)
             if (c < k) o[c] = SEL(o[c], nan_v, bad);
     }
-    store_rows(out, base, n, k, o);
+    store_rows(out, base, n, k, o, nt);
 #if VW == 1
     status[base] = (uchar)((bad ? 1 : 0) | (gimbal ? 2 : 0));
 #else
@@ -561,10 +601,10 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
                                        const int in_a2, const real in_scale,               \
                                        const int out_flag, const int out_a0,               \
                                        const int out_a1, const int out_a2,                 \
-                                       const real out_scale)                               \
+                                       const real out_scale, const int nt)                 \
     {                                                                                      \
         convert_rows(in, out, status, n, IN, in_flag, in_a0, in_a1, in_a2, in_scale, OUT,  \
-                     out_flag, out_a0, out_a1, out_a2, out_scale);                         \
+                     out_flag, out_a0, out_a1, out_a2, out_scale, nt);                     \
     }
 
 #define CONVERT_FROM(IN) \

@@ -58,8 +58,10 @@ class DeviceContext:
         # PoCL compiles with clang: there the LLVM square root keeps one-row-per-item
         # kernels vectorisable (see kernels/rotmath.h)
         self.clang_sqrt = "portable computing language" in choice.info.platform.lower()
-        # and on a CPU there, software prefetch of the rows ahead (kernels/convert.cl)
-        self.defines = ("-DROTCLI_PREFETCH=8",) if self.clang_sqrt and _is_cpu(dev, cl) else ()
+        # and on a CPU there, software prefetch of the rows ahead and non-temporal stores
+        # of quaternion rows (kernels/convert.cl)
+        self.nontemporal = self.clang_sqrt and _is_cpu(dev, cl)
+        self.defines = ("-DROTCLI_PREFETCH=8", "-DROTCLI_NT") if self.nontemporal else ()
         self.max_alloc = int(dev.max_mem_alloc_size)
         self.local_size = max(1, min(LOCAL_SIZE, int(dev.max_work_group_size)))
         # Rows per work-item of the conversion kernels: one native SIMD register of

@@ -44,6 +44,39 @@ def rows_per_item(ctx: DeviceContext, src: Spec, dst: Spec) -> int:
     return vw
 
 
+# Non-temporal stores (kernels/convert.cl, NT_ROWS4): only for 4-column output rows in
+# double, into 32-byte aligned memory, and not where the output trails an input of the
+# same width by less than this many bytes modulo the 4 KiB page (4K aliasing: measured
+# twice as slow there).
+_NT_ALIAS_BYTES = 512
+
+
+def use_nontemporal(ctx: DeviceContext, a: np.ndarray, out: np.ndarray) -> bool:
+    """Whether the kernel may write ``out`` (rows of ``a`` converted) with non-temporal
+    stores: see _NT_ALIAS_BYTES."""
+    if not getattr(ctx, "nontemporal", False) or ctx.precision != "double" or out.shape[1] != 4:
+        return False
+    if ctx.convert_vector_width < 4 or out.ctypes.data % 32:
+        return False
+    if a.shape[1] == out.shape[1] and (out.ctypes.data - a.ctypes.data) % 4096 < _NT_ALIAS_BYTES:
+        return False
+    return True
+
+
+def alloc_out(a: np.ndarray, k_out: int, dtype) -> np.ndarray:
+    """An uninitialised (n, k_out) output for the rows of ``a``: 64-byte aligned, and for
+    an input of the same width half a page away from it modulo 4 KiB (see
+    use_nontemporal), so that the non-temporal stores apply."""
+    n = a.shape[0]
+    itemsize = np.dtype(dtype).itemsize
+    raw = np.empty(n * k_out * itemsize + 4096 + 64, dtype=np.uint8)
+    addr = raw.ctypes.data
+    target = (a.ctypes.data + 2048) % 4096 if a.shape[1] == k_out else 0
+    off = (target - addr) % 4096
+    off += (-(addr + off)) % 64  # 64-byte alignment (target is a multiple of 64 or 0 mod it)
+    return raw[off:off + n * k_out * itemsize].view(dtype).reshape(n, k_out)
+
+
 def _is_oom(exc) -> bool:
     text = str(exc).upper()
     return any(s in text for s in ("MEM_OBJECT_ALLOCATION_FAILURE", "OUT_OF_RESOURCES", "OUT_OF_HOST_MEMORY"))
@@ -72,7 +105,7 @@ def convert_cl(
     n = a.shape[0]
     k_out = dst.ncols
     if out is None or out.shape != (n, k_out) or out.dtype != ctx.dtype or not out.flags.c_contiguous:
-        out = np.empty((n, k_out), dtype=ctx.dtype)
+        out = alloc_out(a, k_out, ctx.dtype)
     if status is None or status.shape != (n,):
         status = np.empty(n, dtype=np.uint8)
     if n == 0:
@@ -99,6 +132,7 @@ def convert_cl(
                 np.int32(in_a[2]), real(src.angle_scale),
                 np.int32(out_flag), np.int32(out_a[0]), np.int32(out_a[1]),
                 np.int32(out_a[2]), real(1.0 / dst.angle_scale),
+                np.int32(use_nontemporal(ctx, ai, oi)),
             )
             ctx.read_back(bo, oi)
             ctx.read_back(bs, si)
