@@ -263,8 +263,8 @@ INLINE void store_rows(__global real *p, int base, int n, const int k, const rv 
 /* Input kinds whose quaternion to_quat leaves unnormalised (a positive multiple of the
  * unit one, of length within 1e-15..1e15): each output normalises only as far as it
  * must (Euler angles, axis-angle and Gibbs vectors not at all, matrices with one
- * division and no square root, quaternions, rotation vectors and MRPs by 1/|q|, a
- * series for nearly unit quaternions), which saves square roots and divisions. */
+ * division and no square root, MRPs with one square root, quaternions and rotation
+ * vectors by 1/|q|, a series for nearly unit quaternions), which saves square roots and divisions. */
 #define RAW_IN(kind) ((kind) == KIND_QUAT || (kind) == KIND_MATRIX || (kind) == KIND_6D || \
                       (kind) == KIND_MRP || (kind) == KIND_GIBBS)
 
@@ -558,8 +558,9 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
             o[2] = SEL(q.z * inv, (rv)(K(0.0)), zero);
             o[3] = SEL(ang, (rv)(K(0.0)), zero) * out_scale;
         } else if (out_kind == KIND_MRP) {
-            /* v / (|q| + w), |q| = n2 / sqrt(n2) */
-            rv d = K(1.0) / ((raw ? n2 * rnorm(n2, in_kind == KIND_QUAT) : (rv)(K(1.0))) + q.w);
+            /* v / (|q| + w), |q| by a square root: the series of rnorm times n2 lay, with
+             * the division after it, on the critical path (1e7 rows: 21.3 -> 16.9 ms) */
+            rv d = K(1.0) / ((raw ? SQRT(n2) : (rv)(K(1.0))) + q.w);
             o[0] = q.x * d; o[1] = q.y * d; o[2] = q.z * d;
         } else { /* gibbs: infinite at 180 degrees (1/w is inf); 0/0 there is 0 */
             rv iw = K(1.0) / q.w;
