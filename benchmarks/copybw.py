@@ -80,7 +80,6 @@ def copy_bandwidths(ctx, n_doubles: int = 40_000_000, repeat: int = 20) -> dict:
         def run():
             kern(ctx.queue, (gs,), (ctx.local_size,), ba, bb, np.int32(items))
             ctx.read_back(bb, b)
-            ctx.queue.finish()
 
         b.fill(0.0)
         t = best_time(run, repeat)

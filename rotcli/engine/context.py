@@ -117,15 +117,21 @@ class DeviceContext:
             arr = np.zeros(1, dtype=arr.dtype)
         return cl.Buffer(self.context, mf.READ_WRITE | mf.USE_HOST_PTR, hostbuf=arr)
 
-    def read_back(self, buf, arr: np.ndarray):
-        """Make ``arr`` (the host pointer of ``buf``) hold the device's results."""
+    def read_back(self, buf, arr: np.ndarray, *more):
+        """Make ``arr`` (the host pointer of ``buf``) hold the device's results; ``more``:
+        further (buffer, array) pairs.  The maps are queued together and waited for once:
+        each blocking map was a round trip to PoCL's threads of ~30 us."""
         cl = self.cl
-        if arr.nbytes == 0:
-            return
-        mapped, _ev = cl.enqueue_map_buffer(
-            self.queue, buf, cl.map_flags.READ, 0, arr.shape, arr.dtype, is_blocking=True
-        )
-        mapped.base.release()
+        maps = []
+        for b, a in ((buf, arr),) + more:
+            if a.nbytes:
+                mapped, _ev = cl.enqueue_map_buffer(
+                    self.queue, b, cl.map_flags.READ, 0, a.shape, a.dtype, is_blocking=False
+                )
+                maps.append(mapped)
+        self.queue.finish()
+        for mapped in maps:
+            mapped.base.release()
 
 
 def _is_cpu(dev, cl) -> bool:

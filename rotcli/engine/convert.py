@@ -134,9 +134,7 @@ def convert_cl(
                 np.int32(out_a[2]), real(1.0 / dst.angle_scale),
                 np.int32(use_nontemporal(ctx, ai, oi)),
             )
-            ctx.read_back(bo, oi)
-            ctx.read_back(bs, si)
-            ctx.queue.finish()
+            ctx.read_back(bo, oi, (bs, si))
         except cl.Error as exc:
             if _is_oom(exc) and piece > 1024:
                 piece //= 2

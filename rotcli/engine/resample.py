@@ -86,7 +86,6 @@ def segment_table_cl(ctx: DeviceContext, times: np.ndarray, q: np.ndarray, metho
             np.int32(n),
         )
         ctx.read_back(b_seg, seg)
-        ctx.queue.finish()
     except ctx.cl.Error as exc:
         raise RotcliError(
             f"OpenCL error on {ctx.choice.label} while preparing {n} keys: {exc}; try --device numpy"
@@ -182,7 +181,6 @@ def resample_cl(ctx: DeviceContext, track: PreparedTrack, new_times: np.ndarray,
                 b_out, np.int32(track.n), np.int32(k), np.int32(MODES[extrapolate]),
             )
             ctx.read_back(b_out, oi)
-            ctx.queue.finish()
         except cl.Error as exc:
             if _is_oom(exc) and piece > 4 * per_group:
                 piece = max(per_group, piece // 2 // per_group * per_group)
