@@ -178,16 +178,19 @@ INLINE void polar_factor(rv m[9], iv need)
         __builtin_prefetch((__global const char *)(p) + ROTCLI_PREFETCH * VW * k * (int)sizeof(real) + b_, rw)
 
 #if USE_DOUBLE && VW >= 4 && defined(ROTCLI_NT)
-/* Blocks of 4-column output rows (quaternions), doubles, VW a multiple of 4, PoCL on a
- * CPU (-DROTCLI_NT): each group of 4 rows is transposed in two stages of two-source
- * shuffles (pairs of lanes, then halves) and written with non-temporal stores, which
+/* Non-temporal stores (PoCL on a CPU, -DROTCLI_NT; doubles, VW a multiple of 4): they
  * write whole cache lines without first reading them (a copy kernel: 41 -> 63 GB/s).
- * Measured, 1e7 rows: quat reorder 20.9 -> 17.1 ms, gibbs->quat 17.8 -> 15.5,
- * mrp->quat 17.9 -> 16.9, matrix->quat 50.0 -> 46.7.  The host asks for it (nt) only
- * where the output is 32-byte aligned and, for inputs of the same width, does not
- * trail the input by less than 512 bytes modulo 4096: there the loads ran into the
- * pending stores' addresses (4K aliasing) and the kernel took twice as long.  The
- * one-step lane picks of the generic path (LANES) did not gain from these stores. */
+ * Blocks of 4-column rows (quaternions) are transposed a group of 4 rows at a time in
+ * two stages of two-source shuffles (pairs of lanes, then halves) and then stored; the
+ * one-step lane picks of the generic path (LANES) did not gain from these stores.
+ * Blocks of 9-column rows (matrices) keep the generic transposes.  Measured, 1e7 rows:
+ * quat reorder 20.9 -> 17.1 ms, gibbs->quat 17.8 -> 15.5, mrp->quat 17.9 -> 16.9,
+ * matrix->quat 50.0 -> 46.7, quat->matrix 32.8 -> 30.5, rotvec->matrix 44.8 -> 39.6;
+ * for 3 and 6 columns they did not help (quat->mrp 16.8 -> 17.6, quat->6d 23.3 -> 23.9).
+ * The host asks for them (nt) only where the output is 32-byte aligned and, for inputs
+ * of the same width, does not trail the input by less than 512 bytes modulo 4096: there
+ * the loads ran into the pending stores' addresses (4K aliasing) and the kernel took
+ * twice as long. */
 typedef double4 d4;
 INLINE void tr4(d4 a, d4 b, d4 c, d4 d, d4 o[4])
 {
@@ -200,9 +203,9 @@ INLINE void tr4(d4 a, d4 b, d4 c, d4 d, d4 o[4])
 }
 /* lanes 4g..4g+3 of v */
 #define PART4(v, g) ((d4)(LANE(v, 4 * (g)), LANE(v, 4 * (g) + 1), LANE(v, 4 * (g) + 2), LANE(v, 4 * (g) + 3)))
-#define NT_ROWS4 1
+#define NT_STORES 1
 #else
-#define NT_ROWS4 0
+#define NT_STORES 0
 #endif
 
 INLINE void load_rows(__global const real *p, int base, int n, const int k, rv v[9])
@@ -228,17 +231,25 @@ INLINE void store_rows(__global real *p, int base, int n, const int k, const rv 
 {
     __global real *dst = p + (size_t)base * k;
 #ifdef ROTCLI_PREFETCH
-    if (!(NT_ROWS4 && k == 4 && nt)) /* a line asked for is a line read */
+    if (!(NT_STORES && (k == 4 || k == 9) && nt)) /* a line asked for is a line read */
         PREFETCH_BLOCKS(dst, 1);
 #endif
     if (base + VW <= n) {
-#if NT_ROWS4
+#if NT_STORES
         if (k == 4 && nt) {
             _Pragma("unroll") for (int g = 0; g < VW / 4; g++) {
                 d4 r[4];
                 tr4(PART4(o[0], g), PART4(o[1], g), PART4(o[2], g), PART4(o[3], g), r);
                 _Pragma("unroll") for (int j = 0; j < 4; j++)
                     __builtin_nontemporal_store(r[j], (__global d4 *)(dst + 16 * g + 4 * j));
+            }
+            return;
+        }
+        if (k == 9 && nt) {
+            _Pragma("unroll") for (int i = 0; i < 9; i++) {
+                rv blk = LANES(o, i * VW, 1, OUT_AT);
+                _Pragma("unroll") for (int g = 0; g < VW / 4; g++)
+                    __builtin_nontemporal_store(PART4(blk, g), (__global d4 *)(dst + i * VW + 4 * g));
             }
             return;
         }

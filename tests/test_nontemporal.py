@@ -1,4 +1,4 @@
-"""Non-temporal stores of quaternion rows (kernels/convert.cl NT_ROWS4): when the engine
+"""Non-temporal stores of quaternion and matrix rows (kernels/convert.cl NT_STORES): when the engine
 asks for them (use_nontemporal), how it places the outputs it allocates (alloc_out), and
 that both store paths write the same bytes."""
 
@@ -27,45 +27,51 @@ def _at(n: int, k: int, offset: int, base: np.ndarray | None = None, dtype=np.fl
     return raw[start:start + n * k * item].view(dtype).reshape(n, k)
 
 
-def test_nontemporal_only_for_aligned_four_column_double_outputs():
+def test_nontemporal_only_for_aligned_four_and_nine_column_double_outputs():
     a4, a9 = _at(64, 4, 0), _at(64, 9, 0)
     assert use_nontemporal(CTX, a9, _at(64, 4, 0))
+    assert use_nontemporal(CTX, a4, _at(64, 9, 0))
     assert not use_nontemporal(CTX, a9, _at(64, 4, 16))  # not 32-byte aligned
-    assert not use_nontemporal(CTX, a4, _at(64, 9, 2048))  # 9 columns out
-    assert not use_nontemporal(CTX, a4, _at(64, 3, 2048))
+    assert not use_nontemporal(CTX, a4, _at(64, 9, 2056))
+    assert not use_nontemporal(CTX, a4, _at(64, 3, 2048))  # 3 and 6 columns: plain stores
+    assert not use_nontemporal(CTX, a4, _at(64, 6, 2048))
     assert not use_nontemporal(SimpleNamespace(**{**vars(CTX), "precision": "single"}), a9, _at(64, 4, 0))
     assert not use_nontemporal(SimpleNamespace(**{**vars(CTX), "nontemporal": False}), a9, _at(64, 4, 0))
     assert not use_nontemporal(SimpleNamespace(**{**vars(CTX), "convert_vector_width": 1}), a9, _at(64, 4, 0))
     assert not use_nontemporal(SimpleNamespace(), a9, _at(64, 4, 0))  # a context without the flag
 
 
+@pytest.mark.parametrize("k", [4, 9])
 @pytest.mark.parametrize("out_off,ok", [(0, False), (64, False), (480, False), (512, True), (2048, True),
                                         (4064, True)])
-def test_same_width_outputs_keep_clear_of_the_input_modulo_4k(out_off, ok):
+def test_same_width_outputs_keep_clear_of_the_input_modulo_4k(out_off, ok, k):
     """4K aliasing: an output trailing its same-width input by under 512 bytes (mod 4096)
     made the non-temporal kernel twice as slow; there the plain stores are used."""
-    a = _at(64, 4, 96)
-    assert use_nontemporal(CTX, a, _at(64, 4, 96 + out_off)) is ok
+    a = _at(64, k, 96)
+    assert use_nontemporal(CTX, a, _at(64, k, 96 + out_off)) is ok
 
 
-@pytest.mark.parametrize("k_in,in_off", [(4, 0), (4, 16), (4, 4088), (9, 8), (3, 24), (6, 0)])
+@pytest.mark.parametrize("k_out", [4, 9, 3])
+@pytest.mark.parametrize("k_in,in_off", [(4, 0), (4, 16), (4, 4088), (9, 8), (9, 4072), (3, 24), (6, 0)])
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
-def test_alloc_out_is_aligned_and_clear_of_the_input(k_in, in_off, dtype):
+def test_alloc_out_is_aligned_and_clear_of_the_input(k_in, in_off, dtype, k_out):
     a = _at(37, k_in, in_off, dtype=dtype)
-    out = alloc_out(a, 4, dtype)
-    assert out.shape == (37, 4) and out.dtype == dtype and out.flags.c_contiguous and out.flags.writeable
+    out = alloc_out(a, k_out, dtype)
+    assert out.shape == (37, k_out) and out.dtype == dtype and out.flags.c_contiguous and out.flags.writeable
     assert out.ctypes.data % 64 == 0
-    if k_in == 4 and dtype == np.float64:
+    if dtype == np.float64 and k_out in (4, 9):
         assert use_nontemporal(CTX, a, out)
     out[:] = 1.0  # the whole view lies inside its allocation
     assert np.all(out == 1.0)
-    assert alloc_out(a[:0], 4, dtype).shape == (0, 4)
+    assert alloc_out(a[:0], k_out, dtype).shape == (0, k_out)
 
 
 # (input, output, positive: the w >= 0 sign rule)
 PAIRS = [("quat", "quat:xyzw", False), ("gibbs", "quat", False), ("mrp", "quat", False), ("matrix", "quat", False),
          ("rotvec", "quat", False), ("6d", "quat", False), ("euler:ZYX", "quat", False),
-         ("axisangle", "quat", False), ("quat", "quat", True), ("matrix", "quat:xyzw", True)]
+         ("axisangle", "quat", False), ("quat", "quat", True), ("matrix", "quat:xyzw", True),
+         ("quat", "matrix", False), ("rotvec", "matrix:col", False), ("matrix", "matrix:col", False),
+         ("euler:zxz", "matrix", False), ("6d", "matrix", False)]
 
 
 def _inputs(src, n):
@@ -91,10 +97,10 @@ def test_both_store_paths_write_the_same_bytes(pair, n, monkeypatch):
         return asked[-1]
 
     monkeypatch.setattr(convert_mod, "use_nontemporal", spy)
-    nt_out = alloc_out(a, 4, np.float64)
+    nt_out = alloc_out(a, dst.ncols, np.float64)
     res = conv.convert_array(a, src, dst, positive, out=nt_out, status=np.empty(n, np.uint8))
     nt_vals, nt_st = res.values.copy(), res.status.copy()
-    plain_out = _at(n, 4, 8)  # not 32-byte aligned: plain stores
+    plain_out = _at(n, dst.ncols, 8)  # not 32-byte aligned: plain stores
     res = conv.convert_array(a, src, dst, positive, out=plain_out, status=np.empty(n, np.uint8))
     plain_vals, plain_st = res.values, res.status
     ctx = conv._ctx

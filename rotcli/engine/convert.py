@@ -44,17 +44,18 @@ def rows_per_item(ctx: DeviceContext, src: Spec, dst: Spec) -> int:
     return vw
 
 
-# Non-temporal stores (kernels/convert.cl, NT_ROWS4): only for 4-column output rows in
-# double, into 32-byte aligned memory, and not where the output trails an input of the
-# same width by less than this many bytes modulo the 4 KiB page (4K aliasing: measured
-# twice as slow there).
+# Non-temporal stores (kernels/convert.cl, NT_STORES): only for output rows of 4 or 9
+# columns (quaternions, matrices: where they were measured to help) in double, into
+# 32-byte aligned memory, and not where the output trails an input of the same width by
+# less than this many bytes modulo the 4 KiB page (4K aliasing: measured twice as slow
+# there).
 _NT_ALIAS_BYTES = 512
 
 
 def use_nontemporal(ctx: DeviceContext, a: np.ndarray, out: np.ndarray) -> bool:
     """Whether the kernel may write ``out`` (rows of ``a`` converted) with non-temporal
     stores: see _NT_ALIAS_BYTES."""
-    if not getattr(ctx, "nontemporal", False) or ctx.precision != "double" or out.shape[1] != 4:
+    if not getattr(ctx, "nontemporal", False) or ctx.precision != "double" or out.shape[1] not in (4, 9):
         return False
     if ctx.convert_vector_width < 4 or out.ctypes.data % 32:
         return False
