@@ -346,22 +346,24 @@ INLINE rv rsincos(rv x, rv *cos_out)
 #define SINCOS(x, c) sincos((x), (c))
 #endif
 
-/* cos(t/2) and sin(t/2)/t for t^2 = a2 <= pi^2, as series in t^2 (truncation below
- * 2e-17): no square root, sin/cos or division.  Returns the lanes where a2 is larger
- * (or NaN); the caller computes those its own way. */
+/* cos(t/2) and sin(t/2)/t for t^2 = a2 <= pi^2, as polynomials of degree 8 in t^2: the
+ * Chebyshev interpolants on [0, pi^2] (truncation below 4e-17; with the rounding of the
+ * evaluation, at most 1.8e-16 and 6.7e-17 off, where the Taylor series to degree 10 were
+ * 1.5e-16 and 6.5e-17 off with two more terms each; 1e7 rows: rotvec->quat 23.1 -> 21.0 ms,
+ * rotvec->matrix 39.8 -> 37.6).  No
+ * square root, sin/cos or division; 1 and 1/2 exactly at a2 = 0.  Returns the lanes where
+ * a2 is larger (or NaN); the caller computes those its own way. */
 INLINE iv half_angle_series(rv a2, rv *c_out, rv *f_out)
 {
-    rv c = K(3.919904349624791e-25), f = K(9.333105594344741e-27);
-    c = c * a2 + K(-5.958254611429682e-22); f = f * a2 + K(-1.5679617398499164e-23);
-    c = c * a2 + K(7.292903644389931e-19);  f = f * a2 + K(2.1449716601146855e-20);
-    c = c * a2 + K(-7.001187498614334e-16); f = f * a2 + K(-2.333729166204778e-17);
-    c = c * a2 + K(5.096864498991235e-13);  f = f * a2 + K(1.9603324996120133e-14);
-    c = c * a2 + K(-2.691144455467372e-10); f = f * a2 + K(-1.2232474797578965e-11);
-    c = c * a2 + K(9.68812003968254e-08);   f = f * a2 + K(5.382288910934745e-09);
-    c = c * a2 + K(-2.170138888888889e-05); f = f * a2 + K(-1.5500992063492063e-06);
-    c = c * a2 + K(0.0026041666666666665);  f = f * a2 + K(0.00026041666666666666);
-    c = c * a2 + K(-0.125);                 f = f * a2 + K(-0.020833333333333332);
-    c = c * a2 + K(1.0);                    f = f * a2 + K(0.5);
+    rv c = K(7.032740788271785e-19), f = K(2.0763968981158023e-20);
+    c = c * a2 + K(-6.996400086521775e-16);    f = f * a2 + K(-2.3324666009434914e-17);
+    c = c * a2 + K(5.096816855452432e-13);     f = f * a2 + K(1.960319931455879e-14);
+    c = c * a2 + K(-2.6911441788111085e-10);   f = f * a2 + K(-1.2232474067660898e-11);
+    c = c * a2 + K(9.688120030240205e-08);     f = f * a2 + K(5.3822889084432824e-09);
+    c = c * a2 + K(-2.1701388888707797e-05);   f = f * a2 + K(-1.5500992063444278e-06);
+    c = c * a2 + K(0.0026041666666664926);     f = f * a2 + K(0.00026041666666666206);
+    c = c * a2 + K(-0.12499999999999993);      f = f * a2 + K(-0.020833333333333332);
+    c = c * a2 + K(1.0);                       f = f * a2 + K(0.5);
     *c_out = c;
     *f_out = f;
     return !(a2 <= K(9.869604401089358)); /* pi^2 */
