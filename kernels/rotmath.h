@@ -350,9 +350,9 @@ INLINE rv rsincos(rv x, rv *cos_out)
  * Chebyshev interpolants on [0, pi^2] (truncation below 4e-17; with the rounding of the
  * evaluation, at most 1.8e-16 and 6.7e-17 off, where the Taylor series to degree 10 were
  * 1.5e-16 and 6.5e-17 off with two more terms each; 1e7 rows: rotvec->quat 23.1 -> 21.0 ms,
- * rotvec->matrix 39.8 -> 37.6).  No
- * square root, sin/cos or division; 1 and 1/2 exactly at a2 = 0.  Returns the lanes where
- * a2 is larger (or NaN); the caller computes those its own way. */
+ * rotvec->matrix 39.8 -> 37.6).  No square root, sin/cos or division; 1 and 1/2 exactly
+ * at a2 = 0.  Returns the lanes where a2 is larger (or NaN); the caller computes those its
+ * own way. */
 INLINE iv half_angle_series(rv a2, rv *c_out, rv *f_out)
 {
     rv c = K(7.032740788271785e-19), f = K(2.0763968981158023e-20);
