@@ -59,7 +59,7 @@ class DeviceContext:
         # kernels vectorisable (see kernels/rotmath.h)
         self.clang_sqrt = "portable computing language" in choice.info.platform.lower()
         # and on a CPU there, software prefetch of the rows ahead and non-temporal stores
-        # of quaternion rows (kernels/convert.cl)
+        # of quaternion and matrix rows (kernels/convert.cl)
         self.nontemporal = self.clang_sqrt and _is_cpu(dev, cl)
         self.defines = ("-DROTCLI_PREFETCH=8", "-DROTCLI_NT") if self.nontemporal else ()
         self.max_alloc = int(dev.max_mem_alloc_size)

@@ -74,7 +74,7 @@ def alloc_out(a: np.ndarray, k_out: int, dtype) -> np.ndarray:
     addr = raw.ctypes.data
     target = (a.ctypes.data + 2048) % 4096 if a.shape[1] == k_out else 0
     off = (target - addr) % 4096
-    off += (-(addr + off)) % 64  # 64-byte alignment (target is a multiple of 64 or 0 mod it)
+    off += (-(addr + off)) % 64  # 64-byte aligned (same width: 2048-2111 B past the input)
     return raw[off:off + n * k_out * itemsize].view(dtype).reshape(n, k_out)
 
 
