@@ -227,9 +227,10 @@ INLINE void load_rows(__global const real *p, int base, int n, const int k, rv v
     }
 }
 
-INLINE void store_rows(__global real *p, int base, int n, const int k, const rv o[9], const int nt)
+INLINE void store_rows(__global real *p, int base, int n, const int k, const rv o[9], int nt)
 {
     __global real *dst = p + (size_t)base * k;
+    nt = nt && ((size_t)p & 31) == 0; /* the host checks this too: never a misaligned store */
 #ifdef ROTCLI_PREFETCH
     if (!(NT_STORES && (k == 4 || k == 9) && nt)) /* a line asked for is a line read */
         PREFETCH_BLOCKS(dst, 1);

@@ -112,3 +112,17 @@ def test_both_store_paths_write_the_same_bytes(pair, n, monkeypatch):
     ref = get_converter("numpy", "double").convert_array(a, src, dst, positive)
     np.testing.assert_array_equal(np.isnan(nt_vals), np.isnan(ref.values))
     np.testing.assert_allclose(nt_vals, ref.values, atol=1e-12, equal_nan=True)
+
+
+@pytest.mark.parametrize("pair", [("quat", "quat:xyzw"), ("rotvec", "matrix")], ids=["quat>quat", "rotvec>matrix"])
+def test_kernel_ignores_the_flag_for_a_misaligned_output(pair, monkeypatch):
+    """The kernel checks the alignment itself: a host that asked for non-temporal stores
+    into misaligned memory gets plain stores, not a crash."""
+    conv = get_converter("opencl", "double")
+    src, dst = parse_spec(pair[0]), parse_spec(pair[1])
+    a = _inputs(src, 1003)
+    monkeypatch.setattr(convert_mod, "use_nontemporal", lambda ctx, ai, oi: True)
+    out = _at(1003, dst.ncols, 8)
+    vals = conv.convert_array(a, src, dst, out=out, status=np.empty(1003, np.uint8)).values
+    ref = get_converter("numpy", "double").convert_array(a, src, dst)
+    np.testing.assert_allclose(vals, ref.values, atol=1e-12, equal_nan=True)
