@@ -185,7 +185,7 @@ INLINE void polar_factor(rv m[9], iv need)
  * one-step lane picks of the generic path (LANES) did not gain from these stores.
  * Blocks of 9-column rows (matrices) keep the generic transposes.  Measured, 1e7 rows:
  * quat reorder 20.9 -> 17.1 ms, gibbs->quat 17.8 -> 15.5, mrp->quat 17.9 -> 16.9,
- * matrix->quat 50.0 -> 46.7, quat->matrix 32.8 -> 30.5, rotvec->matrix 44.8 -> 39.6;
+ * matrix->quat 50.0 -> 46.5, quat->matrix 33.3 -> 32.2, rotvec->matrix 44.2 -> 39.8;
  * for 3 and 6 columns they did not help (quat->mrp 16.8 -> 17.6, quat->6d 23.3 -> 23.9).
  * The host asks for them (nt) only where the output is 32-byte aligned and, for inputs
  * of the same width, does not trail the input by less than 512 bytes modulo 4096: there
@@ -276,7 +276,8 @@ INLINE void store_rows(__global real *p, int base, int n, const int k, const rv 
  * unit one, of length within 1e-15..1e15): each output normalises only as far as it
  * must (Euler angles, axis-angle and Gibbs vectors not at all, matrices with one
  * division and no square root, MRPs with one square root, quaternions and rotation
- * vectors by 1/|q|, a series for nearly unit quaternions), which saves square roots and divisions. */
+ * vectors by 1/|q|, a series for nearly unit quaternions), which saves square roots and
+ * divisions. */
 #define RAW_IN(kind) ((kind) == KIND_QUAT || (kind) == KIND_MATRIX || (kind) == KIND_6D || \
                       (kind) == KIND_MRP || (kind) == KIND_GIBBS)
 
