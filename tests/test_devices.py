@@ -164,3 +164,78 @@ def test_device_info_fields(devices):
         assert p.isdigit() and dd.isdigit()
         assert d.compute_units >= 1 and d.max_work_group_size >= 1 and d.global_mem_bytes > 0
         assert d.opencl_c_version.startswith("OpenCL C")
+
+
+# POCL_AFFINITY (rotcli/engine/device.py, pin_pocl_threads)
+
+def _all_cpus(monkeypatch, count=4, allowed=None):
+    monkeypatch.setattr("os.cpu_count", lambda: count)
+    monkeypatch.setattr("os.sched_getaffinity", lambda pid: set(range(count)) if allowed is None else set(allowed),
+                        raising=False)
+
+
+def test_pocl_threads_pinned_where_the_process_owns_every_cpu(monkeypatch):
+    from rotcli.engine.device import pin_pocl_threads
+
+    _all_cpus(monkeypatch)
+    env = {}
+    assert pin_pocl_threads(env) is True and env == {"POCL_AFFINITY": "1"}
+
+
+@pytest.mark.parametrize("value", ["0", "1", ""])
+def test_pocl_affinity_set_by_the_user_is_kept(monkeypatch, value):
+    from rotcli.engine.device import pin_pocl_threads
+
+    _all_cpus(monkeypatch)
+    env = {"POCL_AFFINITY": value}
+    assert pin_pocl_threads(env) is False and env == {"POCL_AFFINITY": value}
+
+
+@pytest.mark.parametrize("allowed", [{0}, {1, 2}, {0, 1, 2}, {4, 5, 6, 7}])
+def test_pocl_threads_not_pinned_in_a_confined_process(monkeypatch, allowed):
+    # PoCL pins worker i to CPU i: that would move threads out of a taskset/cpuset
+    from rotcli.engine.device import pin_pocl_threads
+
+    _all_cpus(monkeypatch, count=4 if max(allowed) < 4 else 8, allowed=allowed)
+    env = {}
+    assert pin_pocl_threads(env) is False and env == {}
+
+
+def test_pocl_threads_not_pinned_without_sched_getaffinity(monkeypatch):
+    from rotcli.engine.device import pin_pocl_threads
+
+    monkeypatch.delattr("os.sched_getaffinity", raising=False)
+    env = {}
+    assert pin_pocl_threads(env) is False and env == {}
+
+
+_CHILD = (
+    "import json, os, numpy as np; from rotcli.core import Converter; from rotcli.specs import parse_spec as p; "
+    "c = Converter(None, 'double'); q = np.array([[0.5, 0.5, 0.5, 0.5], [1.0, 0.0, 0.0, 0.0]]); "
+    "r = c.convert_array(q, p('quat'), p('matrix')).values; "
+    "print(json.dumps([os.environ.get('POCL_AFFINITY'), c.device_label, r.tolist()]))"
+)
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "sched_setaffinity") or (__import__("os").cpu_count() or 1) < 2,
+                    reason="needs Linux CPU affinity and two CPUs")
+@pytest.mark.parametrize("confined", [False, True])
+def test_engine_pins_only_an_unconfined_process_and_converts_either_way(devices, confined):
+    import json
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in ("POCL_AFFINITY", "ROTCLI_DEVICE", "ROTCLI_NO_OPENCL")}
+    if not confined and os.sched_getaffinity(0) != set(range(os.cpu_count())):
+        pytest.skip("this test process is itself confined to some CPUs")
+    pre = (lambda: os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})) if confined else None
+    out = subprocess.run([sys.executable, "-c", _CHILD], env=env, preexec_fn=pre, capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    pinned, label, values = json.loads(out.stdout.strip().splitlines()[-1])
+    assert pinned == (None if confined else "1")
+    assert not label.startswith("numpy")
+    # 120 degrees about (1, 1, 1): x -> y -> z -> x
+    want = [[0, 0, 1, 1, 0, 0, 0, 1, 0], [1, 0, 0, 0, 1, 0, 0, 0, 1]]
+    assert np.allclose(values, want, atol=1e-12)

@@ -91,6 +91,28 @@ def prepare_environment() -> list[str]:
     return notes
 
 
+def pin_pocl_threads(environ=os.environ) -> bool:
+    """Ask PoCL to pin its worker threads, one to each CPU (POCL_AFFINITY=1), where this
+    process may run on every CPU of the machine and the user has not set POCL_AFFINITY.
+
+    Unpinned, the scheduler often woke both workers on the same core for a while: a
+    kernel then ran on one core's worth of time (2-core EPYC, quat->mrp: 3.2 ns a row
+    against 1.65 at up to 3e5 rows; at 1e6 rows a third of the calls took 3.0-3.4 ms
+    against 1.7).  PoCL pins worker i to CPU i, so a process confined to some CPUs
+    (taskset, a cpuset) is left as it is.  Returns whether it set the variable."""
+    if "POCL_AFFINITY" in environ:
+        return False
+    try:
+        allowed = os.sched_getaffinity(0)
+    except (AttributeError, OSError):  # not Linux
+        return False
+    count = os.cpu_count()
+    if not count or allowed != set(range(count)):
+        return False
+    environ["POCL_AFFINITY"] = "1"
+    return True
+
+
 def environment_notes() -> list[str]:
     """Notes from setting up the OpenCL environment (an unwritable kernel cache)."""
     return list(_env_notes)
@@ -101,6 +123,7 @@ def _cl():
     if os.environ.get("ROTCLI_NO_OPENCL"):
         return None
     prepare_environment()
+    pin_pocl_threads()
     try:
         import pyopencl as cl  # noqa: F401
     except Exception:  # ImportError, or a loader failing inside the import
