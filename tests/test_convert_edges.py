@@ -759,3 +759,25 @@ def test_axis_angle_rare_rows_leave_their_neighbours_alone(conv):
     x = odd.astype(float)
     truth = Rotation.from_rotvec(x[:, :3] / np.linalg.norm(x[:, :3], axis=1, keepdims=True) * x[:, 3:])
     assert_rotation(conv, "quat", run(conv, odd, "axisangle", "quat"), truth, "axis-angle rare rows")
+
+
+def test_one_converter_keeps_every_spec_variant_apart(conv):
+    # the OpenCL engine keeps one plan (kernel, constant arguments) per (src, dst,
+    # positive): layouts, units, Euler sequences and the sign mode must each get their own
+    truth = oracle.random_rotations(64, seed=11)
+    q = truth.as_quat(scalar_first=True)
+    q[::2] *= -1  # w < 0 on half the rows: "positive" changes them
+    variants = ["quat", "quat:xyzw", "matrix", "matrix:col", "euler:ZYX", "euler:zyx", "euler:ZYX:deg",
+                "euler:XYZ", "rotvec", "rotvec:deg", "axisangle", "axisangle:deg"]
+    for _ in range(2):  # the second round runs from the cached plans
+        for dst in variants:
+            res = run(conv, q, "quat", dst)
+            assert_rotation(conv, dst, res, truth, what=f"quat -> {dst}")
+            if parse_spec(dst).kind != "quat":  # the values themselves, in this spec's units
+                want = oracle.to_values(parse_spec(dst), truth)
+                assert np.allclose(res.values, want, atol=100 * tol(conv)), dst
+        kept = run(conv, q, "quat", "quat")
+        pos = run(conv, q, "quat", "quat", positive=True)
+        assert np.array_equal(np.sign(kept.values[:, 0]), np.sign(q[:, 0]))
+        assert np.all(pos.values[:, 0] >= 0)
+        assert np.allclose(np.abs(pos.values), np.abs(kept.values), atol=tol(conv))

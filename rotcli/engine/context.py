@@ -71,6 +71,7 @@ class DeviceContext:
         self.convert_vector_width = _pow2_width(native)
         self._kernels: dict = {}
         self._typed: set = set()
+        self.plans: dict = {}  # per conversion: see engine/convert.py, _plan
 
     def kernel(self, program_name: str, kernel_name: str, vector_width: int | None = None,
                defines: tuple = ()):
