@@ -172,10 +172,17 @@ INLINE void polar_factor(rv m[9], iv need)
  * work-items ahead (k, the columns of a row, from the caller's scope), for reading
  * (rw 0) or writing (rw 1).  Measured on a 2-core EPYC
  * (1e6 rows, double): matrix -> quat 7.6 -> 5.8 ms, quat -> matrix 4.2 -> 3.8 ms; the
- * hardware prefetcher alone left the loads of 9-column rows waiting on memory. */
+ * hardware prefetcher alone left the loads of 9-column rows waiting on memory.
+ * Reads are non-temporal prefetches (locality 0, prefetchnta): each input line is read
+ * once, and kept out of the outer caches it no longer pushes out the data of the host
+ * code around the call.  1e6 rows: quat->mrp 1.98 -> 1.75 ms (kernel 1.74 -> 1.61, the
+ * rest of the call 0.21 -> 0.14), quat->gibbs 1.97 -> 1.85, matrix->quat 4.92 -> 4.70,
+ * 6d->quat 4.62 -> 4.37, quat reorder 1.90 -> 1.80; 1e7 rows within 1% for most, 2-3%
+ * slower for quat->rotvec (31.9 -> 32.7) and matrix->euler (110.5 -> 113). */
 #define PREFETCH_BLOCKS(p, rw)                                                             \
     _Pragma("unroll") for (int b_ = 0; b_ < VW * k * (int)sizeof(real); b_ += 64)          \
-        __builtin_prefetch((__global const char *)(p) + ROTCLI_PREFETCH * VW * k * (int)sizeof(real) + b_, rw)
+        __builtin_prefetch((__global const char *)(p) + ROTCLI_PREFETCH * VW * k * (int)sizeof(real) + b_, \
+                           rw, (rw) ? 3 : 0)
 
 #if USE_DOUBLE && VW >= 4 && defined(ROTCLI_NT)
 /* Non-temporal stores (PoCL on a CPU, -DROTCLI_NT; doubles, VW a multiple of 4): they
