@@ -562,16 +562,29 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
         o[0] = e[0] * out_scale; o[1] = e[1] * out_scale; o[2] = e[2] * out_scale;
         gimbal = gimbal && !bad;
     } else {
-        q = qcanon(q); /* w >= 0 */
+        /* Rotation vectors, axis-angle and MRPs are those of the quaternion with w >= 0
+         * (qcanon).  Away from w == 0 that is the sign of w put on a factor of the result
+         * instead of on all four components (the same bits: negation is exact); a block
+         * holding a row at exactly 180 degrees takes qcanon's tie-break first.  Gibbs
+         * vectors v / w do not depend on the sign of q, but for the sign of infinity.
+         * 1e7 rows: quat->axisangle 41.0 -> 35.5 ms, quat->rotvec 32.6 -> 30.9,
+         * quat->gibbs 17.3 -> 16.8. */
+        if (ANY(q.w == K(0.0)))
+            q = qcanon(q);
+        iv neg = q.w < K(0.0);
         if (out_kind == KIND_ROTVEC) {
-            /* angle * v / |v| = 2 acos(w) / sin(angle/2) * v, of the unit quaternion */
+            /* angle * v / |v| = 2 acos(w) / sin(angle/2) * v, of the unit quaternion; the
+             * sign on v, off the polynomial's path */
             rv inv = raw ? rnorm(n2, in_kind == KIND_QUAT) : (rv)(K(1.0));
-            rv f = K(2.0) * acos_over_sin(q.w * inv) * inv * out_scale;
-            o[0] = q.x * f; o[1] = q.y * f; o[2] = q.z * f;
+            rv f = K(2.0) * acos_over_sin(vabs(q.w) * inv) * inv * out_scale;
+            o[0] = SEL(q.x, -q.x, neg) * f;
+            o[1] = SEL(q.y, -q.y, neg) * f;
+            o[2] = SEL(q.z, -q.z, neg) * f;
         } else if (out_kind == KIND_AXISANGLE) {
             rv s = SQRT(q.x * q.x + q.y * q.y + q.z * q.z);
             rv inv; /* 1/s: one division with the atan2's */
-            rv ang = K(2.0) * ratan2_q1(s, q.w, &inv);
+            rv ang = K(2.0) * ratan2_q1(s, vabs(q.w), &inv);
+            inv = SEL(inv, -inv, neg);
             iv zero = !(s > K(0.0));
             o[0] = SEL(q.x * inv, (rv)(K(1.0)), zero);
             o[1] = SEL(q.y * inv, (rv)(K(0.0)), zero);
@@ -579,9 +592,12 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
             o[3] = SEL(ang, (rv)(K(0.0)), zero) * out_scale;
         } else if (out_kind == KIND_MRP) {
             /* v / (|q| + w), |q| by a square root: the series of rnorm times n2 lay, with
-             * the division after it, on the critical path (1e7 rows: 21.3 -> 16.9 ms) */
-            rv d = K(1.0) / ((raw ? SQRT(n2) : (rv)(K(1.0))) + q.w);
-            o[0] = q.x * d; o[1] = q.y * d; o[2] = q.z * d;
+             * the division after it, on the critical path (1e7 rows: 21.3 -> 16.9 ms); the
+             * sign on v, off the division's path (on d it cost 3%) */
+            rv d = K(1.0) / ((raw ? SQRT(n2) : (rv)(K(1.0))) + vabs(q.w));
+            o[0] = SEL(q.x, -q.x, neg) * d;
+            o[1] = SEL(q.y, -q.y, neg) * d;
+            o[2] = SEL(q.z, -q.z, neg) * d;
         } else { /* gibbs: infinite at 180 degrees (1/w is inf); 0/0 there is 0 */
             rv iw = K(1.0) / q.w;
             o[0] = SEL(q.x * iw, (rv)(K(0.0)), q.x == K(0.0));
