@@ -36,6 +36,21 @@ INLINE qv qcanon(qv q)
     return qneg_where(q, neg);
 }
 
+/* A power of two that brings a subnormal size (the largest component of a quaternion or
+ * axis) up to normal range: 1/big overflows to inf for big below 1/DBL_MAX, and a
+ * quaternion of (5e-324, 5e-324, 0, 0) became NaN.  Multiplying by it is exact. */
+#if USE_DOUBLE
+#define SIZE_TINY K(0x1p-600)
+#define SIZE_UP K(0x1p600)
+#else
+#define SIZE_TINY K(0x1p-100)
+#define SIZE_UP K(0x1p100)
+#endif
+INLINE rv size_up(rv big)
+{
+    return SEL((rv)(K(1.0)), (rv)(SIZE_UP), big < SIZE_TINY);
+}
+
 /* Shepperd's method on an orthonormal matrix (branch on the largest of trace and
  * diagonal), as scipy does; stays exact at and near 180 degrees.  The quaternion is
  * returned unnormalised (its length is 2 to 4): see RAW_IN. */
@@ -320,7 +335,9 @@ INLINE qv to_quat(__global const real *in, int base, int n, int kind, int flag,
         if (ANY(odd)) {
             rv big = vmax(vmax(vabs(q.w), vabs(q.x)), vmax(vabs(q.y), vabs(q.z)));
             b = b || !(big > K(0.0));
-            rv s = SEL((rv)(K(1.0)), K(1.0) / SEL(big, (rv)(K(1.0)), b), odd);
+            rv up = size_up(big);
+            q.w *= up; q.x *= up; q.y *= up; q.z *= up;
+            rv s = SEL((rv)(K(1.0)), K(1.0) / SEL(big * up, (rv)(K(1.0)), b), odd);
             q.w *= s; q.x *= s; q.y *= s; q.z *= s;
         }
     } else if (kind == KIND_MATRIX || kind == KIND_6D) {
@@ -397,7 +414,9 @@ INLINE qv to_quat(__global const real *in, int base, int n, int kind, int flag,
         if (ANY(odd)) {
             rv big = vmax(vabs(ux), vmax(vabs(uy), vabs(uz)));
             zero = !(big > K(0.0));
-            rv ib = SEL((rv)(K(1.0)), K(1.0) / SEL(big, (rv)(K(1.0)), zero), odd);
+            rv up = size_up(big);
+            ux *= up; uy *= up; uz *= up;
+            rv ib = SEL((rv)(K(1.0)), K(1.0) / SEL(big * up, (rv)(K(1.0)), zero), odd);
             ux *= ib; uy *= ib; uz *= ib;
             n2 = ux * ux + uy * uy + uz * uz;
         }

@@ -339,6 +339,37 @@ def test_huge_gibbs_and_any_size_axis(conv):
             assert_rotation(conv, dst, run(conv, a, "axisangle", dst), truth, f"axis * {size}")
 
 
+
+def test_subnormal_quaternions_and_axes(conv64):
+    """Quaternions and axes whose largest component is subnormal (down to 5e-324) are
+    rotations like any other: 1/size overflows there, and the OpenCL path used to turn
+    them into NaN rows (flagged invalid, where the NumPy reference converted them)."""
+    truth = oracle.random_rotations(24, seed=12)
+    q = truth.as_quat(scalar_first=True)
+    rng = np.random.default_rng(3)
+    for size in (1e-308, 1e-310):
+        a = q * size  # every component subnormal, with 44+ bits left (enough for the tolerance)
+        for dst in ("quat", "matrix", "euler:ZYX", "rotvec", "axisangle", "mrp", "gibbs", "6d"):
+            res = run(conv64, a, "quat", dst)
+            assert_rotation(conv64, dst, res, truth, f"quat * {size} -> {dst}")
+    # the smallest: 45 degrees about (1, 1, 0)/sqrt(2) from components of 2^-1074
+    tiny = np.array([[2.0, 1.0, 1.0, 0.0]]) * 5e-324
+    for dst in ("rotvec", "quat"):
+        res = run(conv64, tiny, "quat", dst)
+        want = Rotation.from_quat([[1.0, 1.0, 0.0, 2.0]])  # xyzw
+        assert_rotation(conv64, dst, res, want, f"2^-1074 quaternion -> {dst}")
+    axis = rng.normal(size=(24, 3))
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    truth = Rotation.from_rotvec(axis * 2.0)
+    for size in (1e-308, 1e-310):
+        a = np.concatenate([axis * size, np.full((24, 1), 2.0)], axis=1)
+        for dst in ("quat", "rotvec", "matrix"):
+            assert_rotation(conv64, dst, run(conv64, a, "axisangle", dst), truth, f"axis * {size} -> {dst}")
+    exact = np.array([[0.0, 5e-324, 0.0, 2.0], [-5e-324, 0.0, 0.0, 1.0]])  # 2 rad about y, 1 rad about -x
+    want = Rotation.from_rotvec([[0.0, 2.0, 0.0], [-1.0, 0.0, 0.0]])
+    for dst in ("quat", "rotvec"):
+        assert_rotation(conv64, dst, run(conv64, exact, "axisangle", dst), want, f"2^-1074 axes -> {dst}")
+
 def test_values_beyond_float32_in_single(conv):
     """In single precision, float64 values beyond float32's range: rows of a scale-free
     kind (quaternion, matrix, 6d) are the same rotation scaled into range; other rows
