@@ -306,7 +306,7 @@ INLINE void store_rows(__global real *p, int base, int n, const int k, const rv 
 /* Rows of the input -> quaternions (unit, or unnormalised for RAW_IN kinds); *bad
  * marks rows that are not rotations. */
 INLINE qv to_quat(__global const real *in, int base, int n, int kind, int flag,
-                  int a0, int a1, int a2, real scale, iv *bad)
+                  int a0, int a1, int a2, real scale, int sum_test, iv *bad)
 {
     const int k = NCOLS(kind);
     rv v[9];
@@ -468,8 +468,12 @@ INLINE qv to_quat(__global const real *in, int base, int n, int kind, int flag,
         }
     }
     /* the components are below 1e15 in size (RAW_IN) or unit: their sum overflows only
-     * where one of them is not finite */
-    b = b || NOTFIN(q.w + q.x + q.y + q.z);
+     * where one of them is not finite.  Quaternions read are finite here unless already
+     * marked (the input test, then the scaling of huge ones), so they skip the test
+     * (1e7 rows: quat->euler 74.8 -> 69.9 ms, quat->rotvec 30.8 -> 29.5, quat->gibbs 16.7
+     * -> 15.5, quat->mrp 16.6 -> 16.2), except where the caller keeps it (sum_test; see convert_rows). */
+    if (kind != KIND_QUAT || sum_test)
+        b = b || NOTFIN(q.w + q.x + q.y + q.z);
     *bad = b;
     return q;
 }
@@ -540,7 +544,10 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
     const int base = (int)get_global_id(0) * VW;
     if (base >= n) return;
     iv bad;
-    qv q = to_quat(in, base, n, in_kind, in_flag, in_a0, in_a1, in_a2, in_scale, &bad);
+    /* quat -> 6D keeps the finiteness test of the sum: without it LLVM lowered the
+     * column transposes with half again as many shuffles (1e7 rows: 23.5 -> 25.2 ms) */
+    qv q = to_quat(in, base, n, in_kind, in_flag, in_a0, in_a1, in_a2, in_scale,
+                   out_kind == KIND_6D, &bad);
     iv gimbal = (iv)(0);
     const int k = NCOLS(out_kind);
     const int raw = RAW_IN(in_kind);
