@@ -250,10 +250,13 @@ def _to_quat(values: np.ndarray, src: Spec, conv) -> tuple[np.ndarray, np.ndarra
         q = np.asarray(values, dtype=np.float64)
         if src.layout == "xyzw":
             q = q[:, [3, 0, 1, 2]]
-        nrm = np.sqrt(np.einsum("ij,ij->i", q, q))
+        # the norm of q / max|q_i|: |q|^2 itself overflows above ~1e154 and underflows
+        # below ~1e-154, which made such keys invalid where `convert` takes them
         with np.errstate(invalid="ignore"):
-            valid = np.isfinite(nrm) & (nrm > 0)
-        return valid, q[valid] / nrm[valid, None]
+            big = np.max(np.abs(q), axis=1) if len(q) else np.zeros(0)
+            valid = np.isfinite(big) & (big > 0)
+        qv = q[valid] / big[valid, None]
+        return valid, qv / np.sqrt(np.einsum("ij,ij->i", qv, qv))[:, None]
     res = conv.convert_array(np.asarray(values, dtype=np.float64), src, _QUAT)
     valid = ~res.invalid
     q = np.asarray(res.values[valid], dtype=np.float64)

@@ -85,6 +85,20 @@ def test_nan_rotation_rows_are_not_keys(conv):
     assert np.isnan(g[hole]).all() and np.isfinite(g[~hole]).all()
 
 
+
+@pytest.mark.parametrize("layout", ["quat", "quat:xyzw"])
+def test_quaternion_keys_of_any_size_are_keys(conv, layout):
+    # |q|^2 overflows above ~1e154 and underflows below ~1e-154; `convert` normalises such
+    # quaternions, and resampling used to drop them as invalid (too few keys)
+    rng, t, rot = track(50)
+    q = rot.as_quat(scalar_first=(layout == "quat"))
+    sizes = rng.choice([1e-310, 1e-200, 1e-20, 1.0, 7.0, 1e20, 1e200, 1e300], size=50)
+    tn = np.linspace(t[0], t[-1], 333)
+    for method in ("slerp", "squad"):
+        want = rotcli.resample(t, q, tn, method=method, from_=layout, converter=conv)
+        got = rotcli.resample(t, q * sizes[:, None], tn, method=method, from_=layout, converter=conv)
+        assert rotation_angle(got, want).max() <= 1e-13
+
 def test_sign_flips_in_input_do_not_matter(conv):
     rng, t, rot = track(60)
     q = rot.as_quat(scalar_first=True)
