@@ -470,8 +470,9 @@ INLINE qv to_quat(__global const real *in, int base, int n, int kind, int flag,
     /* the components are below 1e15 in size (RAW_IN) or unit: their sum overflows only
      * where one of them is not finite.  Quaternions read are finite here unless already
      * marked (the input test, then the scaling of huge ones), so they skip the test
-     * (1e7 rows: quat->euler 74.8 -> 69.9 ms, quat->rotvec 30.8 -> 29.5, quat->gibbs 16.7
-     * -> 15.5, quat->mrp 16.6 -> 16.2), except where the caller keeps it (sum_test; see convert_rows). */
+     * (1e7 rows: quat->euler 74.8 -> 69.9 ms, quat->rotvec 30.8 -> 29.5, quat->gibbs
+     * 16.7 -> 15.5, quat->mrp 16.6 -> 16.2), except where the caller keeps it (sum_test;
+     * see convert_rows). */
     if (kind != KIND_QUAT || sum_test)
         b = b || NOTFIN(q.w + q.x + q.y + q.z);
     *bad = b;
