@@ -87,10 +87,38 @@ INLINE qv quat_from_rotmat(const rv m[9])
     return q;
 }
 
+/* Largest matrix entries the polar iteration takes unscaled (their 4th powers stay in
+ * range) */
+#if USE_DOUBLE
+#define MATRIX_SIZE_LO K(1e-30)
+#define MATRIX_SIZE_HI K(1e30)
+#else
+#define MATRIX_SIZE_LO K(1e-5)
+#define MATRIX_SIZE_HI K(1e5)
+#endif
+
 INLINE rv det3(const rv m[9])
 {
     return m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
            m[2] * (m[3] * m[7] - m[4] * m[6]);
+}
+
+/* In the lanes of `wide`, a matrix whose largest entry is outside [MATRIX_SIZE_LO,
+ * MATRIX_SIZE_HI] divided by it (exactly scaled up first where it is subnormal); returns
+ * `bad` with those lanes' det > 0 test redone.  Not inlined: it is rare, and inlined it
+ * cost the common path 2-3% (register allocation). */
+__attribute__((noinline)) iv unit_size(rv m[9], iv wide, iv bad)
+{
+    rv mx = K(0.0);
+    for (int i = 0; i < 9; i++) mx = vmax(mx, vabs(m[i]));
+    iv far = wide && !(mx > MATRIX_SIZE_LO && mx < MATRIX_SIZE_HI);
+    if (ANY(far)) {
+        rv up = size_up(mx);
+        rv sc = K(1.0) / SEL((rv)(K(1.0)), mx * up, far && mx > K(0.0));
+        for (int i = 0; i < 9; i++) m[i] = SEL(m[i], (m[i] * up) * sc, far);
+        bad = SEL(bad, !(det3(m) > K(0.0)), far); /* wide lanes had finite input */
+    }
+    return bad;
 }
 
 /* Replace, in the lanes of `need`, m by its orthogonal polar factor (the nearest
@@ -350,16 +378,31 @@ INLINE qv to_quat(__global const real *in, int base, int n, int kind, int flag,
                 for (int i = 0; i < 9; i++) m[i] = v[i];
             }
             rv det = det3(m);
-            b = b || !(det > K(0.0));
-            /* orthonormal already?  max |M^T M - I| */
+            /* orthonormal already?  max |M^T M - I|.  Entries whose products overflow
+             * make it inf or NaN (the diagonal entries come last in the loop, so a NaN
+             * from an off-diagonal one is never replaced by a finite value), entries
+             * whose products underflow make it about 1: either way not orthonormal. */
             rv err = K(0.0);
             for (int i = 0; i < 3; i++)
                 for (int j = i; j < 3; j++) {
                     rv g = m[i] * m[j] + m[3 + i] * m[3 + j] + m[6 + i] * m[6 + j];
                     err = vmax(err, vabs(g - (i == j ? K(1.0) : K(0.0))));
                 }
-            iv need = (err > K(16.0) * REAL_EPS) && !b;
-            if (ANY(need)) polar_factor(m, need);
+            iv need = !(err <= K(16.0) * REAL_EPS) && !b;
+            b = b || !(det > K(0.0));
+            if (ANY(need)) {
+                /* the nearest rotation (SPEC): of c M for any c > 0 it is that of M, so a
+                 * matrix far from unit size is first divided by its largest entry, after
+                 * which neither det nor the polar iteration (squares of cofactors: entries
+                 * to the 4th power) overflows or underflows (1e100 times a rotation had
+                 * been a NaN row, 1e-200 times one invalid).  Column lengths within 30% of
+                 * 1 (err < 0.5) rule that out without looking at the entries. */
+                iv wide = need && !(err < K(0.5));
+                if (ANY(wide))
+                    b = unit_size(m, wide, b);
+                need = need && !b;
+                if (ANY(need)) polar_factor(m, need);
+            }
         } else {
             /* 6d: first two columns, Gram-Schmidt as a, c = |a|^2 b - (a.b) a, then
              * both divided by their lengths, 1/|a| = |a| / |a|^2: the square roots and

@@ -432,6 +432,27 @@ def test_scaled_matrices(conv):
         assert_rotation(conv, "quat", run(conv, (s * m).reshape(-1, 9), "matrix", "quat"), truth, f"scale {s}")
 
 
+def test_matrices_of_any_size_give_their_rotation(conv):
+    # the nearest rotation to c R is R for any c > 0 (SPEC: polar decomposition); 1e100 R
+    # had been a NaN row on OpenCL, 1e-200 R an invalid one, and the NumPy reference had
+    # turned 1e160 R into a zero quaternion counted as valid
+    truth = oracle.random_rotations(20, seed=18)
+    m = truth.as_matrix().reshape(-1, 9)
+    if conv.precision == "double":
+        sizes = (1e20, 1e40, 1e100, 1e160, 1e200, 1e300, 1e-20, 1e-40, 1e-100, 1e-200, 1e-300, 1e-305)
+    else:
+        sizes = (1e4, 1e8, 1e15, 1e30, 1e-4, 1e-8, 1e-15, 1e-30)
+    for s in sizes:
+        for dst in ("quat", "rotvec", "euler:ZYX", "matrix"):
+            assert_rotation(conv, dst, run(conv, m * s, "matrix", dst), truth, f"{s} R -> {dst}")
+        for layout in ("matrix:col",):
+            mc = truth.as_matrix().transpose(0, 2, 1).reshape(-1, 9) * s
+            assert_rotation(conv, "quat", run(conv, mc, layout, "quat"), truth, f"{s} R ({layout})")
+    refl = -m * 1e200 if conv.precision == "double" else -m * 1e30
+    res = run(conv, refl, "matrix", "quat")
+    assert res.n_invalid == len(m) and np.all(np.isnan(res.values))
+
+
 def test_6d_reads_back_by_gram_schmidt(conv):
     truth = oracle.random_rotations(20, seed=9)
     m = truth.as_matrix()

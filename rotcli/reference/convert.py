@@ -77,12 +77,23 @@ def polar_factor(m: np.ndarray) -> np.ndarray:
 def _rotmat_to_quat_checked(m: np.ndarray, bad: np.ndarray) -> np.ndarray:
     eps = _eps(m.dtype)
     m = np.where(bad[:, None, None], np.eye(3, dtype=m.dtype), m)
+    # The nearest rotation to c M (c > 0) is that of M: a matrix far from unit size is
+    # divided by its largest entry first, or its det and M^T M overflow or underflow
+    # (1e160 times a rotation came out as a zero quaternion counted as valid).  The
+    # bounds are the kernel's (convert.cl, MATRIX_SIZE_LO/HI).
+    lo, hi = (1e-30, 1e30) if m.dtype == np.float64 else (1e-5, 1e5)
+    big = np.max(np.abs(m), axis=(1, 2))
+    far = ~((big > lo) & (big < hi))
+    if np.any(far):
+        m = m.copy()
+        bad |= far & ~(big > 0)
+        m[far] = m[far] / np.where(big[far] > 0, big[far], 1)[:, None, None]
     det = np.linalg.det(m.astype(np.float64))
     bad |= ~(det > 0)
     m = np.where(bad[:, None, None], np.eye(3, dtype=m.dtype), m)
     gram = np.einsum("nki,nkj->nij", m, m)
     err = np.max(np.abs(gram - np.eye(3, dtype=m.dtype)), axis=(1, 2))
-    need = err > 16 * eps
+    need = ~(err <= 16 * eps)
     if np.any(need):
         m = m.copy()
         m[need] = polar_factor(m[need])
