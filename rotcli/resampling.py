@@ -250,13 +250,23 @@ def _to_quat(values: np.ndarray, src: Spec, conv) -> tuple[np.ndarray, np.ndarra
         q = np.asarray(values, dtype=np.float64)
         if src.layout == "xyzw":
             q = q[:, [3, 0, 1, 2]]
-        # the norm of q / max|q_i|: |q|^2 itself overflows above ~1e154 and underflows
-        # below ~1e-154, which made such keys invalid where `convert` takes them
-        with np.errstate(invalid="ignore"):
-            big = np.max(np.abs(q), axis=1) if len(q) else np.zeros(0)
-            valid = np.isfinite(big) & (big > 0)
-        qv = q[valid] / big[valid, None]
-        return valid, qv / np.sqrt(np.einsum("ij,ij->i", qv, qv))[:, None]
+        n2 = np.einsum("ij,ij->i", q, q)
+        with np.errstate(invalid="ignore", over="ignore"):
+            odd = ~((n2 > 1e-300) & (n2 < 1e300))
+            nrm = np.sqrt(n2)
+            if np.any(odd):
+                # |q|^2 overflows above ~1e154 and underflows below ~1e-154 (such keys had
+                # been dropped as invalid, where `convert` takes them): the norm of those
+                # rows from q / max|q_i| (zero and non-finite rows stay invalid)
+                qo = q[odd]
+                big = np.max(np.abs(qo), axis=1)
+                ok = np.isfinite(big) & (big > 0)
+                qs = qo[ok] / big[ok, None]
+                nrm_o = np.full(len(qo), np.nan)
+                nrm_o[ok] = big[ok] * np.sqrt(np.einsum("ij,ij->i", qs, qs))
+                nrm[odd] = nrm_o
+            valid = np.isfinite(nrm) & (nrm > 0)
+        return valid, q[valid] / nrm[valid, None]
     res = conv.convert_array(np.asarray(values, dtype=np.float64), src, _QUAT)
     valid = ~res.invalid
     q = np.asarray(res.values[valid], dtype=np.float64)
