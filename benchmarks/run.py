@@ -98,10 +98,11 @@ def bench_conversions(sizes, budget_s, log):
                 timed.append(("numpy-quaternion", lambda: fam.npq(a), {"max_repeat": 9}))
             for peer, call, kw in timed:
                 row[peer] = median_time(call, budget_s, **kw)
-            # A second median, some seconds later, for every call under 0.1 s (the shared
-            # 2-core machine has stretches where the process gets ~1.35 cores: one median
-            # can fall into one); the better of the two counts.  Slower calls are medians
-            # over long enough a time already.
+            # A second median, some seconds later, for every call under 0.1 s; the better
+            # of the two counts.  Most of the slow stretches it guarded against (the process
+            # getting ~1.35 of its 2 cores) were PoCL's two workers woken on one core, which
+            # rotcli now prevents by pinning them (engine/device.py); it stays for the
+            # machine's neighbours.  Slower calls are medians over long enough a time.
             for peer, call, kw in timed:
                 if row[peer] < 0.1:
                     row[peer] = min(row[peer], median_time(call, budget_s, **kw))
@@ -170,17 +171,31 @@ def main(argv=None):
 
     conv = Converter(None, "double")
     device = conv.device_label if not conv.choice.is_numpy else "numpy (no OpenCL device)"
+    if "POCL_AFFINITY" in os.environ:  # set by rotcli (engine/device.py) unless the user did
+        device += f"; POCL_AFFINITY={os.environ['POCL_AFFINITY']}"
     machine = machine_line()
     log(f"machine: {machine}")
     log(f"device:  {device} ({conv.precision})")
     bw, copies = None, None
+
+    def measure_copies(when):
+        found = copybw.copy_bandwidths(conv._ctx, n_doubles=400_000 if args.quick else 40_000_000,
+                                       repeat=5 if args.quick else 20)
+        log(f"copy bandwidth (read + write, {when}): "
+            + ", ".join(f"{k} {v / 1e9:.1f} GB/s" for k, v in found.items()))
+        return found
+
     if not conv.choice.is_numpy:
-        copies = copybw.copy_bandwidths(conv._ctx, n_doubles=400_000 if args.quick else 40_000_000,
-                                        repeat=5 if args.quick else 20)
-        bw = max(copies.values())
-        log("copy bandwidth (read + write): "
-            + ", ".join(f"{k} {v / 1e9:.1f} GB/s" for k, v in copies.items()))
+        copies = measure_copies("before the conversions")
     rows = bench_conversions(sizes, budget, log)
+    if copies is not None:
+        # measured again after the conversions, each copy's better figure kept: a run once
+        # caught the machine in a slow minute at its start (all copies 25-35% below their
+        # usual figures while the conversions ran at theirs), which made every "% of copy"
+        # look better than it is
+        again = measure_copies("after the conversions")
+        copies = {k: max(v, again.get(k, 0.0)) for k, v in copies.items()}
+        bw = max(copies.values())
     res = [] if args.no_resample else bench_resample(sizes, log)
     e2e_res = None if args.no_e2e else e2e.run(quick=args.quick, log=log)
     elapsed = time.perf_counter() - t_start
