@@ -138,10 +138,7 @@ def convert_cl(
     start = 0
     while start < n:
         stop = min(n, start + piece)
-        if start == 0 and stop == n:  # the usual case: one piece, no views to make
-            ai, oi, si = a, out, status
-        else:
-            ai, oi, si = a[start:stop], out[start:stop], status[start:stop]
+        ai, oi, si = a[start:stop], out[start:stop], status[start:stop]
         m = stop - start
         try:
             bi, bo, bs = ctx.in_buffer(ai), ctx.out_buffer(oi), ctx.out_buffer(si)

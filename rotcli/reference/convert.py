@@ -85,8 +85,7 @@ def _rotmat_to_quat_checked(m: np.ndarray, bad: np.ndarray) -> np.ndarray:
     big = np.max(np.abs(m), axis=(1, 2))
     far = ~((big > lo) & (big < hi))
     if np.any(far):
-        m = m.copy()
-        bad |= far & ~(big > 0)
+        m = m.copy()  # a zero matrix stays zero (det 0: invalid)
         m[far] = m[far] / np.where(big[far] > 0, big[far], 1)[:, None, None]
     det = np.linalg.det(m.astype(np.float64))
     bad |= ~(det > 0)
