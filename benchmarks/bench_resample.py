@@ -39,7 +39,7 @@ def main(argv=None):
     from scipy.spatial.transform import Rotation, Slerp
 
     import rotcli
-    from rotcli.core import Converter
+    from rotcli.conversion.arrays import Converter
     from rotcli.reference.resample import rotation_angle
 
     rng = np.random.default_rng(0)

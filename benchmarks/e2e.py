@@ -157,7 +157,7 @@ def run(quick: bool = False, log=print):
         start = _wall([py, "-c", "pass"], rep)
         imp_cli = _wall([py, "-c", "import rotcli.cli.main"], rep)
         imp_np = _wall([py, "-c", "import numpy, pyopencl"], rep)
-        ctx = _wall([py, "-c", "from rotcli.core import Converter; from rotcli.specs import parse_spec as p; "
+        ctx = _wall([py, "-c", "from rotcli.conversion.arrays import Converter; from rotcli.specs import parse_spec as p; "
                      "import numpy as np; c = Converter(None, 'double'); "
                      "c.convert_array(np.ones((100, 4)), p('quat'), p('euler:ZYX'))"], rep)
         log(f"e2e 100-row CSV: whole process {whole:.3f} s (python {start:.3f}, import rotcli.cli {imp_cli:.3f}, "

@@ -59,7 +59,7 @@ def _inputs(n: int, seed: int = 0):
 
 
 def bench_conversions(sizes, budget_s, log):
-    from rotcli.core import Converter
+    from rotcli.conversion.arrays import Converter
     from rotcli.engine.convert import alloc_out
     from rotcli.reference.convert import from_quat
     from rotcli.specs import parse_spec
@@ -165,7 +165,7 @@ def main(argv=None):
     def log(msg):
         print(msg, flush=True)
 
-    from rotcli.core import Converter
+    from rotcli.conversion.arrays import Converter
 
     from . import copybw, e2e, report
 

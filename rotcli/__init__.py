@@ -24,18 +24,22 @@ __all__ = [
 
 
 def __getattr__(name):
-    if name in ("convert", "Converter"):
-        from . import core
+    if name in ("convert", "convert_table"):
+        from .conversion import tables
 
-        return getattr(core, name)
-    if name == "convert_table":
-        from .table import convert_table
+        return getattr(tables, name)
+    if name == "Converter":
+        from .conversion.arrays import Converter
 
-        return convert_table
-    if name in ("resample", "resample_table"):
-        from . import resampling
+        return Converter
+    if name == "resample":
+        from .resampling.arrays import resample
 
-        return getattr(resampling, name)
+        return resample
+    if name == "resample_table":
+        from .resampling.tables import resample_table
+
+        return resample_table
     if name == "parse_spec":
         from .specs import parse_spec
 
@@ -49,3 +53,7 @@ def __getattr__(name):
 
         return RotcliError
     raise AttributeError(f"module 'rotcli' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -43,7 +43,7 @@ def get_converter(backend: str, precision: str):
     """A cached Converter, or pytest.skip when the backend/precision is not available."""
     key = (backend, precision)
     if key not in _converters:
-        from rotcli.core import Converter
+        from rotcli.conversion.arrays import Converter
 
         if backend == "numpy":
             conv = Converter("numpy", precision)

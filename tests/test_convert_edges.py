@@ -16,7 +16,8 @@ from scipy.spatial.transform import Rotation
 
 import oracle
 from conftest import DTYPE, TOL, get_converter, tol
-from rotcli.core import Track, convert
+from rotcli.conversion.arrays import Track
+from rotcli.conversion.tables import convert
 from rotcli.errors import InvalidRowsError
 from rotcli.specs import all_specs, parse_spec
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import oracle
-from rotcli.core import Converter
+from rotcli.conversion.arrays import Converter
 from rotcli.engine.context import resolve_precision
 from rotcli.engine.device import choose_device, list_devices
 from rotcli.errors import RotcliUsageError
@@ -210,7 +210,7 @@ def test_pocl_threads_not_pinned_without_sched_getaffinity(monkeypatch):
 
 
 _CHILD = (
-    "import json, os, numpy as np; from rotcli.core import Converter; from rotcli.specs import parse_spec as p; "
+    "import json, os, numpy as np; from rotcli.conversion.arrays import Converter; from rotcli.specs import parse_spec as p; "
     "c = Converter(None, 'double'); q = np.array([[0.5, 0.5, 0.5, 0.5], [1.0, 0.0, 0.0, 0.0]]); "
     "r = c.convert_array(q, p('quat'), p('matrix')).values; "
     "print(json.dumps([os.environ.get('POCL_AFFINITY'), c.device_label, r.tolist()]))"

@@ -16,7 +16,7 @@ from scipy.spatial.transform import Rotation
 
 from test_hostile_cli import PRECIOUS, assert_clean_error, leftovers, read_csv, run_cli, write
 
-from rotcli.core import Converter
+from rotcli.conversion.arrays import Converter
 from rotcli.engine import context as context_mod
 from rotcli.engine import program as program_mod
 from rotcli.engine.device import list_devices

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from rotcli.core import Converter
+from rotcli.conversion.arrays import Converter
 from rotcli.engine import context as context_mod
 from rotcli.engine import program as program_mod
 from rotcli.engine.device import list_devices

@@ -12,7 +12,7 @@ from scipy.spatial.transform import Rotation, Slerp
 import rotcli
 from rotcli.errors import RotcliError, RotcliUsageError
 from rotcli.reference.resample import rotation_angle
-from rotcli.resampling import TimeError, order_track, time_base
+from rotcli.timebase import TimeError, order_track, time_base
 
 BACKENDS = ["numpy", "opencl"]
 
@@ -30,10 +30,12 @@ def conv(request):
 
 
 def test_package_exports_the_functions():
-    import rotcli.resampling as mod
+    from rotcli.resampling import arrays as mod
+    from rotcli.resampling.tables import resample_table
 
     assert rotcli.resample is mod.resample
-    assert rotcli.resample_table is mod.resample_table
+    assert rotcli.resample_table is resample_table
+    assert {"convert", "convert_table", "resample", "resample_table", "Converter"} <= set(dir(rotcli))
     _, t, rot = track(10)
     q = rot.as_quat(scalar_first=True)
     assert np.array_equal(rotcli.resample(t, q, t[:3], device="numpy"), mod.resample(t, q, t[:3], device="numpy"))

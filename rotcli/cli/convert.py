@@ -49,7 +49,7 @@ def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device,
     """
     from ..io import describe_groups, discover_groups, group_from_columns, open_output, open_table
     from ..io.readahead import read_ahead
-    from ..table import TableConverter
+    from ..conversion.tables import TableConverter
 
     ropts = read_options_from(io_kwargs)
     wopts = write_options_from(io_kwargs)

@@ -53,7 +53,7 @@ def column_groups(columns, out_columns, from_spec):
 
 def make_converter(device, precision, quiet: bool):
     """A Converter whose notes (NumPy fallback, no fp64, kernel cache) go to stderr."""
-    from ..core import Converter
+    from ..conversion.arrays import Converter
 
     conv = Converter(device, precision)
     if not quiet:

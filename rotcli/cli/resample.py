@@ -112,7 +112,7 @@ def _run(input, ropts, output, wopts, inputs, *, streaming, tell, time_col, new_
     """Resample INPUT into OUTPUT; ``streaming`` reads and writes one --by track at a time."""
     from ..errors import RotcliError, RotcliUsageError
     from ..io import describe_groups, discover_groups, group_from_columns, infer_types, open_output, open_table
-    from ..resampling import resample_table
+    from ..resampling.tables import resample_table
 
     with open_table(input, ropts) as src:
         if time_col not in src.columns:

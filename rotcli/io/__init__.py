@@ -4,7 +4,8 @@ finding rotation columns, and atomic output.  pyarrow is imported only when a fi
 from .discover import Group, derive_prefix, describe_groups, discover_groups, group_from_columns
 from .numeric import infer_types
 from .options import ReadOptions, WriteOptions
-from .reader import TableSource, open_table
+from .inputs import open_table
+from .reader import TableSource
 from .writer import TableSink, open_output
 
 __all__ = [

@@ -32,7 +32,8 @@ import re
 from fractions import Fraction
 
 from ..errors import RotcliError, RotcliUsageError
-from .reader import TableSource, _open_binary, _short, read_raw
+from .reader import TableSource
+from .streams import open_binary, read_raw, short
 from .textscan import WHITESPACE, Header
 
 CHANNELS = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
@@ -81,7 +82,7 @@ class BvhSource(TableSource):
             if value:
                 raise RotcliUsageError(f"{option} does not apply to BVH files ({self.name}); leave it out",
                                        option=option)
-        raw, closable = _open_binary(path)
+        raw, closable = open_binary(path)
         if closable:
             self._closable.append(raw)
         self._raw = raw
@@ -370,7 +371,7 @@ class BvhSource(TableSource):
                 ln.decode("utf-8")
             except UnicodeDecodeError:
                 return RotcliError(f"{self.name}: line {first_line + i}: not UTF-8 text")
-        return RotcliError(f"{self.name}: cannot parse the MOTION section ({_short(exc)})")
+        return RotcliError(f"{self.name}: cannot parse the MOTION section ({short(exc)})")
 
     def _times(self, start: int, rows: int):
         """k * Frame Time for k in [start, start+rows): the double nearest to each exact product."""

@@ -1,147 +1,22 @@
-"""open_table: CSV / TSV / whitespace text / Parquet, from a file, a .gz or stdin, in chunks."""
+"""TableSource: CSV / TSV / whitespace text / Parquet, from a file, a .gz or stdin, in chunks."""
 
 from __future__ import annotations
 
-import io
-import os
 import re
-import sys
 from typing import Iterator, Sequence
 
 from ..errors import RotcliError, RotcliUsageError
 from .numeric import parse_float_column
-from .options import ReadOptions, format_from_path, normalise_format, split_gz
+from .options import ReadOptions, format_from_path, normalise_format
+from .streams import LineStream, make_transform, open_binary, refuse_binary, short
 from .packed import INNER, Packed, Splitter, detect, header_datatype
 from .textscan import WHITESPACE, Header, delimiter_name, parse_delimiter, scan_header, split_line
 
 
-def read_raw(read, size: int, name: str) -> bytes:
-    """``read(size)`` on an input stream, with its failures as one-line errors naming the file."""
-    try:
-        return read(size)
-    except EOFError:
-        raise RotcliError(f"{name}: the compressed file ends early (truncated .gz)") from None
-    except OSError as exc:
-        raise RotcliError(f"{name}: {exc}") from None
-
 _SAMPLE = 1 << 18  # first read; grown while the header region does not fit
 _SAMPLE_MAX = 1 << 24
-_BLOCK = 1 << 20
 
 NATIVE_STRING_KEY = b"rotcli.native"  # field metadata on string columns read from Parquet
-
-
-def _open_binary(path: str):
-    """A binary stream for path ('-' = stdin), gunzipped for .gz."""
-    if path == "-":
-        return sys.stdin.buffer, False
-    try:
-        if os.path.isdir(path):
-            raise RotcliError(f"{path}: is a directory, not a table file")
-        f = open(path, "rb")
-    except FileNotFoundError:
-        raise RotcliError(f"{path}: no such file") from None
-    except PermissionError:
-        raise RotcliError(f"{path}: permission denied") from None
-    except OSError as exc:
-        raise RotcliError(f"{path}: {exc.strerror or exc}") from None
-    if split_gz(path)[1]:
-        import gzip
-
-        g = gzip.GzipFile(fileobj=f, mode="rb")
-        g.myfileobj = f  # closing the GzipFile closes the file too
-        return g, True
-    return f, True
-
-
-class _LineStream(io.RawIOBase):
-    """Prefix bytes + the rest of a stream, transformed in blocks of whole lines."""
-
-    def __init__(self, head: bytes, raw, transform=None, source: str = "input"):
-        self._pending = head
-        self._raw = raw
-        self._transform = transform
-        self._carry = b""
-        self._eof = False
-        self._out = b""
-        self._source = source
-
-    def readable(self):
-        return True
-
-    def _fill(self):
-        while not self._out and not (self._eof and not self._pending and not self._carry):
-            if self._pending:
-                block, self._pending = self._pending, b""
-            elif not self._eof:
-                block = read_raw(self._raw.read, _BLOCK, self._source)
-                if not block:
-                    self._eof = True
-            else:
-                block = b""
-            data = self._carry + block
-            if self._eof and not self._pending:
-                self._carry, whole = b"", data
-            else:
-                cut = data.rfind(b"\n") + 1
-                self._carry, whole = data[cut:], data[:cut]
-            if whole and self._transform is not None:
-                whole = self._transform(whole)
-            self._out = whole
-            if self._eof and not self._carry and not self._pending and not self._out:
-                return
-
-    def readinto(self, b):
-        if not self._out:
-            self._fill()
-        n = min(len(b), len(self._out))
-        b[:n] = self._out[:n]
-        self._out = self._out[n:]
-        return n
-
-    def read(self, size=-1):
-        if size is None or size < 0:
-            chunks = []
-            while True:
-                c = self.read(_BLOCK)
-                if not c:
-                    return b"".join(chunks)
-                chunks.append(c)
-        if not self._out:
-            self._fill()
-        out, self._out = self._out[:size], self._out[size:]
-        return out
-
-
-def _make_transform(comment: str | None, whitespace: bool):
-    steps = []
-    if comment:
-        pat = re.compile(rb"(?m)^[ \t]*" + re.escape(comment.encode()) + rb"[^\n]*(\n|\Z)")
-        key = comment.encode()
-
-        def drop_comments(block):
-            if key in block:
-                return pat.sub(b"", block)
-            return block
-
-        steps.append(drop_comments)
-    if whitespace:
-        runs = re.compile(rb"[ \t]+")
-        edges = re.compile(rb"(?m)^ | (?=\r?$)")
-
-        def collapse(block):
-            return edges.sub(b"", runs.sub(b" ", block))
-
-        steps.append(collapse)
-    if not steps:
-        return None
-
-    def run(block):
-        for s in steps:
-            block = s(block)
-        return block
-
-    return run
 
 
 class _Rebatcher:
@@ -199,7 +74,7 @@ class TableSource:
         explicit = fmt is not None
         if fmt is None:
             fmt = format_from_path(path) or "csv"
-        raw, closable = _open_binary(path)
+        raw, closable = open_binary(path)
         if closable:
             self._closable.append(raw)
         try:
@@ -238,7 +113,7 @@ class TableSource:
                 # for a 0.9 GB file; without it memory stays at about one row group
                 self._pf = pq.ParquetFile(raw, pre_buffer=False)
         except (pa.ArrowInvalid, OSError) as exc:
-            raise RotcliError(f"{self.name}: not a readable Parquet file ({_short(exc)})") from None
+            raise RotcliError(f"{self.name}: not a readable Parquet file ({short(exc)})") from None
         self.schema = self._pf.schema_arrow
         self.columns = list(self.schema.names)
         if len(set(self.columns)) != len(self.columns):
@@ -280,7 +155,7 @@ class TableSource:
             want *= 4
         if sample.startswith(b"\xef\xbb\xbf"):
             sample = sample[3:]
-        _refuse_binary(sample, self.name)
+        refuse_binary(sample, self.name)
         if opts.comment is not None and opts.comment == "":
             raise RotcliUsageError("--comment needs at least one character", option="--comment")
         h = scan_header(sample, at_eof, self.format, delimiter=delim, skip_rows=int(opts.skip_rows or 0),
@@ -299,7 +174,7 @@ class TableSource:
             self.notes.append(f"{len(self.packed)} packed column(s) of comma-joined values split into "
                               f"one column per value ({shown}{more})")
         whitespace = h.delimiter == WHITESPACE
-        self._stream = _LineStream(sample[h.data_offset:], raw, _make_transform(opts.comment, whitespace),
+        self._stream = LineStream(sample[h.data_offset:], raw, make_transform(opts.comment, whitespace),
                                    self.name)
         avg = max(8, len(sample) // max(1, sample.count(b"\n")))
         self._block_size = int(min(max(avg * min(opts.chunk_rows, 1 << 16), 1 << 16), 1 << 26))
@@ -421,7 +296,7 @@ class TableSource:
             for b in self._pf.iter_batches(batch_size=self.opts.chunk_rows):
                 yield pa.RecordBatch.from_arrays(b.columns, schema=schema)
         except (pa.ArrowInvalid, OSError) as exc:
-            raise RotcliError(f"{self.name}: cannot read Parquet ({_short(exc)})") from None
+            raise RotcliError(f"{self.name}: cannot read Parquet ({short(exc)})") from None
 
     def _text_batches(self):
         import pyarrow as pa
@@ -461,7 +336,7 @@ class TableSource:
             yield b if self._splitter is None else self._splitter(b)
 
     def _parse_error(self, exc):
-        msg = _short(exc)
+        msg = short(exc)
         m = re.search(r"Expected (\d+) columns, got (\d+)", msg)
         if m:
             return RotcliError(
@@ -495,43 +370,3 @@ def _find_packed(sample: bytes, at_eof: bool, h: Header) -> list[Packed]:
 
 
 # Magic numbers of files people name .csv/.txt by mistake (or that a tool gave the wrong name).
-_MAGIC = (
-    (b"PAR1", "a Parquet file; use --input-format parquet or name it .parquet"),
-    (b"\x1f\x8b", "gzip-compressed; name it .gz (e.g. data.csv.gz)"),
-    (b"\x89PNG", "a PNG image"),
-    (b"\xff\xd8\xff", "a JPEG image"),
-    (b"PK\x03\x04", "a zip archive (an .xlsx workbook?); export it as CSV"),
-    (b"%PDF", "a PDF document"),
-    (b"\xd0\xcf\x11\xe0", "an old Office document (.xls?); export it as CSV"),
-    (b"\xff\xfe", "UTF-16 text; convert it to UTF-8 (iconv -f UTF-16 -t UTF-8)"),
-    (b"\xfe\xff", "UTF-16 text; convert it to UTF-8 (iconv -f UTF-16 -t UTF-8)"),
-)
-
-
-def _refuse_binary(sample: bytes, source: str) -> None:
-    """A text table holds no NUL bytes: name what the file is instead of parsing noise."""
-    for magic, what in _MAGIC:
-        if sample.startswith(magic):
-            raise RotcliError(f"{source}: this is not a text table: it is {what}")
-    head = sample[: 1 << 16]
-    if b"\x00" in head:
-        at = head.index(b"\x00")
-        raise RotcliError(
-            f"{source}: this is not a text table (binary data: a NUL byte at offset {at}); "
-            "check the file, or give --input-format"
-        )
-
-
-def _short(exc) -> str:
-    s = " ".join(str(exc).split())
-    return s if len(s) < 300 else s[:297] + "..."
-
-
-def open_table(path: str, opts: ReadOptions | None = None) -> TableSource:
-    """Open ``path`` ('-' = stdin) for reading; see :class:`TableSource` (BVH: rotcli.io.bvh)."""
-    opts = opts or ReadOptions()
-    if (normalise_format(opts.format, "--input-format") or format_from_path(path)) == "bvh":
-        from .bvh import BvhSource
-
-        return BvhSource(path, opts)
-    return TableSource(path, opts)

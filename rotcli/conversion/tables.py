@@ -13,10 +13,10 @@ from typing import Sequence
 
 import numpy as np
 
-from .core import Converter, Track
-from .errors import RotcliUsageError
-from .io.arrays import float_column_to_numpy, numpy_to_arrow
-from .specs import Spec, parse_spec
+from ..errors import RotcliUsageError
+from ..io.arrays import float_column_to_numpy, numpy_to_arrow
+from ..specs import Spec, parse_spec
+from .arrays import Converter, Track, convert_array
 
 
 @dataclass
@@ -208,13 +208,13 @@ def convert_table(
     names = list(table.column_names)
     src = parse_spec(from_, "from_") if from_ is not None else None
     if columns:
-        from .io import group_from_columns
+        from ..io import group_from_columns
 
         if src is None:
             raise RotcliUsageError("convert_table with columns= needs from_= as well")
         groups = [group_from_columns(list(c), src, names, "table") for c in columns]
     else:
-        from .io import discover_groups
+        from ..io import discover_groups
 
         groups = discover_groups(names, src)
     conv = converter or Converter(device, precision)
@@ -232,3 +232,35 @@ def convert_table(
     if is_pandas:
         return out.to_pandas()
     return out
+
+
+def convert(data, from_, to, *, device=None, precision="auto", sign=None, strict=False, converter=None):
+    """Convert rotations from one spec to another.
+
+    ``data``: an (n, k) array-like (returns an ndarray), a pandas DataFrame or a pyarrow
+    Table whose columns are the rotation columns in the order of ``from_`` (returns the
+    same kind, with the output spec's standard column names).  For tables with other
+    columns use :func:`rotcli.convert_table`.
+    """
+    src = parse_spec(from_, "from_")
+    dst = parse_spec(to, "to")
+    conv = converter or Converter(device, precision)
+    kind = _container_kind(data)
+    if kind == "array":
+        return convert_array(data, src, dst, sign=sign, strict=strict, converter=conv)
+    names = list(data.columns) if kind == "pandas" else list(data.column_names)
+    if len(names) != src.ncols:
+        raise RotcliUsageError(
+            f"{src.text} has {src.ncols} columns but the table has {len(names)}: {names}; "
+            "use rotcli.convert_table(table, columns=[...]) to pick them"
+        )
+    return convert_table(data, from_=src, to=dst, columns=[names], converter=conv, sign=sign, strict=strict)
+
+
+def _container_kind(data) -> str:
+    mod = type(data).__module__
+    if mod.startswith("pandas") and hasattr(data, "columns"):
+        return "pandas"
+    if mod.startswith("pyarrow") and hasattr(data, "column_names"):
+        return "arrow"
+    return "array"

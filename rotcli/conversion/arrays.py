@@ -1,4 +1,4 @@
-"""The conversion engine seen from above: device choice, precision, sign policy, strictness.
+"""Convert at array level: the engine seen from above: device choice, precision, sign policy, strictness.
 
 :class:`Converter` is what the CLI and the Python API use.  It holds one device (an
 OpenCL context or the NumPy reference) and converts (n, k) arrays between any two specs,
@@ -12,11 +12,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .engine.device import Choice
-from .errors import InvalidRowsError, RotcliError, RotcliUsageError
-from .reference import convert as ref
-from .reference.sign import SIGN_MODES, default_sign, make_continuous
-from .specs import Spec, parse_spec
+from ..engine.device import Choice
+from ..errors import InvalidRowsError, RotcliError, RotcliUsageError
+from ..reference import convert as ref
+from ..reference.sign import SIGN_MODES, default_sign, make_continuous
+from ..specs import Spec
 
 
 @dataclass
@@ -57,8 +57,8 @@ class Converter:
     """
 
     def __init__(self, device: str | None = None, precision: str = "auto"):
-        from .engine.context import resolve_precision
-        from .engine.device import choose_device, environment_notes
+        from ..engine.context import resolve_precision
+        from ..engine.device import choose_device, environment_notes
 
         self.notes: list[str] = []
         # called with each note that arises after construction (a fallback to NumPy)
@@ -76,7 +76,7 @@ class Converter:
         self.dtype = np.dtype(np.float64 if self.precision == "double" else np.float32)
         self._ctx = None
         if not self.choice.is_numpy:
-            from .engine.context import get_context
+            from ..engine.context import get_context
 
             try:
                 self._ctx = get_context(self.choice, self.precision)
@@ -124,8 +124,8 @@ class Converter:
             with np.errstate(over="ignore", invalid="ignore"):
                 a = a.astype(self.dtype)
         if self._ctx is not None:
-            from .engine.convert import convert_cl
-            from .engine.program import KernelBuildError
+            from ..engine.convert import convert_cl
+            from ..engine.program import KernelBuildError
 
             try:
                 return convert_cl(self._ctx, a, src, dst, positive=positive, out=out, status=status)
@@ -201,42 +201,13 @@ def _why(src: Spec) -> str:
     return "a NaN, infinite or degenerate value"
 
 
-def convert(data, from_, to, *, device=None, precision="auto", sign=None, strict=False, converter=None):
-    """Convert rotations from one spec to another.
-
-    ``data``: an (n, k) array-like (returns an ndarray), a pandas DataFrame or a pyarrow
-    Table whose columns are the rotation columns in the order of ``from_`` (returns the
-    same kind, with the output spec's standard column names).  For tables with other
-    columns use :func:`rotcli.convert_table`.
-    """
-    src = parse_spec(from_, "from_")
-    dst = parse_spec(to, "to")
-    conv = converter or Converter(device, precision)
-    kind = _container_kind(data)
-    if kind == "array":
-        a = np.asarray(data, dtype=float)
-        if a.ndim == 1 and a.shape[0] == src.ncols:
-            return convert(a[None, :], src, dst, sign=sign, strict=strict, converter=conv)[0]
-        if a.ndim != 2 or a.shape[1] != src.ncols:
-            raise RotcliUsageError(
-                f"{src.text} has {src.ncols} columns: expected an array of shape (n, {src.ncols}), got {a.shape}"
-            )
-        return conv.convert_chunk(a, src, dst, sign=sign, strict=strict).values
-    names = list(data.columns) if kind == "pandas" else list(data.column_names)
-    if len(names) != src.ncols:
+def convert_array(a, src: Spec, dst: Spec, *, sign=None, strict=False, converter: Converter) -> np.ndarray:
+    """An (n, k) or (k,) array in ``src`` -> the same rows in ``dst`` (shape checked)."""
+    a = np.asarray(a, dtype=float)
+    if a.ndim == 1 and a.shape[0] == src.ncols:
+        return convert_array(a[None, :], src, dst, sign=sign, strict=strict, converter=converter)[0]
+    if a.ndim != 2 or a.shape[1] != src.ncols:
         raise RotcliUsageError(
-            f"{src.text} has {src.ncols} columns but the table has {len(names)}: {names}; "
-            "use rotcli.convert_table(table, columns=[...]) to pick them"
+            f"{src.text} has {src.ncols} columns: expected an array of shape (n, {src.ncols}), got {a.shape}"
         )
-    from .table import convert_table
-
-    return convert_table(data, from_=src, to=dst, columns=[names], converter=conv, sign=sign, strict=strict)
-
-
-def _container_kind(data) -> str:
-    mod = type(data).__module__
-    if mod.startswith("pandas") and hasattr(data, "columns"):
-        return "pandas"
-    if mod.startswith("pyarrow") and hasattr(data, "column_names"):
-        return "arrow"
-    return "array"
+    return converter.convert_chunk(a, src, dst, sign=sign, strict=strict).values

@@ -1,0 +1,169 @@
+"""Byte-level input: open a path ('-' = stdin, .gz), read with one-line errors, the
+line-block stream that drops comments or collapses whitespace, and binary-file refusal."""
+
+from __future__ import annotations
+
+import io
+import os
+import re
+import sys
+
+from ..errors import RotcliError
+from .options import split_gz
+
+BLOCK = 1 << 20
+
+
+def read_raw(read, size: int, name: str) -> bytes:
+    """``read(size)`` on an input stream, with its failures as one-line errors naming the file."""
+    try:
+        return read(size)
+    except EOFError:
+        raise RotcliError(f"{name}: the compressed file ends early (truncated .gz)") from None
+    except OSError as exc:
+        raise RotcliError(f"{name}: {exc}") from None
+
+
+def open_binary(path: str):
+    """A binary stream for path ('-' = stdin), gunzipped for .gz."""
+    if path == "-":
+        return sys.stdin.buffer, False
+    try:
+        if os.path.isdir(path):
+            raise RotcliError(f"{path}: is a directory, not a table file")
+        f = open(path, "rb")
+    except FileNotFoundError:
+        raise RotcliError(f"{path}: no such file") from None
+    except PermissionError:
+        raise RotcliError(f"{path}: permission denied") from None
+    except OSError as exc:
+        raise RotcliError(f"{path}: {exc.strerror or exc}") from None
+    if split_gz(path)[1]:
+        import gzip
+
+        g = gzip.GzipFile(fileobj=f, mode="rb")
+        g.myfileobj = f  # closing the GzipFile closes the file too
+        return g, True
+    return f, True
+
+
+class LineStream(io.RawIOBase):
+    """Prefix bytes + the rest of a stream, transformed in blocks of whole lines."""
+
+    def __init__(self, head: bytes, raw, transform=None, source: str = "input"):
+        self._pending = head
+        self._raw = raw
+        self._transform = transform
+        self._carry = b""
+        self._eof = False
+        self._out = b""
+        self._source = source
+
+    def readable(self):
+        return True
+
+    def _fill(self):
+        while not self._out and not (self._eof and not self._pending and not self._carry):
+            if self._pending:
+                block, self._pending = self._pending, b""
+            elif not self._eof:
+                block = read_raw(self._raw.read, BLOCK, self._source)
+                if not block:
+                    self._eof = True
+            else:
+                block = b""
+            data = self._carry + block
+            if self._eof and not self._pending:
+                self._carry, whole = b"", data
+            else:
+                cut = data.rfind(b"\n") + 1
+                self._carry, whole = data[cut:], data[:cut]
+            if whole and self._transform is not None:
+                whole = self._transform(whole)
+            self._out = whole
+            if self._eof and not self._carry and not self._pending and not self._out:
+                return
+
+    def readinto(self, b):
+        if not self._out:
+            self._fill()
+        n = min(len(b), len(self._out))
+        b[:n] = self._out[:n]
+        self._out = self._out[n:]
+        return n
+
+    def read(self, size=-1):
+        if size is None or size < 0:
+            chunks = []
+            while True:
+                c = self.read(BLOCK)
+                if not c:
+                    return b"".join(chunks)
+                chunks.append(c)
+        if not self._out:
+            self._fill()
+        out, self._out = self._out[:size], self._out[size:]
+        return out
+
+
+def make_transform(comment: str | None, whitespace: bool):
+    steps = []
+    if comment:
+        pat = re.compile(rb"(?m)^[ \t]*" + re.escape(comment.encode()) + rb"[^\n]*(\n|\Z)")
+        key = comment.encode()
+
+        def drop_comments(block):
+            if key in block:
+                return pat.sub(b"", block)
+            return block
+
+        steps.append(drop_comments)
+    if whitespace:
+        runs = re.compile(rb"[ \t]+")
+        edges = re.compile(rb"(?m)^ | (?=\r?$)")
+
+        def collapse(block):
+            return edges.sub(b"", runs.sub(b" ", block))
+
+        steps.append(collapse)
+    if not steps:
+        return None
+
+    def run(block):
+        for s in steps:
+            block = s(block)
+        return block
+
+    return run
+
+
+_MAGIC = (
+    (b"PAR1", "a Parquet file; use --input-format parquet or name it .parquet"),
+    (b"\x1f\x8b", "gzip-compressed; name it .gz (e.g. data.csv.gz)"),
+    (b"\x89PNG", "a PNG image"),
+    (b"\xff\xd8\xff", "a JPEG image"),
+    (b"PK\x03\x04", "a zip archive (an .xlsx workbook?); export it as CSV"),
+    (b"%PDF", "a PDF document"),
+    (b"\xd0\xcf\x11\xe0", "an old Office document (.xls?); export it as CSV"),
+    (b"\xff\xfe", "UTF-16 text; convert it to UTF-8 (iconv -f UTF-16 -t UTF-8)"),
+    (b"\xfe\xff", "UTF-16 text; convert it to UTF-8 (iconv -f UTF-16 -t UTF-8)"),
+)
+
+
+def refuse_binary(sample: bytes, source: str) -> None:
+    """A text table holds no NUL bytes: name what the file is instead of parsing noise."""
+    for magic, what in _MAGIC:
+        if sample.startswith(magic):
+            raise RotcliError(f"{source}: this is not a text table: it is {what}")
+    head = sample[: 1 << 16]
+    if b"\x00" in head:
+        at = head.index(b"\x00")
+        raise RotcliError(
+            f"{source}: this is not a text table (binary data: a NUL byte at offset {at}); "
+            "check the file, or give --input-format"
+        )
+
+
+def short(exc) -> str:
+    s = " ".join(str(exc).split())
+    return s if len(s) < 300 else s[:297] + "..."

@@ -1,0 +1,344 @@
+"""Resample at table level: the rotation groups of an Arrow table or DataFrame, the
+other columns (interpolated or held), tracks (``by``), and the output layout."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import RotcliUsageError
+from ..reference import resample as ref
+from ..specs import parse_spec
+from ..timebase import (
+    DEDUPE, TimeError, as_time_array, check_choice, exact, order_track, relative, time_base, ts_unit,
+    unit_seconds,
+)
+from .arrays import EXTRAPOLATE, METHODS, _converter, _resample_sorted_track
+
+
+def _float_kind(arrow_type) -> bool:
+    import pyarrow as pa
+
+    return pa.types.is_floating(arrow_type)
+
+
+def _prefix(cols: Sequence[str]) -> str:
+    """The group's name prefix for default output names (as rotcli.io derives it)."""
+    from ..io import derive_prefix
+
+    return derive_prefix(list(cols))
+
+
+def _time_column(table, name):
+    """(numpy times int64/float64, arrow type) of the time column; RotcliError if unusable."""
+    import pyarrow as pa
+
+    if name not in table.column_names:
+        raise RotcliUsageError(f"time column {name!r} is not in the table (columns: {', '.join(table.column_names)})", option="--time")
+    col = table.column(name)
+    typ = col.type
+    if pa.types.is_timestamp(typ) or pa.types.is_duration(typ):
+        if col.null_count:
+            i = int(np.flatnonzero(col.is_null().to_numpy(zero_copy_only=False))[0])
+            raise TimeError(f"time column {name!r}: row {i + 1} has no time", i)
+        return col.cast(pa.int64()).to_numpy(), typ
+    if pa.types.is_integer(typ):
+        if col.null_count:
+            i = int(np.flatnonzero(col.is_null().to_numpy(zero_copy_only=False))[0])
+            raise TimeError(f"time column {name!r}: row {i + 1} has no time", i)
+        return col.cast(pa.int64()).to_numpy(), typ
+    if pa.types.is_floating(typ):
+        return col.cast(pa.float64()).to_numpy(zero_copy_only=False), typ
+    raise TimeError(
+        f"time column {name!r} is not numeric (type {typ}); give a column of numbers "
+        "(seconds, nanoseconds, ...) with --time"
+    )
+
+
+def resample_table(
+    data,
+    time: str,
+    new_times=None,
+    groups=None,
+    *,
+    rate=None,
+    step=None,
+    start=None,
+    end=None,
+    time_unit: str = "s",
+    method: str = "squad",
+    to=None,
+    out_columns=None,
+    extrapolate: str = "error",
+    max_gap=None,
+    by=None,
+    sort: bool = False,
+    dedupe: str | None = None,
+    device=None,
+    precision: str = "auto",
+    converter=None,
+    source_name: str = "",
+    row_offset: int = 0,
+):
+    """Resample the rotation groups of a pandas DataFrame or pyarrow Table onto new times.
+
+    ``time``: the time column (numbers in ``time_unit``, or a timestamp type).  The output
+    time base is ``new_times`` (values in the time column's units; the same for every
+    track) or, without it, ``rate`` (Hz) / ``step`` (seconds) from ``start`` to ``end``
+    (column units; default each track's first and last time), see :func:`time_base`.
+    ``groups``: [(columns, spec)] or [(columns, spec, out_names)] per rotation group;
+    None finds them from the column names (rotcli.io.discover_groups).
+    ``to``: output spec for every group (default: each group's own spec, same column
+    names); output names are ``out_columns[i]`` or the group's prefix + the spec's
+    standard suffixes.
+    ``max_gap``: seconds.  ``by``: column name(s); every distinct combination is a track
+    of its own (output in order of first appearance).  ``sort``/``dedupe``/``extrapolate``
+    /``method`` as in :func:`resample`.
+
+    Other columns: floating point ones are interpolated linearly (NaN inside a
+    ``max_gap`` gap and, with ``extrapolate="nan"``, outside the track); integer, boolean,
+    text and every other type take the value of the nearest earlier row (the first row
+    before the track starts).  The time column keeps its name and type: integer
+    nanoseconds stay exact integers.  Returns the same container type as ``data``.
+    ``row_offset``: rows before this table's first row in the file (for error messages).
+    """
+    import pyarrow as pa
+
+    check_choice(method, METHODS, "--method")
+    check_choice(extrapolate, EXTRAPOLATE, "--extrapolate")
+    if dedupe is not None:
+        check_choice(dedupe, DEDUPE, "--dedupe")
+    unit = unit_seconds(time_unit)
+    is_pandas = type(data).__module__.startswith("pandas")
+    table = pa.Table.from_pandas(data, preserve_index=False) if is_pandas else data
+    names = list(table.column_names)
+    where = f"{source_name}: " if source_name else ""
+    if new_times is None and rate is None and step is None:
+        raise RotcliUsageError("give the output times: --rate, --step or --times (new_times=)", option="--rate")
+    if new_times is not None and (rate is not None or step is not None):
+        raise RotcliUsageError("give only one of --rate, --step or --times", option="--times")
+    dst = parse_spec(to, "--to") if to is not None else None
+    plans = _plan_groups(names, groups, dst, out_columns, time)
+    if not plans.groups:
+        raise RotcliUsageError("no rotation group to resample: give the columns with -c/--columns (groups=)", option="--columns")
+    by_cols = [by] if isinstance(by, str) else list(by or [])
+    for c in by_cols:
+        if c not in names:
+            raise RotcliUsageError(f"--by column {c!r} is not in the table", option="--by")
+    t_all, t_type = _time_column(table, time)
+    is_ts = pa.types.is_timestamp(t_type) or pa.types.is_duration(t_type)
+    t_np_dtype = np.int64 if t_all.dtype.kind == "i" else np.float64
+    gap_units = None
+    if max_gap is not None:
+        g = exact(max_gap, "--max-gap")
+        if not g > 0:
+            raise RotcliUsageError(f"--max-gap {max_gap!r}: must be a positive number of seconds", option="--max-gap")
+        gap_units = float(g / (unit if not is_ts else ts_unit(t_type)))
+    if new_times is not None:
+        nt_given, _ = as_time_array(new_times, f"{where}new_times")
+        if t_all.dtype.kind == "i" and nt_given.dtype.kind == "f":
+            if np.all(np.isfinite(nt_given)) and np.all(nt_given == np.round(nt_given)):
+                nt_given = nt_given.astype(np.int64)
+            else:
+                raise RotcliUsageError(
+                    f"the time column {time!r} holds integers but the output times are not whole numbers; "
+                    "give output times in the column's own units",
+                    option="--times",
+                )
+    conv = _converter(device, precision, converter)
+    float_cols = [c for c in names if c != time and c not in by_cols and c not in plans.owned
+                  and _float_kind(table.column(c).type)]
+    tracks = _tracks(table, by_cols)
+    pieces = []
+    for rows in tracks:
+        tt = t_all[rows]
+        track_where = where + (_track_label(table, by_cols, rows[0]) if by_cols else "")
+        order = order_track(tt, sort, dedupe, f"{track_where}time column {time!r}", rows=rows + 1 + row_offset)
+        if order is not None:
+            rows, tt = rows[order], tt[order]
+        if new_times is not None:
+            nt = nt_given
+        else:
+            nt = time_base(tt[0], tt[-1], rate=rate, step=step, start=start, end=end,
+                           time_unit=t_type.unit if is_ts else time_unit, dtype=t_np_dtype)
+        pieces.append(_resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, method,
+                                      extrapolate, gap_units, conv, track_where))
+    out_names = _output_layout(names, plans)
+    cols = {}
+    for name in out_names:
+        parts = [p[name] for p in pieces]
+        if isinstance(parts[0], np.ndarray):
+            arr = pa.array(np.concatenate(parts))
+            if name == time:
+                arr = arr.cast(pa.int64()).cast(t_type) if is_ts else arr.cast(t_type, safe=False)
+            elif name in names and pa.types.is_floating(table.column(name).type):
+                arr = arr.cast(table.column(name).type, safe=False)
+            cols[name] = arr
+        else:
+            cols[name] = pa.chunked_array([c for p in parts for c in p.chunks], type=table.column(name).type)
+    out = pa.table([cols[n] for n in out_names], names=out_names)
+    if is_pandas:
+        return out.to_pandas()
+    return out
+
+
+class _Plans:
+    def __init__(self):
+        self.groups = []  # (columns, src, dst, out_names)
+        self.owned = set()
+
+
+def _plan_groups(names, groups, dst, out_columns, time) -> _Plans:
+    plans = _Plans()
+    if groups is None:
+        from ..io import discover_groups
+
+        found = discover_groups([n for n in names if n != time], None)
+        groups = [(g.columns, g.spec, None, g.prefix) for g in found]
+    if out_columns is not None and len(out_columns) != len(groups):
+        raise RotcliUsageError(
+            f"--out-columns was given {len(out_columns)} time(s) but there are {len(groups)} rotation "
+            "group(s); give it once per group, in the order of --columns",
+            option="--out-columns",
+        )
+    for gi, g in enumerate(groups):
+        cols = tuple(g[0])
+        src = parse_spec(g[1], "--from")
+        given = g[2] if len(g) > 2 else None
+        prefix = g[3] if len(g) > 3 else _prefix(cols)
+        if out_columns is not None:
+            given = out_columns[gi]
+        if len(cols) != src.ncols:
+            raise RotcliUsageError(
+                f"--columns {','.join(cols)}: {src.text} has {src.ncols} columns, got {len(cols)}",
+                option="--columns",
+            )
+        for c in cols:
+            if c not in names:
+                raise RotcliUsageError(f"column {c!r} is not in the input", option="--columns")
+            if c in plans.owned:
+                raise RotcliUsageError(f"column {c!r} is in two rotation groups", option="--columns")
+            if c == time:
+                raise RotcliUsageError(f"column {c!r} is the time column and cannot be a rotation column", option="--columns")
+        plans.owned.update(cols)
+        gdst = dst or src
+        if given is not None:
+            out_names = tuple(given)
+            if len(out_names) != gdst.ncols:
+                raise RotcliUsageError(
+                    f"--out-columns {','.join(out_names)}: {gdst.text} has {gdst.ncols} columns, got {len(out_names)}",
+                    option="--out-columns",
+                )
+        elif gdst == src or gdst.text == src.text:
+            out_names = cols
+        else:
+            out_names = tuple(prefix + s for s in gdst.default_suffixes())
+        plans.groups.append((cols, src, gdst, out_names))
+    return plans
+
+
+def _output_layout(names, plans: _Plans) -> list[str]:
+    first = {g[0][0]: g for g in plans.groups}
+    out = []
+    for c in names:
+        if c in first:
+            out.extend(first[c][3])
+        elif c not in plans.owned:
+            out.append(c)
+    if len(set(out)) != len(out):
+        dup = next(n for n in out if out.count(n) > 1)
+        raise RotcliUsageError(
+            f"output column {dup!r} would appear twice; choose names with --out-columns", option="--out-columns"
+        )
+    return out
+
+
+def _tracks(table, by_cols) -> list[np.ndarray]:
+    n = table.num_rows
+    if not by_cols:
+        return [np.arange(n)]
+    import pyarrow.compute as pc
+
+    keys = [pc.dictionary_encode(table.column(c).combine_chunks()).indices.to_numpy(zero_copy_only=False) for c in by_cols]
+    nulls = [table.column(c).is_null().to_numpy(zero_copy_only=False) for c in by_cols]
+    codes = np.stack([np.where(nl, -1, k.astype(np.int64)) for k, nl in zip(keys, nulls)], axis=1) if n else np.empty((0, len(by_cols)), np.int64)
+    _, first, inv = np.unique(codes, axis=0, return_index=True, return_inverse=True)
+    inv = inv.reshape(-1)
+    order = np.argsort(first)  # groups in order of first appearance
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.shape[0])
+    g = rank[inv]
+    srt = np.argsort(g, kind="stable")
+    bounds = np.flatnonzero(np.diff(g[srt])) + 1
+    return np.split(srt, bounds)
+
+
+def _track_label(table, by_cols, row) -> str:
+    vals = [table.column(c)[int(row)].as_py() for c in by_cols]
+    return ", ".join(f"{c}={v!r}" for c, v in zip(by_cols, vals)) + ": "
+
+
+def _segments(tt, nt, kind):
+    """(idx, frac, outside) of output times in the track's rows (for the other columns)."""
+    rel_k = relative(tt, tt[0], kind)
+    rel_n = relative(nt, tt[0], kind)
+    idx, frac = ref.find_segments(rel_k, rel_n)
+    outside = (frac < 0) | (frac > 1)
+    frac = np.clip(frac, 0.0, 1.0)
+    prev = np.where(frac >= 1.0, idx + 1, idx)  # nearest earlier row (the last row at its own time)
+    return idx, frac, prev, outside, rel_k
+
+
+def _resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, method, extrapolate,
+                    gap, conv, where):
+    """One track: {output column name: numpy array or arrow array}."""
+    res = {time: np.asarray(nt)}
+    kind = "i" if (tt.dtype.kind == "i" and nt.dtype.kind == "i") else "f"
+    for cols, src, gdst, out_names in plans.groups:
+        vals = np.empty((rows.shape[0], len(cols)), dtype=np.float64)
+        for j, c in enumerate(cols):
+            vals[:, j] = _float_values(table.column(c), rows)
+        gw = where + (f"group {','.join(cols)}: " if len(plans.groups) > 1 else "")
+        out = _resample_sorted_track(tt, vals, nt, src, gdst, method, extrapolate, gap, conv, gw,
+                                     what="output time")
+        for j, name in enumerate(out_names):
+            res[name] = np.ascontiguousarray(out[:, j])
+    idx, frac, prev, outside, rel_k = _segments(tt, nt, kind)
+    for c in table.column_names:
+        if c == time or c in plans.owned:
+            continue
+        col = table.column(c)
+        if c in float_cols:
+            v = _float_values(col, rows)
+            a, b = v[idx], v[idx + 1]
+            with np.errstate(invalid="ignore"):
+                r = np.where(frac == 0, a, np.where(frac == 1, b, a + frac * (b - a)))
+            bad = np.zeros(r.shape[0], dtype=bool)
+            if extrapolate == "nan":
+                bad |= outside
+            if gap is not None:
+                bad |= (np.diff(rel_k)[idx] > gap) & (frac > 0) & (frac < 1)
+            r[bad] = np.nan
+            res[c] = r
+        else:
+            import pyarrow as pa
+
+            res[c] = col.take(pa.array(rows[prev]))
+    return res
+
+
+def _float_values(col, rows) -> np.ndarray:
+    import pyarrow as pa
+
+    arr = col.take(pa.array(rows)) if rows is not None else col
+    try:
+        out = arr.to_numpy(zero_copy_only=False)
+    except Exception:  # pragma: no cover - exotic chunking
+        out = np.asarray(arr.to_pylist(), dtype=np.float64)
+    if out.dtype.kind != "f" or out.dtype != np.float64:
+        if out.dtype == object:
+            out = np.array([np.nan if v is None else v for v in out], dtype=np.float64)
+        else:
+            out = out.astype(np.float64)
+    return out

@@ -1,0 +1,272 @@
+"""Time handling shared by the verbs that work on time: units, exact user numbers,
+time arrays, track order (sort, dedupe) and output time bases.
+
+Integer times (int64 nanoseconds for example) are never rounded through float64
+seconds: offsets from an origin are taken in exact integer arithmetic and only then
+turned into float64 (exact up to 2**53 units, 104 days of nanoseconds).
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+
+from .errors import RotcliError, RotcliUsageError
+
+DEDUPE = ("first", "last")
+UNIT_SECONDS = {"s": 1, "ms": Fraction(1, 10**3), "us": Fraction(1, 10**6), "ns": Fraction(1, 10**9)}
+
+
+class TimeError(RotcliError):
+    """A bad time value; ``index`` is the 0-based position in the array given (or None)."""
+
+    def __init__(self, message, index=None):
+        super().__init__(message)
+        self.index = index
+
+
+def check_choice(value, choices, option):
+    if value not in choices:
+        raise RotcliUsageError(
+            f"{option} {value!r}: use one of {', '.join(choices)}", option=option
+        )
+    return value
+
+
+def unit_seconds(time_unit: str) -> Fraction:
+    if time_unit not in UNIT_SECONDS:
+        raise RotcliUsageError(
+            f"--time-unit {time_unit!r}: use one of {', '.join(UNIT_SECONDS)}", option="--time-unit"
+        )
+    return Fraction(UNIT_SECONDS[time_unit])
+
+
+def exact(x, option) -> Fraction:
+    """A user number (int, float, decimal string) as an exact fraction of its decimal form."""
+    try:
+        if isinstance(x, (int, np.integer)):
+            return Fraction(int(x))
+        f = Fraction(repr(float(x))) if not isinstance(x, str) else Fraction(x)
+    except (TypeError, ValueError, OverflowError, ZeroDivisionError):
+        raise RotcliUsageError(f"{option} {x!r}: expected a number", option=option) from None
+    return f
+
+
+class _Times:
+    """Times of one kind (integer or float) and the origin offsets are taken from.
+
+    ``kind`` is ``"i"`` (int64, exact) or ``"f"`` (float64).  datetime64 becomes int64 of
+    its own unit; ``dt_dtype`` remembers it so outputs can be given back in that type.
+    """
+
+    def __init__(self, kind: str, dt_dtype=None):
+        self.kind = kind
+        self.dt_dtype = dt_dtype
+
+
+def as_time_array(t, name: str):
+    """(array int64 or float64, datetime dtype or None); non-numeric -> RotcliError."""
+    a = np.asarray(t)
+    if a.ndim == 0:
+        a = a.reshape(1)
+    if a.ndim != 1:
+        raise RotcliUsageError(f"{name} must be one-dimensional, got shape {a.shape}")
+    k = a.dtype.kind
+    if k == "M":
+        if np.isnat(a).any():
+            i = int(np.flatnonzero(np.isnat(a))[0])
+            raise TimeError(f"{name}: row {i + 1} has no time (NaT); every row needs a time", i)
+        return a.view(np.int64), a.dtype
+    if k in "iu":
+        if k == "u" and a.dtype.itemsize >= 8 and a.size and a.max() > np.iinfo(np.int64).max:
+            raise TimeError(f"{name}: times above 2**63 are not supported")
+        return a.astype(np.int64, copy=False), None
+    if k == "b":
+        raise TimeError(f"{name} is boolean, not a time; give numbers (seconds, nanoseconds, ...)")
+    if k == "f":
+        return a.astype(np.float64, copy=False), None
+    if k == "O":
+        try:
+            f = a.astype(np.float64)
+        except (TypeError, ValueError):
+            bad = next((i for i, v in enumerate(a) if not _is_number(v)), None)
+            at = f" (row {bad + 1}: {a[bad]!r})" if bad is not None else ""
+            raise TimeError(f"{name} is not numeric{at}; give numbers (seconds, nanoseconds, ...)", bad) from None
+        if all(isinstance(v, (int, np.integer)) for v in a):
+            return a.astype(np.int64), None
+        return f, None
+    raise TimeError(
+        f"{name} is not numeric (type {a.dtype}); give numbers (seconds, nanoseconds, ...) "
+        "or convert the column first"
+    )
+
+
+def _is_number(v) -> bool:
+    try:
+        float(v)
+        return True
+    except (TypeError, ValueError):
+        return False
+
+
+def first_nan(a: np.ndarray):
+    if a.dtype.kind == "f":
+        bad = ~np.isfinite(a)
+        if bad.any():
+            return int(np.flatnonzero(bad)[0])
+    return None
+
+
+def fmt_t(v) -> str:
+    return repr(v.item() if hasattr(v, "item") else v)
+
+
+def order_track(t: np.ndarray, sort: bool = False, dedupe: str | None = None, name: str = "times",
+                rows: np.ndarray | None = None) -> np.ndarray | None:
+    """Row order that makes ``t`` strictly increasing, or None when it already is.
+
+    Raises :class:`TimeError` naming the first offending row (``rows`` maps positions to
+    the 1-based row numbers shown; default position + 1): NaN times always; a decrease
+    unless ``sort``; a repeated time unless ``dedupe`` ("first" keeps the first row of
+    each run of equal times, "last" the last).
+    """
+    if dedupe is not None:
+        check_choice(dedupe, DEDUPE, "--dedupe")
+
+    def row(i):
+        return int(rows[i]) if rows is not None else int(i) + 1
+
+    i = first_nan(t)
+    if i is not None:
+        raise TimeError(f"{name}: row {row(i)} has time {t[i]}; every row needs a finite time", i)
+    order = None
+    if t.shape[0] > 1:
+        dec = t[1:] < t[:-1]
+        if dec.any():
+            if not sort:
+                j = int(np.flatnonzero(dec)[0]) + 1
+                raise TimeError(
+                    f"{name}: times must increase, but row {row(j)} ({fmt_t(t[j])}) comes "
+                    f"before row {row(j - 1)} ({fmt_t(t[j - 1])}); use --sort (sort=True) to sort them",
+                    j,
+                )
+            order = np.argsort(t, kind="stable")
+    ts = t if order is None else t[order]
+    if ts.shape[0] > 1:
+        same = ts[1:] == ts[:-1]
+        if same.any():
+            if dedupe is None:
+                j = int(np.flatnonzero(same)[0]) + 1
+                pj = j if order is None else int(order[j])
+                pp = j - 1 if order is None else int(order[j - 1])
+                raise TimeError(
+                    f"{name}: row {row(pj)} repeats the time {fmt_t(ts[j])} of row {row(pp)}; "
+                    "use --dedupe first|last (dedupe=) to keep one of them",
+                    pj,
+                )
+            keep = np.ones(ts.shape[0], dtype=bool)
+            if dedupe == "first":
+                keep[1:] = ~same
+            else:
+                keep[:-1] = ~same
+            base = np.arange(ts.shape[0]) if order is None else order
+            order = base[keep]
+    return order
+
+
+def relative(t: np.ndarray, origin, kind: str) -> np.ndarray:
+    """Offsets from ``origin`` as float64; exact integer subtraction for integer times."""
+    if kind == "i" and t.dtype.kind == "i":
+        return (t - np.int64(origin)).astype(np.float64)
+    return np.subtract(t, float(origin), dtype=np.float64)
+
+
+def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_unit: str = "s",
+              dtype=np.float64) -> np.ndarray:
+    """Output times ``start, start + dt, ...`` up to and including ``end`` (when it falls on the grid).
+
+    ``first``/``last``: the track's own first and last time (the defaults of ``start``/``end``),
+    all times in the units of the time column (``time_unit``: s, ms, us or ns).  Exactly one
+    of ``rate`` (Hz) or ``step`` (seconds).  ``dtype``: the time column's dtype.
+
+    Integer columns (int64 nanoseconds, ...) are computed in exact integer arithmetic from
+    the decimal value of ``rate``/``step`` (sample k is ``start + round(k * dt)``), so no
+    float64 rounding creeps in whatever the magnitude of the timestamps; a step finer than
+    one unit of an integer column is an error.  Float columns: ``start + k * dt`` in float64.
+    """
+    unit = unit_seconds(time_unit)
+    if (rate is None) == (step is None):
+        raise RotcliUsageError("give exactly one of --rate or --step", option="--rate")
+    if rate is not None:
+        r = exact(rate, "--rate")
+        if not r > 0:
+            raise RotcliUsageError(f"--rate {rate!r}: must be a positive number of Hz", option="--rate")
+        dt = 1 / (r * unit)  # in column units
+        what = f"--rate {rate} Hz"
+    else:
+        s = exact(step, "--step")
+        if not s > 0:
+            raise RotcliUsageError(f"--step {step!r}: must be a positive number of seconds", option="--step")
+        dt = s / unit
+        what = f"--step {step} s"
+    dtype = np.dtype(dtype)
+    is_int = dtype.kind in "iuM"
+    start = first if start is None else start
+    end = last if end is None else end
+    if is_int:
+        if dt < 1:
+            raise RotcliUsageError(
+                f"{what} is finer than the resolution of the integer time column "
+                f"(1 {time_unit}); use a coarser rate/step or the right --time-unit",
+                option="--rate" if rate is not None else "--step",
+            )
+        s0, e0 = exact(start, "--start"), exact(end, "--end")
+        if s0.denominator != 1 or e0.denominator != 1:
+            raise RotcliUsageError(
+                f"--start/--end must be whole {time_unit} for an integer time column, got {start!r}, {end!r}",
+                option="--start",
+            )
+        s0, e0 = int(s0), int(e0)
+        if e0 < s0:
+            raise RotcliUsageError(f"--end {end!r} is before --start {start!r}", option="--end")
+        num, den = dt.numerator, dt.denominator
+        kmax = ((e0 - s0) * den) // num
+        # round(k * num / den), half up, exactly
+        if (kmax + 1) * 2 * num < 2**62:
+            k = np.arange(kmax + 1, dtype=np.int64)
+            off = (2 * k * num + den) // (2 * den)
+        else:
+            off = np.array([(2 * k * num + den) // (2 * den) for k in range(kmax + 1)], dtype=np.int64)
+        out = np.int64(s0) + off
+        return out.astype(np.int64).view(dtype) if dtype.kind == "M" else out.astype(dtype)
+    s0, e0 = float(start), float(end)
+    if not (np.isfinite(s0) and np.isfinite(e0)):
+        raise RotcliUsageError(f"--start/--end must be finite, got {start!r}, {end!r}", option="--start")
+    if e0 < s0:
+        raise RotcliUsageError(f"--end {end!r} is before --start {start!r}", option="--end")
+    dtf = float(dt)
+    # The number of samples from the exact decimal values (0 to 1.4 by 0.05 is 29 samples,
+    # though 28 * 0.05 is 1.4000000000000001 in float64) ...
+    span = (exact(end, "--end") - exact(start, "--start")) / dt
+    kmax = span.numerator // span.denominator
+    if kmax > 2**40:
+        raise RotcliUsageError(f"{what} from {start!r} to {end!r} would give {kmax + 1} samples", option="--rate")
+    # Each sample is the double nearest to the exact decimal start + k * dt (0.3, not
+    # 0.30000000000000004, so samples that fall on keys hit them exactly): (A + k B) / C
+    # with integers below 2**53 is one correctly rounded division.
+    s_f = exact(start, "--start")
+    c = math.lcm(s_f.denominator, dt.denominator)
+    a, b = int(s_f * c), int(dt * c)
+    if max(abs(a), abs(a + kmax * b), c) < 2**53:
+        grid = (a + np.arange(kmax + 1, dtype=np.int64) * b).astype(np.float64) / float(c)
+    else:
+        grid = s0 + np.arange(kmax + 1, dtype=np.float64) * dtf
+    # ... and a sample that rounding put past the end is the end itself.
+    return np.minimum(grid, e0).astype(dtype)
+
+
+def ts_unit(typ) -> Fraction:
+    """Seconds per unit of an Arrow timestamp/duration type."""
+    return {"s": Fraction(1), "ms": Fraction(1, 10**3), "us": Fraction(1, 10**6), "ns": Fraction(1, 10**9)}[typ.unit]

@@ -1,0 +1,107 @@
+"""The package's shape (docs/architecture.md): no import cycles, modules of a readable size,
+and dependencies that point one way (cli -> verbs -> engine/reference -> specs -> errors)."""
+
+from __future__ import annotations
+
+import ast
+import os
+
+ROOT = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "rotcli")
+
+# Which top-level parts of the package each part may import (itself always allowed).
+ALLOWED = {
+    "cli": None,  # the top: anything
+    "conversion": {"engine", "reference", "specs", "errors", "io", "timebase"},
+    "resampling": {"conversion", "engine", "reference", "specs", "errors", "io", "timebase"},
+    "timebase": {"errors"},
+    "engine": {"reference", "specs", "errors"},
+    "reference": {"specs", "errors"},
+    "specs": {"errors"},
+    "errors": set(),
+    "io": {"errors", "specs", "timebase"},
+}
+
+
+def _modules():
+    for dirpath, _, files in os.walk(ROOT):
+        for f in files:
+            if f.endswith(".py"):
+                path = os.path.join(dirpath, f)
+                rel = os.path.relpath(path, os.path.dirname(ROOT))[:-3].replace(os.sep, ".")
+                if rel.endswith(".__init__"):
+                    rel = rel[: -len(".__init__")]
+                yield rel, path
+
+
+def _imports(mod: str, path: str) -> set[str]:
+    """rotcli modules imported anywhere in the file (function-level imports included)."""
+    tree = ast.parse(open(path, encoding="utf-8").read())
+    pkg = mod if path.endswith("__init__.py") else mod.rsplit(".", 1)[0]
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = pkg.split(".")
+                base = base[: len(base) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            if target.startswith("rotcli"):
+                out.add(target)
+                for a in node.names:
+                    out.add(f"{target}.{a.name}")
+        elif isinstance(node, ast.Import):
+            out.update(a.name for a in node.names if a.name.startswith("rotcli"))
+    return out
+
+
+def _graph():
+    mods = dict(_modules())
+    graph = {m: {t for t in _imports(m, p) if t in mods and t != m} for m, p in mods.items()}
+    # importing rotcli.x.y runs rotcli.x's __init__, which is a dependency only if it imports
+    return graph
+
+
+def test_no_import_cycles():
+    graph = _graph()
+    state: dict = {}
+    stack: list = []
+
+    def visit(m):
+        state[m] = 1
+        stack.append(m)
+        for t in graph[m]:
+            if state.get(t) == 1:
+                raise AssertionError("import cycle: " + " -> ".join(stack[stack.index(t):] + [t]))
+            if t not in state:
+                visit(t)
+        stack.pop()
+        state[m] = 2
+
+    for m in graph:
+        if m not in state:
+            visit(m)
+
+
+def _part(mod: str) -> str:
+    parts = mod.split(".")
+    return parts[1] if len(parts) > 1 else ""
+
+
+def test_dependencies_point_one_way():
+    bad = []
+    for m, targets in _graph().items():
+        part = _part(m)
+        allowed = ALLOWED.get(part)
+        if not part or allowed is None:
+            continue
+        for t in targets:
+            tp = _part(t)
+            if tp and tp != part and tp not in allowed:
+                bad.append(f"{m} imports {t}")
+    assert not bad, bad
+
+
+def test_modules_stay_readable():
+    big = {m: n for m, p in _modules() if (n := sum(1 for _ in open(p, encoding="utf-8"))) > 500}
+    assert not big, f"modules over 500 lines: {big}"
