@@ -15,6 +15,11 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # for `import oracle`
 
+# The CLI converts small inputs with the NumPy reference unless a device is named
+# (rotcli.conversion.arrays.SMALL_JOB_ROWS).  The suite's CLI tests use small files to test
+# the default device's path, so they keep it; tests/test_small_jobs.py tests the rule itself.
+os.environ["ROTCLI_SMALL_JOB_ROWS"] = "0"
+
 # Angular error allowed against scipy (float64), SPEC section 3.
 TOL = {"double": 1e-12, "single": 1e-5}
 DTYPE = {"double": np.float64, "single": np.float32}

@@ -56,6 +56,15 @@ def _notes(err):
     return [ln for ln in err.splitlines() if ln.startswith(("note:", "warning:"))]
 
 
+def _after_build_note(err):
+    """The notes after the one that announces a first kernel build (which comes first,
+    once); a broken kernel source is never in any cache, so that note is always there."""
+    notes = _notes(err)
+    assert notes and notes[0].startswith("note: building the OpenCL kernel for "), notes
+    assert sum("building the OpenCL kernel" in n for n in notes) == 1, notes
+    return notes[1:]
+
+
 def test_no_opencl_platform_falls_back_to_numpy_with_one_note(tmp_path, monkeypatch):
     f = write(tmp_path, "in.csv", CSV)
     monkeypatch.setenv("ROTCLI_NO_OPENCL", "1")
@@ -97,7 +106,7 @@ def test_kernel_build_failure_falls_back_to_numpy_with_a_note(tmp_path, monkeypa
     _broken_kernels(monkeypatch)
     res = run_cli("convert", f, *ARGS)
     assert res.code == 0, res.err
-    notes = _notes(res.err)
+    notes = _after_build_note(res.err)
     assert len(notes) == 1 and "building kernels/convert.cl" in notes[0] and "NumPy reference path" in notes[0]
     _, got = read_csv(res.out)
     assert np.allclose(got[:, 1:], WANT, atol=1e-12)
@@ -110,7 +119,7 @@ def test_kernel_build_failure_in_resample_falls_back_to_numpy(tmp_path, monkeypa
     _broken_kernels(monkeypatch)
     res = run_cli("resample", f, "--time", "t", "--step", "2")
     assert res.code == 0, res.err
-    notes = _notes(res.err)
+    notes = _after_build_note(res.err)
     assert len(notes) == 1 and "building kernels/" in notes[0] and "NumPy reference path" in notes[0]
     assert res.out == want.out
     res = run_cli("resample", f, "--time", "t", "--step", "2", "--device", opencl.index)

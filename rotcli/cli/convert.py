@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import itertools
+
 import click
 
 from .io_options import input_options, output_options, read_options_from, write_options_from
-from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine_options, make_converter, note
+from .options import (
+    CONTEXT_SETTINGS, SPEC, column_groups, debug_option, device_named, engine_options, make_converter, note,
+)
 from .progress import Progress
 
 
@@ -54,7 +58,9 @@ def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device,
     ropts = read_options_from(io_kwargs)
     wopts = write_options_from(io_kwargs)
     col_groups, out_groups = column_groups(columns, out_columns, from_spec)
-    conv = make_converter(device, precision, quiet)
+    # A named device is set up (and checked) first; the default waits for the first
+    # chunks, so that a small input never starts OpenCL (see make_converter)
+    conv = make_converter(device, precision, quiet) if device_named(device) else None
     with open_table(input, ropts) as src:
         if col_groups:
             groups = [group_from_columns(g, from_spec, src.columns, src.name) for g in col_groups]
@@ -80,7 +86,13 @@ def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device,
         bar = Progress(enabled=progress, label="converting")
         with open_output(io_kwargs.get("output"), wopts, inputs=[input]) as sink:
             wrote = False
-            for batch in read_ahead(src.batches(numeric=tc.numeric_columns)):
+            batches = read_ahead(src.batches(numeric=tc.numeric_columns))
+            if conv is None:
+                head = list(itertools.islice(batches, 2))
+                rows = sum(b.num_rows for b in head) if len(head) < 2 else None
+                tc.converter = make_converter(device, precision, quiet, rows=rows)
+                batches = itertools.chain(head, batches)
+            for batch in batches:
                 sink.write(tc.convert_batch(batch))
                 wrote = True
                 bar.update(batch.num_rows)

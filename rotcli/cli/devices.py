@@ -6,7 +6,7 @@ import json
 
 import click
 
-from .options import CONTEXT_SETTINGS, debug_option
+from .options import CONTEXT_SETTINGS, debug_option, engine_options, note
 
 
 def _mem(n: int) -> str:
@@ -18,16 +18,25 @@ def _mem(n: int) -> str:
 
 @click.command("devices", context_settings=CONTEXT_SETTINGS)
 @click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
+@click.option("--build", is_flag=True,
+              help="Build every OpenCL program of the device (--device, default the default one) "
+              "now, so no later job waits for a kernel build.")
+@engine_options
 @debug_option
-def devices(as_json):
+def devices(as_json, build, device, precision):
     """List every OpenCL platform and device, and which one rotcli uses by default.
 
     \b
     Example:
       rotcli devices
       rotcli devices --json | jq '.devices[] | select(.fp64)'
+      rotcli devices --build                       (after installing: build all kernels)
+      rotcli devices --build --device 0:0 --precision single
     The index P:D is what --device (or ROTCLI_DEVICE) takes.
     """
+    if build:
+        _build(device, precision)
+        return
     from ..engine.device import list_devices
 
     infos = list_devices()
@@ -66,3 +75,25 @@ def devices(as_json):
     for r in [headers, *rows]:
         click.echo("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
     click.echo("Also available: numpy (the NumPy reference path, --device numpy).")
+
+
+def _build(device, precision):
+    """Build (or load from the caches) every program of one device and precision."""
+    from ..conversion.arrays import Converter
+    from ..engine.prebuild import build_all
+    from ..errors import RotcliError
+
+    conv = Converter(device, precision)
+    for line in conv.notes:
+        note(line)
+    if conv._ctx is None:
+        raise RotcliError("no OpenCL device to build for: the NumPy reference path needs no kernels")
+    label = f"{conv.device_label} ({conv.precision})"
+    is_tty = click.get_text_stream("stderr").isatty()
+
+    def progress(done, total):
+        if is_tty:
+            click.echo(f"\rbuilding OpenCL programs for {label}: {done}/{total}", err=True, nl=done == total)
+
+    count, seconds = build_all(conv._ctx, progress)
+    click.echo(f"built {count} OpenCL programs for {label} in {seconds:.1f} s; they are cached for later runs")

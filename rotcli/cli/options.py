@@ -51,10 +51,23 @@ def column_groups(columns, out_columns, from_spec):
     return col_groups, out_groups
 
 
-def make_converter(device, precision, quiet: bool):
-    """A Converter whose notes (NumPy fallback, no fp64, kernel cache) go to stderr."""
-    from ..conversion.arrays import Converter
+def device_named(device) -> bool:
+    """Whether the user chose a device (--device or ROTCLI_DEVICE)."""
+    import os
 
+    return bool(str(device or "").strip() or os.environ.get("ROTCLI_DEVICE", "").strip())
+
+
+def make_converter(device, precision, quiet: bool, rows: int | None = None):
+    """A Converter whose notes (NumPy fallback, no fp64, kernel builds) go to stderr.
+
+    ``rows``: the whole input's row count when it is known to be small; below
+    small_job_rows(), with no device named, the NumPy reference does the work (OpenCL's
+    import, context and program load cost more than the math: docs/benchmarks.md)."""
+    from ..conversion.arrays import Converter, small_job_rows
+
+    if rows is not None and rows < small_job_rows() and not device_named(device):
+        device = "numpy"
     conv = Converter(device, precision)
     if not quiet:
         for line in conv.notes:

@@ -48,6 +48,26 @@ class Track:
     first_invalid: list = field(default_factory=list)
 
 
+# Below this many rows in a whole job, the CLI converts with the NumPy reference unless a
+# device is named: pyopencl's import, the context and a cached program's load (~0.15 s)
+# cost more than the reference's math (1-3.5 us a row), and a job that small never waits
+# for a kernel build.  Measured in benchmarks/e2e.py (docs/benchmarks.md).
+SMALL_JOB_ROWS = 20_000
+
+
+def small_job_rows() -> int:
+    """SMALL_JOB_ROWS, or ``ROTCLI_SMALL_JOB_ROWS`` where set (0: always the device)."""
+    v = os.environ.get("ROTCLI_SMALL_JOB_ROWS", "").strip()
+    if not v:
+        return SMALL_JOB_ROWS
+    try:
+        return max(0, int(v))
+    except ValueError:
+        raise RotcliUsageError(
+            f"ROTCLI_SMALL_JOB_ROWS={v!r}: give a whole number of rows (0: always use the OpenCL device)"
+        ) from None
+
+
 class Converter:
     """Converts arrays between specs on one device.
 
@@ -82,6 +102,15 @@ class Converter:
                 self._ctx = get_context(self.choice, self.precision)
             except RotcliError as exc:
                 self.fall_back(exc)
+            else:
+                self._ctx.on_build = self._note
+
+    def _note(self, msg: str) -> None:
+        """A note that arises after construction: to ``on_note`` (stderr in the CLI), else kept."""
+        if self.on_note is not None:
+            self.on_note(msg)
+        else:
+            self.notes.append(msg)
 
     @property
     def device_label(self) -> str:
@@ -95,10 +124,7 @@ class Converter:
             raise RotcliError(f"{label}: {exc}; use --device numpy for the NumPy reference path") from None
         self._ctx = None
         self.choice = Choice(None, None)
-        msg = f"note: {label}: {exc}; using the NumPy reference path instead"
-        self.notes.append(msg)
-        if self.on_note is not None:
-            self.on_note(msg)
+        self._note(f"note: {label}: {exc}; using the NumPy reference path instead")
 
     def convert_array(self, a, src: Spec, dst: Spec, positive: bool = False, out=None, status=None):
         """One fused conversion: returns :class:`ConvertResult` (no sign continuity)."""

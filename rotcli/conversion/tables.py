@@ -47,8 +47,9 @@ class TableConverter:
         keep_input: bool = False,
         source_name: str = "",
     ):
-        """``groups``: (columns, input spec, prefix) per group, in order."""
-        self.converter = converter or Converter()
+        """``groups``: (columns, input spec, prefix) per group, in order.  ``converter``
+        may be set later (before the first batch); None then means the default device."""
+        self.converter = converter
         self.dst = dst
         self.sign = sign
         self.strict = strict
@@ -121,6 +122,8 @@ class TableConverter:
         """Input pyarrow Table (rotation columns float64) -> output pyarrow Table."""
         import pyarrow as pa
 
+        if self.converter is None:
+            self.converter = Converter()
         produced = {}
         for p in self.plans:
             # float64 whatever the precision: the Converter casts, after bringing the

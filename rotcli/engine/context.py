@@ -69,20 +69,25 @@ class DeviceContext:
         # vectors spill.  GPUs report 1.
         native = dev.native_vector_width_double if precision == "double" else dev.native_vector_width_float
         self.convert_vector_width = _pow2_width(native)
+        self.on_build = None  # called with a note before a program is compiled from source
+        self.keep_binaries = False  # store a binary at its first build (rotcli devices --build)
         self._kernels: dict = {}
         self._typed: set = set()
         self.plans: dict = {}  # per conversion: see engine/convert.py, _plan
 
     def kernel(self, program_name: str, kernel_name: str, vector_width: int | None = None,
-               defines: tuple = ()):
+               defines: tuple = (), label: str | None = None):
         """A kernel of ``program_name`` built with ``vector_width`` rows per work-item
-        (default: this context's vector width) and extra ``-D`` options."""
+        (default: this context's vector width) and extra ``-D`` options; ``label`` names
+        it in the note of a first build."""
         vw = self.vector_width if vector_width is None else vector_width
         key = (program_name, kernel_name, vw, tuple(defines))
         k = self._kernels.get(key)
         if k is None:
             prog = get_program(self.context, program_name, self.precision, vw, self.clang_sqrt,
-                               tuple(defines) + self.defines)
+                               tuple(defines) + self.defines, notify=self.on_build,
+                               label=label or program_name, device_label=self.choice.label,
+                               keep_binary=self.keep_binaries)
             k = getattr(prog, kernel_name)
             self._kernels[key] = k
         return k

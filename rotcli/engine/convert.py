@@ -93,7 +93,8 @@ def _plan(ctx: DeviceContext, src: Spec, dst: Spec, positive: bool):
     if plan is None:
         vw = rows_per_item(ctx, src, dst)
         kern = ctx.kernel("convert.cl", f"convert_{src.code}_{dst.code}", vw,
-                          defines=(f"-DONLY_IN={src.code}", f"-DONLY_OUT={dst.code}"))
+                          defines=(f"-DONLY_IN={src.code}", f"-DONLY_OUT={dst.code}"),
+                          label=f"{src.kind}->{dst.kind}")
         in_flag, in_a = _spec_args(src)
         out_flag, out_a = _spec_args(dst, positive)
         real = ctx.dtype.type

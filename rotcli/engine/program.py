@@ -65,10 +65,15 @@ _programs: dict = {}
 
 
 def get_program(context, name: str, precision: str, vector_width: int, clang_sqrt: bool = False,
-                defines: tuple = ()):
+                defines: tuple = (), notify=None, label: str | None = None, device_label: str = "",
+                keep_binary: bool = False):
     """Build (once per process) and return the program ``name`` for ``context``.
 
-    ``defines``: extra ``-D`` options (e.g. the kinds of a conversion kernel)."""
+    ``defines``: extra ``-D`` options (e.g. the kinds of a conversion kernel).
+    ``notify``: called with one note before a program that no cache holds yet is
+    compiled (seconds, once per device and precision); ``label`` names it there.
+    ``keep_binary``: store the binary at once, not at the second build (see
+    :func:`_to_binary_cache`)."""
     import pyopencl as cl
 
     key = (id(context), name, precision, vector_width, clang_sqrt, tuple(defines))
@@ -82,6 +87,10 @@ def get_program(context, name: str, precision: str, vector_width: int, clang_sqr
     if prog is not None:
         _programs[key] = prog
         return prog
+    if notify is not None and _first_use(path):
+        on = f" on {device_label}" if device_label else " on this device"
+        notify(f"note: building the OpenCL kernel for {label or name} ({precision}; first use{on}, "
+               "a few seconds once; 'rotcli devices --build' builds them all ahead)")
     try:
         with warnings.catch_warnings(), _compiler_output_hidden():
             # PoCL prints ABI notes about wide vector arguments, and its compiler writes
@@ -95,7 +104,7 @@ def get_program(context, name: str, precision: str, vector_width: int, clang_sqr
             f"{first[0] if first else exc}"
         ) from None
     _programs[key] = prog
-    _to_binary_cache(path, prog)
+    _to_binary_cache(path, prog, now=keep_binary)
     return prog
 
 
@@ -117,6 +126,18 @@ def _binary_path(context, src: str, options: list[str]) -> Path | None:
     for part in parts:
         h.update(part.encode("utf-8", "replace") + b"\0")
     return cache_dir() / "programs" / (h.hexdigest() + ".bin")
+
+
+def _first_use(path: Path | None) -> bool:
+    """No cache entry yet, in a cache that keeps one (an unwritable cache would make every
+    run look like the first: PoCL's fallback cache serves those builds quickly)."""
+    if path is None or path.exists():
+        return False
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return False
+    return os.access(path.parent, os.W_OK)
 
 
 def _from_binary_cache(context, path: Path | None, options: list[str]):
@@ -143,22 +164,23 @@ def _from_binary_cache(context, path: Path | None, options: list[str]):
         return None
 
 
-def _to_binary_cache(path: Path | None, prog) -> None:
+def _to_binary_cache(path: Path | None, prog, now: bool = False) -> None:
     """Keep the binary of a program just built from source.
 
     Asking PoCL for the binary of a program it has just compiled from scratch costs
     another 0.4-0.5 s (it compiles the kernels then), and nothing when the program came
     from its cache.  So the first build only leaves an empty marker, and the second
-    build (by then from PoCL's cache) stores the binary."""
+    build (by then from PoCL's cache) stores the binary; ``now`` stores it at once."""
     import pyopencl as cl
 
     if path is None:
         return
     try:
-        if not path.exists():
+        if not now and not path.exists():
             path.parent.mkdir(parents=True, exist_ok=True)
             _write_atomic(path, b"")
             return
+        path.parent.mkdir(parents=True, exist_ok=True)
         binary = prog.binaries[0]
         if binary:
             _write_atomic(path, bytes(binary))

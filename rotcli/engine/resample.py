@@ -77,7 +77,7 @@ def segment_table_cl(ctx: DeviceContext, times: np.ndarray, q: np.ndarray, metho
     qk = np.ascontiguousarray(q, dtype=ctx.dtype)
     sw = ROW_WIDTH[method]
     seg = np.empty((n - 1, sw), dtype=ctx.dtype)
-    kern = ctx.kernel("resample.cl", "segments")
+    kern = ctx.kernel("resample.cl", "segments", label="resampling")
     b_seg = ctx.out_buffer(seg)
     try:
         ctx.launch(
@@ -151,7 +151,7 @@ def resample_cl(ctx: DeviceContext, track: PreparedTrack, new_times: np.ndarray,
         return out
     if is_sorted is None:
         is_sorted = bool(m < 2 or np.all(new_times[1:] >= new_times[:-1]))
-    kern = ctx.kernel("resample.cl", "resample")
+    kern = ctx.kernel("resample.cl", "resample", label="resampling")
     vw = ctx.vector_width
     per_group = ctx.local_size * vw
     # pieces: bounded by the largest allocation and a whole number of work-groups
