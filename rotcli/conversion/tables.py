@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import RotcliUsageError
 from ..io.arrays import float_column_to_numpy, numpy_to_arrow
+from ..reference.unwrap import Unwrapper
 from ..specs import Spec, parse_spec
 from .arrays import Converter, Track, convert_array
 
@@ -26,6 +27,8 @@ class GroupPlan:
     out_names: tuple[str, ...]
     track: Track
     angle_max: float = 0.0  # largest |angle| seen, for Euler input in radians
+    dst: Spec | None = None  # the output spec of this group
+    unwrap: Unwrapper | None = None  # continuous angles across batches (--unwrap)
 
 
 def default_out_names(prefix: str, dst: Spec) -> tuple[str, ...]:
@@ -46,9 +49,15 @@ class TableConverter:
         strict: bool = False,
         keep_input: bool = False,
         source_name: str = "",
+        unwrap: bool = False,
     ):
         """``groups``: (columns, input spec, prefix) per group, in order.  ``converter``
-        may be set later (before the first batch); None then means the default device."""
+        may be set later (before the first batch); None then means the default device.
+
+        ``dst``: the output spec of every group; None keeps each group's own spec and its
+        column names (BVH output: each joint in its own channel order).  ``unwrap``: each
+        row's angles the equivalent closest to the previous row's (rotcli.reference.unwrap).
+        """
         self.converter = converter
         self.dst = dst
         self.sign = sign
@@ -63,17 +72,19 @@ class TableConverter:
             )
         self.plans: list[GroupPlan] = []
         for gi, (cols, src, prefix) in enumerate(groups):
+            gdst = dst or src
             if out_columns:
                 names = tuple(out_columns[gi])
-                if len(names) != dst.ncols:
+                if len(names) != gdst.ncols:
                     raise RotcliUsageError(
-                        f"--out-columns {','.join(names)}: {dst.text} has {dst.ncols} columns "
-                        f"({', '.join(dst.default_suffixes())}), got {len(names)}",
+                        f"--out-columns {','.join(names)}: {gdst.text} has {gdst.ncols} columns "
+                        f"({', '.join(gdst.default_suffixes())}), got {len(names)}",
                         option="--out-columns",
                     )
             else:
-                names = default_out_names(prefix, dst)
-            self.plans.append(GroupPlan(tuple(cols), src, names, Track()))
+                names = tuple(cols) if dst is None else default_out_names(prefix, dst)
+            self.plans.append(GroupPlan(tuple(cols), src, names, Track(), dst=gdst,
+                                        unwrap=Unwrapper(gdst) if unwrap else None))
         self.input_columns = list(input_columns)
         self.output_columns = self._layout()
 
@@ -139,9 +150,16 @@ class TableConverter:
                     big = np.nanmax(np.where(np.isfinite(a), np.abs(a), 0.0))
                 p.angle_max = max(p.angle_max, float(big))
             res = self.converter.convert_chunk(
-                a, p.src, self.dst, sign=self.sign, strict=self.strict, track=p.track, where=where
+                a, p.src, p.dst, sign=self.sign, strict=self.strict, track=p.track, where=where
             )
             vals = res.values
+            if p.unwrap is not None:
+                if p.dst == p.src and p.src.kind == "euler":
+                    # the same angles in: they stay as given (exactly) unless a turn or the
+                    # second solution is needed to continue the previous row
+                    ok = np.isfinite(vals).all(axis=1)
+                    vals = np.where(ok[:, None], a, vals)
+                vals = p.unwrap(vals)
             for j, name in enumerate(p.out_names):
                 produced[name] = numpy_to_arrow(vals[:, j])
         arrays = []
@@ -171,7 +189,7 @@ class TableConverter:
                 )
             if t.n_gimbal:
                 lines.append(
-                    f"warning: {src}{t.n_gimbal} row(s) of {g} are at gimbal lock for {self.dst.text}; "
+                    f"warning: {src}{t.n_gimbal} row(s) of {g} are at gimbal lock for {p.dst.text}; "
                     "their third angle was set to 0"
                 )
         return lines
@@ -194,12 +212,14 @@ def convert_table(
     sign=None,
     strict=False,
     converter: Converter | None = None,
+    unwrap: bool = False,
 ):
     """Convert the rotation groups of a pandas DataFrame or pyarrow Table.
 
     ``columns``: one list of column names per group, in the order of ``from_``; when
     omitted the groups are found from the column names (as the CLI does).  Returns the
-    same container type, other columns unchanged and in place.
+    same container type, other columns unchanged and in place.  ``unwrap``: continuous
+    Euler, rotation-vector or axis-angle output (see rotcli.reference.unwrap).
     """
     import pyarrow as pa
 
@@ -230,6 +250,7 @@ def convert_table(
         sign=sign,
         strict=strict,
         keep_input=keep_input,
+        unwrap=unwrap,
     )
     out = tc.convert_batch(table)
     if is_pandas:

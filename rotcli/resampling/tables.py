@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import RotcliUsageError
 from ..reference import resample as ref
+from ..reference.unwrap import Unwrapper, check_unwrap_spec
 from ..specs import parse_spec
 from ..timebase import (
     DEDUPE, TimeError, as_time_array, check_choice, exact, order_track, relative, time_base, ts_unit,
@@ -80,6 +81,7 @@ def resample_table(
     converter=None,
     source_name: str = "",
     row_offset: int = 0,
+    unwrap: bool = False,
 ):
     """Resample the rotation groups of a pandas DataFrame or pyarrow Table onto new times.
 
@@ -102,6 +104,8 @@ def resample_table(
     before the track starts).  The time column keeps its name and type: integer
     nanoseconds stay exact integers.  Returns the same container type as ``data``.
     ``row_offset``: rows before this table's first row in the file (for error messages).
+    ``unwrap``: continuous Euler, rotation-vector or axis-angle output within each track
+    (rotcli.reference.unwrap).
     """
     import pyarrow as pa
 
@@ -120,6 +124,10 @@ def resample_table(
         raise RotcliUsageError("give only one of --rate, --step or --times", option="--times")
     dst = parse_spec(to, "--to") if to is not None else None
     plans = _plan_groups(names, groups, dst, out_columns, time)
+    if unwrap:
+        for _, _, gdst, _ in plans.groups:
+            check_unwrap_spec(gdst)
+    plans.unwrap = bool(unwrap)
     if not plans.groups:
         raise RotcliUsageError("no rotation group to resample: give the columns with -c/--columns (groups=)", option="--columns")
     by_cols = [by] if isinstance(by, str) else list(by or [])
@@ -187,6 +195,7 @@ class _Plans:
     def __init__(self):
         self.groups = []  # (columns, src, dst, out_names)
         self.owned = set()
+        self.unwrap = False
 
 
 def _plan_groups(names, groups, dst, out_columns, time) -> _Plans:
@@ -302,6 +311,8 @@ def _resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, metho
         gw = where + (f"group {','.join(cols)}: " if len(plans.groups) > 1 else "")
         out = _resample_sorted_track(tt, vals, nt, src, gdst, method, extrapolate, gap, conv, gw,
                                      what="output time")
+        if plans.unwrap:
+            out = Unwrapper(gdst)(out)
         for j, name in enumerate(out_names):
             res[name] = np.ascontiguousarray(out[:, j])
     idx, frac, prev, outside, rel_k = _segments(tt, nt, kind)
