@@ -356,12 +356,14 @@ def test_damaged_hierarchy_is_a_one_line_error(tmp_path, text, where):
     assert r.code == 1 and where in r.err and r.err.strip().count("\n") == 0, r.err
 
 
-def test_bvh_output_is_a_usage_error(tmp_path):
+def test_bvh_output_takes_no_output_spec(tmp_path):
+    """BVH output writes each joint in its own channel order (tests/test_bvh_write.py): --to is a
+    usage error there, and nothing is written."""
     out = tmp_path / "out.bvh"
     r = run(["convert", MIXAMO, "--to", "quat", "-o", str(out)])
-    assert r.code == 2 and "does not write" in r.err and not out.exists()
+    assert r.code == 2 and "--to does not apply to BVH output" in r.err and not out.exists()
     r = run(["convert", MIXAMO, "--to", "quat", "--output-format", "bvh"])
-    assert r.code == 2
+    assert r.code == 2 and r.out == b""
     r = run(["info", MIXAMO, "--skip-rows", "3"])
     assert r.code == 2 and "--skip-rows does not apply to BVH" in r.err
 

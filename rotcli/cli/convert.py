@@ -7,6 +7,7 @@ import itertools
 import click
 
 from .io_options import input_options, output_options, read_options_from, write_options_from
+from .layouts import OutputPlan, layout_options, time_options
 from .options import (
     CONTEXT_SETTINGS, SPEC, column_groups, debug_option, device_named, engine_options, make_converter, note,
 )
@@ -19,8 +20,9 @@ from .progress import Progress
 @click.option("--from", "from_spec", type=SPEC, default=None,
               help="Input representation (e.g. quat, quat:xyzw, matrix:col, euler:ZYX:deg). "
               "Found from the column names when omitted.")
-@click.option("--to", "to_spec", type=SPEC, required=True,
-              help="Output representation, same forms as --from.")
+@click.option("--to", "to_spec", type=SPEC, default=None,
+              help="Output representation, same forms as --from (required, except for BVH, TUM, "
+              "KITTI and EuRoC output, which have their own).")
 @click.option("-c", "--columns", "columns", multiple=True, metavar="A,B,C,...",
               help="Input columns of one rotation group, in --from order; repeat for several groups.")
 @click.option("--out-columns", "out_columns", multiple=True, metavar="A,B,C,...",
@@ -31,13 +33,15 @@ from .progress import Progress
               help="Quaternion output sign: keep (default for quaternion input), positive (w >= 0), "
               "continuous (default otherwise: no flips between consecutive rows).")
 @click.option("--strict", is_flag=True, help="Stop with an error at the first row that is not a rotation.")
+@layout_options
+@time_options
 @input_options
 @click.option("--progress/--no-progress", default=None,
               help="Progress on stderr (default: when stderr is a terminal).")
 @click.option("-q", "--quiet", is_flag=True, help="No notes on stderr (warnings and errors still show).")
 @debug_option
 def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device, precision, sign,
-            strict, progress, quiet, **io_kwargs):
+            strict, progress, quiet, unwrap, position, times_output, time_col, time_unit, **io_kwargs):
     """Convert rotation columns of INPUT from one representation to another.
 
     Every other column passes through unchanged and in place. INPUT may be '-' (stdin);
@@ -50,24 +54,39 @@ def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device,
       rotcli convert in.csv --from quat -c Hips_qw,Hips_qx,Hips_qy,Hips_qz \\
                             -c Head_qw,Head_qx,Head_qy,Head_qz --to rotvec
       cat in.csv | rotcli convert - --from quat --to 6d | head
+      rotcli convert walk.bvh -o walk_unwrapped.bvh            (continuous angles, same skeleton)
+      rotcli convert euroc.csv --output-format tum -o poses.tum.txt
     """
-    from ..io import describe_groups, discover_groups, group_from_columns, open_output, open_table
+    from ..io import describe_groups, discover_groups, group_from_columns, open_table
     from ..io.readahead import read_ahead
     from ..conversion.tables import TableConverter
 
     ropts = read_options_from(io_kwargs)
     wopts = write_options_from(io_kwargs)
     col_groups, out_groups = column_groups(columns, out_columns, from_spec)
+    plan = OutputPlan(io_kwargs.get("output"), wopts.format, unwrap=unwrap, position=position,
+                      times_output=times_output, to_spec=to_spec, from_spec=from_spec, col_groups=col_groups,
+                      out_groups=out_groups, keep_input=keep_input)
+    if to_spec is None and plan.layout is None:
+        from ..errors import RotcliUsageError
+
+        raise RotcliUsageError("--to SPEC is required: the output representation (e.g. quat, euler:ZYX:deg)",
+                               option="--to")
     # A named device is set up (and checked) first; the default waits for the first
     # chunks, so that a small input never starts OpenCL (see make_converter)
     conv = make_converter(device, precision, quiet) if device_named(device) else None
     with open_table(input, ropts) as src:
-        if col_groups:
-            groups = [group_from_columns(g, from_spec, src.columns, src.name) for g in col_groups]
-        else:
-            groups = discover_groups(src.columns, from_spec, source_name=src.name)
+
+        def find():
+            if col_groups:
+                return [group_from_columns(g, from_spec, src.columns, src.name) for g in col_groups]
+            found = discover_groups(src.columns, from_spec, source_name=src.name)
             if not quiet:
-                note(describe_groups(groups, src.name))
+                note(describe_groups(found, src.name))
+            return found
+
+        groups = plan.groups(src, find)
+        plan.bind(src, groups, time=time_col, time_unit=time_unit)
         if not quiet:
             for new_name, old_name in src.renamed.items():
                 note(f"note: {src.name}: column name {old_name!r} appears more than once; "
@@ -75,16 +94,17 @@ def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device,
         tc = TableConverter(
             src.columns,
             [(g.columns, g.spec, g.prefix) for g in groups],
-            to_spec,
-            out_columns=out_groups or None,
+            plan.dst(to_spec),
+            out_columns=plan.out_columns(out_groups),
             converter=conv,
             sign=sign,
             strict=strict,
             keep_input=keep_input,
             source_name=src.name,
+            unwrap=plan.unwrap,
         )
         bar = Progress(enabled=progress, label="converting")
-        with open_output(io_kwargs.get("output"), wopts, inputs=[input]) as sink:
+        with plan.open(wopts, [input], frames=getattr(src, "frames", None)) as sink:
             wrote = False
             batches = read_ahead(src.batches(numeric=tc.numeric_columns))
             if conv is None:
@@ -99,7 +119,7 @@ def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device,
             if not wrote:
                 sink.write(tc.convert_batch(_empty_batch(src.columns, tc.numeric_columns)))
         bar.close()
-    for line in tc.summary_lines():
+    for line in tc.summary_lines() + getattr(sink, "notes", []):
         note(line)
 
 

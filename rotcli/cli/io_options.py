@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import click
 
-_FORMATS = ["csv", "tsv", "txt", "parquet"]
-_INPUT_FORMATS = _FORMATS + ["bvh"]  # BVH is read, not written
+_FORMATS = ["csv", "tsv", "txt", "parquet", "bvh", "tum", "kitti", "euroc"]
+_INPUT_FORMATS = _FORMATS
 
 
 def input_options(f):
@@ -13,7 +13,8 @@ def input_options(f):
     opts = [
         click.option("--input-format", type=click.Choice(_INPUT_FORMATS, case_sensitive=False), default=None,
                      help="Input format (default: from the extension; stdin: csv). "
-                     "txt = whitespace-separated; bvh = BVH motion capture."),
+                     "txt = whitespace-separated; bvh = BVH motion capture; tum, kitti, euroc = "
+                     "trajectory files."),
         click.option("--delimiter", metavar="CHAR", default=None,
                      help="Input field delimiter: one character, or tab, comma, semicolon, space, "
                      "whitespace (default: sniffed)."),
@@ -27,6 +28,9 @@ def input_options(f):
                      help="The first line is data; columns are named 0, 1, 2, ..."),
         click.option("--chunk-rows", type=click.IntRange(min=1), default=262144, show_default=True,
                      metavar="N", help="Rows per chunk when streaming (bounds memory)."),
+        click.option("--times-input", metavar="FILE", default=None,
+                     help="KITTI poses (--input-format kitti): their times file, one time in seconds "
+                     "per line, read as the column 'timestamp'."),
     ]
     for o in reversed(opts):
         f = o(f)
@@ -40,7 +44,8 @@ def output_options(f):
                      help="Output file (default: stdout; '-' = stdout). Format from its extension; "
                      ".gz compresses text."),
         click.option("--output-format", type=click.Choice(_FORMATS, case_sensitive=False), default=None,
-                     help="Output format (default: from the extension; stdout: csv)."),
+                     help="Output format (default: from the extension; stdout: csv). bvh: the input "
+                     "BVH's skeleton with the new frames; tum, kitti, euroc: one pose a line."),
         click.option("--float-format", metavar="FMT", default=None,
                      help="printf-style format for computed floats, e.g. %.6f (default: the shortest "
                      "text that reads back to the same number)."),
@@ -62,6 +67,7 @@ def read_options_from(kwargs: dict):
         comment=kwargs.get("comment"),
         no_header=bool(kwargs.get("no_header")),
         chunk_rows=kwargs.get("chunk_rows") or 262144,
+        times_file=kwargs.get("times_input"),
     )
 
 

@@ -5,13 +5,15 @@ from __future__ import annotations
 import click
 
 from .io_options import input_options, output_options, read_options_from, write_options_from
+from .layouts import OutputPlan, default_time_column, layout_options
 from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine_options, make_converter, note
 
 
 @click.command("resample", context_settings=CONTEXT_SETTINGS)
 @click.argument("input", metavar="INPUT")
 @output_options
-@click.option("--time", "time_col", required=True, metavar="COL", help="The time column.")
+@click.option("--time", "time_col", default=None, metavar="COL",
+              help="The time column (BVH, TUM, KITTI with --times-input, EuRoC: their own).")
 @click.option("--rate", type=str, default=None, metavar="HZ", help="Output sample rate in Hz.")
 @click.option("--step", type=str, default=None, metavar="DT", help="Output time step in seconds.")
 @click.option("--times", "times_file", default=None, metavar="FILE[:COL]",
@@ -27,8 +29,9 @@ from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine
               help="Output representation (default: the input's), converted in the same pass.")
 @click.option("--out-columns", "out_columns", multiple=True, metavar="A,B,C,...",
               help="Output column names of one group; repeat in the order of --columns.")
-@click.option("--time-unit", type=click.Choice(["s", "ms", "us", "ns"]), default="s", show_default=True,
-              help="Unit of the time column (--rate is in Hz and --step in seconds whatever it is).")
+@click.option("--time-unit", type=click.Choice(["s", "ms", "us", "ns"]), default=None,
+              help="Unit of the time column (default: s; EuRoC: ns; --rate is in Hz and --step in "
+              "seconds whatever it is).")
 @click.option("--start", type=str, default=None, metavar="T",
               help="First output time, in the time column's units (default: the track's first time).")
 @click.option("--end", type=str, default=None, metavar="T",
@@ -43,12 +46,13 @@ from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine
 @click.option("--dedupe", type=click.Choice(["first", "last"]), default=None,
               help="Keep the first or last of rows with the same time (otherwise an error).")
 @engine_options
+@layout_options
 @input_options
 @click.option("-q", "--quiet", is_flag=True, help="No notes on stderr (warnings and errors still show).")
 @debug_option
 def resample(input, time_col, rate, step, times_file, method, from_spec, columns, to_spec, out_columns,
              time_unit, start, end, extrapolate, by, max_gap, sort, dedupe, device, precision, quiet,
-             **io_kwargs):
+             unwrap, position, times_output, **io_kwargs):
     """Resample the rotation tracks of INPUT onto a new time base.
 
     Rotations are interpolated with slerp or squad (C1 at every key, also on uneven time
@@ -63,6 +67,8 @@ def resample(input, time_col, rate, step, times_file, method, from_spec, columns
       rotcli resample euroc.csv --time timestamp --time-unit ns --rate 50 --method slerp
       rotcli resample imu.csv --time t --step 0.01 --from quat:xyzw -c qx,qy,qz,qw --to euler:ZYX:deg
       rotcli resample trials.csv --time t --rate 60 --by subject,trial --max-gap 0.1
+      rotcli resample walk.bvh --rate 30 -o walk30.bvh
+      rotcli resample euroc.csv --input-format euroc --rate 20 --output-format tum -o poses.txt
     """
     from ..errors import RotcliUsageError
 
@@ -77,13 +83,16 @@ def resample(input, time_col, rate, step, times_file, method, from_spec, columns
     wopts = write_options_from(io_kwargs)
     col_groups, out_groups = column_groups(columns, out_columns, from_spec)
     by_cols = [c.strip() for c in by.split(",")] if by else None
+    plan = OutputPlan(io_kwargs.get("output"), wopts.format, unwrap=unwrap, position=position,
+                      times_output=times_output, to_spec=to_spec, from_spec=from_spec, col_groups=col_groups,
+                      out_groups=out_groups, by=by_cols, times_file=times_file)
     conv = make_converter(device, precision, quiet)
     new_times = _read_times(times_file, time_col, ropts) if times_file else None
     job = dict(
         time_col=time_col, new_times=new_times, col_groups=col_groups, out_groups=out_groups,
         from_spec=from_spec, rate=rate, step=step, start=start, end=end, time_unit=time_unit,
         method=method, to_spec=to_spec, extrapolate=extrapolate, max_gap=max_gap, by_cols=by_cols,
-        sort=sort, dedupe=dedupe, conv=conv, quiet=quiet,
+        sort=sort, dedupe=dedupe, conv=conv, quiet=quiet, plan=plan,
     )
     output = io_kwargs.get("output")
     inputs = [input] + ([times_file] if times_file else [])
@@ -108,13 +117,17 @@ class _NotContiguous(Exception):
 
 def _run(input, ropts, output, wopts, inputs, *, streaming, tell, time_col, new_times, col_groups, out_groups,
          from_spec, rate, step, start, end, time_unit, method, to_spec, extrapolate, max_gap, by_cols,
-         sort, dedupe, conv, quiet):
+         sort, dedupe, conv, quiet, plan):
     """Resample INPUT into OUTPUT; ``streaming`` reads and writes one --by track at a time."""
     from ..errors import RotcliError, RotcliUsageError
-    from ..io import describe_groups, discover_groups, group_from_columns, infer_types, open_output, open_table
+    from ..io import describe_groups, discover_groups, group_from_columns, infer_types, open_table
     from ..resampling.tables import resample_table
 
     with open_table(input, ropts) as src:
+        time_col = default_time_column(src, time_col)
+        time_unit = time_unit or getattr(src, "time_unit", None) or "s"
+        if time_col is None:
+            raise RotcliUsageError(f"{src.name}: give the time column with --time COL", option="--time")
         if time_col not in src.columns:
             raise RotcliUsageError(
                 f"{src.name}: --time {time_col!r} is not a column; the columns are: "
@@ -125,12 +138,18 @@ def _run(input, ropts, output, wopts, inputs, *, streaming, tell, time_col, new_
             if c not in src.columns:
                 raise RotcliUsageError(f"{src.name}: --by column {c!r} is not a column", option="--by")
         candidates = [c for c in src.columns if c != time_col and c not in (by_cols or ())]
-        if col_groups:
-            groups = [group_from_columns(g, from_spec, src.columns, src.name) for g in col_groups]
-        else:
-            groups = discover_groups(candidates, from_spec, source_name=src.name)
+
+        def find():
+            if col_groups:
+                return [group_from_columns(g, from_spec, src.columns, src.name) for g in col_groups]
+            found = discover_groups(candidates, from_spec, source_name=src.name)
             if tell:
-                note(describe_groups(groups, src.name))
+                note(describe_groups(found, src.name))
+            return found
+
+        groups = plan.groups(src, find)
+        plan.bind(src, groups, time=time_col, time_unit=time_unit)
+        to_spec, out_groups = plan.dst(to_spec), plan.out_columns(out_groups)
         if out_groups and len(out_groups) != len(groups):
             raise RotcliUsageError(
                 f"--out-columns was given {len(out_groups)} time(s) but there are {len(groups)} "
@@ -150,12 +169,15 @@ def _run(input, ropts, output, wopts, inputs, *, streaming, tell, time_col, new_
                 table, time_col, new_times=new_times, groups=specs, rate=rate, step=step, start=start,
                 end=end, time_unit=time_unit, method=method, to=to_spec, extrapolate=extrapolate,
                 max_gap=max_gap, by=None if streaming else by_cols, sort=sort, dedupe=dedupe,
-                converter=conv, source_name=src.name + label, row_offset=offset,
+                converter=conv, source_name=src.name + label, row_offset=offset, unwrap=plan.unwrap,
             )
 
-        with open_output(output, wopts, inputs=inputs) as sink:
+        frame_time = _frame_time(rate, step) if plan.layout == "bvh" else None
+        with plan.open(wopts, inputs, frame_time=frame_time) as sink:
             if not streaming:
                 sink.write(resample_piece(src.read_all(numeric=rot_cols)))
+                for line in getattr(sink, "notes", []):
+                    note(line)
                 return
             schema = None
             failed = None
@@ -180,6 +202,16 @@ def _run(input, ropts, output, wopts, inputs, *, streaming, tell, time_col, new_
                 sink.write(piece)
             if failed is not None:
                 raise failed
+        for line in getattr(sink, "notes", []):
+            note(line)
+
+
+def _frame_time(rate, step) -> str:
+    """BVH output: 'Frame Time:' for the output step (exactly 1/rate)."""
+    from ..io.bvh_writer import frame_time_text
+    from ..timebase import exact
+
+    return frame_time_text(1 / exact(rate, "--rate") if rate is not None else exact(step, "--step"))
 
 
 def _tracks_in_order(src, rot_cols, by_cols):

@@ -5,7 +5,8 @@ product, so 3 * 0.033333 is written 0.099999), ``frame`` (int64, from 0), then o
 channel named ``<joint>_<channel>`` in file order (``Hips_Xposition``, ``Hips_Zrotation``,
 ``mixamorig:Hips_Zrotation``).  Channel values stay the raw text of the file, so passthrough
 is exact; rotation columns are parsed when asked for, as for CSV.  The MOTION section is read
-in chunks of ``chunk_rows`` frames.
+in chunks of ``chunk_rows`` frames.  ``hierarchy_text`` keeps the HIERARCHY section as
+written (line ends aside), for BVH output (rotcli.io.bvh_writer).
 
 Rotation convention.  A joint's three rotation channels, in the order CHANNELS lists them,
 compose as R = R_first * R_second * R_third (column vectors), each about the axis of the
@@ -87,6 +88,7 @@ class BvhSource(TableSource):
             self._closable.append(raw)
         self._raw = raw
         self._line = 0
+        self._keep = None  # the HIERARCHY lines as written, kept for BVH output
         try:
             self._read_hierarchy()
             self._read_motion_header()
@@ -120,14 +122,19 @@ class BvhSource(TableSource):
                               "this is not a BVH file")
         if b"\x00" in b:
             raise RotcliError(f"{self.name}: this is not a BVH file (binary data at line {self._line})")
-        return b.decode("utf-8", errors="replace").strip()
+        text = b.decode("utf-8", errors="replace")
+        if self._keep is not None:
+            self._keep.append(text.rstrip("\r\n"))
+        return text.strip()
 
     def _fail(self, what: str) -> RotcliError:
         return RotcliError(f"{self.name}: line {self._line}: {what}")
 
     def _read_hierarchy(self) -> None:
+        self._keep = []
         line = self._readline()
         while line == "":
+            self._keep = []
             line = self._readline()
         if line is None or line.split()[0].upper() != "HIERARCHY":
             raise RotcliError(f"{self.name}: not a BVH file: it does not start with HIERARCHY "
@@ -205,6 +212,12 @@ class BvhSource(TableSource):
                         raise self._fail(f"MOTION before the hierarchy is closed ({len(stack)} '}}' missing)")
                     if not self.joints:
                         raise self._fail("MOTION before any ROOT")
+                    last = self._keep.pop().rstrip()
+                    before = last[: len(last) - len(line)]
+                    if before.strip():
+                        self._keep.append(before.rstrip())
+                    self.hierarchy_text = "\n".join(self._keep)
+                    self._keep = None
                     return
                 else:
                     raise self._fail(f"unexpected {_clip(line)!r} in HIERARCHY (expected ROOT, JOINT, End Site, "

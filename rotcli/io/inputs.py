@@ -1,15 +1,23 @@
-"""open_table: the reader for a path (a text or Parquet table, or a BVH file)."""
+"""open_table: the reader for a path (a text or Parquet table, a BVH file, TUM/KITTI/EuRoC poses)."""
 
 from __future__ import annotations
 
 from .bvh import BvhSource
-from .options import ReadOptions, format_from_path, normalise_format
+from ..errors import RotcliUsageError
+from .options import POSE_LAYOUTS, ReadOptions, format_from_path, normalise_format
+from .poses import PoseSource
 from .reader import TableSource
 
 
 def open_table(path: str, opts: ReadOptions | None = None) -> TableSource:
     """Open ``path`` ('-' = stdin) for reading; see :class:`TableSource` (BVH: rotcli.io.bvh)."""
     opts = opts or ReadOptions()
-    if (normalise_format(opts.format, "--input-format") or format_from_path(path)) == "bvh":
+    fmt = normalise_format(opts.format, "--input-format") or format_from_path(path)
+    if fmt == "bvh":
         return BvhSource(path, opts)
+    if fmt in POSE_LAYOUTS:
+        return PoseSource(path, opts, fmt)
+    if opts.times_file is not None:
+        raise RotcliUsageError("--times-input is for KITTI poses (--input-format kitti), which have no "
+                               "time column", option="--times-input")
     return TableSource(path, opts)

@@ -8,8 +8,11 @@ from dataclasses import dataclass
 from ..errors import RotcliUsageError
 
 TEXT_FORMATS = ("csv", "tsv", "txt")
-INPUT_ONLY_FORMATS = ("bvh",)  # read (rotcli/io/bvh.py), never written
-FORMATS = TEXT_FORMATS + ("parquet",) + INPUT_ONLY_FORMATS
+POSE_LAYOUTS = ("tum", "kitti", "euroc")  # trajectory files (rotcli/io/poses.py)
+# formats with a fixed layout of their own: written by the commands (rotcli/io/bvh_writer.py,
+# rotcli/io/poses.py), which know the skeleton or the pose columns, not by a plain TableSink
+LAYOUT_FORMATS = ("bvh",) + POSE_LAYOUTS
+FORMATS = TEXT_FORMATS + ("parquet",) + LAYOUT_FORMATS
 
 _EXTENSIONS = {
     ".csv": "csv",
@@ -37,6 +40,7 @@ class ReadOptions:
     comment: str | None = None  # lines starting with it are skipped (may be several chars)
     no_header: bool = False  # columns are named '0', '1', ...
     chunk_rows: int = 262144  # rows per batch when streaming
+    times_file: str | None = None  # KITTI poses: the times file, one time (seconds) per line
 
 
 @dataclass
@@ -59,9 +63,7 @@ def normalise_format(fmt: str | None, option: str) -> str | None:
     f = _ALIASES.get(f, f)
     if f not in FORMATS:
         raise RotcliUsageError(
-            f"{option} {fmt!r}: unknown format; use one of "
-            f"{', '.join(x for x in FORMATS if option != '--output-format' or x not in INPUT_ONLY_FORMATS)}",
-            option=option
+            f"{option} {fmt!r}: unknown format; use one of {', '.join(FORMATS)}", option=option
         )
     return f
 
@@ -85,21 +87,28 @@ def format_from_path(path: str | None) -> str | None:
 def resolve_format(path: str | None, fmt: str | None, option: str, *, default: str = "csv") -> str:
     """Explicit format, else from the extension, else ``default`` (for '-' and unknown).
 
-    For output: an input-only format (BVH) is a usage error.
+    For a table sink: a format with a layout of its own (BVH, TUM, KITTI, EuRoC) is a usage
+    error; the commands write those (see output_layout).
     """
     f = normalise_format(fmt, option)
     if f is None:
         f = format_from_path(path)
     if f is None:
         f = default
-    if f in INPUT_ONLY_FORMATS:
+    if f in LAYOUT_FORMATS:
         where = path if fmt is None and path not in (None, "-") else f"{option} {fmt}"
         raise RotcliUsageError(
-            f"{where}: rotcli reads {f.upper()} files but does not write them; write .csv, .tsv, .txt "
-            "or .parquet", option=option
+            f"{where}: {f.upper()} output is written by rotcli convert and resample, which know its "
+            "skeleton or pose columns; a plain table is .csv, .tsv, .txt or .parquet", option=option
         )
     if f == "parquet" and path not in (None, "-") and split_gz(path)[1]:
         raise RotcliUsageError(
             f"{path}: Parquet is compressed inside the file; drop the .gz", option=option
         )
     return f
+
+
+def output_layout(path: str | None, fmt: str | None) -> str | None:
+    """'bvh', 'tum', 'kitti' or 'euroc' when the output has a layout of its own, else None."""
+    f = normalise_format(fmt, "--output-format") or format_from_path(None if path == "-" else path)
+    return f if f in LAYOUT_FORMATS else None

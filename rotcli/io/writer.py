@@ -216,7 +216,7 @@ class TableSink:
         names = table.column_names
         if self._names is None:
             self._names = list(names)
-            self._out.write(_header_line(names, self.delimiter))
+            self._out.write(self._header(names))
         elif list(names) != self._names:
             raise RotcliError(f"{self.name}: internal error: a later chunk has other columns")
         if table.num_rows == 0:
@@ -252,6 +252,10 @@ class TableSink:
             self._out.write(buf.getvalue())
             return
         self._out.write(_join_rows(cols, quote, self.delimiter))
+
+    def _header(self, names) -> bytes:
+        """What comes before the first row of text output (subclasses: a layout's own header)."""
+        return _header_line(names, self.delimiter)
 
     def _write_parquet(self, table):
         import pyarrow as pa

@@ -1,0 +1,129 @@
+"""BVH output: the input's HIERARCHY as written, then MOTION with the new frames.
+
+Only a BVH input has a skeleton (joints, offsets, channel orders, End Sites), so BVH output
+needs one (:func:`require_skeleton`).  Frame lines hold the channels in the order of the
+hierarchy's CHANNELS lines; a joint with three rotation channels is one rotation group
+(:func:`bvh_groups`), written back in its own channel order, in degrees (the reading of
+rotcli.io.bvh: intrinsic angles in channel order).  Values that passed through are the
+input's text; computed ones are the shortest text that reads back to the same double.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from fractions import Fraction
+
+from ..errors import RotcliError, RotcliUsageError
+from ..specs import parse_spec
+from .discover import Group
+from .writer import TableSink
+
+
+def has_skeleton(source) -> bool:
+    return getattr(source, "hierarchy_text", None) is not None
+
+
+def require_skeleton(source, output: str | None) -> None:
+    """A usage error unless ``source`` is a BVH input (a table has no skeleton to write)."""
+    if not has_skeleton(source):
+        where = output if output not in (None, "-") else "--output-format bvh"
+        raise RotcliUsageError(
+            f"{where}: BVH output needs a skeleton (the HIERARCHY of joints, offsets and channels), "
+            f"which only a BVH input has; {source.name} is a table: write .csv, .tsv, .txt or "
+            ".parquet instead",
+            option="--output",
+        )
+
+
+def bvh_groups(source) -> list[Group]:
+    """One rotation group per joint with three rotation channels, in its channel order."""
+    groups = []
+    for j in source.joints:
+        order = j.rotation_order
+        if order is None:
+            continue
+        cols = tuple(f"{j.name}_{a}rotation" for a in order)
+        groups.append(Group(cols, parse_spec(f"euler:{order}:deg"), f"{j.name}_"))
+    return groups
+
+
+def frame_time_text(step: Fraction) -> str:
+    """Seconds per frame as text: the exact decimal when it has one of 17 digits or fewer,
+    else the shortest text of the nearest double (1/30 s: 0.03333333333333333)."""
+    step = Fraction(step)
+    d = step.denominator
+    twos = fives = 0
+    while d % 2 == 0:
+        d //= 2
+        twos += 1
+    while d % 5 == 0:
+        d //= 5
+        fives += 1
+    if d == 1:
+        places = max(twos, fives)
+        digits = str(step.numerator * 10 ** places // step.denominator)
+        if len(digits.lstrip("0")) <= 17:
+            if places == 0:
+                return digits
+            digits = digits.rjust(places + 1, "0")
+            text = digits[:-places] + "." + digits[-places:]
+            return text.rstrip("0").rstrip(".")
+    return repr(float(step))
+
+
+class BvhSink(TableSink):
+    """Writes frames under the hierarchy of ``source`` (a rotcli.io.bvh.BvhSource).
+
+    ``frames``: the frame count for the header; None takes the row count of the one table
+    written.  ``frame_time``: the 'Frame Time:' text (default: the input's).
+    """
+
+    def __init__(self, path, opts, inputs, source, *, frames: int | None = None,
+                 frame_time: str | None = None):
+        require_skeleton(source, path)
+        super().__init__(path, dataclasses.replace(opts, format="txt", delimiter=" "), inputs)
+        self.hierarchy = source.hierarchy_text
+        self.channels = list(source.channel_columns)
+        self.frames = frames
+        self.frame_time = frame_time or source.frame_time_text
+        self._tables = 0
+
+    def _header(self, names) -> bytes:
+        return (f"{self.hierarchy}\nMOTION\nFrames: {self.frames}\nFrame Time: {self.frame_time}\n"
+                .encode("utf-8"))
+
+    def write(self, table) -> None:
+        import pyarrow as pa
+        import pyarrow.compute as pc
+
+        if self.frames is None:
+            self.frames = table.num_rows
+        elif self._tables and self.frames == self.rows and table.num_rows:
+            raise RotcliError(f"{self.name}: internal error: more frames than the {self.frames} announced")
+        self._tables += 1
+        missing = [c for c in self.channels if c not in table.column_names]
+        if missing:
+            raise RotcliError(f"{self.name}: internal error: no column {missing[0]!r} for the BVH frames")
+        t = table.select(self.channels)
+        for name, col in zip(self.channels, t.columns):
+            bad = col.is_null()
+            if pa.types.is_floating(col.type):
+                bad = pc.or_(bad, pc.invert(pc.is_finite(col)))
+            if pc.any(bad).as_py():
+                i = int(pc.index(bad, True).as_py())
+                raise RotcliError(
+                    f"{self.name}: frame {self.rows + i}: {name} is not a number; BVH frames cannot "
+                    "hold missing values (a row that is not a rotation, or a --max-gap gap)"
+                )
+        super().write(t)
+        if self.rows > self.frames:
+            raise RotcliError(f"{self.name}: internal error: more frames than the {self.frames} announced")
+
+    def _finish(self):
+        if self.frames is None:  # nothing written: a BVH with no frames
+            self.frames = 0
+            self._out.write(self._header(self.channels))
+        elif self.rows != self.frames:
+            raise RotcliError(f"{self.name}: internal error: {self.rows} frames written, "
+                              f"{self.frames} announced")
+        super()._finish()
