@@ -195,6 +195,9 @@ def plan_pose_output(source, layout: str, groups, *, time: str | None = None, ti
     if layout not in POSE_LAYOUTS:
         raise RotcliUsageError(f"unknown pose layout {layout!r}")
     what = layout.upper() if layout != "euroc" else "EuRoC"
+    if times_output and layout != "kitti":
+        raise RotcliUsageError(f"--times-output is for KITTI output (its poses have no time); {what} "
+                               "lines hold their time", option="--times-output")
     if len(groups) != 1:
         cols = "; ".join(",".join(g.columns) for g in groups[:4])
         raise RotcliUsageError(
@@ -234,14 +237,14 @@ def plan_pose_output(source, layout: str, groups, *, time: str | None = None, ti
             cands = [c for c in find_time_column(names) if c not in rot_cols and c not in pos]
             tcol = cands[0] if cands else None
     if tcol is None and (layout != "kitti" or times_output):
-        hint = " (KITTI poses: give their times file with --times-input FILE)" \
-            if getattr(source, "layout", None) == "kitti" else ""
+        hint = ""
+        if getattr(source, "layout", None) == "kitti":
+            hint = " (KITTI poses: give their times file with --times-input FILE)"
+        elif _headerless_kitti(names, groups[0].columns):
+            hint = " (KITTI poses: read them with --input-format kitti --times-input FILE)"
         raise RotcliUsageError(
             f"{source.name}: {what} {'output' if layout != 'kitti' else '--times-output'} needs a time "
             f"column and none was found{hint}; give --time COL", option="--time")
-    if times_output and layout != "kitti":
-        raise RotcliUsageError(f"--times-output is for KITTI output (its poses have no time); {what} "
-                               "lines hold their time", option="--times-output")
     unit = time_unit or getattr(source, "time_unit", None)
     return PosePlan(layout, tcol, unit, pos, rotation_names(layout), times_output, source.name)
 

@@ -1,0 +1,247 @@
+"""TUM / KITTI / EuRoC trajectories written and read (rotcli/io/poses.py, rotcli/io/timetext.py).
+
+Outputs are read back here with str.split and scipy: the layout (header, fields a line),
+times as exact text (integer ns <-> decimal seconds, compared as integers/strings), positions
+as the very text of the input, rotations to 1e-12 rad.  The synthetic files mimic the real
+exports (EuRoC: 19-digit ns with jitter, w >= 0, 6-decimal quaternions that are not unit);
+the real ones in ../shared/realdata run when it is present.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation, Slerp
+
+from clirun import run
+from rotcli.io.poses import find_positions
+
+HERE = Path(__file__).parent
+REAL = Path(os.environ.get("ROTCLI_REALDATA", HERE.parents[1] / "shared" / "realdata"))
+TOL = 1e-12
+EUROC_HEAD = "#timestamp [ns],p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z []"
+
+
+def write_euroc(path, n=300, seed=4):
+    rng = np.random.default_rng(seed)
+    t0 = 1403715524907143168
+    ns = t0 + np.cumsum(np.r_[0, 5_000_000 + rng.integers(-64, 65, n - 1)])
+    rot = Rotation.from_rotvec(np.cumsum(rng.normal(scale=0.05, size=(n, 3)), axis=0) + [0, 0, 3.0])
+    q = rot.as_quat(scalar_first=True)
+    q[q[:, 0] < 0] *= -1  # the exporter's w >= 0
+    pos = np.cumsum(rng.normal(scale=0.01, size=(n, 3)), axis=0)
+    lines = [EUROC_HEAD + ",v_RS_R_x [m s^-1]"]
+    for i in range(n):
+        cells = [str(int(ns[i]))] + [f"{v:.6f}" for v in pos[i]] + [f"{v:.6f}" for v in q[i]] + ["0.001"]
+        lines.append(",".join(cells))
+    Path(path).write_text("\n".join(lines) + "\n")
+    return [ln.split(",") for ln in lines[1:]]
+
+
+def quats(rows, idx, scalar_first):
+    return Rotation.from_quat(np.array([[float(r[i]) for i in idx] for r in rows]), scalar_first=scalar_first)
+
+
+def angle(a: Rotation, b: Rotation):
+    return (a.inv() * b).magnitude()
+
+
+def seconds(ns: str) -> str:
+    v = int(ns)
+    return f"{v // 10**9}.{v % 10**9:09d}"
+
+
+def _ok(r):
+    assert r.code == 0, r.err
+    assert "Traceback" not in r.err
+    return r
+
+
+def test_euroc_to_tum_to_kitti_and_back(tmp_path):
+    src = tmp_path / "gt.csv"
+    raw = write_euroc(src)
+    want = quats(raw, [4, 5, 6, 7], True)
+
+    tum = tmp_path / "gt.tum"
+    _ok(run(["convert", str(src), "--input-format", "euroc", "--output-format", "tum", "-o", str(tum), "-q"]))
+    lines = tum.read_text().split("\n")
+    assert lines[0] == "# timestamp tx ty tz qx qy qz qw" and lines[-1] == ""
+    t_rows = [ln.split(" ") for ln in lines[1:-1]]
+    assert len(t_rows) == len(raw) and {len(r) for r in t_rows} == {8}
+    assert t_rows[0][0] == "1403715524.907143168"
+    assert [r[0] for r in t_rows] == [seconds(r[0]) for r in raw]  # exact decimal seconds
+    assert [r[1:4] for r in t_rows] == [r[1:4] for r in raw]  # the positions' own text
+    assert angle(quats(t_rows, [1 + 3, 5, 6, 7], False), want).max() < TOL
+
+    kitti, times = tmp_path / "gt.kitti", tmp_path / "times.txt"
+    _ok(run(["convert", str(tum), "--input-format", "tum", "--output-format", "kitti", "-o", str(kitti),
+             "--times-output", str(times), "-q"]))
+    k_rows = [ln.split(" ") for ln in kitti.read_text().splitlines()]
+    assert len(k_rows) == len(raw) and {len(r) for r in k_rows} == {12}
+    m = np.array([[float(v) for v in r] for r in k_rows]).reshape(-1, 3, 4)
+    assert np.abs(m[:, :, :3] @ m[:, :, :3].transpose(0, 2, 1) - np.eye(3)).max() < 1e-14
+    assert angle(Rotation.from_matrix(m[:, :, :3]), want).max() < TOL
+    assert [[r[3], r[7], r[11]] for r in k_rows] == [r[1:4] for r in raw]
+    assert times.read_text().splitlines() == [r[0] for r in t_rows]
+
+    back = tmp_path / "back.csv"
+    _ok(run(["convert", str(kitti), "--input-format", "kitti", "--times-input", str(times),
+             "--output-format", "euroc", "-o", str(back), "-q"]))
+    lines = back.read_text().splitlines()
+    assert lines[0] == EUROC_HEAD
+    e_rows = [ln.split(",") for ln in lines[1:]]
+    assert [r[0] for r in e_rows] == [r[0] for r in raw]  # the same integer nanoseconds
+    assert [r[1:4] for r in e_rows] == [r[1:4] for r in raw]
+    assert angle(quats(e_rows, [4, 5, 6, 7], True), want).max() < TOL
+
+
+def test_plain_csv_input_finds_time_positions_and_the_ns_unit(tmp_path):
+    src = tmp_path / "gt.csv"
+    raw = write_euroc(src, n=20)
+    r = _ok(run(["convert", str(src), "--output-format", "tum"]))  # no --input-format: found by name
+    rows = [ln.split(" ") for ln in r.text.splitlines()[1:]]
+    assert [x[0] for x in rows] == [seconds(x[0]) for x in raw]
+    assert "read as ns" in r.err
+    r = _ok(run(["convert", str(src), "--output-format", "tum", "--time-unit", "us", "-q"]))
+    first = r.text.splitlines()[1].split(" ")[0]
+    assert first == "1403715524907.143168"
+
+
+def test_reading_the_layouts_needs_no_other_option(tmp_path):
+    rot = Rotation.random(5, random_state=1)
+    q = rot.as_quat()  # x y z w
+    tum = tmp_path / "evo.txt"  # evo writes TUM without any header line
+    tum.write_text("".join(f"{i}.5 1 2 {i} " + " ".join(repr(float(v)) for v in q[i]) + "\n" for i in range(5)))
+    r = _ok(run(["convert", str(tum), "--input-format", "tum", "--to", "rotvec"]))
+    lines = r.text.splitlines()
+    assert lines[0] == "timestamp,tx,ty,tz,rvx,rvy,rvz"
+    rv = np.array([[float(v) for v in ln.split(",")[4:]] for ln in lines[1:]])
+    assert angle(Rotation.from_rotvec(rv), rot).max() < TOL
+    assert [ln.split(",")[0] for ln in lines[1:]] == [f"{i}.5" for i in range(5)]
+
+    m = rot.as_matrix()
+    kitti = tmp_path / "00.txt"
+    kitti.write_text("".join(" ".join(f"{v:.9e}" for v in np.c_[m[i], [7, 8, i]].ravel()) + "\n" for i in range(5)))
+    r = _ok(run(["convert", str(kitti), "--input-format", "kitti", "--to", "quat"]))
+    lines = r.text.splitlines()
+    assert lines[0] == "qw,qx,qy,qz,tx,ty,tz"
+    assert [ln.split(",")[4:] for ln in lines[1:]] == [["7.000000000e+00", "8.000000000e+00", f"{i:.9e}"]
+                                                       for i in range(5)]
+
+
+def test_resample_euroc_to_tum_on_an_exact_grid(tmp_path):
+    src = tmp_path / "gt.csv"
+    raw = write_euroc(src)
+    r = _ok(run(["resample", str(src), "--input-format", "euroc", "--rate", "20", "--method", "slerp",
+                 "--output-format", "tum", "-q"]))
+    rows = [ln.split(" ") for ln in r.text.splitlines()[1:]]
+    ns = np.array([int(x[0]) for x in raw])
+    t0 = int(ns[0])
+    n = (int(ns[-1]) - t0) // 50_000_000 + 1
+    assert [x[0] for x in rows] == [seconds(str(t0 + k * 50_000_000)) for k in range(n)]
+    keys = quats(raw, [4, 5, 6, 7], True)
+    tk = (ns - t0) / 1e9
+    tt = np.arange(n) * 0.05
+    assert angle(quats(rows, [4, 5, 6, 7], False), Slerp(tk, keys)(tt)).max() < TOL
+    px = np.array([float(x[1]) for x in raw])
+    assert np.abs(np.array([float(x[1]) for x in rows]) - np.interp(tt, tk, px)).max() < 1e-12
+
+
+def test_position_columns_by_name():
+    assert find_positions(["t", "x", "y", "z", "qw", "qx", "qy", "qz"]) == [("x", "y", "z")]
+    assert find_positions(["timestamp", "tx", "ty", "tz", "qx"]) == [("tx", "ty", "tz")]
+    assert find_positions(["#timestamp", "p_RS_R_x [m]", "p_RS_R_y [m]", "p_RS_R_z [m]", "q_RS_w []"]) == \
+        [("p_RS_R_x [m]", "p_RS_R_y [m]", "p_RS_R_z [m]")]
+    assert find_positions(["pos_x", "pos_y", "pos_z"]) == [("pos_x", "pos_y", "pos_z")]
+    assert find_positions(["Position X", "Position Y", "Position Z", "Rotation X"]) == \
+        [("Position X", "Position Y", "Position Z")]
+    assert find_positions(["qx", "qy", "qz", "gx", "gy", "gz", "Rotation X", "Rotation Y", "Rotation Z"]) == []
+    assert len(find_positions(["x", "y", "z", "tx", "ty", "tz"])) == 2
+
+
+def test_positions_not_found_or_ambiguous_and_given(tmp_path):
+    q = Rotation.random(3, random_state=2).as_quat(scalar_first=True)
+    body = "".join(f"{i},{i},{i + 1},{i + 2},{i + 3},{i + 4},{i + 5}," + ",".join(repr(float(v)) for v in q[i]) + "\n"
+                   for i in range(3))
+    src = tmp_path / "t.csv"
+    src.write_text("time,x,y,z,tx,ty,tz,qw,qx,qy,qz\n" + body)
+    r = run(["convert", str(src), "--output-format", "tum"])
+    assert r.code == 2 and "several found" in r.err and "--position" in r.err and r.out == b""
+    r = _ok(run(["convert", str(src), "--output-format", "tum", "--position", "tx,ty,tz", "-q"]))
+    assert r.text.splitlines()[1].split(" ")[:4] == ["0", "3", "4", "5"]
+    src.write_text("time,a,b,c,qw,qx,qy,qz\n0,1,2,3,1,0,0,0\n")
+    r = run(["convert", str(src), "--output-format", "euroc"])
+    assert r.code == 2 and "none found" in r.err
+
+
+def test_kitti_input_without_times_and_other_misuse(tmp_path):
+    kitti = tmp_path / "00.txt"
+    kitti.write_text("1 0 0 1 0 1 0 2 0 0 1 3\n1 0 0 4 0 1 0 5 0 0 1 6\n")
+    r = run(["convert", str(kitti), "--input-format", "kitti", "--output-format", "tum"])
+    assert r.code == 2 and "--times-input" in r.err and r.out == b""
+    times = tmp_path / "times.txt"
+    times.write_text("0.0\n")
+    out, tout = tmp_path / "o.txt", tmp_path / "t.txt"
+    r = run(["convert", str(kitti), "--input-format", "kitti", "--times-input", str(times),
+             "--output-format", "kitti", "-o", str(out), "--times-output", str(tout)])
+    assert r.code == 1 and "do not belong together" in r.err and not out.exists() and not tout.exists()
+    r = run(["convert", str(kitti), "--input-format", "kitti", "--output-format", "tum", "--times-output", "x"])
+    assert r.code == 2 and "--times-output is for KITTI output" in r.err
+    r = run(["convert", str(kitti), "--input-format", "tum", "--to", "quat"])
+    assert r.code == 1 and "a TUM file has 8 numbers a line" in r.err
+    r = run(["convert", str(kitti), "--input-format", "kitti", "--comment", "#", "--to", "quat"])
+    assert r.code == 2 and "--comment does not apply" in r.err
+    two = tmp_path / "two.csv"
+    two.write_text("t,x,y,z,a_qw,a_qx,a_qy,a_qz,b_qw,b_qx,b_qy,b_qz\n0,0,0,0,1,0,0,0,1,0,0,0\n")
+    r = run(["convert", str(two), "--output-format", "tum"])
+    assert r.code == 2 and "2 rotation groups" in r.err
+
+
+# ------------------------------------------------------------------ the real exports
+def _real(name):
+    p = REAL / name
+    if not p.exists():
+        pytest.skip(f"{p} is absent")
+    return p
+
+
+def test_real_euroc_round_trip_through_tum_and_kitti(tmp_path):
+    src = _real("euroc_V102_groundtruth_first2000.csv")
+    raw = [ln.split(",") for ln in src.read_text().splitlines()[1:]]
+    want = quats(raw, [4, 5, 6, 7], True)
+    tum, kitti, times, back = (tmp_path / n for n in ("a.tum", "a.kitti", "t.txt", "b.csv"))
+    _ok(run(["convert", str(src), "--input-format", "euroc", "--output-format", "tum", "-o", str(tum), "-q"]))
+    _ok(run(["convert", str(tum), "--input-format", "tum", "--output-format", "kitti", "-o", str(kitti),
+             "--times-output", str(times), "-q"]))
+    _ok(run(["convert", str(kitti), "--input-format", "kitti", "--times-input", str(times),
+             "--output-format", "euroc", "-o", str(back), "-q"]))
+    rows = [ln.split(",") for ln in back.read_text().splitlines()[1:]]
+    assert [r[0] for r in rows] == [r[0] for r in raw] and rows[0][0] == "1403715524907143168"
+    assert [r[1:4] for r in rows] == [r[1:4] for r in raw]
+    assert angle(quats(rows, [4, 5, 6, 7], True), want).max() < TOL
+
+
+def test_real_tum_and_kitti_files(tmp_path):
+    tum = _real("tum_freiburg1_xyz-groundtruth.txt")
+    raw = [ln.split() for ln in tum.read_text().splitlines() if ln and not ln.startswith("#")]
+    r = _ok(run(["convert", str(tum), "--input-format", "tum", "--output-format", "euroc", "-q"]))
+    rows = [ln.split(",") for ln in r.text.splitlines()[1:]]
+    assert [int(x[0]) for x in rows] == [int(x[0].replace(".", "")) * 10**5 for x in raw]  # 4 decimals -> ns
+    assert angle(quats(rows, [4, 5, 6, 7], True), quats(raw, [4, 5, 6, 7], False)).max() < TOL
+    poses, ktimes = _real("kitti_00_gt_poses.txt"), _real("kitti_00_gt_times.txt")
+    r = _ok(run(["convert", str(poses), "--input-format", "kitti", "--times-input", str(ktimes),
+                 "--output-format", "tum", "-q"]))
+    rows = [ln.split(" ") for ln in r.text.splitlines()[1:]]
+    kraw = [ln.split() for ln in poses.read_text().splitlines()]
+    assert [x[0] for x in rows] == ktimes.read_text().split()
+    assert [x[1:4] for x in rows] == [[k[3], k[7], k[11]] for k in kraw]
+    m = np.array([[float(v) for v in k] for k in kraw]).reshape(-1, 3, 4)[:, :, :3]
+    u, _, vt = np.linalg.svd(m)
+    assert angle(quats(rows, [4, 5, 6, 7], False), Rotation.from_matrix(u @ vt)).max() < TOL
+    # the headerless reading (no --input-format) finds KITTI's translation columns 3, 7, 11
+    r = _ok(run(["convert", str(poses), "--output-format", "kitti", "-q"]))
+    assert [[x.split(" ")[i] for i in (3, 7, 11)] for x in r.text.splitlines()] == \
+        [[k[3], k[7], k[11]] for k in kraw]
