@@ -312,7 +312,10 @@ def _resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, metho
         out = _resample_sorted_track(tt, vals, nt, src, gdst, method, extrapolate, gap, conv, gw,
                                      what="output time")
         if plans.unwrap:
-            out = Unwrapper(gdst)(out)
+            w = Unwrapper(gdst)
+            if gdst == src:  # continue from the input's own first angles (BVH: as the file has them)
+                w(vals[np.isfinite(vals).all(axis=1)][:1])
+            out = w(out)
         for j, name in enumerate(out_names):
             res[name] = np.ascontiguousarray(out[:, j])
     idx, frac, prev, outside, rel_k = _segments(tt, nt, kind)
