@@ -85,7 +85,7 @@ def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device,
                 note(describe_groups(found, src.name))
             return found
 
-        groups = plan.groups(src, find)
+        groups = plan.groups(src, find, None if quiet else note)
         plan.bind(src, groups, time=time_col, time_unit=time_unit)
         if not quiet:
             for new_name, old_name in src.renamed.items():

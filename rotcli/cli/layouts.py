@@ -82,14 +82,19 @@ class OutputPlan:
         self.position = split_columns([position], "--position")[0] if position else None
         self.times_output = times_output
 
-    def groups(self, src, find):
+    def groups(self, src, find, tell=None):
         """The rotation groups: each BVH joint's rotation channels, else ``find()``."""
         self.source = src
         if self.layout == "bvh":
             from ..io.bvh_writer import bvh_groups, require_skeleton
 
             require_skeleton(src, self.output)
-            return bvh_groups(src)
+            groups = bvh_groups(src)
+            if tell is not None:
+                orders = sorted({g.spec.layout for g in groups})
+                tell(f"{src.name}: BVH output: the rotations of {len(groups)} joint(s) in their own channel "
+                     f"order ({', '.join(orders)}), degrees{', unwrapped' if self.unwrap else ''}")
+            return groups
         return find()
 
     def dst(self, to_spec):

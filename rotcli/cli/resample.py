@@ -147,7 +147,7 @@ def _run(input, ropts, output, wopts, inputs, *, streaming, tell, time_col, new_
                 note(describe_groups(found, src.name))
             return found
 
-        groups = plan.groups(src, find)
+        groups = plan.groups(src, find, note if tell else None)
         plan.bind(src, groups, time=time_col, time_unit=time_unit)
         to_spec, out_groups = plan.dst(to_spec), plan.out_columns(out_groups)
         if out_groups and len(out_groups) != len(groups):

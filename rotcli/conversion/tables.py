@@ -149,6 +149,7 @@ class TableConverter:
                 with np.errstate(invalid="ignore"):
                     big = np.nanmax(np.where(np.isfinite(a), np.abs(a), 0.0))
                 p.angle_max = max(p.angle_max, float(big))
+            gimbal = p.track.n_gimbal
             res = self.converter.convert_chunk(
                 a, p.src, p.dst, sign=self.sign, strict=self.strict, track=p.track, where=where
             )
@@ -156,9 +157,11 @@ class TableConverter:
             if p.unwrap is not None:
                 if p.dst == p.src and p.src.kind == "euler":
                     # the same angles in: they stay as given (exactly) unless a turn or the
-                    # second solution is needed to continue the previous row
+                    # second solution is needed to continue the previous row (and no third
+                    # angle was set to 0 at gimbal lock)
                     ok = np.isfinite(vals).all(axis=1)
                     vals = np.where(ok[:, None], a, vals)
+                    p.track.n_gimbal = gimbal
                 vals = p.unwrap(vals)
             for j, name in enumerate(p.out_names):
                 produced[name] = numpy_to_arrow(vals[:, j])
