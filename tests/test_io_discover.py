@@ -62,7 +62,9 @@ def test_rotcli_output_names_are_found_again():
 def test_euler_needs_from_and_maps_by_axis():
     with pytest.raises(RotcliError, match="pass --from euler:SEQ"):
         discover_groups(["t", "roll", "pitch", "yaw"])
-    assert _one(["t", "roll", "pitch", "yaw"], "euler:ZYX")[0][1] == ("yaw", "pitch", "roll")
+    # roll/pitch/yaw name no axis (iOS CoreMotion: pitch about X, roll about Y): never guessed
+    with pytest.raises(RotcliError, match=r"do not say which axis.*give them with -c in the order of euler:ZYX"):
+        discover_groups(["t", "roll", "pitch", "yaw"], parse_spec("euler:ZYX"))
     assert _one(["euler_x", "euler_y", "euler_z"], "euler:xyz:deg")[0][1] == ("euler_x", "euler_y", "euler_z")
     # with a quaternion as well, the quaternion wins (Sensor Logger)
     assert _one(["qx", "qz", "roll", "qw", "qy", "pitch", "yaw"])[0][0] == "quat:wxyz"

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from rotcli.errors import RotcliError
 from rotcli.io import ReadOptions, discover_groups, open_table
 from rotcli.specs import parse_spec
 
@@ -106,12 +107,13 @@ def test_discovery_qualisys_matrix_is_column_major_and_euler_by_request():
     with open_table(str(REAL / "qualisys_6D_PSVH_frames3001-6000.tsv"), ReadOptions()) as s:
         t = s.read_all(numeric=list(g.columns) + ["Roll", "Pitch", "Yaw"])
     m = np.column_stack([t.column(c).to_numpy() for c in g.columns]).reshape(-1, 3, 3).transpose(0, 2, 1)
-    # README: R = Rx(roll) Ry(pitch) Rz(yaw), degrees -> intrinsic XYZ
-    (ge,), _ = _groups(REAL / "qualisys_6D_PSVH_frames3001-6000.tsv", "euler:XYZ:deg")
-    assert ge.columns == ("Roll", "Pitch", "Yaw")
+    # README: R = Rx(roll) Ry(pitch) Rz(yaw), degrees -> intrinsic XYZ; the names do not say the
+    # axes (phones differ), so discovery refuses and -c gives them in sequence order
+    with pytest.raises(RotcliError, match="do not say which axis"):
+        _groups(REAL / "qualisys_6D_PSVH_frames3001-6000.tsv", "euler:XYZ:deg")
     from scipy.spatial.transform import Rotation
 
-    ang = np.column_stack([t.column(c).to_numpy() for c in ge.columns])
+    ang = np.column_stack([t.column(c).to_numpy() for c in ("Roll", "Pitch", "Yaw")])
     r = Rotation.from_euler("XYZ", ang, degrees=True).as_matrix()
     assert np.abs(r - m).max() < 2e-4  # 5 decimals in the file
     # the row-major request maps the same names by position: Rot[k] = R[k % 3, k // 3]

@@ -1,7 +1,8 @@
 """Reading and writing tables (CSV, TSV, whitespace text, Parquet; files, .gz, stdin/stdout),
 finding rotation columns, and atomic output.  pyarrow is imported only when a file is opened."""
 
-from .discover import Group, derive_prefix, describe_groups, discover_groups, group_from_columns
+from .columns import describe_groups, group_from_columns, name_conflict
+from .discover import Group, derive_prefix, discover_groups
 from .numeric import infer_types
 from .options import ReadOptions, WriteOptions
 from .inputs import open_table
@@ -18,6 +19,7 @@ __all__ = [
     "describe_groups",
     "discover_groups",
     "group_from_columns",
+    "name_conflict",
     "infer_types",
     "open_output",
     "open_table",

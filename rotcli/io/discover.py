@@ -9,8 +9,13 @@ Recognised (case-insensitive, units in brackets such as 'q_RS_w []' ignored):
   columns is read as KITTI's row-major 3x4 [R|t] (9 columns: a row-major matrix);
 - rotcli's own output names: Euler 'Z1,Y2,X3' (sequence and case in the names, '_deg' for
   degrees), 6D r11 r21 r31 r12 r22 r32, rvx.. (rotvec), ax,ay,az,angle, mrpx.., gx..;
-- Euler angles roll/pitch/yaw (x/y/z), euler_x.., 'Rotation X/Y/Z': their sequence and unit are
-  not in the names, so they are used only with --from euler:SEQ[:deg];
+- PX4's q[0]..q[3] (w first), camelCase motionQuaternionX, attitude.quaternion.x, ROS
+  field.orientation.x / .pose.pose.orientation.x, Quat_W / Quat_q0; untagged x,y,z,w only as
+  four neighbours in the order x,y,z,w or w,x,y,z (bag2csv: after a position x,y,z block, the
+  repeated names read as x.1, y.1, ...), never a position's x,y,z with a distant w;
+- Euler angles euler_x.., 'Rotation X/Y/Z': their sequence and unit are not in the names, so
+  they are used only with --from euler:SEQ[:deg]; roll/pitch/yaw name no axis at all (phones
+  put pitch about X), so they are never mapped to axes: give them with -c in sequence order;
 - BVH channels '<joint>_Zrotation', '<joint>_Xrotation', '<joint>_Yrotation' (rotcli.io.bvh, or a
   table it wrote): euler:<their order in the file, UPPERCASE>:deg, BVH's intrinsic convention.
 Several groups per file (one per body or joint) are found by their shared prefix.
@@ -18,14 +23,13 @@ Several groups per file (one per body or joint) are found by their shared prefix
 
 from __future__ import annotations
 
-import difflib
 import os
 import re
 from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Sequence
 
-from ..errors import RotcliError, RotcliUsageError
+from ..errors import RotcliError
 from ..specs import Spec
 
 _SEP = r"[\s_.\-:/]"
@@ -54,6 +58,7 @@ class Group:
     columns: tuple[str, ...]  # in the order of spec's columns
     spec: Spec
     prefix: str  # common prefix, for default output names (prefix + spec.default_suffixes())
+    by_position: bool = False  # a bare x,y,z,w block, found by its place in the file
 
 
 @dataclass
@@ -66,6 +71,7 @@ class _Cand:
     seq: str | None = None
     fromname: bool = True  # representation fully named by the columns
     pos: dict | None = None  # column name -> index in the file
+    by_position: bool = False
 
     @property
     def columns(self):
@@ -83,8 +89,21 @@ def _strip_unit(name: str) -> tuple[str, bool]:
     return n, deg
 
 
+_CAMEL = re.compile(r"(?<=[a-z0-9])(?=[A-Z])")
+
+
 def _tokens(n: str) -> list[str]:
+    """Lower-case name parts: separators and camelCase split ('motionQuaternionX' -> motion,
+    quaternion, x), an index in brackets glued on ('q[0]' -> q0, PX4)."""
+    n = re.sub(r"\[(\d)\]", r"\1", _CAMEL.sub("_", n))
     return [t for t in re.split(_SEP + "+", n.lower()) if t]
+
+
+def _dedupe_base(c: str, index: dict) -> str:
+    """'x.1' -> 'x' when 'x' is a column too (the reader's name for a repeated bare 'x'; a
+    repeated 'qw' stays ambiguous and is refused by the reader)."""
+    m = re.fullmatch(r"([xyzwXYZW])\.(\d+)", c)
+    return m.group(1) if m and m.group(1) in index else c
 
 
 def _prefix_ok(pre: str) -> bool:
@@ -121,8 +140,9 @@ def _candidates(columns: Sequence[str]) -> list[_Cand]:
     axes: "OrderedDict[tuple, dict]" = OrderedDict()
     seqs: "OrderedDict[tuple, dict]" = OrderedDict()
     degs: dict = {}
+    bare: dict = {}  # untagged key -> [(index, component, column)]: x,y,z,w blocks by position
     for c in cols:
-        n, deg = _strip_unit(c)
+        n, deg = _strip_unit(_dedupe_base(c, index))
         if not n:
             continue
         low = n.lower()
@@ -141,7 +161,10 @@ def _candidates(columns: Sequence[str]) -> list[_Cand]:
             key = tuple(toks[:-1]) + (("tag",) if tagged else ("bare",))
         if comp is not None:
             comp = {"0": "w", "1": "x", "2": "y", "3": "z"}.get(comp, comp)
-            quat.setdefault(key, {}).setdefault(comp, []).append(c)
+            if key[-1] == "bare":
+                bare.setdefault(key, []).append((index[c], comp, c))
+            else:
+                quat.setdefault(key, {}).setdefault(comp, []).append(c)
         # Euler axes named by the axis (euler_x, Rotation X, Xrotation)
         ax = None
         if last in ("x", "y", "z") and any(t in _ETAGS for t in toks[:-1]):
@@ -178,6 +201,20 @@ def _candidates(columns: Sequence[str]) -> list[_Cand]:
         if set(parts) == set("wxyz") and unique(parts):
             p = {k: parts[k][0] for k in "wxyz"}
             out.append(_Cand("quat", key, p, min(index[v] for v in p.values())))
+    # Untagged x,y,z,w: only four neighbours in the order x,y,z,w or w,x,y,z (a position x,y,z
+    # block before it, bag2csv's repeated names), never a position's x,y,z with a distant w.
+    for key, items in bare.items():
+        items.sort()
+        k = 0
+        while k + 4 <= len(items):
+            win = items[k:k + 4]
+            comps = "".join(it[1] for it in win)
+            if comps in ("xyzw", "wxyz") and win[-1][0] - win[0][0] == 3:
+                p = {it[1]: it[2] for it in sorted(win, key=lambda it: "wxyz".index(it[1]))}
+                out.append(_Cand("quat", key + (win[0][0],), p, win[0][0], by_position=True))
+                k += 4
+            else:
+                k += 1
     for key, parts in mat2.items():
         if not unique(parts):
             continue
@@ -305,6 +342,8 @@ def _ordered(c: _Cand, spec: Spec) -> tuple[str, ...] | None:
     if fam == "6d":
         return tuple(c.parts[(i, j)] for j in range(2) for i in range(3))
     if fam == "euler":
+        if c.kind == "rpy":
+            return None  # roll/pitch/yaw name no axis: phones put pitch about X (see _rpy_refusal)
         if c.kind == "eulerseq":
             return tuple(c.parts[i] for i in (1, 2, 3))
         return tuple(c.parts[ch] for ch in spec.layout.lower())
@@ -330,8 +369,11 @@ def discover_groups(columns: Sequence[str], from_spec: Spec | None = None, sourc
         for c in cands:
             cols = _ordered(c, from_spec)
             if cols is not None:
-                groups.append(Group(cols, from_spec, derive_prefix(list(c.columns))))
+                groups.append(Group(cols, from_spec, derive_prefix(list(c.columns)), c.by_position))
         groups = _no_overlap(groups)
+        rpy = [c for c in cands if c.kind == "rpy"]
+        if not groups and rpy and from_spec.kind == "euler":
+            raise RotcliError(_rpy_refusal(rpy[0], from_spec, source_name))
         if not groups and _headerless(columns) and len(columns) == from_spec.ncols:
             groups = [Group(tuple(columns), from_spec, "")]
         if not groups:
@@ -360,7 +402,7 @@ def discover_groups(columns: Sequence[str], from_spec: Spec | None = None, sourc
             f"{source_name}: the columns could hold several representations: "
             + "; ".join(_label(c) for c in top) + f"; {hint}"
         )
-    groups = [Group(_ordered(c, _natural_spec(c)), _natural_spec(c), derive_prefix(list(c.columns)))
+    groups = [Group(_ordered(c, _natural_spec(c)), _natural_spec(c), derive_prefix(list(c.columns)), c.by_position)
               for c in top]
     # Each group keeps its own spec (two Euler groups named Z1,Y2,X3 and x1,y2,z3 are two
     # sequences): forcing one spec on all would read some of them in the wrong order.
@@ -371,6 +413,14 @@ def discover_groups(columns: Sequence[str], from_spec: Spec | None = None, sourc
             + "; ".join(f"{g.spec.text} [{', '.join(g.columns)}]" for g in groups) + f"; {hint}"
         )
     return groups
+
+
+def _rpy_refusal(c: _Cand, spec: Spec, source_name: str) -> str:
+    names = [c.parts[a] for a in "xyz"]
+    order = ",".join(f"ANGLE_ABOUT_{a.upper()}" for a in spec.layout)
+    return (f"{source_name}: the columns {', '.join(names)} do not say which axis each angle turns about "
+            "(iOS CoreMotion puts pitch about X and roll about Y, aircraft put roll about X), so rotcli "
+            f"does not guess; give them with -c in the order of {spec.text}: -c {order}")
 
 
 def _no_overlap(groups: list[Group]) -> list[Group]:
@@ -387,43 +437,3 @@ def _list(columns, limit: int = 12) -> str:
     cols = [str(c) if len(str(c)) <= 60 else str(c)[:57] + "..." for c in columns]
     s = ", ".join(cols[:limit])
     return s + (f", ... ({len(cols)} in all)" if len(cols) > limit else "")
-
-
-def describe_groups(groups: Sequence[Group], source_name: str) -> str:
-    """One stderr line saying which rotation columns were found."""
-    n = len(groups)
-    shown = groups if n <= 8 else groups[:3]  # a BVH skeleton has dozens: name a few, count the rest
-    parts = [f"{g.spec.text} [{', '.join(g.columns)}]" for g in shown]
-    if len(shown) < n:
-        rest: dict = {}
-        for g in groups[len(shown):]:
-            rest[g.spec.text] = rest.get(g.spec.text, 0) + 1
-        parts.append(f"and {n - len(shown)} more (" + ", ".join(f"{k} x{v}" for k, v in rest.items())
-                     + "; `rotcli info` lists them all)")
-    return f"{source_name}: found {n} rotation group{'s' if n != 1 else ''}: " + "; ".join(parts)
-
-
-def group_from_columns(columns: Sequence[str], spec: Spec, available: Sequence[str],
-                       source_name: str = "input") -> Group:
-    """A group for explicit ``-c`` columns: checked against ``spec`` and the file's columns."""
-    cols = [str(c).strip() for c in columns]
-    if len(cols) != spec.ncols:
-        raise RotcliUsageError(
-            f"-c/--columns {','.join(cols)}: {spec.text} has {spec.ncols} columns but {len(cols)} "
-            f"were given", option="--columns")
-    if len(set(cols)) != len(cols):
-        dup = next(c for c in cols if cols.count(c) > 1)
-        raise RotcliUsageError(f"-c/--columns: column {dup!r} is given twice", option="--columns")
-    avail = [str(a) for a in available]
-    aset = set(avail)
-    for c in cols:
-        if c not in aset:
-            low = {a.lower(): a for a in avail}
-            if c.lower() in low:  # a case slip first, then look-alikes
-                near = [low[c.lower()]]
-            else:
-                near = [low[m] for m in difflib.get_close_matches(c.lower(), list(low), n=3, cutoff=0.5)]
-            sugg = f"; did you mean {', '.join(repr(x) for x in near)}?" if near else \
-                f"; the columns are: {_list(avail)}"
-            raise RotcliUsageError(f"{source_name}: no column {c!r}{sugg}", option="--columns")
-    return Group(tuple(cols), spec, derive_prefix(cols))

@@ -1,0 +1,73 @@
+"""Explicit rotation columns (``-c``): checked against the spec and the file, and the one
+line that says which groups were found."""
+
+from __future__ import annotations
+
+import difflib
+from typing import Sequence
+
+from ..errors import RotcliUsageError
+from ..specs import Spec
+from .discover import Group, _candidates, _list, derive_prefix
+
+
+def describe_groups(groups: Sequence[Group], source_name: str) -> str:
+    """One stderr line saying which rotation columns were found."""
+    n = len(groups)
+    shown = groups if n <= 8 else groups[:3]  # a BVH skeleton has dozens: name a few, count the rest
+    parts = [f"{g.spec.text} [{', '.join(g.columns)}]" for g in shown]
+    if len(shown) < n:
+        rest: dict = {}
+        for g in groups[len(shown):]:
+            rest[g.spec.text] = rest.get(g.spec.text, 0) + 1
+        parts.append(f"and {n - len(shown)} more (" + ", ".join(f"{k} x{v}" for k, v in rest.items())
+                     + "; `rotcli info` lists them all)")
+    return f"{source_name}: found {n} rotation group{'s' if n != 1 else ''}: " + "; ".join(parts)
+
+
+def group_from_columns(columns: Sequence[str], spec: Spec, available: Sequence[str],
+                       source_name: str = "input") -> Group:
+    """A group for explicit ``-c`` columns: checked against ``spec`` and the file's columns."""
+    cols = [str(c).strip() for c in columns]
+    if len(cols) != spec.ncols:
+        raise RotcliUsageError(
+            f"-c/--columns {','.join(cols)}: {spec.text} has {spec.ncols} columns but {len(cols)} "
+            f"were given", option="--columns")
+    if len(set(cols)) != len(cols):
+        dup = next(c for c in cols if cols.count(c) > 1)
+        raise RotcliUsageError(f"-c/--columns: column {dup!r} is given twice", option="--columns")
+    avail = [str(a) for a in available]
+    aset = set(avail)
+    for c in cols:
+        if c not in aset:
+            low = {a.lower(): a for a in avail}
+            if c.lower() in low:  # a case slip first, then look-alikes
+                near = [low[c.lower()]]
+            else:
+                near = [low[m] for m in difflib.get_close_matches(c.lower(), list(low), n=3, cutoff=0.5)]
+            sugg = f"; did you mean {', '.join(repr(x) for x in near)}?" if near else \
+                f"; the columns are: {_list(avail)}"
+            raise RotcliUsageError(f"{source_name}: no column {c!r}{sugg}", option="--columns")
+    return Group(tuple(cols), spec, derive_prefix(cols))
+
+
+def name_conflict(columns: Sequence[str], spec: Spec) -> str | None:
+    """A warning when ``-c`` quaternion names contradict ``spec``'s order, else None.
+
+    ``-c qx,qy,qz,qw --from quat`` takes qx as w: say so, and which spec the names fit.
+    """
+    if spec.kind != "quat":
+        return None
+    cols = [str(c) for c in columns]
+    found = [c for c in _candidates(cols) if c.kind == "quat" and set(c.columns) == set(cols)]
+    if not found:
+        return None
+    says = {v: k for k, v in found[0].parts.items()}
+    wrong = [(col, spec.layout[i], says[col]) for i, col in enumerate(cols) if says[col] != spec.layout[i]]
+    if not wrong:
+        return None
+    order = "".join(says[c] for c in cols)
+    fit = f"; the names fit --from quat:{order}" if order in ("wxyz", "xyzw") else ""
+    col, taken, named = wrong[0]
+    return (f"warning: -c {','.join(cols)} with --from {spec.text} ({','.join(spec.layout)}) takes {col!r} "
+            f"as {taken}, but its name says {named}{fit}")
