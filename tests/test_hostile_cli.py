@@ -214,7 +214,10 @@ def test_no_rotation_columns_found(tmp_path):
 def test_duplicate_rotation_column_name_is_an_error(tmp_path):
     f = write(tmp_path, "in.csv", "t,qw,qx,qy,qz,qw\n0,1,0,0,0,0.5\n")
     check_failure(tmp_path, ["convert", f, "--to", "matrix"], 1, f, "'qw' appears 2 times", "columns 2, 6")
-    check_failure(tmp_path, ["convert", f, *QARGS, "--to", "matrix"], 1, "'qw' appears 2 times")
+    # -c names the columns as announced: 'qw' is the first one, 'qw.1' the second
+    res = run_cli("convert", f, *QARGS, "--to", "quat:xyzw")
+    assert res.code == 0, res.err
+    assert res.out.decode().splitlines() == ["t,qx,qy,qz,qw,qw.1", "0,0,0,0,1,0.5"]
 
 
 def test_duplicate_passthrough_column_is_renamed_with_a_note(tmp_path):
@@ -230,8 +233,12 @@ def test_duplicate_names_in_parquet(tmp_path):
     pq.write_table(pa.table([pa.array([1.0]), pa.array([1.0]), pa.array([0.0]), pa.array([0.0]),
                              pa.array([0.0]), pa.array(["a"]), pa.array(["b"])],
                             names=["qw", "qw", "qx", "qy", "qz", "s", "s"]), p)
-    check_failure(tmp_path, ["convert", p, "--from", "quat", "-c", "qw.1,qx,qy,qz", "--to", "matrix"], 1,
-                  "'qw' appears 2 times")
+    # -c takes the renamed duplicate exactly as the note announced it
+    res = run_cli("convert", p, "--from", "quat", "-c", "qw.1,qx,qy,qz", "--to", "matrix")
+    assert res.code == 0, res.err
+    assert "'qw' appears more than once; a later one is written as 'qw.1'" in res.err
+    assert res.out.decode().splitlines() == ["qw,r11,r12,r13,r21,r22,r23,r31,r32,r33,s,s.1",
+                                             "1,1,0,0,0,1,0,0,0,1,a,b"]
     q = tmp_path / "dup2.parquet"
     pq.write_table(pa.table([pa.array([1.0]), pa.array([0.0]), pa.array([0.0]), pa.array([0.0]),
                              pa.array(["a"]), pa.array(["b"])], names=["qw", "qx", "qy", "qz", "s", "s"]), q)

@@ -26,6 +26,9 @@ def input_options(f):
                      "lines are skipped anyway)."),
         click.option("--no-header", is_flag=True,
                      help="The first line is data; columns are named 0, 1, 2, ..."),
+        click.option("--bad-lines", type=click.Choice(["error", "skip"]), default="error", show_default=True,
+                     help="Lines with the wrong number of fields: an error naming the line, or skip and "
+                     "count them (a cut-off last line is always skipped with a warning)."),
         click.option("--chunk-rows", type=click.IntRange(min=1), default=262144, show_default=True,
                      metavar="N", help="Rows per chunk when streaming (bounds memory)."),
         click.option("--times-input", metavar="FILE", default=None,
@@ -68,6 +71,7 @@ def read_options_from(kwargs: dict):
         no_header=bool(kwargs.get("no_header")),
         chunk_rows=kwargs.get("chunk_rows") or 262144,
         times_file=kwargs.get("times_input"),
+        bad_lines=kwargs.get("bad_lines") or "error",
     )
 
 

@@ -41,6 +41,7 @@ class ReadOptions:
     no_header: bool = False  # columns are named '0', '1', ...
     chunk_rows: int = 262144  # rows per batch when streaming
     times_file: str | None = None  # KITTI poses: the times file, one time (seconds) per line
+    bad_lines: str = "error"  # 'error' or 'skip': lines with the wrong number of fields
 
 
 @dataclass
@@ -54,6 +55,11 @@ class WriteOptions:
     # Parquet output: turn raw-text columns into int64/float64 where exact.  None: when an
     # input is a text file (or stdin), not when every input is Parquet.
     infer_text: bool | None = None
+    # The input's header cells as written ('#timestamp', ' p_RS_R_x [m]'): output columns of the
+    # same names are headed so (text output with the input's delimiter), for tools that read
+    # EuRoC / TUM files by their header text.
+    header_text: dict | None = None
+    header_delimiter: str | None = None
 
 
 def normalise_format(fmt: str | None, option: str) -> str | None:

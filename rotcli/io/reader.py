@@ -64,6 +64,7 @@ class TableSource:
         self.packed: list[Packed] = []
         self._splitter = None
         self.notes: list[str] = []
+        self.warnings: list[str] = []  # found while reading (a cut-off last line, skipped lines)
         self.renamed: dict = {}  # de-duplicated column name -> its name in the file
         self._stream = None
         self._closable = []
@@ -175,7 +176,9 @@ class TableSource:
                               f"one column per value ({shown}{more})")
         whitespace = h.delimiter == WHITESPACE
         self._stream = LineStream(sample[h.data_offset:], raw, make_transform(opts.comment, whitespace),
-                                   self.name)
+                                   self.name, first_line=h.data_line)
+        if opts.bad_lines not in ("error", "skip"):
+            raise RotcliUsageError(f"--bad-lines {opts.bad_lines!r}: use error or skip", option="--bad-lines")
         avg = max(8, len(sample) // max(1, sample.count(b"\n")))
         self._block_size = int(min(max(avg * min(opts.chunk_rows, 1 << 16), 1 << 16), 1 << 26))
 
@@ -194,6 +197,12 @@ class TableSource:
             except Exception:  # noqa: BLE001 - closing an input must not mask the real error
                 pass
         self._closable = []
+
+    def keep_header_text(self, wopts) -> None:
+        """Let output columns of the input's names be headed as the input wrote them."""
+        h = self.header
+        if h is not None and getattr(h, "raw_text", None):
+            wopts.header_text, wopts.header_delimiter = dict(h.raw_text), h.delimiter
 
     def describe(self) -> str:
         """One line on how the file was read (for `rotcli info`)."""
@@ -221,7 +230,6 @@ class TableSource:
         missing = [c for c in numeric if c not in self.columns]
         if missing:
             raise RotcliError(f"{self.name}: no column {missing[0]!r}")
-        self.check_unique(numeric)
         reb = _Rebatcher(self.opts.chunk_rows)
         done = 0
         schema = None
@@ -237,7 +245,9 @@ class TableSource:
         self.rows_read = done
 
     def check_unique(self, columns: Sequence[str]) -> None:
-        """Refuse to compute from a column whose name the file holds more than once."""
+        """Refuse to compute from a column whose name the file holds more than once, for
+        groups found by name (``-c x.1,...`` names the column itself, and a bare x,y,z,w
+        block is found by its place, so both are clear)."""
         originals = set(self.renamed.values())
         for c in columns:
             name = self.renamed.get(c, c)
@@ -305,13 +315,14 @@ class TableSource:
         h = self.header
         names = list(h.names) + (["__rotcli_trailing__"] if h.trailing_empty else [])
         delim = " " if h.delimiter == WHITESPACE else h.delimiter
+        bad = _BadLines(self)
         try:
             reader = pcsv.open_csv(
                 self._stream,
                 read_options=pcsv.ReadOptions(column_names=names, block_size=self._block_size,
                                               use_threads=True),
                 parse_options=pcsv.ParseOptions(delimiter=delim, quote_char='"', double_quote=True,
-                                                ignore_empty_lines=True),
+                                                ignore_empty_lines=True, invalid_row_handler=bad),
                 convert_options=pcsv.ConvertOptions(
                     column_types={n: pa.string() for n in names},
                     include_columns=list(h.names),
@@ -330,12 +341,15 @@ class TableSource:
             try:
                 b = reader.read_next_batch()
             except StopIteration:
+                bad.finish()
                 return
             except pa.ArrowInvalid as exc:
                 raise self._parse_error(exc) from None
             yield b if self._splitter is None else self._splitter(b)
 
     def _parse_error(self, exc):
+        if getattr(self, "_bad_message", None):
+            return RotcliError(self._bad_message)
         msg = short(exc)
         m = re.search(r"Expected (\d+) columns, got (\d+)", msg)
         if m:
@@ -347,6 +361,46 @@ class TableSource:
         if "invalid UTF8" in msg or "UTF8" in msg:
             return RotcliError(f"{self.name}: the file is not UTF-8 text ({msg})")
         return RotcliError(f"{self.name}: cannot parse the table ({msg})")
+
+
+class _BadLines:
+    """Arrow's handler for lines with the wrong number of fields.
+
+    The last line of the file, cut off before its line end (a logger that stopped), is
+    skipped with a warning that names it; any other such line is an error naming it, or
+    with ``--bad-lines skip`` skipped and counted.
+    """
+
+    def __init__(self, src):
+        self.src = src
+        self.skipped = 0
+        self.first = None
+
+    def __call__(self, row):
+        src, stream = self.src, self.src._stream
+        text = row.text.rstrip("\r")
+        line = stream.line_of(text)
+        at = f"line {line}" if line is not None else "a line"
+        shown = text if len(text) <= 60 else text[:57] + "..."
+        fields = f"{row.actual_columns} fields where the header has {row.expected_columns}"
+        if stream.tail is not None and text == stream.tail and row.actual_columns < row.expected_columns:
+            src.warnings.append(f"warning: {src.name}: the last line ({at}: {shown!r}) has {fields}: the file "
+                                "seems cut off there (a logger that stopped?); it was skipped")
+            return "skip"
+        if src.opts.bad_lines == "skip":
+            self.skipped += 1
+            if self.first is None:
+                self.first = at
+            return "skip"
+        src._bad_message = (
+            f"{src.name}: {at} has {fields} (delimiter {delimiter_name(src.header.delimiter)}): "
+            f"{shown!r}; check --delimiter, --skip-rows and --comment, or pass --bad-lines skip to skip such lines")
+        return "error"
+
+    def finish(self):
+        if self.skipped:
+            self.src.warnings.append(f"warning: {self.src.name}: skipped {self.skipped} line(s) with the wrong "
+                                     f"number of fields (--bad-lines skip; the first: {self.first})")
 
 
 def _find_packed(sample: bytes, at_eof: bool, h: Header) -> list[Packed]:

@@ -50,7 +50,7 @@ def open_binary(path: str):
 class LineStream(io.RawIOBase):
     """Prefix bytes + the rest of a stream, transformed in blocks of whole lines."""
 
-    def __init__(self, head: bytes, raw, transform=None, source: str = "input"):
+    def __init__(self, head: bytes, raw, transform=None, source: str = "input", first_line: int = 1):
         self._pending = head
         self._raw = raw
         self._transform = transform
@@ -58,6 +58,24 @@ class LineStream(io.RawIOBase):
         self._eof = False
         self._out = b""
         self._source = source
+        self.tail = None  # the last line when it has no line end (a logger that stopped mid-line)
+        self._line = first_line  # physical line number of the next block's first line
+        self.recent: list = []  # (first line, block before, block after the transform), the last few
+
+    def line_of(self, text: str) -> int | None:
+        """Physical line number of a recent line whose text is ``text`` (for error messages)."""
+        want = text.encode("utf-8", errors="replace")
+        for first, raw, out in reversed(self.recent):
+            for block in (raw, out):
+                at = block.find(want)
+                while at >= 0:
+                    end = at + len(want)
+                    if (at == 0 or block[at - 1:at] == b"\n") and block[end:end + 1] in (b"", b"\n", b"\r"):
+                        if block is raw or raw.count(b"\n") == out.count(b"\n"):
+                            return first + block.count(b"\n", 0, at)
+                        break
+                    at = block.find(want, at + 1)
+        return None
 
     def readable(self):
         return True
@@ -78,8 +96,14 @@ class LineStream(io.RawIOBase):
             else:
                 cut = data.rfind(b"\n") + 1
                 self._carry, whole = data[cut:], data[:cut]
+            raw_whole = whole
+            if self._eof and not self._pending and whole and not whole.endswith(b"\n"):
+                self.tail = whole[whole.rfind(b"\n") + 1:].decode("utf-8", errors="replace").rstrip("\r")
             if whole and self._transform is not None:
                 whole = self._transform(whole)
+            if raw_whole:
+                self.recent = (self.recent + [(self._line, raw_whole, whole)])[-4:]
+                self._line += raw_whole.count(b"\n")
             self._out = whole
             if self._eof and not self._carry and not self._pending and not self._out:
                 return

@@ -34,6 +34,7 @@ class Header:
     header_from_comment: bool = False
     no_header: bool = False
     renamed: dict = field(default_factory=dict)  # de-duplicated name -> the name in the file
+    raw_text: dict = field(default_factory=dict)  # name -> its header cell as written ('#timestamp', ' qx')
 
 
 def delimiter_name(d: str) -> str:
@@ -199,6 +200,47 @@ def _motive(lines, start: int):
     return hdr, names
 
 
+def _data_lines(lines, i, prefixes, limit=200):
+    return [(k, lines[k][0]) for k in range(i, min(len(lines), i + limit))
+            if lines[k][0].strip() and _starts_with_comment(lines[k][0], prefixes) is None]
+
+
+def _sniff_past_preamble(lines, i, prefixes, fmt, delimiter):
+    """The delimiter of the data rows, when a metadata block above them confused the sniff."""
+    cand = _data_lines(lines, i, prefixes)
+    if len(cand) < 8:
+        return delimiter
+    if len({_count(t, delimiter) for _, t in cand[-16:]}) == 1 and _count(cand[-1][1], delimiter) > 1:
+        return delimiter
+    tail = [t for _, t in cand[len(cand) // 2:]][-32:]
+    d = sniff_delimiter(tail, fmt)
+    return d if len({_count(t, d) for t in tail}) == 1 and _count(tail[-1], d) > 1 else delimiter
+
+
+def _table_start(lines, i, prefixes, delimiter) -> int:
+    """The header line: the first line from ``i`` whose field count matches the data after it.
+
+    A metadata block before the header (Xsens DOT: 'DeviceTag:,..' lines whose number changes
+    between firmware versions) has fewer fields than the table.  Files whose first line already
+    fits are left alone.
+    """
+    cand = _data_lines(lines, i, prefixes)
+    if len(cand) < 4:
+        return i
+    counts = [_count(t, delimiter) for _, t in cand]
+    tail = counts[len(counts) // 2:]
+    want = max(set(tail), key=tail.count)
+    if counts[0] == want or want < 2:
+        return i
+    for j in range(1, len(cand) - 1):
+        follow = counts[j + 1: j + 4]
+        if counts[j] == want and all(c == want for c in follow):
+            if _looks_like_data(split_line(cand[j][1], delimiter)):
+                return i  # no header line fits: leave it to the usual rules
+            return cand[j][0]
+    return i
+
+
 def scan_header(sample: bytes, at_eof: bool, fmt: str, *, delimiter: str | None = None,
                 skip_rows: int = 0, comment: str | None = None, no_header: bool = False,
                 source: str = "input") -> Header:
@@ -211,9 +253,16 @@ def scan_header(sample: bytes, at_eof: bool, fmt: str, *, delimiter: str | None 
     notes: list[str] = []
     motive_names = None
     if skip_rows == 0 and lines:
-        first = lines[0][0]
+        m = re.fullmatch(r"\s*sep=(.)\s*", lines[0][0], re.I)
+        if m:  # Excel's delimiter line
+            i = 1
+            if delimiter is None:
+                delimiter = m.group(1)
+            notes.append(f"first line {lines[0][0].strip()!r} (for Excel) skipped")
+    if skip_rows == 0 and i < len(lines):
+        first = lines[i][0]
         if first.startswith("Format Version,"):
-            m = _motive(lines, 0)
+            m = _motive(lines, i)
             if m is not None:
                 i, motive_names = m
                 vendor = "motive"
@@ -229,12 +278,14 @@ def scan_header(sample: bytes, at_eof: bool, fmt: str, *, delimiter: str | None 
                     break
     prefixes = (comment,) if comment else DEFAULT_COMMENTS
     last_comment = None
+    last_lead = ""
     if motive_names is None:
         while i < len(lines):
             text = lines[i][0]
             p = _starts_with_comment(text, prefixes)
             if p is not None:
                 last_comment = text.lstrip()[len(p):]
+                last_lead = text.lstrip()[: len(p) + len(last_comment) - len(last_comment.lstrip())]
                 i += 1
             elif not text.strip():
                 i += 1
@@ -260,6 +311,16 @@ def scan_header(sample: bytes, at_eof: bool, fmt: str, *, delimiter: str | None 
             delimiter = ","
         else:
             delimiter = sniff_delimiter([head_text] + body, fmt)
+            if skip_rows == 0 and vendor is None:
+                delimiter = _sniff_past_preamble(lines, i, prefixes, fmt, delimiter)
+    if skip_rows == 0 and vendor is None and motive_names is None and not no_header:
+        k = _table_start(lines, i, prefixes, delimiter)
+        if k != i:
+            notes.append(f"{k - i} line(s) before the header skipped (a metadata block: the header is "
+                         f"line {k + 1}, the first line with as many fields as the data)")
+            i = k
+            body = [t for t, _, _ in lines[i + 1 : i + 65] if t.strip() and _starts_with_comment(t, prefixes) is None]
+            head_text = lines[i][0]
     head_fields = split_line(head_text, delimiter)
     ncols_data = _count(body[0], delimiter) if body else None
 
@@ -311,6 +372,12 @@ def scan_header(sample: bytes, at_eof: bool, fmt: str, *, delimiter: str | None 
     if header_from_comment and names and names[0].startswith(("#", "//")):
         names[0] = names[0].lstrip("#/ ")
     renamed = duplicate_renames(raw_names, names)
+    raw_text = {}
+    if not no_header and motive_names is None:
+        cells = list(raw_names)
+        if header_from_comment and cells:
+            cells[0] = last_lead + cells[0].strip()
+        raw_text = {n: c for n, c in zip(names, cells) if c != n and n not in renamed and c.strip()}
     for new_name, old_name in renamed.items():
         notes.append(f"column name {old_name!r} appears more than once: a later one is called {new_name!r}")
     off = lines[data_index][1] if data_index < len(lines) else (lines[-1][2] if lines else 0)
@@ -325,4 +392,5 @@ def scan_header(sample: bytes, at_eof: bool, fmt: str, *, delimiter: str | None 
         header_from_comment=header_from_comment,
         no_header=no_header,
         renamed=renamed,
+        raw_text=raw_text,
     )
