@@ -31,14 +31,15 @@ def test_slerp_matches_scipy_and_columns_follow_the_rules(tmp_path):
     got = np.column_stack([column(header, rows, f"Hips_q{c}") for c in "wxyz"])
     want = Slerp(t, R.from_quat(q, scalar_first=True))(tn).as_quat(scalar_first=True)
     assert angle_between(got, want).max() < 1e-12
-    # integer column held from the nearest earlier key, float column interpolated linearly
+    # an integer counter is interpolated and rounded (half up), float columns linearly
     frames = column(header, rows, "frame", int)
     in_frames = column(in_header, in_rows, "frame", int)
-    idx = np.searchsorted(t, tn, side="right") - 1
-    assert np.array_equal(frames, in_frames[idx])
+    assert np.array_equal(frames, np.floor(np.interp(tn, t, in_frames) + 0.5 + 1e-6).astype(int))
+    held = in_frames[np.searchsorted(t, tn, side="right") - 1]
+    assert (frames != held).sum() > len(tn) // 4  # not held at the previous key
     x = column(header, rows, "Head_x")
     assert np.allclose(x, np.interp(tn, t, column(in_header, in_rows, "Head_x")), rtol=0, atol=1e-9)
-    # 19-digit ns timestamps stay integers (held, exact text)
+    # 19-digit ns timestamps stay integers (a second timestamp: interpolated, rounded, exact text)
     ns = [row[header.index("timestamp_ns")] for row in rows]
     assert all(s.isdigit() and len(s) == 19 for s in ns)
 
@@ -163,7 +164,8 @@ def test_by_streams_contiguous_tracks_and_falls_back_for_interleaved(tmp_path):
     assert a.out == b.out
     header, rows = read_csv_text(a.out)
     assert [r[0] for r in rows] == ["a"] * 7 + ["b"] * 7
-    assert column(header, rows, "n", int).tolist() == [0, 0, 1, 1, 2, 2, 3] * 2
+    # the counter n (0..3 at 10 Hz) is interpolated and rounded half up at 20 Hz
+    assert column(header, rows, "n", int).tolist() == [0, 1, 1, 2, 2, 3, 3] * 2
     # on stdin an interleaved file cannot be read twice: a clear error
     c = run(["resample", "-", *args], stdin=mixed.read_bytes())
     assert c.code == 2 and "sort the input by the --by columns" in c.err

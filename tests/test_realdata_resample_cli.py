@@ -42,7 +42,7 @@ OPTI = [(list(range(b, b + 4)), "quat:xyzw", [f"device0{d} Rotation {a}" for a i
 IMUS = ["torso", "pelvis", "tibia_r", "femur_r", "tibia_l", "femur_l", "calcn_r", "calcn_l"]
 
 TRACKS = {
-    "euroc": Track("euroc_V102_groundtruth_first2000.csv", raw_csv_after_header, "timestamp", 0, "50",
+    "euroc": Track("euroc_V102_groundtruth_first2000.csv", raw_csv_after_header, "#timestamp", 0, "50",
                    [([4, 5, 6, 7], "quat:wxyz", ["q_RS_w []", "q_RS_x []", "q_RS_y []", "q_RS_z []"])],
                    args=["--time-unit", "ns"], ns=True),
     "tum": Track("tum_freiburg1_xyz-groundtruth.txt", lambda p: raw_whitespace(p, 3), "timestamp", 0, "30",
@@ -80,7 +80,11 @@ def _resample(track, path, *extra):
     r = run(["resample", path, "--time", track.time, "--rate", track.rate, *track.args, *extra])
     assert r.code == 0, r.err
     assert "Traceback" not in r.err
-    return _parse_csv(r.out)
+    if track.time.startswith("#"):  # EuRoC: the header line comes back as the input wrote it
+        first = open(_path(track, "real"), "rb").readline().rstrip(b"\r\n")
+        assert r.out.split(b"\n", 1)[0] == first
+    head, rows = _parse_csv(r.out)
+    return [h.strip() for h in head], rows
 
 
 def _times(rows, col, ns):

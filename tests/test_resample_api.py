@@ -259,7 +259,11 @@ def test_table_ns_time_other_columns_and_by(conv):
         assert o["time"].iloc[-1] <= src["time"].iloc[-1]
         ts, tt = src["time"].to_numpy(), o["time"].to_numpy()
         k = np.searchsorted(ts, tt, side="right") - 1
-        assert np.array_equal(o["frame"].to_numpy(), src["frame"].to_numpy()[k])
+        # the frame counter is interpolated and rounded (half up), text is held
+        fr = src["frame"].to_numpy()
+        kk = np.minimum(k, len(ts) - 2)
+        frac = (tt - ts[kk]).astype(float) / (ts[kk + 1] - ts[kk]).astype(float)
+        assert np.array_equal(o["frame"].to_numpy(), fr[kk] + np.floor(frac * (fr[kk + 1] - fr[kk]) + 0.5 + 1e-6))
         assert np.array_equal(o["label"].to_numpy().astype(str), src["label"].to_numpy()[k].astype(str))
         rel = (ts - ts[0]).astype(float)
         np.testing.assert_allclose(o["px"], np.interp((tt - ts[0]).astype(float), rel, src["px"]), rtol=0, atol=1e-15)
@@ -292,7 +296,7 @@ def test_table_errors_name_rows():
     assert len(out) == 21
     with pytest.raises(TimeError, match="not numeric"):
         rotcli.resample_table(df.assign(t=["a", "b", "c", "d"]), time="t", rate=10, groups=g, device="numpy")
-    with pytest.raises(RotcliUsageError, match="'time' is not in the table"):
+    with pytest.raises(RotcliUsageError, match="--time 'time' is not a column.*time-like columns: t"):
         rotcli.resample_table(df, time="time", rate=10, groups=g, device="numpy")
     with pytest.raises(RotcliUsageError, match="--rate, --step or --times"):
         rotcli.resample_table(df, time="t", groups=g, device="numpy")

@@ -57,7 +57,7 @@ def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device,
       rotcli convert walk.bvh -o walk_unwrapped.bvh            (continuous angles, same skeleton)
       rotcli convert euroc.csv --output-format tum -o poses.tum.txt
     """
-    from ..io import describe_groups, discover_groups, group_from_columns, open_table
+    from ..io import describe_groups, discover_groups, group_from_columns, name_conflict, open_table
     from ..io.readahead import read_ahead
     from ..conversion.tables import TableConverter
 
@@ -79,8 +79,14 @@ def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device,
 
         def find():
             if col_groups:
-                return [group_from_columns(g, from_spec, src.columns, src.name) for g in col_groups]
+                given = [group_from_columns(g, from_spec, src.columns, src.name) for g in col_groups]
+                for g in given:
+                    warn = name_conflict(g.columns, g.spec)
+                    if warn:
+                        note(warn)
+                return given
             found = discover_groups(src.columns, from_spec, source_name=src.name)
+            src.check_unique([c for g in found if not g.by_position for c in g.columns])
             if not quiet:
                 note(describe_groups(found, src.name))
             return found
@@ -103,6 +109,8 @@ def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device,
             source_name=src.name,
             unwrap=plan.unwrap,
         )
+        if plan.layout is None:
+            src.keep_header_text(wopts)
         bar = Progress(enabled=progress, label="converting")
         with plan.open(wopts, [input], frames=getattr(src, "frames", None)) as sink:
             wrote = False
@@ -119,7 +127,7 @@ def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device,
             if not wrote:
                 sink.write(tc.convert_batch(_empty_batch(src.columns, tc.numeric_columns)))
         bar.close()
-    for line in tc.summary_lines() + getattr(sink, "notes", []):
+    for line in list(src.warnings) + tc.summary_lines() + getattr(sink, "notes", []):
         note(line)
 
 

@@ -22,7 +22,15 @@ def info(input, as_json, **io_kwargs):
 
     Reports the rotation groups rotcli finds and their likely representation; for a time
     column the duration, median rate, jitter, gaps and non-increasing steps; per group the
-    quaternion norm range or matrix orthogonality error, NaN rows and sign flips.
+    quaternion norm range or matrix orthogonality error, NaN and all-zero (invalid) rows and
+    sign flips.
+
+    \b
+    Time columns: names with time/timestamp/stamp (%time, #timestamp, Time (Seconds),
+    time_boot_ms, field.header.stamp), secs+nsecs and sec+nanosec pairs (exact int64 ns) and
+    ISO-8601 text.  The unit comes from the name ([ns], _us, _ms, (Seconds)), else from the
+    values (epoch magnitude, else the integer step); resample uses the same choice.
+    Rotation names: see the README ("Files and pipelines").
 
     \b
     Examples:
@@ -80,7 +88,11 @@ def format_report(r: dict) -> str:
         lines.append(f"  {c['name']:<{width}}  {c['type']}")
     t = r.get("time")
     if t:
-        lines.append(f"time: column {t['column']!r} ({t['unit']})")
+        how = {"split": ", seconds + nanoseconds as exact int64 ns", "text": ", ISO-8601 text as int64 ns"}
+        lines.append(f"time: column {t['column']!r} ({t['unit']}{how.get(t.get('kind'), '')}; "
+                     f"{t.get('unit_from', 'unit from the name')})")
+        if t.get("other_time_columns"):
+            lines.append(f"  other time-like columns: {', '.join(t['other_time_columns'])} (--time picks one)")
         if "duration_s" in t:
             lines.append(f"  duration {_g(t['duration_s'])} s, median rate {_g(t.get('median_rate_hz'))} Hz "
                          f"(step {_g(t.get('median_step_s'))} s)")
@@ -113,6 +125,8 @@ def format_report(r: dict) -> str:
 
 def _group_line(g: dict) -> str:
     bits = [f"NaN rows {g['nan_rows']}"]
+    if "invalid_rows" in g:
+        bits.append(f"invalid (all-zero) rows {g['invalid_rows']}")
     if g.get("non_numeric_cells"):
         bits.append(f"non-numeric cells {g['non_numeric_cells']}")
     if "norm_min" in g:

@@ -13,12 +13,15 @@ from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine
 @click.argument("input", metavar="INPUT")
 @output_options
 @click.option("--time", "time_col", default=None, metavar="COL",
-              help="The time column (BVH, TUM, KITTI with --times-input, EuRoC: their own).")
+              help="The time column, or SECS+NSECS for a two-part ROS stamp (default: the format's own "
+              "(BVH, TUM, KITTI with --times-input, EuRoC), else the one `rotcli info` names; resample "
+              "says which).")
 @click.option("--rate", type=str, default=None, metavar="HZ", help="Output sample rate in Hz.")
 @click.option("--step", type=str, default=None, metavar="DT", help="Output time step in seconds.")
 @click.option("--times", "times_file", default=None, metavar="FILE[:COL]",
-              help="Take the output times from a column of another file (default column: the "
-              "--time column's name if it has one, else its first column), in the --time column's units.")
+              help="Take the output times from a column of another file, read with the same read "
+              "options (default column: the --time column's name if it has one, else its own time "
+              "column, else its first column), in the --time column's units.")
 @click.option("--method", type=click.Choice(["slerp", "squad"]), default="squad", show_default=True,
               help="slerp: piecewise great-circle; squad: C1-smooth (continuous angular velocity).")
 @click.option("--from", "from_spec", type=SPEC, default=None,
@@ -30,8 +33,8 @@ from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine
 @click.option("--out-columns", "out_columns", multiple=True, metavar="A,B,C,...",
               help="Output column names of one group; repeat in the order of --columns.")
 @click.option("--time-unit", type=click.Choice(["s", "ms", "us", "ns"]), default=None,
-              help="Unit of the time column (default: s; EuRoC: ns; --rate is in Hz and --step in "
-              "seconds whatever it is).")
+              help="Unit of the time column (default: EuRoC: ns; else from its name, else its values, as "
+              "`rotcli info` says; --rate is in Hz and --step in seconds whatever it is).")
 @click.option("--start", type=str, default=None, metavar="T",
               help="First output time, in the time column's units (default: the track's first time).")
 @click.option("--end", type=str, default=None, metavar="T",
@@ -57,14 +60,17 @@ def resample(input, time_col, rate, step, times_file, method, from_spec, columns
 
     Rotations are interpolated with slerp or squad (C1 at every key, also on uneven time
     steps; keys are brought into one hemisphere first and are passed through exactly).
-    Other float columns are interpolated linearly; integer and text columns take the value
-    of the nearest earlier key.  The time column keeps its name and type: integer
-    nanoseconds stay integer nanoseconds.
+    Other float columns are interpolated linearly, angles among them (roll, pitch, yaw,
+    heading, deg/rad units) on the circle; integer counters are interpolated and rounded;
+    other integer and text columns take the value of the nearest earlier key.  The time
+    column (found as `rotcli info` says when --time is omitted) keeps its name and type:
+    integer nanoseconds stay integer nanoseconds, secs+nsecs and ISO text come back so.
 
     \b
     Examples:
       rotcli resample track.csv -o track_100hz.csv --time t --rate 100
-      rotcli resample euroc.csv --time timestamp --time-unit ns --rate 50 --method slerp
+      rotcli resample euroc.csv --rate 50 --method slerp        (time column and unit found)
+      rotcli resample pose.csv --time .header.stamp.secs+.header.stamp.nsecs --rate 30
       rotcli resample imu.csv --time t --step 0.01 --from quat:xyzw -c qx,qy,qz,qw --to euler:ZYX:deg
       rotcli resample trials.csv --time t --rate 60 --by subject,trial --max-gap 0.1
       rotcli resample walk.bvh --rate 30 -o walk30.bvh
@@ -120,35 +126,62 @@ def _run(input, ropts, output, wopts, inputs, *, streaming, tell, time_col, new_
          sort, dedupe, conv, quiet, plan):
     """Resample INPUT into OUTPUT; ``streaming`` reads and writes one --by track at a time."""
     from ..errors import RotcliError, RotcliUsageError
-    from ..io import describe_groups, discover_groups, group_from_columns, infer_types, open_table
+    from ..io import describe_groups, discover_groups, group_from_columns, infer_types, name_conflict, open_table
+    from ..io.timecols import choose, describe, parse_time_option, resolve, time_candidates
     from ..resampling.tables import resample_table
 
     with open_table(input, ropts) as src:
         time_col = default_time_column(src, time_col)
-        time_unit = time_unit or getattr(src, "time_unit", None) or "s"
-        if time_col is None:
-            raise RotcliUsageError(f"{src.name}: give the time column with --time COL", option="--time")
-        if time_col not in src.columns:
-            raise RotcliUsageError(
-                f"{src.name}: --time {time_col!r} is not a column; the columns are: "
-                f"{', '.join(src.columns[:12])}{', ...' if len(src.columns) > 12 else ''}",
-                option="--time",
-            )
+        own_unit = getattr(src, "time_unit", None)  # a format's own (EuRoC: ns)
+        if time_col is not None:
+            tparts = parse_time_option(time_col, src.columns, src.name).parts
+        else:  # chosen from the values when the table is read (see pick_time)
+            tparts = [p for tc in time_candidates(src.columns) for p in tc.parts]
         for c in by_cols or ():
             if c not in src.columns:
                 raise RotcliUsageError(f"{src.name}: --by column {c!r} is not a column", option="--by")
-        candidates = [c for c in src.columns if c != time_col and c not in (by_cols or ())]
+        candidates = [c for c in src.columns if c not in tparts and c not in (by_cols or ())]
 
         def find():
             if col_groups:
-                return [group_from_columns(g, from_spec, src.columns, src.name) for g in col_groups]
+                given = [group_from_columns(g, from_spec, src.columns, src.name) for g in col_groups]
+                for g in given:
+                    warn = name_conflict(g.columns, g.spec)
+                    if warn:
+                        note(warn)
+                return given
             found = discover_groups(candidates, from_spec, source_name=src.name)
+            src.check_unique([c for g in found if not g.by_position for c in g.columns])
             if tell:
                 note(describe_groups(found, src.name))
             return found
 
         groups = plan.groups(src, find, note if tell else None)
-        plan.bind(src, groups, time=time_col, time_unit=time_unit)
+        plan.bind(src, groups, time=time_col, time_unit=time_unit or own_unit)
+        if not quiet:
+            for new_name, old_name in src.renamed.items():
+                note(f"note: {src.name}: column name {old_name!r} appears more than once; "
+                     f"a later one is written as {new_name!r}")
+        chosen: dict = {}
+
+        def pick_time(table):
+            """The time column and its unit, chosen once (on the first track) and said once."""
+            if not chosen:
+                if time_col is None:
+                    tv = choose(table.column_names, table.column)
+                    if tv is None:
+                        raise RotcliUsageError(
+                            f"{src.name}: no time column recognised (see `rotcli info`); give --time COL",
+                            option="--time")
+                    if not quiet:
+                        note(f"{src.name}: time column {describe(tv)}"
+                             + (f", --time-unit {time_unit} given" if time_unit and tv.kind == "number" else ""))
+                else:
+                    tv = resolve(parse_time_option(time_col, table.column_names, src.name), table.column)
+                chosen["label"] = tv.col.label if tv is not None else time_col
+                found = tv.unit if tv is not None and tv.kind == "number" else None
+                chosen["unit"] = time_unit or own_unit or found or "s"
+            return chosen["label"], chosen["unit"]
         to_spec, out_groups = plan.dst(to_spec), plan.out_columns(out_groups)
         if out_groups and len(out_groups) != len(groups):
             raise RotcliUsageError(
@@ -165,18 +198,22 @@ def _run(input, ropts, output, wopts, inputs, *, streaming, tell, time_col, new_
         def resample_piece(table, label="", offset=0):
             others = [c for c in table.column_names if c not in rot_cols]
             table = infer_types(table, others)
+            tcol, tunit = pick_time(table)
             return resample_table(
-                table, time_col, new_times=new_times, groups=specs, rate=rate, step=step, start=start,
-                end=end, time_unit=time_unit, method=method, to=to_spec, extrapolate=extrapolate,
+                table, tcol, new_times=new_times, groups=specs, rate=rate, step=step, start=start,
+                end=end, time_unit=tunit, method=method, to=to_spec, extrapolate=extrapolate,
                 max_gap=max_gap, by=None if streaming else by_cols, sort=sort, dedupe=dedupe,
                 converter=conv, source_name=src.name + label, row_offset=offset, unwrap=plan.unwrap,
+                on_warning=note,
             )
 
         frame_time = _frame_time(rate, step) if plan.layout == "bvh" else None
+        if plan.layout is None:
+            src.keep_header_text(wopts)
         with plan.open(wopts, inputs, frame_time=frame_time) as sink:
             if not streaming:
                 sink.write(resample_piece(src.read_all(numeric=rot_cols)))
-                for line in getattr(sink, "notes", []):
+                for line in list(src.warnings) + getattr(sink, "notes", []):
                     note(line)
                 return
             schema = None
@@ -202,7 +239,7 @@ def _run(input, ropts, output, wopts, inputs, *, streaming, tell, time_col, new_
                 sink.write(piece)
             if failed is not None:
                 raise failed
-        for line in getattr(sink, "notes", []):
+        for line in list(src.warnings) + getattr(sink, "notes", []):
             note(line)
 
 
@@ -256,31 +293,40 @@ def _label(by_cols, key) -> str:
     return ", ".join(f"{c}={v!r}" for c, v in zip(by_cols, key))
 
 
-def _read_times(spec: str, time_col: str, ropts):
-    """The output times from ``FILE[:COL]`` as a numpy array (ints stay ints)."""
+def _read_times(spec: str, time_col, ropts):
+    """The output times from ``FILE[:COL]`` (read with the input's read options, its format from
+    its own name) as a numpy array (ints stay ints; secs+nsecs and ISO text as int64 ns)."""
+    import dataclasses
     import os
 
     from ..errors import RotcliUsageError
-    from ..io import ReadOptions, infer_types, open_table
+    from ..io import open_table
+    from ..io.timecols import choose, parse_time_option, resolve
 
     path, col = spec, None
     if not os.path.exists(spec) and ":" in spec:
         path, col = spec.rsplit(":", 1)
-    opts = ReadOptions(format=None, delimiter=None, chunk_rows=ropts.chunk_rows)
+    opts = dataclasses.replace(ropts, format=None, times_file=None)
     with open_table(path, opts) as src:
+        table = src.read_all()
+        for w in src.warnings:
+            click.echo(w, err=True)
         if col is None:
-            col = time_col if time_col in src.columns else src.columns[0]
-        if col not in src.columns:
+            if time_col is not None and time_col in src.columns:
+                col = time_col
+            else:
+                found = choose(src.columns, table.column)
+                col = found.col.label if found is not None else src.columns[0]
+        try:
+            tc = parse_time_option(col, src.columns, f"--times {spec}")
+        except RotcliUsageError:
             raise RotcliUsageError(
                 f"--times {spec}: {src.name} has no column {col!r} (columns: {', '.join(src.columns[:12])})",
                 option="--times",
-            )
-        table = infer_types(src.read_all(), [col])
-    arr = table.column(col)
-    import pyarrow as pa
-
-    if not (pa.types.is_integer(arr.type) or pa.types.is_floating(arr.type)):
+            ) from None
+        tv = resolve(tc, table.column)
+    if tv is None:
         raise RotcliUsageError(
             f"--times {spec}: column {col!r} of {path} is not numeric", option="--times"
         )
-    return arr.to_numpy()
+    return tv.values

@@ -127,7 +127,13 @@ class Converter:
         self._note(f"note: {label}: {exc}; using the NumPy reference path instead")
 
     def convert_array(self, a, src: Spec, dst: Spec, positive: bool = False, out=None, status=None):
-        """One fused conversion: returns :class:`ConvertResult` (no sign continuity)."""
+        """One fused conversion: returns :class:`ConvertResult` (no sign continuity).
+
+        ``src``/``dst``: :class:`Spec` or spec strings ('quat:xyzw', 'euler:ZYX:deg')."""
+        from ..specs import parse_spec
+
+        src = parse_spec(src, "src") if not isinstance(src, Spec) else src
+        dst = parse_spec(dst, "dst") if not isinstance(dst, Spec) else dst
         a = np.asarray(a)
         values, st = self._run(a, src, dst, positive, out, status)
         if self.dtype == np.float32 and src.kind in _SCALE_FREE and a.dtype == np.float64 and a.size:

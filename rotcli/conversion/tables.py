@@ -257,37 +257,18 @@ def convert_table(
     )
     out = tc.convert_batch(table)
     if is_pandas:
-        return out.to_pandas()
+        return writable_pandas(out)
     return out
 
 
-def convert(data, from_, to, *, device=None, precision="auto", sign=None, strict=False, converter=None):
-    """Convert rotations from one spec to another.
+def writable_pandas(table):
+    """``table.to_pandas()`` whose arrays pandas owns and may write: pyarrow's zero-copy
+    arrays are read-only, which pandas < 3 exposes (pandas 3 copies on write anyway)."""
+    import numpy as np
+    import pandas as pd
 
-    ``data``: an (n, k) array-like (returns an ndarray), a pandas DataFrame or a pyarrow
-    Table whose columns are the rotation columns in the order of ``from_`` (returns the
-    same kind, with the output spec's standard column names).  For tables with other
-    columns use :func:`rotcli.convert_table`.
-    """
-    src = parse_spec(from_, "from_")
-    dst = parse_spec(to, "to")
-    conv = converter or Converter(device, precision)
-    kind = _container_kind(data)
-    if kind == "array":
-        return convert_array(data, src, dst, sign=sign, strict=strict, converter=conv)
-    names = list(data.columns) if kind == "pandas" else list(data.column_names)
-    if len(names) != src.ncols:
-        raise RotcliUsageError(
-            f"{src.text} has {src.ncols} columns but the table has {len(names)}: {names}; "
-            "use rotcli.convert_table(table, columns=[...]) to pick them"
-        )
-    return convert_table(data, from_=src, to=dst, columns=[names], converter=conv, sign=sign, strict=strict)
-
-
-def _container_kind(data) -> str:
-    mod = type(data).__module__
-    if mod.startswith("pandas") and hasattr(data, "columns"):
-        return "pandas"
-    if mod.startswith("pyarrow") and hasattr(data, "column_names"):
-        return "arrow"
-    return "array"
+    df = table.to_pandas()
+    if int(pd.__version__.split(".")[0]) < 3 and any(
+            isinstance(v := df[c].values, np.ndarray) and not v.flags.writeable for c in df.columns):
+        df = df.copy(deep=True)
+    return df

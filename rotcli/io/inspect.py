@@ -9,10 +9,9 @@ from typing import Sequence
 from ..errors import RotcliError
 from .discover import _candidates, _FAMILY, _label, _natural_spec, derive_prefix, discover_groups
 from .numeric import text_type_name
+from .timecols import _is_iso as is_iso, choose, describe, time_candidates, to_seconds_scale
 
 _NUM = r"^\s*[+-]?(\d+\.?\d*([eE][+-]?\d+)?|\.\d+([eE][+-]?\d+)?|[nN][aA][nN]|[iI]nf(inity)?)\s*$"
-_TIME_WORDS = {"time", "timestamp", "timestamps", "t", "stamp", "secs", "sec", "seconds", "frame time",
-               "time_s", "times"}
 
 
 def _merge_type(a: str | None, b: str) -> str:
@@ -48,74 +47,13 @@ def _lenient_float(col):
     return np.asarray(out, dtype=float), bad
 
 
-def _time_values(col):
-    """Time column chunk -> numpy int64 (exact integers) or float64, or None if not numeric."""
-    import numpy as np
-    import pyarrow as pa
-    import pyarrow.compute as pc
-
-    if isinstance(col, pa.ChunkedArray):
-        col = col.combine_chunks()
-    if pa.types.is_integer(col.type):
-        return col.to_numpy(zero_copy_only=False).astype(np.int64) if col.null_count == 0 else \
-            pc.cast(col, pa.float64()).to_numpy(zero_copy_only=False)
-    if pa.types.is_timestamp(col.type):
-        return pc.cast(pc.cast(col, pa.timestamp("ns")), pa.int64()).to_numpy(zero_copy_only=False)
-    if pa.types.is_string(col.type):
-        t = pc.utf8_trim_whitespace(col)
-        try:
-            return pc.cast(t, pa.int64()).to_numpy(zero_copy_only=False)
-        except pa.ArrowInvalid:
-            pass
-    vals, bad = _lenient_float(col)
-    if bad or (len(vals) and np.isnan(vals).all()):
-        return None
-    return vals
-
-
-def find_time_column(columns: Sequence[str]) -> list[str]:
-    """Columns whose name says time, best first."""
-    from .discover import _strip_unit, _tokens
-
-    out = []
-    for c in columns:
-        n, _ = _strip_unit(str(c))
-        toks = _tokens(n)
-        if n.lower() in _TIME_WORDS or any(t in ("time", "timestamp", "timestamps", "stamp") for t in toks):
-            out.append(c)
-    # 'time'/'timestamp' exactly before 'seconds_elapsed' and friends
-    out.sort(key=lambda c: 0 if _strip_unit(str(c))[0].lower() in _TIME_WORDS else 1)
-    return out
-
-
-def _unit_scale(name: str, values) -> tuple[str, float]:
-    """Guess the time unit: from the name ([ns], _ms, (Seconds)) or the magnitude."""
+def time_stats(name: str, t, unit: str = "s", why: str | None = None) -> dict:
     import numpy as np
 
-    low = str(name).lower()
-    for unit, scale in (("ns", 1e-9), ("us", 1e-6), ("µs", 1e-6), ("ms", 1e-3)):
-        if re.search(r"(\[|\(|_|\b)" + unit + r"(\]|\)|\b)", low):
-            return unit, scale
-    if "second" in low or re.search(r"(\[|\()s(\]|\))", low):
-        return "s", 1.0
-    finite = values[np.isfinite(values)] if values.dtype.kind == "f" else values
-    if len(finite) == 0:
-        return "s", 1.0
-    mag = float(np.nanmax(np.abs(finite.astype(float))))
-    if mag > 1e17:
-        return "ns", 1e-9
-    if mag > 1e14:
-        return "us", 1e-6
-    if mag > 1e11:
-        return "ms", 1e-3
-    return "s", 1.0
-
-
-def time_stats(name: str, t) -> dict:
-    import numpy as np
-
-    unit, scale = _unit_scale(name, t)
+    scale = to_seconds_scale(unit)
     out = {"column": name, "unit": unit, "rows": int(len(t))}
+    if why:
+        out["unit_from"] = why
     if len(t) < 2:
         return out
     if t.dtype.kind == "f":
@@ -168,6 +106,8 @@ class _GroupStats:
         self.flips = 0
         self.wraps = 0
         self.absmax = 0.0
+        self.zero_rows = 0  # all-zero quaternions / matrices: not rotations (invalid rows)
+        self.first_zero_row = None
         self.prev = None
         self._np = np
 
@@ -185,6 +125,13 @@ class _GroupStats:
             self.first_nan_row = self.rows + int(np.argmax(nan)) + 1
         self.nan_rows += int(nan.sum())
         good = a[~nan]
+        if self.kind in ("quat", "matrix") and len(a):
+            zero = ~nan & (a == 0).all(axis=1)
+            if zero.any():
+                if self.first_zero_row is None:
+                    self.first_zero_row = self.rows + int(np.argmax(zero)) + 1
+                self.zero_rows += int(zero.sum())
+                good = a[~nan & ~zero]
         if self.kind == "quat" and len(good):
             n = np.linalg.norm(good, axis=1)
             self.min, self.max = min(self.min, float(n.min())), max(self.max, float(n.max()))
@@ -222,6 +169,10 @@ class _GroupStats:
             out["first_nan_row"] = self.first_nan_row
         if self.bad_cells:
             out["non_numeric_cells"] = self.bad_cells
+        if self.kind in ("quat", "matrix"):
+            out["invalid_rows"] = self.zero_rows  # all zeros: no rotation
+            if self.first_zero_row is not None:
+                out["first_invalid_row"] = self.first_zero_row
         fin = math.isfinite(self.min)
         if self.kind == "quat":
             out["norm_min"] = self.min if fin else None
@@ -276,8 +227,8 @@ def inspect_table(src) -> dict:
         else:
             others.append(None)
         report.setdefault("other_candidates", []).append(_label(c))
-    time_cands = find_time_column(cols)
-    tvals: dict = {c: [] for c in time_cands}
+    time_cands = time_candidates(cols)
+    tvals: dict = {c: [] for tc in time_cands for c in tc.parts}
     types: dict = {}
     rows = 0
     for batch in src.batches():
@@ -286,12 +237,10 @@ def inspect_table(src) -> dict:
             col = batch.column(i)
             t = text_type_name(col) if src.format != "parquet" else str(col.type)
             types[c] = _merge_type(types.get(c), t)
-        for c in list(tvals):
-            v = _time_values(batch.column(c))
-            if v is None:
-                del tvals[c]
-            else:
-                tvals[c].append(v)
+        if rows == batch.num_rows:  # the first batch: ISO-8601 text columns are times whatever their names
+            tvals.update({c: [] for c in batch.column_names if c not in tvals and is_iso(batch.column(c))})
+        for c in tvals:
+            tvals[c].append(batch.column(c))
         for st in stats + [o for o in others if o is not None]:
             parts = [_lenient_float(batch.column(c)) for c in st.columns]
             a = np.column_stack([p[0] for p in parts]) if parts else np.zeros((batch.num_rows, 0))
@@ -312,15 +261,28 @@ def inspect_table(src) -> dict:
         if g.get("norm_min") is not None and (g["norm_min"] < 0.99 or g["norm_max"] > 1.01):
             hints.append(f"quaternion norms of {', '.join(g['columns'])} range {g['norm_min']:.4g}.."
                          f"{g['norm_max']:.4g}: they are normalised on input")
+    for g in report["groups"]:
+        if g.get("invalid_rows"):
+            hints.append(f"{g['invalid_rows']} row(s) of {', '.join(g['columns'])} are all zeros (first: data row "
+                         f"{g['first_invalid_row']}): not rotations; convert counts them as invalid rows, "
+                         "resample skips them")
     flips = [g for g in report["groups"] if g.get("sign_flips")]
     if flips:
         hints.append(f"{sum(g['sign_flips'] for g in flips)} quaternion sign flip(s) between consecutive rows "
                      f"in {len(flips)} group(s): --sign continuous makes tracks continuous (resample does it "
                      "itself)")
-    tcol = next((c for c in time_cands if c in tvals and tvals[c]), None)
-    if tcol is not None:
-        t = np.concatenate(tvals[tcol])
-        report["time"] = time_stats(tcol, t)
+    import pyarrow as pa
+
+    tv = choose(cols, lambda c: pa.chunked_array(tvals[c], type=tvals[c][0].type) if tvals.get(c)
+                else pa.array([], pa.string()))
+    if tv is not None:
+        report["time"] = time_stats(tv.col.label, tv.values, tv.unit, tv.why)
+        report["time"]["kind"] = tv.kind
+        others = [tc.label for tc in time_cands if tc.label != tv.col.label]
+        if others:
+            report["time"]["other_time_columns"] = others
+        if tv.kind == "number" and tv.unit != "s" and tv.why != "unit from the name":
+            hints.append(f"time {describe(tv)}: resample reads it so; --time-unit overrides it")
     else:
         report["time"] = None
     report["hints"] = hints

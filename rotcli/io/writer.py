@@ -208,6 +208,18 @@ class TableSink:
             raise error_for(self.name, exc) from None
         self.rows += table.num_rows
 
+    def _header(self, names) -> bytes:
+        raw = self.opts.header_text if self.opts is not None else None
+        d = self.delimiter
+        same = self.opts is not None and self.opts.header_delimiter in (d, "whitespace" if d == " " else d)
+        if raw and same:
+            cells = [raw.get(n, n) for n in names]
+            plain = _header_line(names, d).decode("utf-8").rstrip("\n").split(d)
+            check = [re.sub(r"^(#|//)\s*", "", cells[0])] + cells[1:] if cells else []
+            if not any(ch in c for c in check for ch in (d, '"', "\n", "\r")) and len(plain) == len(cells):
+                return (d.join(cells) + "\n").encode("utf-8")
+        return _header_line(names, d)
+
     def _write_text(self, table):
         import pyarrow as pa
         import pyarrow.compute as pc

@@ -16,6 +16,7 @@ from ..timebase import (
     unit_seconds,
 )
 from .arrays import EXTRAPOLATE, METHODS, _converter, _resample_sorted_track
+from .columns import angle_unit, circular, counter, is_counter, long_gap
 
 
 def _float_kind(arrow_type) -> bool:
@@ -82,6 +83,7 @@ def resample_table(
     source_name: str = "",
     row_offset: int = 0,
     unwrap: bool = False,
+    on_warning=None,
 ):
     """Resample the rotation groups of a pandas DataFrame or pyarrow Table onto new times.
 
@@ -106,6 +108,13 @@ def resample_table(
     ``row_offset``: rows before this table's first row in the file (for error messages).
     ``unwrap``: continuous Euler, rotation-vector or axis-angle output within each track
     (rotcli.reference.unwrap).
+    ``time`` may also be ``"SECS+NSECS"`` (two integer columns, ROS stamps: exact int64 ns,
+    written back as the two columns) or a column of ISO-8601 text (written back as text); both
+    are in ns for ``start``/``end``/``new_times``.  Float columns holding angles (roll, pitch,
+    yaw, heading, a deg/rad unit in the name) are interpolated on the circle, and integer
+    columns that increase within a track (counters, a second timestamp) are interpolated and
+    rounded.  Gaps over 10x the median step, without ``max_gap``, are filled with a warning
+    (``on_warning(message)``; default: :func:`warnings.warn`).
     """
     import pyarrow as pa
 
@@ -134,6 +143,19 @@ def resample_table(
     for c in by_cols:
         if c not in names:
             raise RotcliUsageError(f"--by column {c!r} is not in the table", option="--by")
+    from ..io.timecols import output_columns, parse_time_option, resolve
+
+    tv = None
+    if time not in names or pa.types.is_string(table.column(time).type):
+        tv = resolve(parse_time_option(time, names, source_name or "input"), table.column)
+        if tv is None:
+            raise TimeError(f"time column {time!r} is not numeric (type string); give a column of numbers "
+                            "(seconds, nanoseconds, ...) or ISO-8601 text with --time")
+        table = table.append_column(time, pa.array(tv.values)) if time not in names else \
+            table.set_column(names.index(time), time, pa.array(tv.values))
+        unit, time_unit = unit_seconds("ns"), "ns"
+    time_parts = set(tv.col.parts) if tv is not None else {time}
+    warn = on_warning or _warn
     t_all, t_type = _time_column(table, time)
     is_ts = pa.types.is_timestamp(t_type) or pa.types.is_duration(t_type)
     t_np_dtype = np.int64 if t_all.dtype.kind == "i" else np.float64
@@ -155,8 +177,10 @@ def resample_table(
                     option="--times",
                 )
     conv = _converter(device, precision, converter)
-    float_cols = [c for c in names if c != time and c not in by_cols and c not in plans.owned
+    float_cols = [c for c in names if c not in time_parts and c not in by_cols and c not in plans.owned
                   and _float_kind(table.column(c).type)]
+    angles = {c: angle_unit(c, _float_values(table.column(c), None)) for c in float_cols}
+    worst = None
     tracks = _tracks(table, by_cols)
     pieces = []
     for rows in tracks:
@@ -170,11 +194,29 @@ def resample_table(
         else:
             nt = time_base(tt[0], tt[-1], rate=rate, step=step, start=start, end=end,
                            time_unit=t_type.unit if is_ts else time_unit, dtype=t_np_dtype)
+        if gap_units is None and tt.shape[0] > 2:
+            kind = "i" if tt.dtype.kind == "i" and np.asarray(nt).dtype.kind == "i" else "f"
+            g = long_gap(relative(tt, tt[0], kind), relative(np.asarray(nt), tt[0], kind),
+                         float(ts_unit(t_type) if is_ts else unit))
+            if g is not None and g[3] and (worst is None or g[0] > worst[0][0]):
+                worst = (g, track_where, int(rows[g[1]]) + 1 + row_offset, int(rows[g[1] + 1]) + 1 + row_offset)
         pieces.append(_resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, method,
-                                      extrapolate, gap_units, conv, track_where))
+                                      extrapolate, gap_units, conv, track_where, angles, time_parts))
+    if worst is not None:
+        (gs, _, med, n_in), tw, r1, r2 = worst
+        warn(f"warning: {tw}a gap of {gs:.6g} s between keys (rows {r1} and {r2}) is {gs / med:.0f}x the median "
+             f"step ({med:.3g} s); {n_in} output row(s) inside gaps over 10x the median step are interpolated "
+             f"across them; --max-gap {10 * med:.3g} leaves them NaN")
     out_names = _output_layout(names, plans)
     cols = {}
+    if tv is not None:
+        nt_all = np.concatenate([p[time] for p in pieces])
+        cols.update(output_columns(tv, nt_all, {c: table.column(c).type for c in tv.col.parts if c in names})
+                    if tv.kind != "number" else {time: pa.array(nt_all)})
+        out_names = [n for n in out_names if n != time or time in names]
     for name in out_names:
+        if name in cols:
+            continue
         parts = [p[name] for p in pieces]
         if isinstance(parts[0], np.ndarray):
             arr = pa.array(np.concatenate(parts))
@@ -187,7 +229,9 @@ def resample_table(
             cols[name] = pa.chunked_array([c for p in parts for c in p.chunks], type=table.column(name).type)
     out = pa.table([cols[n] for n in out_names], names=out_names)
     if is_pandas:
-        return out.to_pandas()
+        from ..conversion.tables import writable_pandas
+
+        return writable_pandas(out)
     return out
 
 
@@ -248,10 +292,14 @@ def _plan_groups(names, groups, dst, out_columns, time) -> _Plans:
 
 
 def _output_layout(names, plans: _Plans) -> list[str]:
-    first = {g[0][0]: g for g in plans.groups}
+    # a group written under its own names keeps each column where it stood in the input
+    same = {c for g in plans.groups if tuple(g[3]) == tuple(g[0]) for c in g[0]}
+    first = {g[0][0]: g for g in plans.groups if not set(g[0]) <= same}
     out = []
     for c in names:
-        if c in first:
+        if c in same:
+            out.append(c)
+        elif c in first:
             out.extend(first[c][3])
         elif c not in plans.owned:
             out.append(c)
@@ -299,8 +347,14 @@ def _segments(tt, nt, kind):
     return idx, frac, prev, outside, rel_k
 
 
+def _warn(msg):
+    import warnings
+
+    warnings.warn(msg, UserWarning, stacklevel=3)
+
+
 def _resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, method, extrapolate,
-                    gap, conv, where):
+                    gap, conv, where, angles=None, time_parts=()):
     """One track: {output column name: numpy array or arrow array}."""
     res = {time: np.asarray(nt)}
     kind = "i" if (tt.dtype.kind == "i" and nt.dtype.kind == "i") else "f"
@@ -319,15 +373,21 @@ def _resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, metho
         for j, name in enumerate(out_names):
             res[name] = np.ascontiguousarray(out[:, j])
     idx, frac, prev, outside, rel_k = _segments(tt, nt, kind)
+    import pyarrow as pa
+
     for c in table.column_names:
-        if c == time or c in plans.owned:
+        if c == time or c in plans.owned or c in time_parts:
             continue
         col = table.column(c)
         if c in float_cols:
             v = _float_values(col, rows)
-            a, b = v[idx], v[idx + 1]
-            with np.errstate(invalid="ignore"):
-                r = np.where(frac == 0, a, np.where(frac == 1, b, a + frac * (b - a)))
+            period = (angles or {}).get(c)
+            if period is not None:
+                r = circular(v, idx, frac, period)
+            else:
+                a, b = v[idx], v[idx + 1]
+                with np.errstate(invalid="ignore"):
+                    r = np.where(frac == 0, a, np.where(frac == 1, b, a + frac * (b - a)))
             bad = np.zeros(r.shape[0], dtype=bool)
             if extrapolate == "nan":
                 bad |= outside
@@ -335,9 +395,17 @@ def _resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, metho
                 bad |= (np.diff(rel_k)[idx] > gap) & (frac > 0) & (frac < 1)
             r[bad] = np.nan
             res[c] = r
+        elif pa.types.is_integer(col.type) and col.null_count == 0 and (
+                (period := angle_unit(c, v := col.take(pa.array(rows)).to_numpy(zero_copy_only=False)
+                                      .astype(np.int64))) is not None or is_counter(v)):
+            # whole-degree angles on the circle, counters linearly; both rounded to integers
+            r = np.floor(circular(v.astype(np.float64), idx, frac, period) + 0.5).astype(np.int64) \
+                if period is not None else counter(v, idx, frac)
+            bad = (outside if extrapolate == "nan" else np.zeros(r.shape[0], dtype=bool))
+            if gap is not None:
+                bad = bad | ((np.diff(rel_k)[idx] > gap) & (frac > 0) & (frac < 1))
+            res[c] = pa.chunked_array([pa.array(r, mask=bad if bad.any() else None).cast(col.type, safe=False)])
         else:
-            import pyarrow as pa
-
             res[c] = col.take(pa.array(rows[prev]))
     return res
 

@@ -1,0 +1,304 @@
+"""The time column of a table: which column, its unit, two-part and text times.
+
+Recognised (``rotcli info`` and ``rotcli resample`` without ``--time``):
+- names: time, timestamp, t, stamp, ``%time`` (rostopic echo -p), ``#timestamp`` (EuRoC),
+  ``Time (Seconds)`` (OptiTrack), any name with a time/timestamp/stamp part (``field.header.stamp``,
+  ``time_boot_ms``, ``SampleTimeFine``, ``loggingTime``);
+- two-part stamps ``secs`` + ``nsecs`` (ROS 1) and ``sec`` + ``nanosec`` (ROS 2) with one
+  prefix, combined as ``secs+nsecs`` into exact int64 nanoseconds;
+- ISO-8601 text (``2021-08-30T17:05:05.123456Z``, with or without a zone), as int64 ns.
+The unit comes from the name first (``[ns]``, ``_ns``, ``_us``, ``time_boot_ms``, ``(Seconds)``,
+``%time`` = ns), then from the values: epoch magnitudes (19 digits = ns, 16 = us, 13 = ms,
+10 = s), then for other integer counters the coarsest unit whose median step is at most 2 s
+(a PX4 microsecond counter is not seconds, ROS nanoseconds since boot are not milliseconds).
+A column that does not increase (whole seconds beside a finer column) is passed over.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ..errors import RotcliError, RotcliUsageError
+
+_WORDS = {"time", "timestamp", "timestamps", "t", "ts", "stamp", "date", "datetime", "%time", "#timestamp", "frame time", "times",
+          "time_s", "#time"}
+_PARTS = ("time", "timestamp", "timestamps", "stamp", "%time", "#timestamp", "#time")
+_UNITS = {"ns": "ns", "nsec": "ns", "nanosec": "ns", "nanoseconds": "ns", "us": "us", "usec": "us",
+          "µs": "us", "microseconds": "us", "ms": "ms", "msec": "ms", "milliseconds": "ms",
+          "s": "s", "sec": "s", "secs": "s", "seconds": "s", "second": "s"}
+_HI = ("secs", "sec")
+_LO = ("nsecs", "nsec", "nanosec", "nanosecs")
+_ISO = re.compile(r"^\s*\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}(:\d{2}(\.\d+)?)?\s*(Z|[+-]\d{2}:?\d{2})?\s*$")
+SCALE = {"s": 1, "ms": 10**3, "us": 10**6, "ns": 10**9}  # units per second
+
+
+def _words(name: str) -> list[str]:
+    n = re.sub(r"(?<=[a-z0-9])(?=[A-Z])", "_", str(name).strip())
+    return [w for w in re.split(r"[\s_.\-:/\[\]()]+", n.lower()) if w]
+
+
+def unit_from_name(name: str) -> str | None:
+    """'#timestamp [ns]' -> ns, 'timestamp_us' -> us, 'time_boot_ms' -> ms, 'Time (Seconds)' -> s."""
+    w = _words(name)
+    if str(name).strip().lower() == "%time":
+        return "ns"
+    for part in reversed(w[1:] if len(w) > 1 else []):
+        if part in _UNITS:
+            return _UNITS[part]
+    if w and w[0] in ("secs", "seconds"):
+        return "s"
+    return None
+
+
+@dataclass
+class TimeCol:
+    """A time column: ``label`` is what ``--time`` takes ('t', 'secs+nsecs')."""
+
+    label: str
+    parts: tuple
+    rank: float
+
+    @property
+    def split(self) -> bool:
+        return len(self.parts) == 2
+
+
+def time_candidates(columns: Sequence[str]) -> list[TimeCol]:
+    """Columns (and secs+nsecs pairs) whose names say time, best first."""
+    cols = [str(c) for c in columns]
+    out: list[TimeCol] = []
+    paired = set()
+    for c in cols:
+        w = _words(c)
+        if not w or w[-1] not in _HI:
+            continue
+        pre = re.sub(r"(secs|sec)\s*$", "", c, flags=re.I)
+        for lo in cols:
+            lw = _words(lo)
+            if lw and lw[-1] in _LO and lo not in paired and \
+                    re.sub(r"(nsecs|nsec|nanosecs|nanosec)\s*$", "", lo, flags=re.I) == pre:
+                out.append(TimeCol(f"{c}+{lo}", (c, lo), 0))
+                paired.update((c, lo))
+                break
+    for c in cols:
+        if c in paired:
+            continue
+        low = str(c).strip().lower()
+        w = _words(c)
+        bare = re.sub(r"\s*[\[(][^\])]*[\])]\s*$", "", low)
+        if bare in _WORDS or low in _WORDS:
+            rank = 1.5 if low == "%time" else 1
+        elif "header" in w and "stamp" in w:
+            rank = 1
+        elif any(p in _PARTS for p in w) or (w and w[0] in ("seconds", "secs") and len(w) > 1):
+            rank = 2
+        else:
+            continue
+        out.append(TimeCol(c, (c,), rank))
+    out.sort(key=lambda t: t.rank)
+    return out
+
+
+def parse_time_option(text: str, columns: Sequence[str], source: str) -> TimeCol:
+    """``--time COL`` or ``--time SECS+NSECS`` -> TimeCol (usage error naming the columns)."""
+    cols = [str(c) for c in columns]
+    if text in cols:
+        return TimeCol(text, (text,), 0)
+    if text.lstrip("#/ ") in cols and text.lstrip("#/ ") != text:  # '#timestamp' as the file writes it
+        return TimeCol(text.lstrip("#/ "), (text.lstrip("#/ "),), 0)
+    if "+" in text:
+        a, b = (p.strip() for p in text.split("+", 1))
+        if a in cols and b in cols:
+            return TimeCol(f"{a}+{b}", (a, b), 0)
+    found = ", ".join(t.label for t in time_candidates(cols)) or "none"
+    raise RotcliUsageError(
+        f"{source}: --time {text!r} is not a column (nor SECS+NSECS of two); time-like columns: {found}; "
+        f"the columns are: {', '.join(cols[:12])}{', ...' if len(cols) > 12 else ''}",
+        option="--time",
+    )
+
+
+def _combined(col):
+    import pyarrow as pa
+
+    return col.combine_chunks() if isinstance(col, pa.ChunkedArray) else col
+
+
+def _is_iso(col) -> bool:
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    col = _combined(col)
+    if not pa.types.is_string(col.type) or len(col) == 0:
+        return False
+    first = next((v for v in col.slice(0, 64).to_pylist() if v and v.strip()), None)
+    return bool(first and _ISO.match(first)) and bool(pc.all(pc.match_substring_regex(
+        pc.utf8_trim_whitespace(col), _ISO.pattern.replace(r"^\s*", "^").replace(r"\s*$", "$"))).as_py())
+
+
+def iso_to_ns(col, name: str) -> np.ndarray:
+    """ISO-8601 text -> int64 ns since the epoch (zones applied; no zone: taken as given)."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    t = pc.utf8_replace_slice(pc.utf8_trim_whitespace(col), 10, 11, "T")
+    zoned = pc.match_substring_regex(t, r"(Z|[+-]\d{2}:?\d{2})$")
+    if pc.any(zoned).as_py() and not pc.all(zoned).as_py():
+        raise RotcliError(f"time column {name!r}: some times have a zone and some do not")
+    try:
+        typ = pa.timestamp("ns", tz="UTC") if pc.all(zoned).as_py() else pa.timestamp("ns")
+        return t.cast(typ).cast(pa.int64()).to_numpy(zero_copy_only=False).astype(np.int64)
+    except (pa.ArrowInvalid, pa.ArrowNotImplementedError) as exc:
+        raise RotcliError(f"time column {name!r}: not ISO-8601 text ({' '.join(str(exc).split())[:200]})") from None
+
+
+def numeric_times(col) -> np.ndarray | None:
+    """A time column's numbers: int64 (exact) or float64; None when it is not numbers."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    if isinstance(col, pa.ChunkedArray):
+        col = col.combine_chunks()
+    if pa.types.is_timestamp(col.type):
+        return pc.cast(pc.cast(col, pa.timestamp("ns")), pa.int64()).to_numpy(zero_copy_only=False)
+    if pa.types.is_integer(col.type) and col.null_count == 0:
+        return col.cast(pa.int64()).to_numpy(zero_copy_only=False)
+    if pa.types.is_string(col.type):
+        t = pc.utf8_trim_whitespace(col)
+        for typ in (pa.int64(), pa.float64()):
+            try:
+                return t.cast(typ).to_numpy(zero_copy_only=False)
+            except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
+                continue
+        return None
+    if pa.types.is_floating(col.type) or pa.types.is_integer(col.type):
+        return pc.cast(col, pa.float64()).to_numpy(zero_copy_only=False)
+    return None
+
+
+@dataclass
+class TimeValues:
+    """A resolved time: values (int64 or float64), their unit, how the unit was found, the kind."""
+
+    col: TimeCol
+    values: np.ndarray
+    unit: str
+    why: str
+    kind: str  # 'number', 'split' (secs+nsecs: int64 ns), 'text' (ISO-8601: int64 ns)
+    text_style: tuple = ("T", "", 0)  # text: (date-time separator, zone suffix, fraction digits)
+
+
+def resolve(tc: TimeCol, get: Callable) -> TimeValues | None:
+    """Values and unit of ``tc``; ``get(name)`` gives a column (arrow).  None: not times."""
+    import pyarrow as pa
+
+    if tc.split:
+        hi, lo = (numeric_times(get(p)) for p in tc.parts)
+        if hi is None or lo is None or hi.dtype.kind != "i" or lo.dtype.kind != "i":
+            return None
+        if len(lo) and (lo.min() < 0 or lo.max() >= 10**9):
+            raise RotcliError(f"time {tc.label}: {tc.parts[1]!r} holds {int(lo.max())}, not nanoseconds "
+                              "(0..999999999)")
+        return TimeValues(tc, hi * np.int64(10**9) + lo, "ns", "seconds + nanoseconds", "split")
+    col = get(tc.parts[0])
+    if isinstance(col, pa.ChunkedArray):
+        col = col.combine_chunks()
+    if _is_iso(col):
+        first = next(v for v in col.to_pylist() if v and v.strip()).strip()
+        frac = re.search(r"\.(\d+)", first)
+        zone = "Z" if re.search(r"(Z|[+-]\d{2}:?\d{2})$", first) else ""
+        style = (first[10], zone, len(frac.group(1)) if frac else 0)
+        return TimeValues(tc, iso_to_ns(col, tc.parts[0]), "ns", "ISO-8601 text", "text", style)
+    v = numeric_times(col)
+    if v is None:
+        return None
+    unit = unit_from_name(tc.parts[0])
+    if unit is not None:
+        return TimeValues(tc, v, unit, "unit from the name", "number")
+    unit, why = unit_from_values(v)
+    return TimeValues(tc, v, unit, why, "number")
+
+
+def unit_from_values(v: np.ndarray) -> tuple[str, str]:
+    """(unit, why) from epoch magnitudes, then (integers) from the median step."""
+    fin = v[np.isfinite(v)] if v.dtype.kind == "f" else v
+    if len(fin) == 0:
+        return "s", "no values: seconds"
+    mag = float(np.abs(fin.astype(np.float64)).max())
+    d = np.diff(fin)
+    d = d[d > 0]
+    step = float(np.median(d)) if len(d) else None
+    for unit, k in (("s", 1), ("ms", 10**3), ("us", 10**6), ("ns", 10**9)):
+        # epoch 2000..2040, with a step that is plausible in that unit (ns since boot look like
+        # epoch ms by magnitude, but step 1e7 "ms" at a time)
+        if 9.46e8 * k <= mag < 2.21e9 * k and (step is None or step / k <= 2.0):
+            return unit, f"epoch {unit} (magnitude {mag:.3g})"
+    if v.dtype.kind != "i" or step is None:
+        return "s", "seconds (no unit in the name)"
+    for unit in ("s", "ms", "us", "ns"):
+        if step / SCALE[unit] <= 2.0:
+            return unit, f"integer steps of {step:.6g}: {unit}"
+    return "ns", f"integer steps of {step:.6g}: ns"
+
+
+def increasing_share(v: np.ndarray) -> float:
+    if len(v) < 2:
+        return 0.0
+    d = np.diff(v[np.isfinite(v)] if v.dtype.kind == "f" else v)
+    return float((d > 0).mean()) if len(d) else 0.0
+
+
+def choose(columns: Sequence[str], get: Callable) -> TimeValues | None:
+    """The best usable time column: name rank, then one that increases (whole seconds beside a
+    finer column repeat, so they lose), then file order."""
+    best, key = None, None
+    cands = time_candidates(columns)
+    named = {p for tc in cands for p in tc.parts}
+    for c in columns:  # ISO-8601 text is a time whatever its name
+        if c not in named and _is_iso(_combined(get(c))):
+            cands.append(TimeCol(c, (c,), 3))
+    for i, tc in enumerate(cands):
+        try:
+            tv = resolve(tc, get)
+        except RotcliError:
+            continue
+        if tv is None or len(tv.values) == 0:
+            continue
+        share = increasing_share(tv.values)
+        k = (share < 0.9, tc.rank, i)
+        if share > 0 and (key is None or k < key):
+            best, key = tv, k
+    return best
+
+
+def describe(tv: TimeValues) -> str:
+    return f"{tv.col.label} ({tv.unit}: {tv.why})"
+
+
+def to_seconds_scale(unit: str) -> float:
+    return 1.0 / SCALE[unit]
+
+
+def output_columns(tv: TimeValues, nt: np.ndarray, types: dict) -> dict:
+    """Output time columns from int64 ns ``nt``: secs/nsecs back in their types, ISO text back
+    in its style; {name: arrow array}."""
+    import pyarrow as pa
+
+    if tv.kind == "split":
+        hi, lo = tv.col.parts
+        return {hi: pa.array(nt // np.int64(10**9)).cast(types[hi], safe=False),
+                lo: pa.array(nt % np.int64(10**9)).cast(types[lo], safe=False)}
+    sep, zone, digits = tv.text_style
+    while digits < 9 and np.any(nt % np.int64(10 ** (9 - digits))):
+        digits += 3 if digits % 3 == 0 else 3 - digits % 3
+    unit = {0: "s", 3: "ms", 6: "us", 9: "ns"}.get(digits)
+    txt = np.datetime_as_string(nt.astype("datetime64[ns]"), unit=unit or "ns")
+    if unit is None:  # 1, 2, 4, 5, 7, 8 digits as in the input
+        txt = np.array([s[: 20 + digits] for s in txt])
+    if sep != "T":
+        txt = np.char.replace(txt, "T", sep)
+    return {tv.col.parts[0]: pa.array([s + zone for s in txt.tolist()], pa.string())}
