@@ -43,6 +43,9 @@ def info(input, as_json, **io_kwargs):
 
     with open_table(input, read_options_from(io_kwargs)) as src:
         report = inspect_table(src)
+        report["warnings"] = list(getattr(src, "warnings", []))
+    for w in report["warnings"]:
+        click.echo(w, err=True)
     if as_json:
         import json
 
@@ -88,9 +91,9 @@ def format_report(r: dict) -> str:
         lines.append(f"  {c['name']:<{width}}  {c['type']}")
     t = r.get("time")
     if t:
-        how = {"split": ", seconds + nanoseconds as exact int64 ns", "text": ", ISO-8601 text as int64 ns"}
-        lines.append(f"time: column {t['column']!r} ({t['unit']}{how.get(t.get('kind'), '')}; "
-                     f"{t.get('unit_from', 'unit from the name')})")
+        how = {"split": "seconds + nanoseconds, as exact int64 ns", "text": "ISO-8601 text, as int64 ns"}
+        lines.append(f"time: column {t['column']!r} ({t['unit']}; "
+                     f"{how.get(t.get('kind')) or t.get('unit_from', 'unit from the name')})")
         if t.get("other_time_columns"):
             lines.append(f"  other time-like columns: {', '.join(t['other_time_columns'])} (--time picks one)")
         if "duration_s" in t:

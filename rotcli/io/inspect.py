@@ -281,7 +281,7 @@ def inspect_table(src) -> dict:
         others = [tc.label for tc in time_cands if tc.label != tv.col.label]
         if others:
             report["time"]["other_time_columns"] = others
-        if tv.kind == "number" and tv.unit != "s" and tv.why != "unit from the name":
+        if tv.kind == "number" and tv.why.startswith("integer steps"):
             hints.append(f"time {describe(tv)}: resample reads it so; --time-unit overrides it")
     else:
         report["time"] = None

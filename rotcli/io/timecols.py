@@ -146,6 +146,8 @@ def iso_to_ns(col, name: str) -> np.ndarray:
     import pyarrow.compute as pc
 
     t = pc.utf8_replace_slice(pc.utf8_trim_whitespace(col), 10, 11, "T")
+    t = pc.replace_substring_regex(t, r"\s+(Z|[+-]\d{2}:?\d{2})$", r"\1")  # SensorLog: '... +0100'
+
     zoned = pc.match_substring_regex(t, r"(Z|[+-]\d{2}:?\d{2})$")
     if pc.any(zoned).as_py() and not pc.all(zoned).as_py():
         raise RotcliError(f"time column {name!r}: some times have a zone and some do not")
