@@ -369,3 +369,23 @@ def test_python_api_spec_strings_writable_frames_and_dir():
     assert out["rvx"].tolist()[0] == 5.0 and out["t"].tolist() == [1.0, 2.0]
     if int(pd.__version__.split(".")[0]) < 3:  # pandas 3 copies on write: its arrays are read-only by design
         assert all(out[c].values.flags.writeable for c in out.columns)
+
+
+def test_which_float_columns_are_angles_and_how_they_wrap():
+    from rotcli.resampling.columns import angle_unit, circular
+
+    two_pi = 2 * np.pi
+    assert angle_unit("yaw", np.array([3.1, -3.1])) == two_pi  # radians near the wrap
+    assert angle_unit("motionYaw(rad)", np.array([0.1])) == two_pi and angle_unit("Roll [deg]", np.array([1.0])) == 360
+    assert angle_unit("heading", np.array([10.0, 350.0])) == 360  # beyond 2*pi: degrees
+    # rates and errors are not angles; small values that never reach the wrap stay linear
+    assert angle_unit("yaw_rate", np.array([3.1, -3.1])) is None
+    assert angle_unit("gyro_yaw (deg/s)", np.array([100.0])) is None
+    assert angle_unit("pelvis_tilt", np.array([1.0, 5.0, -4.0])) is None
+    assert angle_unit("head_pos_x", np.array([3.1, -3.1])) is None
+    v = np.array([170.0, -170.0])  # a -180..180 column: the short way across the wrap, keys exact
+    assert circular(v, np.array([0, 0, 0]), np.array([0.0, 0.5, 0.75]), 360.0).tolist() == [170.0, -180.0, -175.0]
+    h = np.array([350.0, 10.0])  # a 0..360 heading stays in 0..360
+    assert circular(h, np.array([0, 0]), np.array([0.25, 0.75]), 360.0).tolist() == [355.0, 5.0]
+    w = np.array([350.0, 370.0, 390.0])  # an unwrapped yaw keeps its own numbers
+    assert circular(w, np.array([0, 1]), np.array([0.5, 0.5]), 360.0).tolist() == [360.0, 380.0]

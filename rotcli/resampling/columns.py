@@ -41,22 +41,31 @@ def angle_unit(name: str, values: np.ndarray) -> float | None:
     if rad:
         return 2 * math.pi
     fin = values[np.isfinite(values)]
-    return 360.0 if fin.size and float(np.abs(fin).max()) > 2 * math.pi + 1e-6 else 2 * math.pi
+    top = float(np.abs(fin).max()) if fin.size else 0.0
+    if top > 2 * math.pi + 1e-6:
+        return 360.0
+    # radians only when the column reaches near the wrap: small degrees (a 4 degree step read
+    # as radians would look like a wrap) and small radians never wrap, so stay linear
+    lo, hi = (float(fin.min()), float(fin.max())) if fin.size else (0.0, 0.0)
+    wrapped = (lo >= -math.pi - 1e-6 and hi <= math.pi + 1e-6) or (lo >= -1e-6 and hi <= 2 * math.pi + 1e-6)
+    return 2 * math.pi if wrapped and top > 0.9 * math.pi else None
 
 
 def circular(v: np.ndarray, idx, frac, period: float) -> np.ndarray:
     """Interpolate angles along the shorter arc; keys come out exactly, the rest in the
-    column's own range (0..360 when it never goes negative, else -180..180)."""
+    column's own range (0..360 when it never goes negative, -180..180 when it stays there)."""
     a, b = v[idx], v[idx + 1]
     half = period / 2
     with np.errstate(invalid="ignore"):
         d = np.mod(b - a + half, period) - half
         r = a + frac * d
         fin = v[np.isfinite(v)]
-        if fin.size and fin.min() >= 0:
+        lo, hi = (float(fin.min()), float(fin.max())) if fin.size else (0.0, 0.0)
+        if lo >= 0 and hi < period:
             r = np.mod(r, period)
-        else:
+        elif lo >= -half - 1e-9 and hi <= half + 1e-9:
             r = np.mod(r + half, period) - half
+        # else an unwrapped angle (yaw summed past 360): no wrap happens in it, none is added
     return np.where(frac == 0, a, np.where(frac == 1, b, r))
 
 
