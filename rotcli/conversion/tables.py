@@ -272,3 +272,35 @@ def writable_pandas(table):
             isinstance(v := df[c].values, np.ndarray) and not v.flags.writeable for c in df.columns):
         df = df.copy(deep=True)
     return df
+
+
+def convert(data, from_, to, *, device=None, precision="auto", sign=None, strict=False, converter=None):
+    """Convert rotations from one spec to another.
+
+    ``data``: an (n, k) array-like (returns an ndarray), a pandas DataFrame or a pyarrow
+    Table whose columns are the rotation columns in the order of ``from_`` (returns the
+    same kind, with the output spec's standard column names).  For tables with other
+    columns use :func:`rotcli.convert_table`.
+    """
+    src = parse_spec(from_, "from_")
+    dst = parse_spec(to, "to")
+    conv = converter or Converter(device, precision)
+    kind = _container_kind(data)
+    if kind == "array":
+        return convert_array(data, src, dst, sign=sign, strict=strict, converter=conv)
+    names = list(data.columns) if kind == "pandas" else list(data.column_names)
+    if len(names) != src.ncols:
+        raise RotcliUsageError(
+            f"{src.text} has {src.ncols} columns but the table has {len(names)}: {names}; "
+            "use rotcli.convert_table(table, columns=[...]) to pick them"
+        )
+    return convert_table(data, from_=src, to=dst, columns=[names], converter=conv, sign=sign, strict=strict)
+
+
+def _container_kind(data) -> str:
+    mod = type(data).__module__
+    if mod.startswith("pandas") and hasattr(data, "columns"):
+        return "pandas"
+    if mod.startswith("pyarrow") and hasattr(data, "column_names"):
+        return "arrow"
+    return "array"
