@@ -55,6 +55,7 @@ class TableSource:
     name: str
     format: str
     columns: list[str]
+    warnings: Sequence[str] = ()  # found while reading; a list per source (BVH has none)
 
     def __init__(self, path: str, opts: ReadOptions):
         self.path = path
