@@ -389,3 +389,20 @@ def test_which_float_columns_are_angles_and_how_they_wrap():
     assert circular(h, np.array([0, 0]), np.array([0.25, 0.75]), 360.0).tolist() == [355.0, 5.0]
     w = np.array([350.0, 370.0, 390.0])  # an unwrapped yaw keeps its own numbers
     assert circular(w, np.array([0, 1]), np.array([0.5, 0.5]), 360.0).tolist() == [360.0, 380.0]
+
+
+def test_resample_table_takes_a_two_part_time_and_numeric_text():
+    import pyarrow as pa
+
+    import rotcli
+
+    rot = {"qw": [1.0, 1.0, 1.0], "qx": [0.0] * 3, "qy": [0.0] * 3, "qz": [0.0] * 3}
+    t2 = pa.table({"header.stamp.sec": pa.array([10, 10, 11], pa.int32()),
+                   "header.stamp.nanosec": pa.array([0, 500_000_000, 0], pa.uint32()), **rot})
+    out = rotcli.resample_table(t2, "header.stamp.sec+header.stamp.nanosec", rate=4, device="numpy")
+    assert out.column_names == t2.column_names
+    assert out.schema.field("header.stamp.sec").type == pa.int32()
+    assert out.column("header.stamp.sec").to_pylist() == [10, 10, 10, 10, 11]
+    assert out.column("header.stamp.nanosec").to_pylist() == [0, 250_000_000, 500_000_000, 750_000_000, 0]
+    t = pa.table({"t": pa.array(["0", "1", "2"]), **rot})  # numbers as text: seconds, not ns
+    assert rotcli.resample_table(t, "t", rate=1, device="numpy").column("t").to_pylist() == [0, 1, 2]

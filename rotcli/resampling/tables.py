@@ -153,7 +153,8 @@ def resample_table(
                             "(seconds, nanoseconds, ...) or ISO-8601 text with --time")
         table = table.append_column(time, pa.array(tv.values)) if time not in names else \
             table.set_column(names.index(time), time, pa.array(tv.values))
-        unit, time_unit = unit_seconds("ns"), "ns"
+        if tv.kind != "number":  # secs+nsecs and ISO text are int64 ns
+            unit, time_unit = unit_seconds("ns"), "ns"
     time_parts = set(tv.col.parts) if tv is not None else {time}
     warn = on_warning or _warn
     t_all, t_type = _time_column(table, time)
