@@ -132,9 +132,9 @@ def _is_iso(col) -> bool:
     import pyarrow as pa
     import pyarrow.compute as pc
 
-    col = _combined(col)
     if not pa.types.is_string(col.type) or len(col) == 0:
-        return False
+        return False  # before combining chunks: most columns are numbers
+    col = _combined(col)
     first = next((v for v in col.slice(0, 64).to_pylist() if v and v.strip()), None)
     return bool(first and _ISO.match(first)) and bool(pc.all(pc.match_substring_regex(
         pc.utf8_trim_whitespace(col), _ISO.pattern.replace(r"^\s*", "^").replace(r"\s*$", "$"))).as_py())
@@ -261,7 +261,7 @@ def choose(columns: Sequence[str], get: Callable) -> TimeValues | None:
     cands = time_candidates(columns)
     named = {p for tc in cands for p in tc.parts}
     for c in columns:  # ISO-8601 text is a time whatever its name
-        if c not in named and _is_iso(_combined(get(c))):
+        if c not in named and _is_iso(get(c)):
             cands.append(TimeCol(c, (c,), 3))
     for i, tc in enumerate(cands):
         try:
