@@ -287,3 +287,24 @@ def inspect_table(src) -> dict:
         report["time"] = None
     report["hints"] = hints
     return report
+
+
+# The time helpers other modules used before rotcli/io/timecols.py (io/poses.py).
+def find_time_column(columns: Sequence[str]) -> list[str]:
+    """Single columns whose name says time, best first (timecols.time_candidates)."""
+    return [tc.label for tc in time_candidates(columns) if not tc.split]
+
+
+def _time_values(col):
+    """A time column's numbers (int64 exact, or float64), or None when it is not numbers."""
+    from .timecols import numeric_times
+
+    return numeric_times(col)
+
+
+def _unit_scale(name: str, values) -> tuple[str, float]:
+    """(unit, seconds per unit): from the name, else from the values (timecols)."""
+    from .timecols import unit_from_name, unit_from_values
+
+    unit = unit_from_name(name) or unit_from_values(values)[0]
+    return unit, to_seconds_scale(unit)

@@ -209,6 +209,8 @@ class TableSink:
         self.rows += table.num_rows
 
     def _header(self, names) -> bytes:
+        """What comes before the first row of text output (subclasses: a layout's own header):
+        the input's header text for the columns that kept their names (WriteOptions.header_text)."""
         raw = self.opts.header_text if self.opts is not None else None
         d = self.delimiter
         same = self.opts is not None and self.opts.header_delimiter in (d, "whitespace" if d == " " else d)
@@ -264,10 +266,6 @@ class TableSink:
             self._out.write(buf.getvalue())
             return
         self._out.write(_join_rows(cols, quote, self.delimiter))
-
-    def _header(self, names) -> bytes:
-        """What comes before the first row of text output (subclasses: a layout's own header)."""
-        return _header_line(names, self.delimiter)
 
     def _write_parquet(self, table):
         import pyarrow as pa
