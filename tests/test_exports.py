@@ -406,3 +406,30 @@ def test_resample_table_takes_a_two_part_time_and_numeric_text():
     assert out.column("header.stamp.nanosec").to_pylist() == [0, 250_000_000, 500_000_000, 750_000_000, 0]
     t = pa.table({"t": pa.array(["0", "1", "2"]), **rot})  # numbers as text: seconds, not ns
     assert rotcli.resample_table(t, "t", rate=1, device="numpy").column("t").to_pylist() == [0, 1, 2]
+
+
+def test_ios_coremotion_angles_are_zxy_yaw_pitch_roll_checked_against_the_files_quaternion():
+    """The hint the roll/pitch/yaw refusal gives, verified on a real iOS Sensor Logger export
+    that carries both the CoreMotion quaternion and its angles (skips without ../shared)."""
+    import os
+
+    real = Path(os.environ.get("ROTCLI_REALDATA", Path(__file__).parents[2] / "shared" / "realdata"))
+    p = real / "sensorlogger_ios_fall_Orientation_first3000.csv"
+    if not p.exists():
+        pytest.skip(f"{p} is absent")
+    r = run(["convert", str(p), *NP, "--from", "euler:ZXY", "-c", "roll,pitch,yaw", "--to", "rotvec", "-q"])
+    assert r.code == 0
+    r = run(["convert", str(p), *NP, "--from", "euler:XYZ", "--to", "quat"])
+    assert r.code == 1 and "--from euler:ZXY -c yaw,pitch,roll" in r.err
+    r = run(["convert", str(p), *NP, "--from", "euler:ZXY", "-c", "yaw,pitch,roll", "--to", "rotvec", "-q"])
+    assert r.code == 0, r.err
+    head, rows = rows_of(r.out)
+    src_head, src_rows = rows_of(p.read_bytes())
+    q = np.column_stack([col(src_head, src_rows, c) for c in ("qx", "qy", "qz", "qw")])
+    got = Rotation.from_rotvec(np.column_stack([col(head, rows, c) for c in ("rvx", "rvy", "rvz")]))
+    err = (got.inv() * Rotation.from_quat(q)).magnitude()
+    # the file's own rounding (median 1.5e-7 rad); the largest, 1.3e-5 rad, is at pitch -88.4 deg,
+    # near gimbal lock, where the angles' rounding is amplified
+    assert np.median(err) < 1e-6 and err.max() < 5e-5
+    wrong = Rotation.from_euler("ZYX", np.column_stack([col(src_head, src_rows, c) for c in ("yaw", "pitch", "roll")]))
+    assert (wrong.inv() * Rotation.from_quat(q)).magnitude().max() > 1.0

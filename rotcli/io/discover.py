@@ -420,7 +420,8 @@ def _rpy_refusal(c: _Cand, spec: Spec, source_name: str) -> str:
     order = ",".join(f"ANGLE_ABOUT_{a.upper()}" for a in spec.layout)
     return (f"{source_name}: the columns {', '.join(names)} do not say which axis each angle turns about "
             "(iOS CoreMotion puts pitch about X and roll about Y, aircraft put roll about X), so rotcli "
-            f"does not guess; give them with -c in the order of {spec.text}: -c {order}")
+            f"does not guess; give them with -c in the order of {spec.text}: -c {order} (iOS CoreMotion "
+            "angles, as Sensor Logger on iOS writes them: --from euler:ZXY -c yaw,pitch,roll)")
 
 
 def _no_overlap(groups: list[Group]) -> list[Group]:
