@@ -8,7 +8,7 @@ import pytest
 
 import oracle
 from rotcli.conversion.arrays import Converter
-from rotcli.engine.context import resolve_precision
+from rotcli.engine.device import resolve_precision
 from rotcli.engine.device import choose_device, list_devices
 from rotcli.errors import RotcliUsageError
 from rotcli.specs import parse_spec

@@ -112,3 +112,75 @@ def test_devices_build_builds_every_program(tmp_path, opencl):
     assert f"built {len(KIND_CODES) ** 2 + 1} OpenCL programs for {opencl.index}" in res.out.decode()
     res = run(["devices", "--build", "--device", "numpy"])
     assert res.code == 1 and "NumPy reference path needs no kernels" in res.err
+
+
+# --- the compute-free paths of a small job: exactly what pyarrow.compute would give ----
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_number_text = st.one_of(
+    st.floats(allow_nan=False).map(repr),
+    st.floats(allow_nan=False, allow_infinity=False).map(lambda v: f"{v:.17e}"),
+    st.floats(allow_nan=False, allow_infinity=False).map(lambda v: f"{v:.3f}"),
+    st.from_regex(r"\A[-+]?[0-9]{0,25}\.?[0-9]{0,25}([eE][-+]?[0-9]{1,4})?\Z"),
+    st.sampled_from(["", "0", "-0", "00012", ".5", "1.", "+1", "1e400", "-1e400", "1e-400", "4.9e-324",
+                     "2.2250738585072011e-308", "1_0", " 1", "nan", "inf", "NA", "1,5", "0x10"]),
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(_number_text, min_size=1, max_size=20))
+def test_small_chunks_parse_exactly_as_arrow(cells):
+    import pyarrow as pa
+
+    from rotcli.errors import RotcliError
+    from rotcli.io import numeric
+
+    arr = pa.array(cells, type=pa.string())
+    fast = numeric._parse_simple(arr)
+    if fast is None:
+        return  # Arrow's own path (tested elsewhere) reads it
+    # every cell the fast path took is a plain number Arrow reads too, to the same bits
+    want = np.array([np.nan if c == "" else float(c) for c in cells])
+    import pyarrow.compute as pc
+
+    cleaned = pc.if_else(pc.equal(arr, ""), pa.scalar(None, pa.string()), arr)
+    arrow = pc.fill_null(pc.cast(cleaned, pa.float64()), float("nan")).to_numpy()
+    got = fast.to_numpy()
+    assert np.array_equal(got.view(np.int64), arrow.view(np.int64)) or \
+        np.array_equal(got, arrow, equal_nan=True), (cells, got, arrow)
+    assert np.array_equal(got, want, equal_nan=True)
+    try:
+        full = numeric.parse_float_column(arr, "c", "src").to_numpy()
+    except RotcliError:  # pragma: no cover - the fast path only takes numbers
+        raise AssertionError(cells)
+    assert np.array_equal(full, got, equal_nan=True)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.one_of(st.none(), st.text(alphabet=st.sampled_from('ab,;\t"\r\n é€'), max_size=6)),
+                min_size=1, max_size=12), st.integers(0, 5), st.sampled_from([",", "\t", " ", ";"]))
+def test_the_quoting_check_sees_exactly_the_cells_that_need_quotes(cells, cut, delim):
+    import re
+
+    import pyarrow as pa
+
+    from rotcli.io.writer import _needs_quoting
+
+    arr = pa.array(cells, type=pa.string())
+    for part in (arr, arr.slice(min(cut, len(arr))), pa.chunked_array([arr.slice(0, cut), arr.slice(cut)])):
+        vals = part.to_pylist()
+        want = any(v is not None and re.search("[" + re.escape(delim) + '"\r\n]', v) for v in vals)
+        assert _needs_quoting(part, (delim + '"\r\n').encode()) == bool(want), (vals, delim)
+
+
+def test_a_small_job_imports_neither_pyopencl_nor_pyarrow_compute(tmp_path):
+    f = tmp_path / "small.csv"
+    f.write_bytes(_csv(100).replace(b"\n1,", b"\n1,,", 0))
+    probe = PROBE.replace("'pyopencl' in sys.modules", "sorted({'pyopencl', 'pyarrow.compute', 'pandas'} & set(sys.modules))")
+    env = {k: v for k, v in os.environ.items() if k not in ("ROTCLI_DEVICE", "ROTCLI_SMALL_JOB_ROWS")}
+    p = subprocess.run([sys.executable, "-c", probe, "convert", str(f), *ARGS, "-o", str(tmp_path / "o.csv")],
+                       capture_output=True, env=env, cwd=ROOT, timeout=120)
+    assert p.returncode == 0, p.stderr.decode()
+    assert "PYOPENCL=[]" in p.stderr.decode(), p.stderr.decode()

@@ -77,8 +77,7 @@ class Converter:
     """
 
     def __init__(self, device: str | None = None, precision: str = "auto"):
-        from ..engine.context import resolve_precision
-        from ..engine.device import choose_device, environment_notes
+        from ..engine.device import choose_device, environment_notes, resolve_precision
 
         self.notes: list[str] = []
         # called with each note that arises after construction (a fallback to NumPy)

@@ -9,15 +9,17 @@ sign and row counts of each group across batches, so the CLI can stream a file t
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from ..errors import RotcliUsageError
 from ..io.arrays import float_column_to_numpy, numpy_to_arrow
-from ..reference.unwrap import Unwrapper
 from ..specs import Spec, parse_spec
 from .arrays import Converter, Track, convert_array
+
+if TYPE_CHECKING:
+    from ..reference.unwrap import Unwrapper
 
 
 @dataclass
@@ -29,6 +31,12 @@ class GroupPlan:
     angle_max: float = 0.0  # largest |angle| seen, for Euler input in radians
     dst: Spec | None = None  # the output spec of this group
     unwrap: Unwrapper | None = None  # continuous angles across batches (--unwrap)
+
+
+def _unwrapper(dst: Spec):
+    from ..reference.unwrap import Unwrapper  # only when asked for: not on every run's path
+
+    return Unwrapper(dst)
 
 
 def default_out_names(prefix: str, dst: Spec) -> tuple[str, ...]:
@@ -84,7 +92,7 @@ class TableConverter:
             else:
                 names = tuple(cols) if dst is None else default_out_names(prefix, dst)
             self.plans.append(GroupPlan(tuple(cols), src, names, Track(), dst=gdst,
-                                        unwrap=Unwrapper(gdst) if unwrap else None))
+                                        unwrap=_unwrapper(gdst) if unwrap else None))
         self.input_columns = list(input_columns)
         self.output_columns = self._layout()
 

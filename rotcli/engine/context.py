@@ -15,31 +15,6 @@ from .program import DEFAULT_VECTOR_WIDTH, get_program
 LOCAL_SIZE = 256
 
 
-def resolve_precision(precision: str, fp64: bool):
-    """(precision actually used, warning or None) for ``--precision auto|double|single``."""
-    precision = (precision or "auto").lower()
-    if precision not in ("auto", "double", "single"):
-        from ..errors import RotcliUsageError
-
-        raise RotcliUsageError(
-            f"--precision {precision!r}: use auto, double or single", option="--precision"
-        )
-    if precision == "single":
-        return "single", None
-    if fp64:
-        return "double", None
-    if precision == "double":
-        from ..errors import RotcliUsageError
-
-        raise RotcliUsageError(
-            "--precision double: this device has no double precision (fp64); use --precision "
-            "single (angular error up to ~1e-5 rad), --precision auto, or --device numpy",
-            option="--precision",
-        )
-    note = "warning: this device has no double precision (fp64); computing in single precision (angular error up to ~1e-5 rad)"
-    return "single", note
-
-
 class DeviceContext:
     def __init__(self, choice: Choice, precision: str):
         import pyopencl as cl

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-from .bvh import BvhSource
 from ..errors import RotcliUsageError
 from .options import POSE_LAYOUTS, ReadOptions, format_from_path, normalise_format
-from .poses import PoseSource
 from .reader import TableSource
 
 
@@ -13,9 +11,14 @@ def open_table(path: str, opts: ReadOptions | None = None) -> TableSource:
     """Open ``path`` ('-' = stdin) for reading; see :class:`TableSource` (BVH: rotcli.io.bvh)."""
     opts = opts or ReadOptions()
     fmt = normalise_format(opts.format, "--input-format") or format_from_path(path)
+    # the other readers are imported when used: not on every run's path
     if fmt == "bvh":
+        from .bvh import BvhSource
+
         return BvhSource(path, opts)
     if fmt in POSE_LAYOUTS:
+        from .poses import PoseSource
+
         return PoseSource(path, opts, fmt)
     if opts.times_file is not None:
         raise RotcliUsageError("--times-input is for KITTI poses (--input-format kitti), which have no "

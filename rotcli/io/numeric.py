@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from typing import Sequence
 
 from ..errors import RotcliError
@@ -10,6 +11,32 @@ from ..errors import RotcliError
 NA_TOKENS = ("NA", "N/A", "n/a", "na", "null", "NULL", "Null", "None", "none", "#N/A", "-", "?")
 _PLAIN_INT = r"^(0|-?[1-9][0-9]*)$"  # round-trips exactly as text: no '+', no leading zeros
 _ANY_INT = r"^[+-]?[0-9]+$"
+
+
+# Cells that Arrow's cast and Python's float() read alike (both round correctly, and both
+# overflow to inf): small chunks of them are parsed without importing pyarrow.compute
+# (30 ms, more than a small job's work).  Anything else takes Arrow's path.
+_SIMPLE_FLOAT = re.compile(r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?")
+_SMALL_CHUNK = 4096
+
+
+def _parse_simple(arr):
+    """A small string array of simple numbers (or empty cells) -> float64 Arrow array, or None."""
+    import numpy as np
+
+    from .arrays import numpy_to_arrow
+
+    match = _SIMPLE_FLOAT.fullmatch
+    vals = arr.to_pylist()
+    out = np.empty(len(vals), dtype=np.float64)
+    for i, v in enumerate(vals):
+        if v is None or v == "":
+            out[i] = np.nan
+        elif match(v):
+            out[i] = float(v)
+        else:
+            return None
+    return numpy_to_arrow(out)
 
 
 def _pa():
@@ -38,6 +65,10 @@ def parse_float_column(arr, column: str, source: str, row_offset: int = 0):
         arr = arr.combine_chunks()
     if pa.types.is_float64(arr.type) and not arr.null_count:
         return arr  # Parquet's float columns: nothing to do (and no pyarrow.compute import)
+    if pa.types.is_string(arr.type) and len(arr) <= _SMALL_CHUNK:
+        out = _parse_simple(arr)
+        if out is not None:
+            return out
     pa, pc = _pa()
     if pa.types.is_dictionary(arr.type):
         arr = arr.cast(arr.type.value_type)

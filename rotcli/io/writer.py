@@ -92,7 +92,7 @@ class TableSink:
             if d == WHITESPACE:
                 d = " "
         self.delimiter = d or {"csv": ",", "tsv": "\t", "txt": " ", "parquet": ","}[self.format]
-        self._needs_quote = re.compile("[" + re.escape(self.delimiter) + '"\r\n]')
+        self._quote_bytes = (self.delimiter + '"\r\n').encode("utf-8")
         infer = opts.infer_text
         if infer is None:
             infer = _any_text_input(inputs)
@@ -224,7 +224,6 @@ class TableSink:
 
     def _write_text(self, table):
         import pyarrow as pa
-        import pyarrow.compute as pc
         import pyarrow.csv as pcsv
 
         names = table.column_names
@@ -254,8 +253,7 @@ class TableSink:
                                       "write Parquet instead") from None
             need = False
             if pa.types.is_string(col.type):
-                m = pc.match_substring_regex(col, self._needs_quote.pattern)
-                need = bool(pc.any(m).as_py())
+                need = _needs_quoting(col, self._quote_bytes)
             cols.append(col)
             quote.append(need)
         t2 = pa.table(cols, names=[f"c{i}" for i in range(len(cols))])
@@ -336,6 +334,26 @@ def _is_raw_text(field) -> bool:
     if not (pa.types.is_string(field.type) or pa.types.is_large_string(field.type)):
         return False
     return not (field.metadata and NATIVE_STRING_KEY in field.metadata)
+
+
+def _needs_quoting(col, special: bytes) -> bool:
+    """Whether a cell of a string (chunked) array holds one of the ``special`` bytes (the
+    delimiter, a quote, CR or LF).  Looks at the UTF-8 data buffers directly: in UTF-8
+    these ASCII bytes only ever stand for themselves (and pyarrow.compute, 30 ms to
+    import, stays out of a small job)."""
+    import numpy as np
+
+    for chunk in (col.chunks if hasattr(col, "chunks") else [col]):
+        if len(chunk) == 0:
+            continue
+        _, offsets, data = chunk.buffers()
+        if data is None:
+            continue
+        offs = np.frombuffer(offsets, dtype=np.int32, count=len(chunk) + 1, offset=chunk.offset * 4)
+        raw = np.frombuffer(data, dtype=np.uint8)[int(offs[0]):int(offs[-1])]
+        if np.isin(raw, np.frombuffer(special, dtype=np.uint8)).any():
+            return True
+    return False
 
 
 def _join_rows(cols, quote, delim) -> bytes:
