@@ -85,7 +85,7 @@ def _split(inp: Path, out: Path):
             groups["read"] += tt
         elif "/rotcli/io/writer" in f or "/rotcli/io/atomic" in f:
             groups["write"] += tt
-        elif "/rotcli/engine/" in f or "/rotcli/core" in f or "pyopencl" in f:
+        elif "/rotcli/engine/" in f or "/rotcli/conversion/" in f or "pyopencl" in f:
             groups["convert"] += tt
     # C functions (numpy, pyarrow, OpenCL calls) are attributed to their Python callers
     for (fname, _line, fn), (_cc, _nc, tt, _ct, callers) in st.stats.items():
@@ -100,7 +100,7 @@ def _split(inp: Path, out: Path):
                 groups["read"] += t
             elif "/rotcli/io/writer" in c or "/rotcli/io/atomic" in c:
                 groups["write"] += t
-            elif "/rotcli/engine/" in c or "/rotcli/core" in c or "pyopencl" in c:
+            elif "/rotcli/engine/" in c or "/rotcli/conversion/" in c or "pyopencl" in c:
                 groups["convert"] += t
     groups["other"] = max(0.0, total - sum(groups.values()))
     return total, groups
