@@ -88,12 +88,16 @@ def from_values(spec, a) -> Rotation:
 
 
 def quat_angle(q1, q2) -> np.ndarray:
-    """Angle (rad) of the rotation between unit quaternions (either order, same layout),
-    exact for tiny angles: 2 atan2(|q1 - s q2|, |q1 + s q2|), s the sign of q1.q2."""
+    """Angle (rad, in [0, pi]) of the rotation between unit quaternions (either order, same
+    layout), exact for tiny angles: 4 atan2(|q1 - s q2|, |q1 + s q2|), s the sign of q1.q2.
+
+    The two quaternions are 4-vectors an angle ``phi`` apart on the unit sphere, with
+    ``|q1 - q2| = 2 sin(phi/2)`` and ``|q1 + q2| = 2 cos(phi/2)``; the rotation between them
+    turns by ``2 phi``.  (``2 atan2(...)`` would be ``phi``, half the rotation angle.)"""
     q1 = np.asarray(q1, dtype=np.float64)
     q2 = np.asarray(q2, dtype=np.float64)
     s = np.where(np.sum(q1 * q2, axis=-1) < 0, -1.0, 1.0)[..., None]
-    return 2 * np.arctan2(np.linalg.norm(q1 - s * q2, axis=-1), np.linalg.norm(q1 + s * q2, axis=-1))
+    return 4 * np.arctan2(np.linalg.norm(q1 - s * q2, axis=-1), np.linalg.norm(q1 + s * q2, axis=-1))
 
 
 def angle_between(r1: Rotation, r2: Rotation) -> np.ndarray:

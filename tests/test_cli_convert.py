@@ -11,6 +11,7 @@ import pyarrow.parquet as pq
 import pytest
 from scipy.spatial.transform import Rotation as R
 
+import oracle
 from clirun import SAMPLE_CSV, SAMPLE_PARQUET, run, run_process
 
 BODIES = ("Hips", "Chest", "Head", "RightHand")
@@ -33,12 +34,11 @@ def sample_quats(body):
 
 
 def angle_between(q1, q2):
-    """Rotation angle between unit quaternions, sign-blind and exact for tiny angles
-    (2*arccos(|dot|) would lose half the digits)."""
+    """Rotation angle between quaternions (normalised here), sign-blind and exact for tiny
+    angles (2*arccos(|dot|) would lose half the digits): :func:`oracle.quat_angle`."""
     q1 = q1 / np.linalg.norm(q1, axis=1, keepdims=True)
     q2 = q2 / np.linalg.norm(q2, axis=1, keepdims=True)
-    s = np.where(np.sum(q1 * q2, axis=1) < 0, -1.0, 1.0)[:, None]
-    return 2 * np.arctan2(np.linalg.norm(q1 - s * q2, axis=1), np.linalg.norm(q1 + s * q2, axis=1))
+    return oracle.quat_angle(q1, q2)
 
 
 def test_sample_round_trip_through_euler_degrees(tmp_path):

@@ -731,8 +731,7 @@ def test_large_angles_reduce_exactly(conv64, scale):
     rv = axis / np.linalg.norm(axis, axis=1, keepdims=True) * rng.uniform(0, 2, size=(257, 1)) * scale
     got = conv64.convert_array(rv, parse_spec("rotvec"), parse_spec("quat")).values
     want = Rot.from_rotvec(rv).as_quat(scalar_first=True)
-    sgn = np.where(np.sum(got * want, axis=1) < 0, -1.0, 1.0)[:, None]
-    err = 2 * np.arctan2(np.linalg.norm(got - sgn * want, axis=1), np.linalg.norm(got + sgn * want, axis=1))
+    err = oracle.quat_angle(got, want)
     # |rv| itself is only known to an ulp or so (it is a rounded norm): 4 ulps of the angle
     assert np.all(err <= 1e-12 + 4 * np.finfo(float).eps * np.linalg.norm(rv, axis=1))
 
