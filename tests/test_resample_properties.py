@@ -13,16 +13,11 @@ import pyarrow as pa
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from oracle import quat_angle as _angle
 from rotcli import resample, resample_table
 
 SETTINGS = settings(max_examples=40, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-
-
-def _angle(p, q):
-    """Rotation angle between unit quaternions (sign-blind)."""
-    d = np.abs(np.einsum("ij,ij->i", p, q))
-    return 2 * np.arccos(np.clip(d, 0, 1))
 
 
 @st.composite
@@ -51,7 +46,7 @@ def test_keys_are_reproduced(track, method):
         return
     out = resample(t, q, t, method=method, device="numpy")
     assert out.shape == q.shape
-    assert np.all(_angle(out, q) < 1e-7), (_angle(out, q), method)
+    assert np.all(_angle(out, q) <= 1e-12), (_angle(out, q), method)
 
 
 @SETTINGS
@@ -63,7 +58,7 @@ def test_output_is_unit_and_finite(track, method, m):
     nt = np.linspace(t[0], t[-1], m)
     out = resample(t, q, nt, method=method, device="numpy")
     assert np.isfinite(out).all()
-    assert np.allclose(np.linalg.norm(out, axis=1), 1, atol=1e-12)
+    assert np.allclose(np.linalg.norm(out, axis=1), 1, rtol=0, atol=1e-12)
 
 
 @SETTINGS
@@ -80,8 +75,8 @@ def test_slerp_stays_on_the_arc_between_keys(track, k):
     a = _angle(np.repeat(q[i : i + 1], 4, 0), out)
     b = _angle(out, np.repeat(q[i + 1 : i + 2], 4, 0))
     # on the short great arc, at the time fraction of the way
-    assert np.allclose(a + b, whole, atol=1e-7)
-    assert np.allclose(a, frac * whole, atol=1e-7)
+    assert np.allclose(a + b, whole, rtol=0, atol=1e-12), (a + b - whole)
+    assert np.allclose(a, frac * whole, rtol=0, atol=1e-12), (a - frac * whole)
 
 
 @SETTINGS
@@ -99,4 +94,4 @@ def test_output_times_from_a_rate_increase_and_stay_in_range(track, rate, method
     assert nt[-1] <= t[-1] + 1e-9 * max(1.0, abs(t[-1]))
     assert np.allclose(np.diff(nt), 1 / rate, rtol=1e-6, atol=1e-9)
     vals = np.column_stack([out.column(c).to_numpy() for c in ("qw", "qx", "qy", "qz")])
-    assert np.allclose(np.linalg.norm(vals, axis=1), 1, atol=1e-12)
+    assert np.allclose(np.linalg.norm(vals, axis=1), 1, rtol=0, atol=1e-12)
