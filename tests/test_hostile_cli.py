@@ -20,6 +20,7 @@ import pyarrow.parquet as pq
 import pytest
 from scipy.spatial.transform import Rotation
 
+import oracle
 from clirun import Result, run
 
 from rotcli.cli.main import main
@@ -108,7 +109,7 @@ def test_rows_that_are_not_rotations_become_nan_counted_and_reported(tmp_path, c
     for r in range(len(vals)):
         assert np.isnan(vals[r, 1:]).all() == (r + 1 in bad_rows), (r, vals)
     warn = [ln for ln in res.err.splitlines() if ln.startswith("warning:")]
-    assert len(warn) == 1 and f"{len(bad_rows)} row(s)" in warn[0] and f
+    assert len(warn) == 1 and f"{len(bad_rows)} row(s)" in warn[0] and f in warn[0], warn
     assert f"rows {', '.join(str(r) for r in bad_rows)}" in warn[0]
     # --strict: an error naming the first bad row, nothing written
     check_failure(tmp_path, ["convert", f, *QARGS, "--to", "euler:ZYX", "--strict"], 1,
@@ -129,7 +130,7 @@ def test_huge_and_tiny_quaternions_are_normalised_not_lost(tmp_path, precision, 
     assert "RuntimeWarning" not in res.err, res.err
     _, got = read_csv(res.out)
     unit = np.array([[1, 1, 0, 0], [0, 0, 1, 1], [1, -1, 1, 1], [1, 0, 0, 0]], float)
-    want = Rotation.from_quat(unit, scalar_first=True).as_rotvec()
+    want = Rotation.from_quat(unit, scalar_first=True)
     tol = 1e-12 if precision == "double" else 1e-5
     # a subnormal like 3e-320 may be flagged as not a rotation (counted and reported), but the
     # others must come out right, and nothing may come out wrong
@@ -137,7 +138,8 @@ def test_huge_and_tiny_quaternions_are_normalised_not_lost(tmp_path, precision, 
     assert ok[:3].all(), got
     if not ok[3]:
         assert "1 row(s)" in res.err and "rows 4" in res.err
-    assert np.allclose(got[ok], want[ok], atol=tol * 10), (got, want)
+    err = oracle.angular_error("rotvec", got[ok], want[np.flatnonzero(ok)])
+    assert err.max() <= tol, (got, err)
 
 
 def test_non_orthogonal_matrix_becomes_the_nearest_rotation(tmp_path):
@@ -154,7 +156,7 @@ def test_non_orthogonal_matrix_becomes_the_nearest_rotation(tmp_path):
     nearest = Rotation.from_matrix(u @ vt)
     for g, want in zip(got, [nearest, Rotation.from_matrix(r)]):
         ang = (Rotation.from_quat(g, scalar_first=True) * want.inv()).magnitude()
-        assert ang < 1e-9, (g, ang)
+        assert ang <= 1e-12, (g, ang)
 
 
 def test_reflected_matrix_is_not_a_rotation(tmp_path):
@@ -312,21 +314,33 @@ def test_truncated_parquet(tmp_path, cut):
     assert_clean_error(run_cli("info", f), 1, "Parquet")
 
 
-def test_corrupted_parquet_data_page(tmp_path):
+@pytest.mark.parametrize("damage", ["column chunks", "created_by"])
+def test_corrupted_parquet_data_page(tmp_path, damage):
     n = 3000
     p = tmp_path / "whole.parquet"
     pq.write_table(pa.table({"qw": np.ones(n), "qx": np.zeros(n), "qy": np.zeros(n), "qz": np.zeros(n)}),
                    p, compression="snappy")
     data = bytearray(p.read_bytes())
-    for i in range(20, len(data) // 2, 37):  # scribble over the column chunks, keep the footer
-        data[i] ^= 0x5A
+    if damage == "column chunks":  # scribble over the data pages, keep the footer
+        for i in range(20, len(data) // 2, 37):
+            data[i] ^= 0x5A
+    else:  # a harmless one: a letter of the writer's name in the footer
+        i = data.rindex(b"parquet-cpp")
+        data[i] = ord("P")
     f = write(tmp_path, "bad.parquet", bytes(data))
     res = run_cli("convert", f, "--to", "matrix", "-o", tmp_path / "o.parquet")
-    assert res.code in (0, 1), res.err
-    assert "Traceback" not in res.err and "internal error" not in res.err
-    if res.code:
-        assert_clean_error(res, 1, "Parquet")
+    assert "Traceback" not in res.err and "internal error" not in res.err, res.err
+    if res.code == 0:
+        # read, so the damage must have been harmless: every row the identity, as written
+        got = pq.read_table(tmp_path / "o.parquet")
+        assert got.num_rows == n
+        m = np.column_stack([got.column(c).to_numpy() for c in got.column_names]).reshape(n, 3, 3)
+        assert np.array_equal(m, np.broadcast_to(np.eye(3), (n, 3, 3))), m[np.any(m != np.eye(3), axis=(1, 2))][:3]
+    else:
+        assert_clean_error(res, 1, f, "Parquet")
         assert not (tmp_path / "o.parquet").exists()
+    if damage == "created_by":
+        assert res.code == 0, res.err  # harmless damage is read
 
 
 def test_truncated_gzip(tmp_path):
@@ -348,14 +362,19 @@ def test_mixed_line_ends(tmp_path):
 
 
 def test_old_mac_line_ends_are_a_clear_error(tmp_path):
-    f = write(tmp_path, "in.csv", "t,qw,qx,qy,qz\r0,1,0,0,0\r1,1,0,0,0\r")
+    body = "t,qw,qx,qy,qz\n0,1,0,0,0\n1,0,1,0,0\n"
+    f = write(tmp_path, "in.csv", body.replace("\n", "\r"))
     res = run_cli("convert", f, "--to", "matrix", "-o", tmp_path / "o.csv")
     # CR-only files are one long line to a CSV reader: either read right or refused, never garbage
-    assert "Traceback" not in res.err
+    assert "Traceback" not in res.err, res.err
     if res.code == 0:
-        assert (tmp_path / "o.csv").read_text().splitlines()[1].startswith("0,1,0,0")
+        lines = (tmp_path / "o.csv").read_text().splitlines()
+        assert lines[0] == "t,r11,r12,r13,r21,r22,r23,r31,r32,r33", lines
+        got = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]])
+        want = Rotation.from_quat([[1, 0, 0, 0], [0, 1, 0, 0]], scalar_first=True).as_matrix().reshape(2, 9)
+        assert np.array_equal(got[:, 0], [0, 1]) and np.allclose(got[:, 1:], want, rtol=0, atol=1e-15), got
     else:
-        assert_clean_error(res, res.code)
+        assert_clean_error(res, 1, f)
         assert not (tmp_path / "o.csv").exists()
 
 
