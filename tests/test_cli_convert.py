@@ -116,7 +116,10 @@ def test_stdin_to_stdout_and_single_precision():
     q = np.column_stack([column(header, rows, f"Hips_q{c}") for c in "wxyz"])
     assert angle_between(q, sample_quats("Hips")).max() < 1e-5
     # float32 results are written in float32's shortest form, not with float64 noise
-    assert max(len(rows[0][header.index("Hips_qx")]), 0) <= 12
+    cells = [r[i] for r in rows for i, name in enumerate(header) if "_q" in name]
+    assert len(cells) == 16 * len(rows)
+    shortest = [np.format_float_positional(np.float32(c), unique=True, trim="-") for c in cells]
+    assert cells == shortest, next((c, s) for c, s in zip(cells, shortest) if c != s)
 
 
 def _small_csv(tmp_path, rows, header="t,qw,qx,qy,qz"):

@@ -27,7 +27,7 @@ def test_slerp_matches_scipy_and_columns_follow_the_rules(tmp_path):
     header, rows = read_csv_text(out.read_bytes())
     assert header == in_header
     tn = column(header, rows, "time")
-    assert tn[0] == 0.0 and np.allclose(np.diff(tn), 0.01, atol=1e-12)
+    assert tn[0] == 0.0 and np.allclose(np.diff(tn), 0.01, rtol=0, atol=1e-12)
     got = np.column_stack([column(header, rows, f"Hips_q{c}") for c in "wxyz"])
     want = Slerp(t, R.from_quat(q, scalar_first=True))(tn).as_quat(scalar_first=True)
     assert angle_between(got, want).max() < 1e-12

@@ -529,7 +529,6 @@ def test_non_finite_anywhere_gives_a_nan_row_only(conv, src):
             bad_rows.append(len(rows) + len(clean))
             rows.append(row)
     a = np.concatenate([clean, np.array(rows), clean])  # bad rows in the middle, n = 22 + 3k
-    ref = run(conv, clean, src, "quat").values
     for dst in ("quat", "matrix", "euler:zxz:deg", "rotvec", "gibbs", "6d", "axisangle"):
         res = run(conv, a, src, dst)
         want = np.zeros(len(a), dtype=np.uint8)
@@ -537,10 +536,11 @@ def test_non_finite_anywhere_gives_a_nan_row_only(conv, src):
         assert np.array_equal(res.status & 1, want), dst
         assert np.all(np.isnan(res.values[bad_rows])), dst
         n = len(clean)
-        clean_out = run(conv, clean, src, dst).values
-        np.testing.assert_array_equal(res.values[:n], clean_out)
-        np.testing.assert_array_equal(res.values[-n:], clean_out)
-    assert ref.shape == (len(clean), 4)
+        alone = run(conv, clean, src, dst)
+        assert_rotation(conv, dst, alone, truth, what=f"{src.text} clean rows")
+        # the good rows around the bad ones: bit for bit what they give on their own
+        np.testing.assert_array_equal(res.values[:n], alone.values)
+        np.testing.assert_array_equal(res.values[-n:], alone.values)
 
 
 # ------------------------------------------------------------------- strict and signs
@@ -827,9 +827,10 @@ def test_one_converter_keeps_every_spec_variant_apart(conv):
             assert_rotation(conv, dst, res, truth, what=f"quat -> {dst}")
             if parse_spec(dst).kind != "quat":  # the values themselves, in this spec's units
                 want = oracle.to_values(parse_spec(dst), truth)
-                assert np.allclose(res.values, want, atol=100 * tol(conv)), dst
+                unit = 180 / np.pi if parse_spec(dst).degrees else 1.0  # the tolerance in degrees
+                assert np.allclose(res.values, want, rtol=0, atol=tol(conv) * unit), dst
         kept = run(conv, q, "quat", "quat")
         pos = run(conv, q, "quat", "quat", positive=True)
         assert np.array_equal(np.sign(kept.values[:, 0]), np.sign(q[:, 0]))
         assert np.all(pos.values[:, 0] >= 0)
-        assert np.allclose(np.abs(pos.values), np.abs(kept.values), atol=tol(conv))
+        assert np.allclose(np.abs(pos.values), np.abs(kept.values), rtol=0, atol=tol(conv))

@@ -238,4 +238,4 @@ def test_engine_pins_only_an_unconfined_process_and_converts_either_way(devices,
     assert not label.startswith("numpy")
     # 120 degrees about (1, 1, 1): x -> y -> z -> x
     want = [[0, 0, 1, 1, 0, 0, 0, 1, 0], [1, 0, 0, 0, 1, 0, 0, 0, 1]]
-    assert np.allclose(values, want, atol=1e-12)
+    assert np.allclose(values, want, rtol=0, atol=1e-12)

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+import oracle
 from test_hostile_cli import PRECIOUS, assert_clean_error, leftovers, read_csv, run_cli, write
 
 from rotcli.conversion.arrays import Converter
@@ -72,7 +73,7 @@ def test_no_opencl_platform_falls_back_to_numpy_with_one_note(tmp_path, monkeypa
     assert res.code == 0, res.err
     assert _notes(res.err) == [_notes(res.err)[0]] and "NumPy" in _notes(res.err)[0]
     _, got = read_csv(res.out)
-    assert np.allclose(got[:, 1:], WANT, atol=1e-12)
+    assert np.allclose(got[:, 1:], WANT, rtol=0, atol=1e-12)
     # naming an OpenCL device then is a usage error
     res = run_cli("convert", f, *ARGS, "--device", "0:0", "-o", tmp_path / "o.csv")
     assert_clean_error(res, 2, "--device '0:0'", "no OpenCL platform", "--device numpy")
@@ -109,7 +110,7 @@ def test_kernel_build_failure_falls_back_to_numpy_with_a_note(tmp_path, monkeypa
     notes = _after_build_note(res.err)
     assert len(notes) == 1 and "building kernels/convert.cl" in notes[0] and "NumPy reference path" in notes[0]
     _, got = read_csv(res.out)
-    assert np.allclose(got[:, 1:], WANT, atol=1e-12)
+    assert np.allclose(got[:, 1:], WANT, rtol=0, atol=1e-12)
 
 
 def test_kernel_build_failure_in_resample_falls_back_to_numpy(tmp_path, monkeypatch, opencl, fresh_contexts):
@@ -153,7 +154,7 @@ def test_unwritable_kernel_cache_still_works_with_a_note(tmp_path, opencl):
     notes = _notes(err)
     assert len(notes) == 1 and "kernel cache" in notes[0] and "not writable" in notes[0], err
     _, got = read_csv(p.stdout)
-    assert np.allclose(got[:, 1:], WANT, atol=1e-12)
+    assert np.allclose(got[:, 1:], WANT, rtol=0, atol=1e-12)
 
 
 def test_device_out_of_memory_halves_the_piece_and_carries_on(monkeypatch, opencl, fresh_contexts):
@@ -174,8 +175,7 @@ def test_device_out_of_memory_halves_the_piece_and_carries_on(monkeypatch, openc
     rng = np.random.default_rng(1)
     q = rng.standard_normal((20000, 4))
     got = conv.convert_array(q, parse_spec("quat"), parse_spec("rotvec")).values
-    want = Rotation.from_quat(q, scalar_first=True).as_rotvec()
-    assert np.allclose(got, want, atol=1e-11)
+    assert oracle.angular_error("rotvec", got, Rotation.from_quat(q, scalar_first=True)).max() <= 1e-12
     assert sizes[0] == 20000 and max(s for s in sizes if s <= 3000) <= 3000 and sizes[-1] <= 3000
     # memory that never suffices: a clear error, not a loop
     monkeypatch.setattr(ctx, "in_buffer", lambda arr: (_ for _ in ()).throw(

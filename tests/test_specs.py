@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from rotcli.errors import RotcliUsageError
-from rotcli.specs import EULER_SEQUENCES, KIND_CODES, VALID_FORMS, Spec, all_specs, parse_spec
+from rotcli.specs import EULER_SEQUENCES, KIND_CODES, VALID_FORMS, all_specs, parse_spec
 
 
 @pytest.mark.parametrize(
@@ -116,4 +116,3 @@ def test_spec_codes_match_the_kernel():
     src = kernel_source("convert.cl")
     defines = dict(re.findall(r"#define KIND_(\w+) (\d+)", src))
     assert {k.lower(): int(v) for k, v in defines.items()} == KIND_CODES
-    assert isinstance(parse_spec("6d"), Spec)
