@@ -7,11 +7,11 @@ import pandas as pd
 import pyarrow as pa
 import pytest
 from conftest import get_converter
+from oracle import quat_angle as rotation_angle  # independent of the code under test
 from scipy.spatial.transform import Rotation, Slerp
 
 import rotcli
 from rotcli.errors import RotcliError, RotcliUsageError
-from rotcli.reference.resample import rotation_angle
 from rotcli.timebase import TimeError, order_track, time_base
 
 BACKENDS = ["numpy", "opencl"]
@@ -51,7 +51,7 @@ def test_any_representation_in_and_out(conv, src, dst):
     out = rotcli.resample(t, vals, tn, method="slerp", from_=src, to=dst, converter=conv)
     ref = Slerp(t, rot)(tn)
     got = oracle.from_values(dst or src, out)
-    assert rotation_angle(got.as_quat(scalar_first=True), ref.as_quat(scalar_first=True)).max() <= 1e-9
+    assert rotation_angle(got.as_quat(scalar_first=True), ref.as_quat(scalar_first=True)).max() <= 1e-12
 
 
 def test_integer_nanoseconds_are_exact(conv):
