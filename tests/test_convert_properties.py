@@ -16,7 +16,6 @@ from scipy.spatial.transform import Rotation
 
 import oracle
 from conftest import COMBO_IDS, COMBOS, get_converter
-from rotcli.reference.convert import quat_multiply
 from rotcli.specs import all_specs, parse_spec
 
 SPECS = all_specs()
@@ -92,35 +91,43 @@ def test_composition_is_consistent(backend, q1, q2, dst):
     q1, q2 = q1[:n], q2[:n]
     m1 = conv.convert_array(q1, QUAT, parse_spec("matrix")).values.reshape(-1, 3, 3)
     m2 = conv.convert_array(q2, QUAT, parse_spec("matrix")).values.reshape(-1, 3, 3)
-    prod = quat_multiply(q1, q2)
+    # the product quaternion from scipy (the oracle), not from rotcli's own product
+    truth = Rotation.from_quat(q1, scalar_first=True) * Rotation.from_quat(q2, scalar_first=True)
+    prod = truth.as_quat(scalar_first=True)
     m12 = conv.convert_array(prod, QUAT, parse_spec("matrix")).values.reshape(-1, 3, 3)
     np.testing.assert_allclose(m12, m1 @ m2, rtol=0, atol=1e-14)
     # the product matrix read back gives the product quaternion (up to sign)
     qb = conv.convert_array((m1 @ m2).reshape(-1, 9), parse_spec("matrix"), QUAT).values
     assert oracle.quat_angle(qb, prod).max() <= 1e-12
     # and through any other spec
-    truth = Rotation.from_quat(q1, scalar_first=True) * Rotation.from_quat(q2, scalar_first=True)
     ok = np.abs(prod[:, 0]) > 1e-6 if dst.kind == "gibbs" else np.ones(n, bool)
     if ok.any():
         out = conv.convert_array(prod[ok], QUAT, dst).values
         assert oracle.angular_error(dst, out, truth[np.flatnonzero(ok)]).max() <= 1e-12
 
 
+EULER_RAD = [s for s in SPECS if s.kind == "euler" and not s.degrees]
+_angle = st.one_of(st.floats(-np.pi, np.pi, allow_nan=False),
+                   st.sampled_from([0.0, np.pi / 2, -np.pi / 2, np.pi, -np.pi]))
+
+
+# every sequence is a parameter of its own (drawn from 24, 60 examples had missed XZX),
+# with a few examples of 24 rows each
+@pytest.mark.parametrize("spec", EULER_RAD, ids=[s.text for s in EULER_RAD])
 @pytest.mark.parametrize("backend", ["opencl", "numpy"])
-@SETTINGS
-@given(angles=arrays(np.float64, (6, 3), elements=st.one_of(
-    st.floats(-np.pi, np.pi, allow_nan=False), st.sampled_from([0.0, np.pi / 2, -np.pi / 2, np.pi, -np.pi]))),
-    spec=st.sampled_from([s for s in SPECS if s.kind == "euler" and not s.degrees]))
-def test_euler_is_the_composition_of_its_axis_rotations(backend, angles, spec):
+@settings(SETTINGS, max_examples=5)
+@given(angles=arrays(np.float64, (24, 3), elements=_angle, fill=st.nothing()))
+def test_euler_is_the_composition_of_its_axis_rotations(backend, spec, angles):
     """euler:ABC (a, b, c) = R_A(a) R_B(b) R_C(c) intrinsic, R_C(c) R_B(b) R_A(a) extrinsic;
-    each factor converted on its own from a rotation vector."""
+    each factor an elementary rotation made by scipy from its rotation vector."""
     conv = get_converter(backend, "double")
+    seq = spec.layout  # read here, not through rotcli's Spec helpers
     ms = []
-    for i, ax in enumerate(spec.euler_axes):
+    for i, letter in enumerate(seq.lower()):
         rv = np.zeros((len(angles), 3))
-        rv[:, ax] = angles[:, i]
-        ms.append(conv.convert_array(rv, parse_spec("rotvec"), parse_spec("matrix")).values.reshape(-1, 3, 3))
-    want = ms[2] @ ms[1] @ ms[0] if spec.extrinsic else ms[0] @ ms[1] @ ms[2]
+        rv[:, "xyz".index(letter)] = angles[:, i]
+        ms.append(Rotation.from_rotvec(rv).as_matrix())
+    want = ms[2] @ ms[1] @ ms[0] if seq.islower() else ms[0] @ ms[1] @ ms[2]
     got = conv.convert_array(angles, spec, parse_spec("matrix")).values.reshape(-1, 3, 3)
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-14)
     # and back: the angles written describe the same rotation (gimbal lock or not)
