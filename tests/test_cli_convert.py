@@ -189,6 +189,42 @@ def test_usage_errors_are_one_line_exit_2(tmp_path):
     assert out.read_text() == "keep me\n"
 
 
+@pytest.mark.parametrize("verb", ["convert", "resample"])
+def test_overwrite_replaces_the_output_and_keeps_its_permissions(tmp_path, verb):
+    import os
+    import stat
+
+    from scipy.spatial.transform import Slerp
+
+    q = R.from_rotvec([[0.1, 0.2, 0.3], [-0.5, 0.4, 1.2], [2.0, -1.0, 0.5]])
+    src = tmp_path / "in.csv"
+    src.write_text("t,qw,qx,qy,qz\n" + "".join(
+        f"{t},{','.join(repr(float(v)) for v in row)}\n" for t, row in zip((0.0, 1.0, 2.0), q.as_quat(scalar_first=True))))
+    ext = ".csv" if verb == "convert" else ".parquet"
+    out = tmp_path / f"old{ext}"
+    out.write_bytes(b"old,contents\n1,2\n")
+    os.chmod(out, 0o640)  # not what a new file gets (0o666 less the umask)
+    args = ["--to", "matrix"] if verb == "convert" else ["--time", "t", "--step", "0.5", "--method", "slerp"]
+    r = run([verb, src, *args, "-o", out, "--overwrite"])
+    assert r.code == 0, r.err
+    assert stat.S_IMODE(out.stat().st_mode) == 0o640
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in.csv", out.name]  # no temporary left
+    if verb == "convert":
+        header, rows = read_csv_text(out.read_bytes())
+        assert header == ["t", "r11", "r12", "r13", "r21", "r22", "r23", "r31", "r32", "r33"]
+        got = np.array(rows, dtype=float)
+        assert np.array_equal(got[:, 0], [0, 1, 2])
+        assert np.allclose(got[:, 1:], q.as_matrix().reshape(3, 9), rtol=0, atol=1e-12)
+    else:
+        t = pq.read_table(out)
+        assert t.column_names == ["t", "qw", "qx", "qy", "qz"]
+        tn = t.column("t").to_numpy()
+        assert np.array_equal(tn, [0, 0.5, 1, 1.5, 2])
+        got = np.column_stack([t.column(c).to_numpy() for c in ("qw", "qx", "qy", "qz")])
+        want = Slerp([0, 1, 2], q)(tn).as_quat(scalar_first=True)
+        assert oracle.quat_angle(got, want).max() <= 1e-12
+
+
 def test_devices_lists_and_json():
     r = run(["devices"])
     assert r.code == 0
