@@ -385,9 +385,9 @@ def test_values_beyond_float32_in_single(conv):
                                 parse_spec("rotvec"), QUAT)
     assert list(res.status) == [0, 0, 0, 0]
     m = res.values.reshape(-1, 3, 3)
-    np.testing.assert_allclose(m[1], np.eye(3), atol=1e-6)
-    np.testing.assert_allclose(m[2], np.diag([-1.0, -1, 1]), atol=1e-6)
-    np.testing.assert_allclose(m[3], [[-1, 0, 0], [0, 0, 1], [0, 1, 0]], atol=1e-6)  # 180 about y+z
+    np.testing.assert_allclose(m[1], np.eye(3), rtol=0, atol=1e-6)
+    np.testing.assert_allclose(m[2], np.diag([-1.0, -1, 1]), rtol=0, atol=1e-6)
+    np.testing.assert_allclose(m[3], [[-1, 0, 0], [0, 0, 1], [0, 1, 0]], rtol=0, atol=1e-6)  # 180 about y+z
     assert list(rv.status) == [0, 1, 1] and np.all(np.isnan(rv.values[1:]))
 
 
@@ -403,7 +403,7 @@ def test_noisy_matrices_give_the_polar_factor(conv, sigma, layout):
     # scipy.linalg.polar agrees with U @ Vt (sanity of the oracle)
     from scipy.linalg import polar
 
-    np.testing.assert_allclose(polar(m[0])[0], oracle.polar_rotation(m[:1])[0], atol=1e-14)
+    np.testing.assert_allclose(polar(m[0])[0], oracle.polar_rotation(m[:1])[0], rtol=0, atol=1e-14)
     a = m if layout == "row" else m.transpose(0, 2, 1)
     src = f"matrix:{layout}"
     for dst in ("quat", "matrix", "euler:xyz", "rotvec"):
@@ -575,7 +575,7 @@ def test_strict_through_the_api():
     with pytest.raises(InvalidRowsError, match="row 2"):
         convert(a, "quat", "matrix", device="numpy", strict=True)
     out = convert(a, "quat", "matrix", device="numpy")
-    assert np.all(np.isnan(out[1])) and np.allclose(out[0], np.eye(3).ravel())
+    assert np.all(np.isnan(out[1])) and np.allclose(out[0], np.eye(3).ravel(), rtol=0, atol=1e-15)
 
 
 def _signed_track(n, seed):
@@ -670,7 +670,7 @@ def test_input_dtype_order_and_strides(conv):
     res = conv.convert_array(ints, parse_spec("matrix"), QUAT)
     assert_rotation(conv, "quat", res, Rotation.from_matrix(ints.reshape(-1, 3, 3).astype(float)))
     res = conv.convert_array(np.array([[2, 0, 0, 0], [0, 0, 0, 3]], dtype=np.int32), QUAT, parse_spec("rotvec"))
-    np.testing.assert_allclose(res.values, [[0, 0, 0], [0, 0, np.pi]], atol=tol(conv))
+    np.testing.assert_allclose(res.values, [[0, 0, 0], [0, 0, np.pi]], rtol=0, atol=tol(conv))
 
 
 @pytest.mark.parametrize("n", [0, 1, 2, 7, 8, 9, 15, 16, 17, 33, 255, 257, 2047, 2049, 4095, 4097, 5003])
@@ -704,8 +704,8 @@ def test_output_buffers_are_reused_or_replaced(conv):
 
 def test_api_convert_shapes():
     q = np.array([1.0, 0, 0, 0])
-    np.testing.assert_allclose(convert(q, "quat", "matrix", device="numpy"), np.eye(3).ravel())
-    np.testing.assert_allclose(convert([[1, 0, 0, 0]], "quat", "rotvec", device="numpy"), [[0, 0, 0]])
+    np.testing.assert_allclose(convert(q, "quat", "matrix", device="numpy"), np.eye(3).ravel(), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(convert([[1, 0, 0, 0]], "quat", "rotvec", device="numpy"), [[0, 0, 0]], rtol=0, atol=1e-15)
     from rotcli.errors import RotcliUsageError
 
     out = convert(np.zeros((0, 4)), "quat", "euler:ZYX", device="numpy")

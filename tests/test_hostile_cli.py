@@ -164,7 +164,7 @@ def test_reflected_matrix_is_not_a_rotation(tmp_path):
     res = run_cli("convert", f, "--from", "matrix", "--to", "quat")
     assert res.code == 0
     _, got = read_csv(res.out)
-    assert np.isnan(got[0]).all() and np.allclose(got[1], [1, 0, 0, 0])
+    assert np.isnan(got[0]).all() and np.allclose(got[1], [1, 0, 0, 0], rtol=0, atol=1e-15)
     assert "1 row(s)" in res.err and "rows 1" in res.err
     check_failure(tmp_path, ["convert", f, "--from", "matrix", "--to", "quat", "--strict"], 1,
                   "row 1 is not a rotation", "determinant")

@@ -111,7 +111,7 @@ def test_both_store_paths_write_the_same_bytes(pair, n, monkeypatch):
     np.testing.assert_array_equal(nt_st, plain_st)
     ref = get_converter("numpy", "double").convert_array(a, src, dst, positive)
     np.testing.assert_array_equal(np.isnan(nt_vals), np.isnan(ref.values))
-    np.testing.assert_allclose(nt_vals, ref.values, atol=1e-12, equal_nan=True)
+    np.testing.assert_allclose(nt_vals, ref.values, rtol=0, atol=1e-12, equal_nan=True)
 
 
 @pytest.mark.parametrize("pair", [("quat", "quat:xyzw"), ("rotvec", "matrix")], ids=["quat>quat", "rotvec>matrix"])
@@ -125,4 +125,4 @@ def test_kernel_ignores_the_flag_for_a_misaligned_output(pair, monkeypatch):
     out = _at(1003, dst.ncols, 8)
     vals = conv.convert_array(a, src, dst, out=out, status=np.empty(1003, np.uint8)).values
     ref = get_converter("numpy", "double").convert_array(a, src, dst)
-    np.testing.assert_allclose(vals, ref.values, atol=1e-12, equal_nan=True)
+    np.testing.assert_allclose(vals, ref.values, rtol=0, atol=1e-12, equal_nan=True)

@@ -119,7 +119,7 @@ def test_hemisphere_alignment():
     q = random_track(rng, 200)
     a = R.align_keys(q)
     assert np.all(np.einsum("ij,ij->i", a[1:], a[:-1]) >= 0)
-    assert np.all(np.isclose(np.abs(np.einsum("ij,ij->i", a, q)), 1.0))
+    assert np.all((a == q).all(axis=1) | (a == -q).all(axis=1))  # each key kept or negated, exactly
     assert np.array_equal(a[0], q[0])
 
 
@@ -221,7 +221,7 @@ def test_squad_huge_steps_and_wild_ratios_stay_bounded():
     q = R.align_keys(Rotation.random(n, random_state=9).as_quat(scalar_first=True))  # steps up to 180 deg
     out = R.resample_quat(t, q, np.linspace(0, t[-1], 20000), "squad")
     assert np.all(np.isfinite(out))
-    np.testing.assert_allclose(np.linalg.norm(out, axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(out, axis=1), 1.0, rtol=0, atol=1e-12)
     assert _deviation_ratio(lambda x: R.resample_quat(t, q, x, "squad"), t, q) < 1.0
 
 
