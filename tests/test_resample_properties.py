@@ -8,6 +8,8 @@ stays on the great arc between its two keys.
 
 from __future__ import annotations
 
+from fractions import Fraction
+
 import numpy as np
 import pyarrow as pa
 from hypothesis import HealthCheck, given, settings
@@ -27,7 +29,10 @@ def tracks(draw, min_keys=2, max_keys=12):
                           min_size=n - 1, max_size=n - 1))
     t0 = draw(st.floats(-100, 100))
     t = t0 + np.concatenate([[0.0], np.cumsum(steps)])
-    t = np.unique(t)
+    # on a grid of 2**-20 (steps stay uneven): the offsets from the first key that rotcli
+    # takes are then exact, so what is checked below is the rotation math, not the
+    # rounding of times (worth 1e-12 rad already at 3000 rad/s and 1e-14 s)
+    t = np.unique(np.round(t * 2.0**20) / 2.0**20)
     comp = st.one_of(st.floats(-1, 1), st.sampled_from([0.0, 1.0, -1.0, 1e-9]))
     q = np.array([[draw(comp) for _ in range(4)] for _ in range(len(t))])
     q[np.linalg.norm(q, axis=1) < 1e-3] = [1, 0, 0, 0]
@@ -68,8 +73,9 @@ def test_slerp_stays_on_the_arc_between_keys(track, k):
     if len(t) < 2:
         return
     i = k % (len(t) - 1)
-    frac = np.array([0.1, 0.37, 0.5, 0.9])
-    nt = t[i] + frac * (t[i + 1] - t[i])
+    nt = t[i] + np.array([0.1, 0.37, 0.5, 0.9]) * (t[i + 1] - t[i])
+    # the fraction of the way at the times asked for (rounded as they are), exactly
+    frac = np.array([float((Fraction(x) - Fraction(t[i])) / (Fraction(t[i + 1]) - Fraction(t[i]))) for x in nt])
     out = resample(t, q, nt, method="slerp", device="numpy")
     whole = _angle(q[i : i + 1], q[i + 1 : i + 2])[0]
     a = _angle(np.repeat(q[i : i + 1], 4, 0), out)
