@@ -111,29 +111,30 @@ _angle = st.one_of(st.floats(-np.pi, np.pi, allow_nan=False),
                    st.sampled_from([0.0, np.pi / 2, -np.pi / 2, np.pi, -np.pi]))
 
 
-# every sequence is a parameter of its own (drawn from 24, 60 examples had missed XZX),
-# with a few examples of 24 rows each
-@pytest.mark.parametrize("spec", EULER_RAD, ids=[s.text for s in EULER_RAD])
 @pytest.mark.parametrize("backend", ["opencl", "numpy"])
-@settings(SETTINGS, max_examples=5)
+@settings(SETTINGS, max_examples=10)
 @given(angles=arrays(np.float64, (24, 3), elements=_angle, fill=st.nothing()))
-def test_euler_is_the_composition_of_its_axis_rotations(backend, spec, angles):
+def test_euler_is_the_composition_of_its_axis_rotations(backend, angles):
     """euler:ABC (a, b, c) = R_A(a) R_B(b) R_C(c) intrinsic, R_C(c) R_B(b) R_A(a) extrinsic;
-    each factor an elementary rotation made by scipy from its rotation vector."""
+    each factor an elementary rotation made by scipy from its rotation vector.
+
+    Every sequence on every example (drawn from 24, 60 examples had missed XZX); the
+    angles drawn one by one (no fill value), 24 rows of them."""
     conv = get_converter(backend, "double")
-    seq = spec.layout  # read here, not through rotcli's Spec helpers
-    ms = []
-    for i, letter in enumerate(seq.lower()):
-        rv = np.zeros((len(angles), 3))
-        rv[:, "xyz".index(letter)] = angles[:, i]
-        ms.append(Rotation.from_rotvec(rv).as_matrix())
-    want = ms[2] @ ms[1] @ ms[0] if seq.islower() else ms[0] @ ms[1] @ ms[2]
-    got = conv.convert_array(angles, spec, parse_spec("matrix")).values.reshape(-1, 3, 3)
-    np.testing.assert_allclose(got, want, rtol=0, atol=1e-14)
-    # and back: the angles written describe the same rotation (gimbal lock or not)
-    back = conv.convert_array(angles, spec, spec)
-    again = conv.convert_array(back.values, spec, parse_spec("matrix")).values.reshape(-1, 3, 3)
-    np.testing.assert_allclose(again, want, rtol=0, atol=2e-15 * 8)
+    for spec in EULER_RAD:
+        seq = spec.layout  # read here, not through rotcli's Spec helpers
+        ms = []
+        for i, letter in enumerate(seq.lower()):
+            rv = np.zeros((len(angles), 3))
+            rv[:, "xyz".index(letter)] = angles[:, i]
+            ms.append(Rotation.from_rotvec(rv).as_matrix())
+        want = ms[2] @ ms[1] @ ms[0] if seq.islower() else ms[0] @ ms[1] @ ms[2]
+        got = conv.convert_array(angles, spec, parse_spec("matrix")).values.reshape(-1, 3, 3)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-14, err_msg=spec.text)
+        # and back: the angles written describe the same rotation (gimbal lock or not)
+        back = conv.convert_array(angles, spec, spec)
+        again = conv.convert_array(back.values, spec, parse_spec("matrix")).values.reshape(-1, 3, 3)
+        np.testing.assert_allclose(again, want, rtol=0, atol=2e-15 * 8, err_msg=spec.text)
 
 
 @pytest.mark.parametrize("backend,precision", COMBOS, ids=COMBO_IDS)
