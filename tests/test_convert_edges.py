@@ -529,6 +529,9 @@ def test_non_finite_anywhere_gives_a_nan_row_only(conv, src):
             bad_rows.append(len(rows) + len(clean))
             rows.append(row)
     a = np.concatenate([clean, np.array(rows), clean])  # bad rows in the middle, n = 22 + 3k
+    # the clean rows on their own are right (each output spec's own accuracy is the pair
+    # tests' business; here: that they are the same with bad rows around them)
+    assert_rotation(conv, "quat", run(conv, clean, src, "quat"), truth, what=f"{src.text} clean rows")
     for dst in ("quat", "matrix", "euler:zxz:deg", "rotvec", "gibbs", "6d", "axisangle"):
         res = run(conv, a, src, dst)
         want = np.zeros(len(a), dtype=np.uint8)
@@ -537,7 +540,6 @@ def test_non_finite_anywhere_gives_a_nan_row_only(conv, src):
         assert np.all(np.isnan(res.values[bad_rows])), dst
         n = len(clean)
         alone = run(conv, clean, src, dst)
-        assert_rotation(conv, dst, alone, truth, what=f"{src.text} clean rows")
         # the good rows around the bad ones: bit for bit what they give on their own
         np.testing.assert_array_equal(res.values[:n], alone.values)
         np.testing.assert_array_equal(res.values[-n:], alone.values)
