@@ -12,6 +12,7 @@ from fractions import Fraction
 
 import numpy as np
 import pyarrow as pa
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -85,6 +86,8 @@ def test_slerp_stays_on_the_arc_between_keys(track, k):
     assert np.allclose(a, frac * whole, rtol=0, atol=1e-12), (a - frac * whole)
 
 
+# the tracks' step ratios (up to ~1000) make long gaps on purpose: their warning is expected
+@pytest.mark.filterwarnings("ignore:.*a gap of .* between keys:UserWarning")
 @SETTINGS
 @given(tracks(min_keys=3), st.sampled_from([1.0, 7.5, 50.0, 333.0]), st.sampled_from(["slerp", "squad"]))
 def test_output_times_from_a_rate_increase_and_stay_in_range(track, rate, method):
