@@ -177,3 +177,20 @@ def test_by_streams_contiguous_tracks_and_falls_back_for_interleaved(tmp_path):
     (tmp_path / "bad.csv").write_text("\n".join(bad) + "\n")
     e = run(["resample", tmp_path / "bad.csv", *args])
     assert e.code == 1 and "subject='b'" in e.err and "row 7" in e.err, e.err
+
+
+def test_progress_shows_each_step_when_asked(tmp_path, monkeypatch):
+    """--progress: reading (rows), interpolating and writing, on stderr; stdout stays data."""
+    n = 3000
+    f = tmp_path / "t.csv"
+    f.write_text("t,qw,qx,qy,qz\n" + "".join(f"{i / 100},1,0,0,0\n" for i in range(n)))
+    from rotcli.cli import progress as progress_mod
+
+    monkeypatch.setattr(progress_mod, "DELAY", 0.0)  # show at once, not after a second
+    res = run(["resample", f, "--time", "t", "--rate", "50", "--progress", "-q"])
+    assert res.code == 0, res.err
+    assert "resample: reading" in res.err and "resample: interpolating 3,000 rows" in res.err
+    assert "resample: writing 1,500 rows" in res.err
+    assert res.text.splitlines()[0] == "t,qw,qx,qy,qz" and len(res.text.splitlines()) == 1501
+    quiet = run(["resample", f, "--time", "t", "--rate", "50", "--no-progress", "-q"])
+    assert quiet.code == 0 and quiet.err == "" and quiet.out == res.out

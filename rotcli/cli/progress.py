@@ -6,10 +6,13 @@ import sys
 import time
 
 
+DELAY = 1.0  # seconds of work before anything shows
+
+
 class Progress:
     """Shows 'label: N rows (R rows/s)' on stderr once the work has run for over a second."""
 
-    def __init__(self, enabled: bool | None = None, label: str = "working", delay: float = 1.0, stream=None):
+    def __init__(self, enabled: bool | None = None, label: str = "working", delay: float | None = None, stream=None):
         self.stream = stream or sys.stderr
         if enabled is None:
             try:
@@ -18,7 +21,7 @@ class Progress:
                 enabled = False
         self.enabled = bool(enabled)
         self.label = label
-        self.delay = delay
+        self.delay = DELAY if delay is None else delay
         self.start = time.monotonic()
         self.last = 0.0
         self.rows = 0
@@ -34,6 +37,15 @@ class Progress:
         self.last = now
         rate = self.rows / max(now - self.start, 1e-9)
         self.stream.write(f"\rrotcli {self.label}: {self.rows:,} rows ({rate:,.0f} rows/s)")
+        self.stream.flush()
+        self.shown = True
+
+    def stage(self, text: str) -> None:
+        """Show a step of the work that has no row counter (resample's interpolation), once
+        the work has run for over a second."""
+        if not self.enabled or time.monotonic() - self.start < self.delay:
+            return
+        self.stream.write(f"\r\x1b[Krotcli {text}")
         self.stream.flush()
         self.shown = True
 

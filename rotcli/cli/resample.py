@@ -7,6 +7,7 @@ import click
 from .io_options import input_options, output_options, read_options_from, write_options_from
 from .layouts import OutputPlan, default_time_column, layout_options
 from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine_options, make_converter, note
+from .progress import Progress
 
 
 @click.command("resample", context_settings=CONTEXT_SETTINGS)
@@ -51,10 +52,12 @@ from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine
 @engine_options
 @layout_options
 @input_options
+@click.option("--progress/--no-progress", default=None,
+              help="Progress on stderr (default: when stderr is a terminal).")
 @click.option("-q", "--quiet", is_flag=True, help="No notes on stderr (warnings and errors still show).")
 @debug_option
 def resample(input, time_col, rate, step, times_file, method, from_spec, columns, to_spec, out_columns,
-             time_unit, start, end, extrapolate, by, max_gap, sort, dedupe, device, precision, quiet,
+             time_unit, start, end, extrapolate, by, max_gap, sort, dedupe, device, precision, progress, quiet,
              unwrap, position, times_output, **io_kwargs):
     """Resample the rotation tracks of INPUT onto a new time base.
 
@@ -98,7 +101,7 @@ def resample(input, time_col, rate, step, times_file, method, from_spec, columns
         time_col=time_col, new_times=new_times, col_groups=col_groups, out_groups=out_groups,
         from_spec=from_spec, rate=rate, step=step, start=start, end=end, time_unit=time_unit,
         method=method, to_spec=to_spec, extrapolate=extrapolate, max_gap=max_gap, by_cols=by_cols,
-        sort=sort, dedupe=dedupe, conv=conv, quiet=quiet, plan=plan,
+        sort=sort, dedupe=dedupe, conv=conv, quiet=quiet, plan=plan, progress=progress,
     )
     output = io_kwargs.get("output")
     inputs = [input] + ([times_file] if times_file else [])
@@ -123,7 +126,7 @@ class _NotContiguous(Exception):
 
 def _run(input, ropts, output, wopts, inputs, *, streaming, tell, time_col, new_times, col_groups, out_groups,
          from_spec, rate, step, start, end, time_unit, method, to_spec, extrapolate, max_gap, by_cols,
-         sort, dedupe, conv, quiet, plan):
+         sort, dedupe, conv, quiet, plan, progress):
     """Resample INPUT into OUTPUT; ``streaming`` reads and writes one --by track at a time."""
     from ..errors import RotcliError, RotcliUsageError
     from ..io import describe_groups, discover_groups, group_from_columns, infer_types, name_conflict, open_table
@@ -210,12 +213,19 @@ def _run(input, ropts, output, wopts, inputs, *, streaming, tell, time_col, new_
         frame_time = _frame_time(rate, step) if plan.layout == "bvh" else None
         if plan.layout is None:
             src.keep_header_text(wopts)
+        bar = Progress(enabled=progress, label="resample: reading")
         with plan.open(wopts, inputs, frame_time=frame_time) as sink:
             if not streaming:
-                sink.write(resample_piece(src.read_all(numeric=rot_cols)))
+                table = src.read_all(numeric=rot_cols, on_rows=bar.update)
+                bar.stage(f"resample: interpolating {table.num_rows:,} rows")
+                out = resample_piece(table)
+                bar.stage(f"resample: writing {out.num_rows:,} rows")
+                sink.write(out)
+                bar.close()
                 for line in list(src.warnings) + getattr(sink, "notes", []):
                     note(line)
                 return
+            bar.label = "resample"
             schema = None
             failed = None
             for label, offset, track in _tracks_in_order(src, rot_cols, by_cols):
@@ -226,6 +236,7 @@ def _run(input, ropts, output, wopts, inputs, *, streaming, tell, time_col, new_
                 except RotcliError as exc:
                     failed = exc
                     continue
+                bar.update(track.num_rows)
                 if schema is None:
                     schema = piece.schema
                 elif piece.schema != schema:
@@ -239,6 +250,7 @@ def _run(input, ropts, output, wopts, inputs, *, streaming, tell, time_col, new_
                 sink.write(piece)
             if failed is not None:
                 raise failed
+        bar.close()
         for line in list(src.warnings) + getattr(sink, "notes", []):
             note(line)
 

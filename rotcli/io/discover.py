@@ -130,6 +130,10 @@ def derive_prefix(columns: Sequence[str]) -> str:
     return p
 
 
+# No exporter's rotation column name is longer than this.
+_MAX_NAME = 256
+
+
 def _candidates(columns: Sequence[str]) -> list[_Cand]:
     cols = [str(c) for c in columns]
     index = {c: i for i, c in enumerate(cols)}
@@ -142,6 +146,8 @@ def _candidates(columns: Sequence[str]) -> list[_Cand]:
     degs: dict = {}
     bare: dict = {}  # untagged key -> [(index, component, column)]: x,y,z,w blocks by position
     for c in cols:
+        if len(c) > _MAX_NAME:
+            continue  # a 10 MB "name" (a file without line ends) cost 2.5 s of regexes
         n, deg = _strip_unit(_dedupe_base(c, index))
         if not n:
             continue

@@ -260,10 +260,15 @@ class TableSource:
                     "rename the columns in the file so that each is unique"
                 )
 
-    def read_all(self, numeric: Sequence[str] = ()):
+    def read_all(self, numeric: Sequence[str] = (), on_rows=None):
+        """The whole table; ``on_rows(n)`` is called after each chunk of ``n`` rows."""
         import pyarrow as pa
 
-        parts = list(self.batches(numeric))
+        parts = []
+        for batch in self.batches(numeric):
+            parts.append(batch)
+            if on_rows is not None:
+                on_rows(batch.num_rows)
         if not parts:
             return self.empty_table(numeric)
         return pa.concat_tables(parts)
