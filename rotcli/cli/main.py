@@ -23,6 +23,7 @@ COMMANDS = {
     "resample": "resample",
     "info": "info",
     "devices": "devices",
+    "plot": "plot",
 }
 
 
@@ -49,6 +50,7 @@ def cli(debug):
       rotcli convert poses.csv -o euler.csv --from quat:xyzw --to euler:ZYX:deg
       rotcli resample track.csv -o track_100hz.csv --time t --rate 100
       rotcli info track.csv
+      rotcli plot track.csv --as euler:ZYX:deg -o track.png
       rotcli devices
     """
 

@@ -1,0 +1,115 @@
+"""``rotcli plot``: draw the rotation tracks of a file (and files to compare) to PNG, SVG or PDF."""
+
+from __future__ import annotations
+
+import os
+
+import click
+
+from .io_options import input_options, read_options_from
+from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine_options, make_converter, note
+
+
+@click.command("plot", context_settings=CONTEXT_SETTINGS)
+@click.argument("input", metavar="INPUT")
+@click.option("-o", "--output", metavar="FILE", default=None,
+              help="FILE.png, FILE.svg or FILE.pdf (default: INPUT's name with .png, in the current folder).")
+@click.option("--overwrite", is_flag=True, help="Replace the output file if it exists.")
+@click.option("--time", "time_col", default=None, metavar="COL",
+              help="The time column (default: one named like time/timestamp, else the row number).")
+@click.option("--time-unit", type=click.Choice(["s", "ms", "us", "ns"]), default=None,
+              help="Unit of the time column (default: from its name or size, as `rotcli info` says).")
+@click.option("--from", "from_spec", type=SPEC, default=None,
+              help="Input representation (found from the column names when omitted).")
+@click.option("-c", "--columns", "columns", multiple=True, metavar="A,B,C,...",
+              help="Columns of one rotation group, in --from order; repeat for several groups.")
+@click.option("--as", "shown", default=None, metavar="SPEC|speed",
+              help="Draw the components as this representation (e.g. euler:ZYX:deg, quat, rotvec), "
+              "or 'speed' for the angular speed alone (default: the file's own representation).")
+@click.option("--compare", multiple=True, metavar="OTHER",
+              help="Overlay another file (e.g. the resampled output) as dots; groups are matched by "
+              "column names, then group names. Repeat for several.")
+@click.option("--no-unwrap", is_flag=True, help="Draw Euler angles in their ranges (default: unwrapped).")
+@engine_options
+@input_options
+@click.option("-q", "--quiet", is_flag=True, help="No notes on stderr (warnings and errors still show).")
+@debug_option
+def plot(input, output, overwrite, time_col, time_unit, from_spec, columns, shown, compare, no_unwrap, device,
+         precision, quiet, **io_kwargs):
+    """Draw the rotation groups of INPUT over time, to a PNG, SVG or PDF file.
+
+    Per group: the components (Euler angles unwrapped) and the angular speed in deg/s
+    from consecutive rows, with marks for NaN rows, gimbal-lock rows, quaternion sign
+    flips and gaps longer than 10 median steps.  Long files are drawn at the figure's
+    resolution (the first, last, lowest and highest row of each pixel column).
+    Needs matplotlib: pip install "rotcli[plot]".
+
+    \b
+    Examples:
+      rotcli plot track.csv                            (writes track.png)
+      rotcli plot track.csv --as euler:ZYX:deg -o track.svg
+      rotcli resample track.csv --time t --rate 30 -o t30.csv
+      rotcli plot track.csv --time t --compare t30.csv -o check.png
+      rotcli plot imu.csv --from quat:xyzw -c qx,qy,qz,qw --as speed -o speed.pdf
+    """
+    from ..errors import RotcliUsageError
+    from ..plot.data import parse_shown
+    from ..plot.figure import FORMATS, import_matplotlib
+
+    import_matplotlib()  # before any work: say at once what to install
+    path = output or _default_output(input)
+    fmt = FORMATS.get(os.path.splitext(path)[1].lower())
+    if fmt is None:
+        raise RotcliUsageError(f"-o {path}: give a file name ending in .png, .svg or .pdf", option="--output")
+    _check_output(path, overwrite, [input, *compare])
+    if "-" in compare:
+        raise RotcliUsageError("--compare -: stdin can only be INPUT", option="--compare")
+    view = parse_shown(shown)
+    col_groups, _ = column_groups(columns, (), from_spec)
+    conv = make_converter(device, precision, quiet)
+
+    from ..io.atomic import AtomicFile
+    from ..plot.data import prepare
+    from ..plot.figure import render
+
+    data = prepare(input, read_options_from(io_kwargs), conv, col_groups=col_groups, from_spec=from_spec,
+                   shown=view, time_col=time_col, time_unit=time_unit, compare=compare, unwrap=not no_unwrap)
+    if not quiet:
+        for line in data.notes:
+            note(line)
+    with AtomicFile(path) as f:
+        render(data, f, fmt)
+    if not quiet:
+        note(f"wrote {path} ({len(data.groups)} group{'s' if len(data.groups) != 1 else ''}, "
+             f"{data.rows:,d} rows)")
+
+
+def _default_output(input: str) -> str:
+    from ..errors import RotcliUsageError
+
+    if input == "-":
+        raise RotcliUsageError("reading stdin: give the output file with -o FILE.png", option="--output")
+    base = os.path.basename(input)
+    if base.lower().endswith(".gz"):
+        base = base[:-3]
+    return os.path.splitext(base)[0] + ".png"
+
+
+def _check_output(path: str, overwrite: bool, inputs) -> None:
+    """Refuse a directory, an input file, or an existing file without --overwrite."""
+    from ..errors import RotcliUsageError
+
+    if os.path.isdir(path):
+        raise RotcliUsageError(f"output {path} is a directory; give a file name", option="--output")
+    if not os.path.exists(path):
+        return
+    for src in inputs:
+        if src not in (None, "-"):
+            try:
+                same = os.path.samefile(src, path)
+            except OSError:
+                same = False
+            if same:
+                raise RotcliUsageError(f"output {path} is an input file; write to another file", option="--output")
+    if not overwrite:
+        raise RotcliUsageError(f"output {path} exists; pass --overwrite to replace it", option="--overwrite")

@@ -1,0 +1,98 @@
+"""What a plot shows of a rotation track, computed with NumPy only (no matplotlib).
+
+Unwrapped Euler angles, the angular speed between consecutive rows, and the rows worth a
+mark: NaN rows, Euler rows at gimbal lock, quaternion sign flips and gaps in time.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+GAP_FACTOR = 10.0  # a step longer than this many median steps is a gap
+
+
+def unwrap_angles(values: np.ndarray, degrees: bool) -> np.ndarray:
+    """Each column unwrapped (no jump of more than half a turn between finite neighbours).
+
+    NaN rows stay NaN and do not break the unwrapping of the rows around them (np.unwrap
+    alone would turn every value after the first NaN into NaN)."""
+    out = np.array(values, dtype=float, copy=True)
+    period = 360.0 if degrees else 2.0 * math.pi
+    for j in range(out.shape[1]):
+        col = out[:, j]
+        ok = np.isfinite(col)
+        if np.count_nonzero(ok) > 1:
+            col[ok] = np.unwrap(col[ok], period=period)
+    return out
+
+
+def angular_speed(q: np.ndarray, x: np.ndarray, valid: np.ndarray | None = None):
+    """(midpoints of x, speed in degrees per unit of x) between consecutive rows.
+
+    ``q``: (n, 4) unit quaternions (any component order, any signs: the angle between
+    rows i and i+1 is the shorter one, 2 atan2(|q1 - s q0|, |q1 + s q0|) with s the sign
+    of their dot product, exact for tiny angles).  Pairs with an invalid row, or a step in
+    x that is not positive and finite, give NaN."""
+    q = np.asarray(q, dtype=float)
+    x = np.asarray(x, dtype=float)
+    n = q.shape[0]
+    if n < 2:
+        return np.empty(0), np.empty(0)
+    c = np.ascontiguousarray(q.T)  # passes over contiguous columns: ~10x an (n, 4) einsum
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        dot = c[0][:-1] * c[0][1:]
+        for k in range(1, 4):
+            dot += c[k][:-1] * c[k][1:]
+        s = np.where(dot < 0, -1.0, 1.0)
+        d2 = np.zeros(n - 1)
+        a2 = np.zeros(n - 1)
+        for k in range(4):
+            a0 = s * c[k][:-1]
+            d2 += (c[k][1:] - a0) ** 2
+            a2 += (c[k][1:] + a0) ** 2
+        angle = np.degrees(2.0 * np.arctan2(np.sqrt(d2), np.sqrt(a2)))
+        dx = np.diff(x)
+        speed = angle / dx
+    bad = ~(np.isfinite(dx) & (dx > 0))
+    if valid is not None:
+        bad |= ~(valid[:-1] & valid[1:])
+    speed[bad] = np.nan
+    return 0.5 * (x[:-1] + x[1:]), speed
+
+
+def sign_flips(q: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Rows (0-based) whose quaternion has a negative dot product with the previous row's."""
+    q = np.asarray(q, dtype=float)
+    if q.shape[0] < 2:
+        return np.empty(0, dtype=np.int64)
+    with np.errstate(invalid="ignore"):
+        dots = np.einsum("ij,ij->i", q[:-1], q[1:])
+    flip = (dots < 0) & valid[:-1] & valid[1:]
+    return np.flatnonzero(flip) + 1
+
+
+def gaps(x: np.ndarray, factor: float = GAP_FACTOR) -> np.ndarray:
+    """Rows i (0-based) where the step x[i+1] - x[i] is longer than ``factor`` median steps
+    (the median of the positive finite steps)."""
+    x = np.asarray(x, dtype=float)
+    if x.shape[0] < 3:
+        return np.empty(0, dtype=np.int64)
+    dx = np.diff(x)
+    pos = dx[np.isfinite(dx) & (dx > 0)]
+    if pos.size == 0:
+        return np.empty(0, dtype=np.int64)
+    med = float(np.median(pos))
+    with np.errstate(invalid="ignore"):
+        return np.flatnonzero(dx > factor * med)
+
+
+def finite_or_nan(values: np.ndarray) -> np.ndarray:
+    """+-inf (a Gibbs vector at 180 degrees) drawn as a break in the line, like NaN."""
+    values = np.asarray(values, dtype=float)
+    bad = np.isinf(values)
+    if bad.any():
+        values = values.copy()
+        values[bad] = np.nan
+    return values
