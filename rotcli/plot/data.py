@@ -376,10 +376,15 @@ def _analyse(conv, a, spec, shown, x, unwrap, source, with_marks):
     values = None
     if shown is not None:
         if shown == spec and shown.kind != "euler":
-            values = np.asarray(a, dtype=np.float64)  # the file's own numbers
+            values = np.array(a, dtype=np.float64)  # the file's own numbers ...
+            values[~valid] = np.nan  # ... but no spike to a zero quaternion: a break, marked red
         else:
             res = conv.convert_array(a, spec, shown)
-            values = a if shown == spec else np.asarray(res.values, dtype=np.float64)
+            if shown == spec:
+                values = np.array(a, dtype=np.float64)
+                values[~valid] = np.nan
+            else:
+                values = np.asarray(res.values, dtype=np.float64)
             if shown.kind == "euler":
                 from ..reference.convert import STATUS_GIMBAL
 

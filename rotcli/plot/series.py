@@ -31,9 +31,10 @@ def unwrap_angles(values: np.ndarray, degrees: bool) -> np.ndarray:
 def angular_speed(q: np.ndarray, x: np.ndarray, valid: np.ndarray | None = None):
     """(midpoints of x, speed in degrees per unit of x) between consecutive rows.
 
-    ``q``: (n, 4) unit quaternions (any component order, any signs: the angle between
-    rows i and i+1 is the shorter one, 2 atan2(|q1 - s q0|, |q1 + s q0|) with s the sign
-    of their dot product, exact for tiny angles).  Pairs with an invalid row, or a step in
+    ``q``: (n, 4) unit quaternions (any component order, any signs).  The rotation angle
+    between rows i and i+1 is 4 atan2(|q1 - s q0|, |q1 + s q0|), s the sign of their dot
+    product (|q1 - q0| = 2 sin(angle/4) on the unit sphere): the shorter way round, and
+    exact for tiny angles, where 2 arccos(|dot|) is 0 below ~1e-8 rad.  Pairs with an invalid row, or a step in
     x that is not positive and finite, give NaN."""
     q = np.asarray(q, dtype=float)
     x = np.asarray(x, dtype=float)
@@ -52,7 +53,7 @@ def angular_speed(q: np.ndarray, x: np.ndarray, valid: np.ndarray | None = None)
             a0 = s * c[k][:-1]
             d2 += (c[k][1:] - a0) ** 2
             a2 += (c[k][1:] + a0) ** 2
-        angle = np.degrees(2.0 * np.arctan2(np.sqrt(d2), np.sqrt(a2)))
+        angle = np.degrees(4.0 * np.arctan2(np.sqrt(d2), np.sqrt(a2)))
         dx = np.diff(x)
         speed = angle / dx
     bad = ~(np.isfinite(dx) & (dx > 0))

@@ -1,0 +1,391 @@
+"""`rotcli plot` end to end: PNG, SVG and PDF files read back by independent parsers (Pillow,
+xml.etree, zlib), lines where the data is, marks, --compare, the point budget of long files,
+and the errors (one line, no partial file)."""
+
+from __future__ import annotations
+
+import os
+import re
+import sys
+import xml.etree.ElementTree as ET
+import zlib
+
+import numpy as np
+import pytest
+
+pytest.importorskip("matplotlib")
+from PIL import Image  # noqa: E402 - matplotlib depends on Pillow
+
+from clirun import SAMPLE_CSV, run, run_process  # noqa: E402
+
+SVG = "{http://www.w3.org/2000/svg}"
+BODIES = ("Hips", "Chest", "Head", "RightHand")
+
+
+def svg_texts(path) -> list[str]:
+    root = ET.parse(path).getroot()
+    assert root.tag == SVG + "svg"
+    return ["".join(t.itertext()) for t in root.iter(SVG + "text")]
+
+
+def write_csv(path, header, rows):
+    with open(path, "w") as f:
+        f.write(",".join(header) + "\n")
+        for r in rows:
+            f.write(",".join("" if (isinstance(v, float) and np.isnan(v)) else repr(float(v)) for v in r) + "\n")
+
+
+def turning_track(path, n=500, seconds=10.0):
+    """qw falls 1 -> 0 and qz rises 0 -> 1: a turn about z from 0 to 180 degrees."""
+    t = np.linspace(0.0, seconds, n)
+    a = np.pi * t / seconds
+    q = np.column_stack([np.cos(a / 2), 0 * a, 0 * a, np.sin(a / 2)])
+    write_csv(path, ["t", "qw", "qx", "qy", "qz"], np.column_stack([t, q]))
+    return t, q
+
+
+def marked_track(path):
+    """1000 rows at 100 Hz with three NaN rows, a zero quaternion and a 2 s gap."""
+    n = 1000
+    t = np.arange(n) / 100.0
+    t[n // 2:] += 2.0
+    a = 0.3 * t * 2 * np.pi
+    q = np.column_stack([np.cos(a / 2), 0 * a, 0 * a, np.sin(a / 2)])
+    q[250:253] = np.nan
+    q[333] = 0.0
+    write_csv(path, ["t", "qw", "qx", "qy", "qz"], np.column_stack([t, q]))
+    return t
+
+
+def figure_for(path, **kw):
+    """The figure rotcli draws for ``path``, saved to PNG, with its pixels (row 0 = top)."""
+    from rotcli import Converter
+    from rotcli.io import ReadOptions
+    from rotcli.plot.data import prepare
+    from rotcli.plot.figure import DPI, build_figure
+
+    data = prepare(str(path), ReadOptions(), Converter("numpy"), **kw)
+    fig = build_figure(data)
+    png = str(path) + ".png"
+    fig.savefig(png, dpi=DPI)
+    img = np.asarray(Image.open(png).convert("RGB")).astype(int)
+    return data, fig, img
+
+
+def pixel(fig, ax, x, y):
+    """(row, column) in the saved PNG of the data point (x, y) on ``ax``."""
+    px, py = ax.transData.transform((x, y))
+    h = fig.bbox.height
+    return int(round(h - py)), int(round(px))
+
+
+def near_colour(img, row, col, rgb, radius=3, tol=40):
+    patch = img[max(0, row - radius):row + radius + 1, max(0, col - radius):col + radius + 1]
+    return bool((np.abs(patch - np.array(rgb)).sum(axis=2) < tol).any())
+
+
+# ------------------------------------------------------------------------------ formats
+
+
+def test_png_from_a_real_process_has_content(tmp_path):
+    out = tmp_path / "sample.png"
+    r = run_process(["plot", SAMPLE_CSV, "-o", out, "--as", "euler:ZYX:deg"])
+    assert r.code == 0, r.err
+    assert "found 4 rotation groups" in r.err and f"wrote {out}" in r.err
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    img = Image.open(out)
+    img.verify()  # a complete, uncorrupted PNG
+    arr = np.asarray(Image.open(out).convert("RGB"))
+    assert arr.shape[1] == 1200 and arr.shape[0] > 1000  # 4 groups stacked
+    colours = np.unique(arr.reshape(-1, 3), axis=0)
+    assert len(colours) > 200  # lines in several colours, anti-aliased; not a blank page
+    ink = (arr.sum(axis=2) < 700).mean()
+    assert 0.01 < ink < 0.5
+
+
+def test_png_lines_are_where_the_data_is(tmp_path):
+    path = tmp_path / "turn.csv"
+    t, q = turning_track(path)
+    data, fig, img = figure_for(path)
+    from rotcli.plot.figure import COLOURS
+
+    ax = fig.axes[0]
+    blue = tuple(int(COLOURS[0][i:i + 2], 16) for i in (1, 3, 5))  # qw
+    purple = tuple(int(COLOURS[3][i:i + 2], 16) for i in (1, 3, 5))  # qz
+    top, bottom = pixel(fig, ax, 0, 1.0)[0], pixel(fig, ax, 0, 0.0)[0]
+    for k in range(25, 500, 47):
+        row_w, col = pixel(fig, ax, t[k], q[k, 0])
+        row_z, _ = pixel(fig, ax, t[k], q[k, 3])
+        assert near_colour(img, row_w, col, blue), (k, row_w, col)
+        assert near_colour(img, row_z, col, purple), (k, row_z, col)
+        # and nowhere else in that pixel column between the values 0 and 1
+        column = img[min(top, bottom):max(top, bottom) + 1, col]
+        r_, g_, b_ = column.T  # blue or its anti-aliased tints (purple has more red than green)
+        hits = np.flatnonzero((b_ - r_ > 50) & (g_ - r_ > 20)) + min(top, bottom)
+        assert hits.size and np.all(np.abs(hits - row_w) <= 4), (k, hits, row_w)
+    # the speed panel: 180 degrees in 10 s is a flat 18 deg/s
+    sp = fig.axes[1]
+    for k in (50, 250, 450):
+        row, col = pixel(fig, sp, t[k], 18.0)
+        assert near_colour(img, row, col, (0x33, 0x33, 0x33)), k
+    assert np.allclose(data.groups[0].main.speed, 18.0, rtol=1e-9)
+
+
+def test_svg_holds_group_and_axis_names_as_text(tmp_path):
+    out = tmp_path / "sample.svg"
+    r = run(["plot", SAMPLE_CSV, "-o", out, "--time", "time"])
+    assert r.code == 0, r.err
+    texts = svg_texts(out)
+    joined = "\n".join(texts)
+    for body in BODIES:
+        assert any(s.startswith(f"{body}  (quat:wxyz: {body}_qw") for s in texts), body
+    for label in ("qw", "qx", "qy", "qz", "time (s)", "quaternion (1)", "angular speed", "(deg/s)",
+                  "mocap_track.csv: 600 rows"):
+        assert label in texts or label in joined, label
+    assert out.stat().st_size < 2_000_000
+
+
+def test_pdf_is_a_pdf_with_drawn_paths(tmp_path):
+    out = tmp_path / "sample.pdf"
+    r = run(["plot", SAMPLE_CSV, "-o", out, "--as", "rotvec:deg", "-q"])
+    assert r.code == 0, r.err
+    assert r.err == ""
+    raw = out.read_bytes()
+    assert raw.startswith(b"%PDF-") and raw.rstrip().endswith(b"%%EOF")
+    assert len(re.findall(rb"/Type\s*/Page\b", raw)) == 1
+    ops = 0
+    for m in re.finditer(rb"/Filter\s*/FlateDecode.*?>>\s*stream\r?\n(.*?)endstream", raw, re.S):
+        try:
+            body = zlib.decompress(m.group(1))
+        except zlib.error:
+            continue
+        ops += len(re.findall(rb" l\b", body))
+    assert ops > 4 * 600  # lineto operators: 4 groups x 3 components + speed, 600 rows each
+
+
+# ------------------------------------------------------------------------------ marks
+
+
+def test_marks_for_nan_rows_and_a_gap(tmp_path):
+    path = tmp_path / "marks.csv"
+    t = marked_track(path)
+    out = tmp_path / "marks.svg"
+    r = run(["plot", path, "-o", out, "--as", "euler:ZYX:deg"])
+    assert r.code == 0, r.err
+    texts = svg_texts(out)
+    assert "NaN / invalid rows (4)" in texts
+    assert "gaps > 10x median step (1)" in texts
+    assert "quaternion sign flips (1)" in texts  # across the gap the track's sign changes
+    data, fig, img = figure_for(path)
+    mk = data.groups[0].marks
+    assert mk.nan_rows.tolist() == [250, 251, 252, 333] and mk.gaps.tolist() == [499]
+    ax = fig.axes[0]
+    lo, hi = ax.get_ylim()
+    top, bottom = pixel(fig, ax, 0, hi)[0] + 2, pixel(fig, ax, 0, lo)[0] - 2
+
+    def column(x):
+        return img[top:bottom, pixel(fig, ax, x, 0)[1]].T
+
+    for k in (251, 333):  # red bands over the whole height, however narrow
+        r_, g_, b_ = column(t[k])
+        assert np.mean((r_ - g_ > 30) & (r_ - b_ > 30)) > 0.9, k
+    r_, g_, b_ = column(0.5 * (t[499] + t[500]))  # grey inside the gap, and no line across it
+    assert np.all((np.abs(r_ - g_) < 8) & (np.abs(g_ - b_) < 8) & (r_ > 150)), (r_.min(), r_.max())
+    r_, g_, b_ = column(t[100])  # elsewhere: white background
+    assert np.mean((r_ > 250) & (g_ > 250) & (b_ > 250)) > 0.8
+    assert np.isnan(data.groups[0].main.speed[499])
+
+
+def test_gimbal_lock_rows_are_marked(tmp_path):
+    path = tmp_path / "euler.csv"
+    n = 200
+    yaw = np.linspace(-170, 170, n)
+    pitch = 80 * np.sin(np.linspace(0, 3, n))
+    pitch[[40, 41, 120]] = [90.0, 90.0, -90.0]
+    roll = np.linspace(0, 30, n)
+    write_csv(path, ["time", "yaw", "pitch", "roll"], np.column_stack([np.arange(n) / 50.0, yaw, pitch, roll]))
+    out = tmp_path / "e.svg"
+    r = run(["plot", path, "--from", "euler:ZYX:deg", "-c", "yaw,pitch,roll", "-o", out])
+    assert r.code == 0, r.err
+    texts = svg_texts(out)
+    assert "gimbal lock rows (3)" in texts
+    assert any("Euler ZYX intrinsic" in s for s in texts) and "unwrapped (deg)" in texts
+    assert "yaw" in texts and "pitch" in texts and "roll" in texts
+
+
+# ------------------------------------------------------------------------------ --compare
+
+
+def test_compare_overlays_a_resampled_file(tmp_path):
+    resampled = tmp_path / "t30.csv"
+    r = run(["resample", SAMPLE_CSV, "--time", "time", "--rate", "30", "-o", resampled, "-q"])
+    assert r.code == 0, r.err
+    out = tmp_path / "cmp.svg"
+    r = run(["plot", SAMPLE_CSV, "--time", "time", "--as", "euler:ZYX:deg", "--compare", resampled, "-o", out])
+    assert r.code == 0, r.err
+    texts = svg_texts(out)
+    assert "mocap_track.csv (line)" in texts and "t30.csv (dots)" in texts
+    assert any(s.endswith("t30.csv (dots)") for s in texts)
+    from rotcli import Converter
+    from rotcli.io import ReadOptions
+    from rotcli.plot.data import parse_shown, prepare
+
+    data = prepare(SAMPLE_CSV, ReadOptions(), Converter("numpy"), time_col="time",
+                   shown=parse_shown("euler:ZYX:deg"), compare=[str(resampled)])
+    for gp in data.groups:
+        (other,) = gp.others
+        assert other is not None and other.values.shape == (151, 3)
+        # on the input's time axis: 0 to 5 s at 30 Hz
+        assert other.x[0] == gp.main.x[0] and 0 <= gp.main.x[-1] - other.x[-1] < 1 / 30
+
+
+def test_compare_matches_groups_by_name_across_representations(tmp_path):
+    euler = tmp_path / "euler.csv"
+    r = run(["convert", SAMPLE_CSV, "--to", "euler:ZYX:deg", "-o", euler, "-q"])
+    assert r.code == 0, r.err
+    from rotcli import Converter
+    from rotcli.io import ReadOptions
+    from rotcli.plot.data import parse_shown, prepare
+
+    data = prepare(SAMPLE_CSV, ReadOptions(), Converter("numpy"), shown=parse_shown("euler:ZYX:deg"),
+                   compare=[str(euler)])
+    assert [gp.name for gp in data.groups] == list(BODIES)
+    for gp in data.groups:
+        other = gp.others[0]
+        assert np.allclose(other.values, gp.main.values, atol=1e-9), gp.name
+        assert np.allclose(other.speed, gp.main.speed, rtol=1e-7)
+
+
+def test_compare_without_a_matching_group_is_an_error(tmp_path):
+    other = tmp_path / "other.csv"
+    write_csv(other, ["time", "a", "b"], [[0, 1, 2], [1, 2, 3]])
+    out = tmp_path / "x.png"
+    r = run(["plot", SAMPLE_CSV, "--compare", other, "-o", out])
+    assert r.code == 1
+    assert len(r.error_lines) == 1 and "other.csv" in r.err and "no rotation group matches" in r.err
+    assert "Traceback" not in r.err
+    assert not out.exists() and os.listdir(tmp_path) == ["other.csv"]
+
+
+# ------------------------------------------------------------------------------ big files
+
+
+def test_long_file_is_drawn_at_screen_resolution(tmp_path):
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    n = 200_000
+    t = np.arange(n) / 1000.0
+    a = 0.5 * np.sin(t) + 0.01 * np.sin(t * 531.0)
+    q = np.column_stack([np.cos(a / 2), np.sin(a / 2), 0 * a, 0 * a])
+    path = tmp_path / "long.csv"
+    pacsv.write_csv(pa.table({"t": t, "qw": q[:, 0], "qx": q[:, 1], "qy": q[:, 2], "qz": q[:, 3]}), path)
+    out = tmp_path / "long.svg"
+    r = run(["plot", path, "-o", out, "-q"])
+    assert r.code == 0, r.err
+    root = ET.parse(out).getroot()
+    counts = [len(re.findall(r"[ML]", p.get("d", ""))) for p in root.iter(SVG + "path")]
+    assert max(counts) > 2000  # the lines are drawn in detail ...
+    assert max(counts) <= 4 * 1200 + 10  # ... at no more than 4 points a pixel column
+    assert out.stat().st_size < 1_500_000
+
+
+# ------------------------------------------------------------------------------ output and errors
+
+
+def test_default_output_name_and_overwrite(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    one = ["--from", "quat", "-c", "Head_qw,Head_qx,Head_qy,Head_qz", "-q"]
+    r = run(["plot", SAMPLE_CSV, *one, "--as", "speed"])
+    assert r.code == 0, r.err
+    out = tmp_path / "mocap_track.png"
+    first = out.read_bytes()
+    assert first[:4] == b"\x89PNG"
+    r = run(["plot", SAMPLE_CSV, *one])
+    assert r.code == 2 and "exists; pass --overwrite" in r.err and len(r.error_lines) == 1
+    assert out.read_bytes() == first
+    r = run(["plot", SAMPLE_CSV, *one, "--overwrite"])
+    assert r.code == 0 and out.read_bytes() != first
+    assert sorted(os.listdir(tmp_path)) == ["mocap_track.png"]  # no temporary file left
+
+
+@pytest.mark.parametrize("args, code, words", [
+    (["-o", "x.jpg"], 2, "ending in .png, .svg or .pdf"),
+    (["--time", "nope"], 2, "no time column 'nope'"),
+    (["--as", "euler:XXY"], 2, "invalid rotation spec"),
+    (["-c", "Hips_qw,Hips_qx,Hips_qy,Hips_qz"], 2, "needs --from"),
+    (["--from", "quat", "-c", "Hips_qw,Hips_qx,Hips_qy,nope"], 2, "no column 'nope'"),
+    (["--time", "Hips_qw", "--from", "quat", "-c", "Hips_qw,Hips_qx,Hips_qy,Hips_qz"], 2,
+     "is one of the rotation columns"),
+])
+def test_usage_errors_are_one_line(tmp_path, args, code, words):
+    r = run(["plot", SAMPLE_CSV, *args] + ([] if "-o" in args else ["-o", tmp_path / "p.png"]))
+    assert r.code == code, r.err
+    assert len(r.error_lines) == 1 and words in r.err, r.err
+    assert "Traceback" not in r.err and os.listdir(tmp_path) == []
+
+
+def test_data_errors_name_the_file_and_row(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,qw,qx,qy,qz\n0,1,0,0,0\nsoon,1,0,0,0\n")
+    r = run(["plot", bad, "--time", "t", "-o", tmp_path / "b.png"])
+    assert r.code == 1 and len(r.error_lines) == 1
+    assert "bad.csv: row 2, --time column 't': 'soon' is not a number" in r.err
+    empty = tmp_path / "empty.csv"
+    empty.write_text("t,qw,qx,qy,qz\n")
+    r = run(["plot", empty, "-o", tmp_path / "e.png"])
+    assert r.code == 1 and "no data rows to plot" in r.err
+    r = run(["plot", "-"], stdin=b"qw,qx,qy,qz\n1,0,0,0\n")
+    assert r.code == 2 and "give the output file with -o" in r.err
+    assert sorted(os.listdir(tmp_path)) == ["bad.csv", "empty.csv"]
+
+
+def test_stdin_input_with_output(tmp_path):
+    out = tmp_path / "s.png"
+    r = run(["plot", "-", "-o", out, "-q"], stdin=b"time,qw,qx,qy,qz\n0,1,0,0,0\n0.1,0.9,0.1,0,0\n0.2,0.8,0.2,0,0\n")
+    assert r.code == 0, r.err
+    assert out.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_guessed_time_column_that_is_text_falls_back_to_rows(tmp_path):
+    path = tmp_path / "dates.csv"
+    path.write_text("timestamp,qw,qx,qy,qz\n2024-01-01,1,0,0,0\n2024-01-02,0.9,0.1,0,0\n2024-01-03,0.8,0.2,0,0\n")
+    out = tmp_path / "d.svg"
+    r = run(["plot", path, "-o", out])
+    assert r.code == 0, r.err
+    assert "not numeric; the x axis is the row number" in r.err
+    texts = svg_texts(out)
+    assert "row" in texts and "(deg/row)" in texts
+
+
+def test_too_many_groups_is_a_usage_error(tmp_path):
+    header, row = [], []
+    for k in range(17):
+        header += [f"b{k}_qw", f"b{k}_qx", f"b{k}_qy", f"b{k}_qz"]
+        row += [1, 0, 0, 0]
+    path = tmp_path / "many.csv"
+    write_csv(path, header, [row, row])
+    r = run(["plot", path, "-o", tmp_path / "m.png"])
+    assert r.code == 2 and "17 rotation groups are too many for one figure" in r.err
+
+
+def test_without_matplotlib_it_says_what_to_install(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    r = run(["plot", SAMPLE_CSV, "-o", tmp_path / "x.png"])
+    assert r.code == 1
+    assert r.error_lines == ['Error: rotcli plot needs matplotlib: pip install "rotcli[plot]" '
+                             "(or pip install matplotlib)"]
+    assert os.listdir(tmp_path) == []
+
+
+def test_help_lists_plot_without_importing_matplotlib():
+    r = run_process(["--help"])
+    assert r.code == 0 and "plot" in r.text
+    import subprocess
+
+    code = ("import sys; from rotcli.cli.main import main\n"
+            "try:\n    main(['plot', '--help'])\nexcept SystemExit:\n    pass\n"
+            "assert 'matplotlib' not in sys.modules, 'imported'\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert "--compare" in p.stdout and 'pip install "rotcli[plot]"' in p.stdout
