@@ -1,6 +1,7 @@
 """rotcli's benchmark: every conversion family at 1e4, 1e6 and 1e7 rotations, against
 scipy, numpy-quaternion and rotcli's NumPy reference, in one process on the same data;
-then resampling (benchmarks/bench_resample.py) and the end-to-end CLI cases.
+then resampling (benchmarks/bench_resample.py), the end-to-end CLI cases and `rotcli plot`
+against `rotcli convert` (benchmarks/bench_plot.py).
 
     python -m benchmarks.run            # full run (under 10 minutes on 2 cores)
     python -m benchmarks.run --quick    # small sizes, a few seconds (smoke test)
@@ -155,6 +156,7 @@ def main(argv=None):
     ap.add_argument("--out", default=str(ROOT / "docs" / "benchmarks.md"), help="markdown report path")
     ap.add_argument("--no-e2e", action="store_true", help="skip the end-to-end CLI cases")
     ap.add_argument("--no-resample", action="store_true", help="skip slerp/squad")
+    ap.add_argument("--no-plot", action="store_true", help="skip `rotcli plot` against convert")
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")
     sizes = tuple(int(float(s)) for s in args.sizes.split(",")) if args.sizes else (
@@ -198,11 +200,18 @@ def main(argv=None):
         bw = max(copies.values())
     res = [] if args.no_resample else bench_resample(sizes, log)
     e2e_res = None if args.no_e2e else e2e.run(quick=args.quick, log=log)
+    plot_res = None
+    if not args.no_plot:
+        from . import bench_plot
+
+        plot_res = bench_plot.run(quick=args.quick, log=log)
     elapsed = time.perf_counter() - t_start
     md = report.markdown(rows, res, e2e_res, bw, machine, device, sizes, elapsed, quick=args.quick,
                          copies=copies)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
+    if plot_res:
+        md = md.rstrip() + "\n\n" + "\n".join(plot_res)
     png = report.plot(rows, res, out.with_suffix(".png"))
     if png:
         md += f"\n![throughput against N]({png.name})\n"
