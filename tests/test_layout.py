@@ -19,6 +19,7 @@ ALLOWED = {
     "specs": {"errors"},
     "errors": set(),
     "io": {"errors", "specs", "timebase"},
+    "plot": {"conversion", "reference", "specs", "errors", "io", "timebase"},
 }
 
 
