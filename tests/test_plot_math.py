@@ -54,6 +54,9 @@ def test_m4_unsorted_x_and_short_series():
     y = rng.standard_normal(20_000)
     bins = Bins(0, 100, 200)
     assert np.array_equal(m4_indices(x, y, bins), _brute_m4(x, y, bins))
+    xn = np.linspace(0, 100, 20_000)
+    xn[[5, 700, 19_999]] = np.nan  # increasing, with rows that have no place on the axis
+    assert np.array_equal(m4_indices(xn, y, bins), _brute_m4(xn, y, bins))
     short = np.arange(10.0)
     assert np.array_equal(m4_indices(short, short, bins), np.arange(10))
     xs = short.copy()

@@ -43,39 +43,59 @@ def _first_per_segment(pos: np.ndarray, seg: np.ndarray) -> np.ndarray:
     return pos[np.concatenate(([True], s[1:] != s[:-1]))]
 
 
-def m4_indices(x: np.ndarray, y: np.ndarray, bins: Bins, min_rows: int | None = None) -> np.ndarray:
-    """Sorted row indices of (x, y) to draw at the resolution of ``bins``.
+class M4:
+    """The M4 reduction of series that share one x: the columns are found once, then
+    :meth:`indices` costs a few passes over each y."""
 
-    Rows with a NaN x are dropped (they have no place on the axis).  A series no longer than
-    ``min_rows`` (default: four per pixel column) is kept whole."""
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    n = x.shape[0]
-    if min_rows is None:
-        min_rows = 4 * bins.n
-    if n <= min_rows:
-        return np.flatnonzero(np.isfinite(x))
-    b = bins.of(x)
-    order = np.flatnonzero(b >= 0)
-    bo = b[order]
-    if bo.size and np.any(bo[1:] < bo[:-1]):  # x not increasing: group rows by column
-        k = np.argsort(bo, kind="stable")
-        order, bo = order[k], bo[k]
-    if order.size == 0:
-        return order
-    ys = y[order]
-    starts = np.flatnonzero(np.concatenate(([True], bo[1:] != bo[:-1])))
-    ends = np.concatenate((starts[1:], [order.size])) - 1
-    counts = ends - starts + 1
-    seg = np.repeat(np.arange(starts.size), counts)
-    with np.errstate(invalid="ignore"):
-        lo = np.fmin.reduceat(ys, starts)  # NaN only where the whole column is NaN
-        hi = np.fmax.reduceat(ys, starts)
-        at_lo = _first_per_segment(np.flatnonzero(ys == lo[seg]), seg)
-        at_hi = _first_per_segment(np.flatnonzero(ys == hi[seg]), seg)
-    at_nan = _first_per_segment(np.flatnonzero(np.isnan(ys)), seg)
-    keep = np.concatenate((starts, ends, at_lo, at_hi, at_nan))
-    return np.unique(order[keep])
+    def __init__(self, x: np.ndarray, bins: Bins, min_rows: int | None = None):
+        x = np.asarray(x, dtype=float)
+        self.n = x.shape[0]
+        self.whole = self.n <= (4 * bins.n if min_rows is None else min_rows)
+        if self.whole:
+            self.keep = np.flatnonzero(np.isfinite(x))  # rows with a NaN x have no place on the axis
+            return
+        b = bins.of(x)
+        order = np.flatnonzero(b >= 0)
+        bo = b[order]
+        increasing = not (bo.size and np.any(bo[1:] < bo[:-1]))
+        if not increasing:  # group rows by column
+            k = np.argsort(bo, kind="stable")
+            order, bo = order[k], bo[k]
+        self.identity = increasing and order.size == self.n  # no NaN x either: y needs no gather
+        self.order = order
+        if order.size == 0:
+            self.starts = self.ends = self.counts = order
+            return
+        self.starts = np.flatnonzero(np.concatenate(([True], bo[1:] != bo[:-1])))
+        self.ends = np.concatenate((self.starts[1:], [order.size])) - 1
+        self.counts = self.ends - self.starts + 1
+        self.seg = np.repeat(np.arange(self.starts.size), self.counts)
+
+    def indices(self, y: np.ndarray) -> np.ndarray:
+        """Sorted rows to draw of the series ``y`` (same length as x)."""
+        if self.whole:
+            return self.keep
+        if self.order.size == 0:
+            return self.order
+        y = np.asarray(y, dtype=float)
+        ys = y if self.identity else y[self.order]
+        seg = self.seg
+        with np.errstate(invalid="ignore"):
+            lo = np.fmin.reduceat(ys, self.starts)  # NaN only where the whole column is NaN
+            hi = np.fmax.reduceat(ys, self.starts)
+            at_lo = _first_per_segment(np.flatnonzero(ys == np.repeat(lo, self.counts)), seg)
+            at_hi = _first_per_segment(np.flatnonzero(ys == np.repeat(hi, self.counts)), seg)
+        at_nan = _first_per_segment(np.flatnonzero(np.isnan(ys)), seg)
+        keep = np.concatenate((self.starts, self.ends, at_lo, at_hi, at_nan))
+        return np.unique(keep if self.identity else self.order[keep])
+
+
+def m4_indices(x: np.ndarray, y: np.ndarray, bins: Bins, min_rows: int | None = None) -> np.ndarray:
+    """Sorted row indices of (x, y) to draw at the resolution of ``bins``: per pixel column
+    the first, last, lowest and highest row and the first NaN.  Rows with a NaN x are
+    dropped.  A series no longer than ``min_rows`` (default: four per pixel column) is kept
+    whole.  For several series over one x, use :class:`M4` once."""
+    return M4(x, bins, min_rows).indices(y)
 
 
 def spans(x: np.ndarray, rows: np.ndarray, bins: Bins, to_next: bool = False,

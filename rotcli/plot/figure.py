@@ -14,7 +14,7 @@ import os
 
 import numpy as np
 
-from .decimate import Bins, m4_indices, spans, with_breaks
+from .decimate import M4, Bins, spans, with_breaks
 
 WIDTH_IN = 12.0
 DPI = 100
@@ -82,24 +82,39 @@ def build_figure(data, Figure=None):
     # one pixel column per bin: the width of the figure at its resolution
     bins = Bins(lo - pad, hi + pad, int(WIDTH_IN * DPI))
     first = None
+    m4s = _M4s()
     for k, gp in enumerate(groups):
         row = k * len(per)
         if with_components:
             ax = fig.add_subplot(gs[row], sharex=first)
             first = first or ax
-            _components(ax, gp, data, bins)
+            _components(ax, gp, data, bins, m4s)
             sp = fig.add_subplot(gs[row + 1], sharex=first)
             ax.tick_params(labelbottom=False)
         else:
             sp = fig.add_subplot(gs[row], sharex=first)
             first = first or sp
-        _speed(sp, gp, data, bins, titled=not with_components)
+        _speed(sp, gp, data, bins, m4s, titled=not with_components)
         if k < len(groups) - 1:
             sp.set_xlabel("")
         else:
             sp.set_xlabel(data.xlabel)
     first.set_xlim(lo - pad, hi + pad)
     return fig
+
+
+class _M4s:
+    """One :class:`M4` per x array (every group of a file shares its x)."""
+
+    def __init__(self):
+        self._plans: dict = {}
+
+    def __call__(self, x, bins) -> M4:
+        hit = self._plans.get(id(x))
+        if hit is None or hit[0] is not x:
+            hit = (x, M4(x, bins))
+            self._plans[id(x)] = hit
+        return hit[1]
 
 
 def _title(gp) -> str:
@@ -109,22 +124,24 @@ def _title(gp) -> str:
     return f"{gp.name}  ({what})"
 
 
-def _components(ax, gp, data, bins):
+def _components(ax, gp, data, bins, m4s):
     from matplotlib.lines import Line2D
 
     t = gp.main
+    m4 = m4s(t.x, bins)
+    m4_others = [None if o is None else m4s(o.x, bins) for o in gp.others]
     handles = []
     for j, label in enumerate(gp.labels):
         colour = COLOURS[j % len(COLOURS)]
-        y = t.values[:, j]
-        keep = m4_indices(t.x, y, bins)
+        y = np.ascontiguousarray(t.values[:, j])
+        keep = m4.indices(y)
         ax.plot(*with_breaks(keep, t.x, y, gp.marks.gaps), color=colour, lw=1.1, label=label)
         handles.append(Line2D([], [], color=colour, lw=1.5, label=label))
         for m, other in enumerate(gp.others):
             if other is None:
                 continue
             oy = other.values[:, j]
-            ok = m4_indices(other.x, oy, bins)
+            ok = m4_others[m].indices(oy)
             ax.plot(other.x[ok], oy[ok], ls="none", marker=MARKERS[m % len(MARKERS)], ms=2.6, mfc=colour,
                     mec="white", mew=0.3, color=colour)
     handles += _file_handles(gp, data)
@@ -136,18 +153,18 @@ def _components(ax, gp, data, bins):
               frameon=False)
 
 
-def _speed(ax, gp, data, bins, titled):
+def _speed(ax, gp, data, bins, m4s, titled):
     from matplotlib.lines import Line2D
 
     t = gp.main
-    keep = m4_indices(t.speed_x, t.speed, bins)
+    keep = m4s(t.speed_x, bins).indices(t.speed)
     ax.plot(t.speed_x[keep], t.speed[keep], color=SPEED_COLOUR, lw=0.9)
     tops = [np.nanmax(t.speed[keep]) if np.isfinite(t.speed[keep]).any() else np.nan]
     handles = []
     for m, other in enumerate(gp.others):
         if other is None:
             continue
-        ok = m4_indices(other.speed_x, other.speed, bins)
+        ok = m4s(other.speed_x, bins).indices(other.speed)
         if np.isfinite(other.speed[ok]).any():
             tops.append(np.nanmax(other.speed[ok]))
         ax.plot(other.speed_x[ok], other.speed[ok], ls="none", marker=MARKERS[m % len(MARKERS)], ms=2.2,

@@ -34,28 +34,39 @@ def angular_speed(q: np.ndarray, x: np.ndarray, valid: np.ndarray | None = None)
     ``q``: (n, 4) unit quaternions (any component order, any signs).  The rotation angle
     between rows i and i+1 is 4 atan2(|q1 - s q0|, |q1 + s q0|), s the sign of their dot
     product (|q1 - q0| = 2 sin(angle/4) on the unit sphere): the shorter way round, and
-    exact for tiny angles, where 2 arccos(|dot|) is 0 below ~1e-8 rad.  Pairs with an invalid row, or a step in
-    x that is not positive and finite, give NaN."""
+    exact for tiny angles, where 2 arccos(|dot|) is 0 below ~1e-8 rad.  Pairs with an
+    invalid row, or a step in x that is not positive and finite, give NaN."""
     q = np.asarray(q, dtype=float)
     x = np.asarray(x, dtype=float)
     n = q.shape[0]
     if n < 2:
         return np.empty(0), np.empty(0)
-    c = np.ascontiguousarray(q.T)  # passes over contiguous columns: ~10x an (n, 4) einsum
+    c = np.ascontiguousarray(q.T)  # passes over contiguous columns, into reused buffers
+    m = n - 1
+    dot, tmp, a0, d2, a2 = (np.empty(m) for _ in range(5))
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-        dot = c[0][:-1] * c[0][1:]
+        np.multiply(c[0, :-1], c[0, 1:], out=dot)
         for k in range(1, 4):
-            dot += c[k][:-1] * c[k][1:]
-        s = np.where(dot < 0, -1.0, 1.0)
-        d2 = np.zeros(n - 1)
-        a2 = np.zeros(n - 1)
+            np.multiply(c[k, :-1], c[k, 1:], out=tmp)
+            dot += tmp
+        s = np.sign(dot, out=dot)
+        s[s == 0] = 1.0
+        d2[:] = 0.0
+        a2[:] = 0.0
         for k in range(4):
-            a0 = s * c[k][:-1]
-            d2 += (c[k][1:] - a0) ** 2
-            a2 += (c[k][1:] + a0) ** 2
-        angle = np.degrees(4.0 * np.arctan2(np.sqrt(d2), np.sqrt(a2)))
+            np.multiply(s, c[k, :-1], out=a0)  # the previous row, in the next one's hemisphere
+            np.subtract(c[k, 1:], a0, out=tmp)
+            tmp *= tmp
+            d2 += tmp
+            np.add(c[k, 1:], a0, out=tmp)
+            tmp *= tmp
+            a2 += tmp
+        np.sqrt(d2, out=d2)
+        np.sqrt(a2, out=a2)
+        angle = np.arctan2(d2, a2, out=d2)
+        angle *= 4.0 * 180.0 / math.pi
         dx = np.diff(x)
-        speed = angle / dx
+        speed = np.divide(angle, dx, out=angle)
     bad = ~(np.isfinite(dx) & (dx > 0))
     if valid is not None:
         bad |= ~(valid[:-1] & valid[1:])
