@@ -11,6 +11,7 @@ near one point a row (M4: at most 4 a pixel column), and the SVG stays a few MB.
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import subprocess
 import sys
@@ -99,17 +100,20 @@ def run(quick: bool = False, log=print, rows: int | None = None):
             t = _wall(cmd, reps)
             out = Path(extra[1])
             results.append((label, t, out.stat().st_size))
-            log(f"plot bench {n} rows: {label} {t:.2f} s ({t / t_conv:.1f}x convert), {out.stat().st_size / 1e6:.2f} MB")
+            log(f"plot bench {n} rows: {label} {t:.2f} s ({t / t_conv:.1f}x convert), "
+                f"{out.stat().st_size / 1e6:.2f} MB")
         points = _svg_points(d / "p.svg")
         prep, draw = _split(inp, d / "split.png")
         log(f"plot bench: longest SVG path {points} points; in-process read + compute {prep:.2f} s, draw {draw:.2f} s")
         mb = results[1][2] / 1e6
     worst = max(t for _, t, _ in results)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     lines = ["## Plot", "",
              f"`rotcli plot` of a {n:,d}-row CSV (t, qw, qx, qy, qz: a smooth 1 kHz track with noise, 50 NaN "
              "rows and a 5 s gap) against `rotcli convert` of the same file to Euler angles (CSV out), whole "
-             f"processes, best of {reps}. The figure is 1200 pixel columns wide; each line is reduced to the "
-             "first, last, lowest and highest row of each column (M4) before it is drawn.", "",
+             f"processes, best of {reps} (load average {load:.1f} on {os.cpu_count()} logical cores when it "
+             "ended). The figure is 1200 pixel columns wide; each line is reduced to the first, last, lowest "
+             "and highest row of each column (M4) before it is drawn.", "",
              "| command | seconds | x convert | output |", "|---|---:|---:|---:|",
              f"| `rotcli convert` quat -> euler:ZYX | {t_conv:.2f} | 1.0x | - |"]
     for label, t, size in results:

@@ -265,6 +265,27 @@ def test_compare_without_a_matching_group_is_an_error(tmp_path):
     assert len(r.error_lines) == 1 and "other.csv" in r.err and "no rotation group matches" in r.err
     assert "Traceback" not in r.err
     assert not out.exists() and os.listdir(tmp_path) == ["other.csv"]
+    # a file to compare must have INPUT's time column
+    write_csv(other, ["t", "Hips_qw", "Hips_qx", "Hips_qy", "Hips_qz"], [[0, 1, 0, 0, 0]])
+    r = run(["plot", SAMPLE_CSV, "--compare", other, "-o", out])
+    assert r.code == 2 and len(r.error_lines) == 1
+    assert "no time column 'time' (the time column of " in r.err and "mocap_track.csv)" in r.err
+    assert not out.exists()
+
+
+def test_compare_draws_the_groups_it_matches_and_says_which_it_does_not(tmp_path):
+    other = tmp_path / "head.csv"
+    header = open(SAMPLE_CSV).readline().strip().split(",")
+    keep = [i for i, c in enumerate(header) if c == "time" or c.startswith("Head_q")]
+    with open(SAMPLE_CSV) as f, open(other, "w") as g:
+        for line in f:
+            cells = line.strip().split(",")
+            g.write(",".join(cells[i] for i in keep) + "\n")
+    out = tmp_path / "h.svg"
+    r = run(["plot", SAMPLE_CSV, "--compare", other, "-o", out])
+    assert r.code == 0, r.err
+    assert "head.csv: no rotation group matches Hips, Chest, RightHand" in r.err
+    assert svg_texts(out).count("head.csv (dots)") == 1  # in the Head group's legend only
 
 
 # ------------------------------------------------------------------------------ big files

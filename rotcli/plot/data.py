@@ -118,10 +118,10 @@ def prepare(input, ropts, converter, *, col_groups=None, from_spec=None, shown=N
     sources = []
     for path in compare or ():
         opts = ReadOptions(chunk_rows=ropts.chunk_rows)
-        other = _read(path, opts, time_col=main.time_col, auto_time=False,
+        other = _read(path, opts, time_col=main.time_col, auto_time=False, compare_to=main.name,
                       pick=lambda src, tcol: _compare_groups(src, tcol, main))
         notes += other.notes
-        n = other.arrays[0].shape[0] if other.arrays else 0
+        n = next(a.shape[0] for a in other.arrays if a is not None)  # at least one group matched
         ox = tb.x(other.t, n)
         sources.append(other.name)
         for gp, og, oa in zip(groups, other.groups, other.arrays):
@@ -198,7 +198,7 @@ def _compare_groups(src, time_col, main: _Read):
     return out, notes
 
 
-def _read(path, ropts, *, time_col, auto_time, pick) -> _Read:
+def _read(path, ropts, *, time_col, auto_time, pick, compare_to=None) -> _Read:
     from ..io import open_table
     from ..io.arrays import float_column_to_numpy
     from ..io.inspect import find_time_column
@@ -207,9 +207,10 @@ def _read(path, ropts, *, time_col, auto_time, pick) -> _Read:
     with open_table(path, ropts) as src:
         notes = []
         if time_col is not None and time_col not in src.columns:
+            whose = f" (the time column of {compare_to})" if compare_to else ""
             raise RotcliUsageError(
-                f"{src.name}: no time column {time_col!r}; the columns are: {', '.join(src.columns[:12])}"
-                f"{', ...' if len(src.columns) > 12 else ''}", option="--time")
+                f"{src.name}: no time column {time_col!r}{whose}; the columns are: "
+                f"{', '.join(src.columns[:12])}{', ...' if len(src.columns) > 12 else ''}", option="--time")
         groups, more = pick(src, None if auto_time else time_col)
         notes += more
         rot = [c for g in groups if g is not None for c in g.columns]
