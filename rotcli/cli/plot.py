@@ -28,7 +28,8 @@ from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine
               "or 'speed' for the angular speed alone (default: the file's own representation).")
 @click.option("--compare", multiple=True, metavar="OTHER",
               help="Overlay another file (e.g. the resampled output) as dots; groups are matched by "
-              "column names, then group names. Repeat for several.")
+              "column names, then group names. Repeat for several. Read with the default input options "
+              "(format from its extension, delimiter sniffed).")
 @click.option("--no-unwrap", is_flag=True, help="Draw Euler angles in their ranges (default: unwrapped).")
 @engine_options
 @input_options
