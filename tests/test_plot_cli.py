@@ -410,3 +410,16 @@ def test_help_lists_plot_without_importing_matplotlib():
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     assert "--compare" in p.stdout and 'pip install "rotcli[plot]"' in p.stdout
+
+
+def test_a_small_plot_never_starts_opencl(tmp_path):
+    import subprocess
+
+    out = tmp_path / "small.png"
+    code = ("import sys; from rotcli.cli.main import main\n"
+            f"try:\n    main(['plot', {SAMPLE_CSV!r}, '-o', {str(out)!r}, '-q'])\nexcept SystemExit:\n    pass\n"
+            "assert 'pyopencl' not in sys.modules, 'pyopencl imported'\n")
+    env = {k: v for k, v in os.environ.items() if k not in ("ROTCLI_DEVICE", "ROTCLI_SMALL_JOB_ROWS")}
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert p.returncode == 0, p.stderr
+    assert out.read_bytes()[:4] == b"\x89PNG"

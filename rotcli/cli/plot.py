@@ -7,7 +7,8 @@ import os
 import click
 
 from .io_options import input_options, read_options_from
-from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine_options, make_converter, note
+from .options import (CONTEXT_SETTINGS, SPEC, column_groups, debug_option, device_named, engine_options,
+                      make_converter, note)
 
 
 @click.command("plot", context_settings=CONTEXT_SETTINGS)
@@ -67,7 +68,13 @@ def plot(input, output, overwrite, time_col, time_unit, from_spec, columns, show
         raise RotcliUsageError("--compare -: stdin can only be INPUT", option="--compare")
     view = parse_shown(shown)
     col_groups, _ = column_groups(columns, (), from_spec)
-    conv = make_converter(device, precision, quiet)
+    # a named device is set up (and checked) at once; the default waits for the row count,
+    # so that a small file never starts OpenCL (see make_converter)
+    if device_named(device):
+        conv = make_converter(device, precision, quiet)
+    else:
+        def conv(rows):
+            return make_converter(device, precision, quiet, rows=rows)
 
     from ..io.atomic import AtomicFile
     from ..plot.data import prepare

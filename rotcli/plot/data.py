@@ -90,7 +90,11 @@ def parse_shown(text: str | None):
 
 def prepare(input, ropts, converter, *, col_groups=None, from_spec=None, shown=None, time_col=None,
             time_unit=None, compare=(), unwrap=True) -> PlotData:
-    """Read INPUT (and the --compare files) and compute what the figure shows."""
+    """Read INPUT (and the --compare files) and compute what the figure shows.
+
+    ``converter``: a :class:`rotcli.Converter`, or a function of the number of rows (the
+    longest file's) that makes one once every file is read (a small job then needs no
+    OpenCL device: see ``rotcli.cli.options.make_converter``)."""
     from ..io import ReadOptions
 
     main = _read(input, ropts, time_col=time_col, auto_time=time_col is None,
@@ -99,6 +103,15 @@ def prepare(input, ropts, converter, *, col_groups=None, from_spec=None, shown=N
     rows = main.arrays[0].shape[0] if main.arrays else 0
     if rows == 0:
         raise RotcliError(f"{main.name}: no data rows to plot")
+    others = []
+    for path in compare or ():
+        opts = ReadOptions(chunk_rows=ropts.chunk_rows)
+        other = _read(path, opts, time_col=main.time_col, auto_time=False, compare_to=main.name,
+                      pick=lambda src, tcol: _compare_groups(src, tcol, main))
+        notes += other.notes
+        others.append((other, next(a.shape[0] for a in other.arrays if a is not None)))  # one matched
+    if callable(converter) and not hasattr(converter, "convert_array"):
+        converter = converter(max([rows] + [n for _, n in others]))
     tb = _TimeBase(main.time_col, main.t, time_unit, main.name)
     x = tb.x(main.t, rows)
     groups = []
@@ -108,28 +121,19 @@ def prepare(input, ropts, converter, *, col_groups=None, from_spec=None, shown=N
         groups.append(GroupPlot(name=_group_name(g, len(groups)), columns=tuple(g.columns), spec=g.spec,
                                 shown=view, labels=_labels(g, view), ylabel=_ylabel(view, unwrap),
                                 main=track, marks=marks))
-    if not tb.has_time:
-        marks_gaps = np.empty(0, dtype=np.int64)
-    else:
-        marks_gaps = gaps(x)
+    marks_gaps = gaps(x) if tb.has_time else np.empty(0, dtype=np.int64)
     for gp in groups:
         gp.marks.gaps = marks_gaps
         gp.main.speed[marks_gaps] = np.nan  # no speed across a gap: the line breaks there
-    sources = []
-    for path in compare or ():
-        opts = ReadOptions(chunk_rows=ropts.chunk_rows)
-        other = _read(path, opts, time_col=main.time_col, auto_time=False, compare_to=main.name,
-                      pick=lambda src, tcol: _compare_groups(src, tcol, main))
-        notes += other.notes
-        n = next(a.shape[0] for a in other.arrays if a is not None)  # at least one group matched
+    for other, n in others:
         ox = tb.x(other.t, n)
-        sources.append(other.name)
         for gp, og, oa in zip(groups, other.groups, other.arrays):
             if og is None:
                 gp.others.append(None)
                 continue
             track, _ = _analyse(converter, oa, og.spec, gp.shown, ox, unwrap, other.name, with_marks=False)
             gp.others.append(track)
+    sources = [other.name for other, _ in others]
     xs = [gp.main.x for gp in groups[:1]] + [t.x for gp in groups for t in gp.others if t is not None]
     finite = [v[np.isfinite(v)] for v in xs]
     finite = [v for v in finite if v.size]
