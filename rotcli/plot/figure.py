@@ -79,7 +79,8 @@ def build_figure(data, Figure=None):
     gs = fig.add_gridspec(len(groups) * len(per), 1, height_ratios=per * len(groups))
     lo, hi = data.x_range
     pad = 0.01 * (hi - lo) if hi > lo else 0.5
-    # one pixel column per bin: the width of the figure at its resolution
+    # as many bins as the whole figure has pixel columns: the axes are narrower, so every
+    # pixel column holds at least one bin (M4's guarantee needs bins no wider than a pixel)
     bins = Bins(lo - pad, hi + pad, int(WIDTH_IN * DPI))
     first = None
     m4s = _M4s()
