@@ -311,6 +311,42 @@ def test_long_file_is_drawn_at_screen_resolution(tmp_path):
     assert out.stat().st_size < 1_500_000
 
 
+def test_m4_line_covers_the_pixels_of_the_full_line():
+    """A line through the M4 rows covers the same pixels as one through every row (within a
+    pixel: Agg places the ends of the vertical strokes a little differently)."""
+    import io
+
+    from matplotlib.figure import Figure
+    from scipy.ndimage import binary_dilation
+
+    from rotcli.plot.decimate import Bins, m4_indices
+
+    rng = np.random.default_rng(0)
+    n = 100_000
+    x = np.sort(rng.uniform(0, 10, n))
+    y = np.cumsum(rng.standard_normal(n))
+    y[5000:5100] = np.nan
+
+    def ink(xs, ys):
+        fig = Figure(figsize=(6, 2), dpi=100)
+        ax = fig.add_axes([0, 0, 1, 1])
+        ax.set_axis_off()
+        ax.set_xlim(0, 10)
+        ax.set_ylim(np.nanmin(y), np.nanmax(y))
+        ax.plot(xs, ys, lw=1, color="k", antialiased=False)
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=100)
+        return np.asarray(Image.open(buf).convert("L")) < 128
+
+    keep = m4_indices(x, y, Bins(0, 10, 600))  # 600 pixel columns
+    assert keep.size < 5 * 600
+    full, reduced = ink(x, y), ink(x[keep], y[keep])
+    assert full.sum() > 5000
+    assert not (full & ~binary_dilation(reduced)).any()
+    assert not (reduced & ~binary_dilation(full)).any()
+    assert (full != reduced).mean() < 0.01
+
+
 # ------------------------------------------------------------------------------ output and errors
 
 
