@@ -224,10 +224,10 @@ def _marks(ax, gp, bins, legend=True):
               MARK_STYLE[key])
         handles.append(Patch(lw=0, label=f"{label} ({len(rows):,d})", **MARK_STYLE[key]))
     if len(mk.sign_flips):
-        # a caret on the top edge at each (merged) flip: visible however thin the span
+        # a caret just inside the top edge at each (merged) flip: visible however thin the span
         at = [a + 0.5 * w for a, w in spans(x, mk.sign_flips, bins)]
         style = dict(ls="none", marker=7, ms=6, color=MARK_STYLE["flip"]["color"], alpha=MARK_STYLE["flip"]["alpha"])
-        ax.plot(at, np.ones(len(at)), transform=tr, clip_on=False, zorder=3, **style)
+        ax.plot(at, np.full(len(at), 0.965), transform=tr, clip_on=False, zorder=3, **style)
         handles.append(Line2D([], [], label=f"quaternion sign flips ({len(mk.sign_flips):,d})", **style))
     return handles if legend else []
 
