@@ -45,3 +45,13 @@ def test_bench_section_replaces_its_own_part():
     assert "first" not in twice and twice.count("## Plot") == 1 and "second" in twice
     assert twice.rstrip().endswith("(benchmarks.png)")
     assert bench_plot.replace_section("", ["## Plot", "", "x"]).strip() == "## Plot\n\nx"
+
+
+@pytest.mark.slow
+def test_quick_plot_benchmark_writes_its_section():
+    lines = bench_plot.run(quick=True, log=lambda msg: None)
+    text = "\n".join(lines)
+    assert lines[0] == "## Plot" and "20,000-row CSV" in text
+    for case in ("PNG, quaternion components", "SVG, Euler ZYX degrees", "PDF, Euler ZYX degrees"):
+        assert f"| `rotcli plot`, {case}" in text, case
+    assert "SVG a few MB (<= 5): **met**" in text
