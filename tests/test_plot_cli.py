@@ -368,7 +368,7 @@ def test_default_output_name_and_overwrite(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("args, code, words", [
     (["-o", "x.jpg"], 2, "ending in .png, .svg or .pdf"),
-    (["--time", "nope"], 2, "no time column 'nope'"),
+    (["--time", "nope"], 2, "--time 'nope' is not a column"),
     (["--as", "euler:XXY"], 2, "invalid rotation spec"),
     (["-c", "Hips_qw,Hips_qx,Hips_qy,Hips_qz"], 2, "needs --from"),
     (["--from", "quat", "-c", "Hips_qw,Hips_qx,Hips_qy,nope"], 2, "no column 'nope'"),
@@ -410,9 +410,34 @@ def test_a_guessed_time_column_that_is_text_falls_back_to_rows(tmp_path):
     out = tmp_path / "d.svg"
     r = run(["plot", path, "-o", out])
     assert r.code == 0, r.err
-    assert "not numeric; the x axis is the row number" in r.err
+    assert "'timestamp' is not usable times" in r.err and "the x axis is the row number" in r.err
     texts = svg_texts(out)
     assert "row" in texts and "(deg/row)" in texts
+
+
+def test_iso_and_two_part_times_are_seconds_from_the_start(tmp_path):
+    """The time column is found as `rotcli info` finds it (rotcli.io.timecols)."""
+    rows = "".join(f"2024-01-01T00:00:{s:06.3f}Z,{np.cos(s / 4)},0,0,{np.sin(s / 4)}\n" for s in np.arange(0, 10, 0.5))
+    iso = tmp_path / "iso.csv"
+    iso.write_text("stamp,qw,qx,qy,qz\n" + rows)
+    out = tmp_path / "iso.svg"
+    r = run(["plot", iso, "-o", out, "-q"])
+    assert r.code == 0, r.err
+    assert "stamp (s after 1704067200000000000 ns)" in svg_texts(out)
+    from rotcli import Converter
+    from rotcli.io import ReadOptions
+    from rotcli.plot.data import prepare
+
+    data = prepare(str(iso), ReadOptions(), Converter("numpy"))
+    assert np.allclose(data.groups[0].main.x, np.arange(0, 10, 0.5))
+    assert np.allclose(data.groups[0].main.speed, np.degrees(0.5))  # 0.5 rad/s
+    ros = tmp_path / "ros.csv"
+    ros.write_text("secs,nsecs,qw,qx,qy,qz\n" + "".join(
+        f"{1700000000 + k // 4},{(k % 4) * 250_000_000},{np.cos(k / 8)},0,0,{np.sin(k / 8)}\n" for k in range(20)))
+    data = prepare(str(ros), ReadOptions(), Converter("numpy"))
+    assert data.xlabel == "secs+nsecs (s after 1700000000000000000 ns)"
+    assert np.allclose(data.groups[0].main.x, np.arange(20) * 0.25)
+    assert np.allclose(data.groups[0].main.speed, np.degrees(0.25 / 0.25))
 
 
 def test_too_many_groups_is_a_usage_error(tmp_path):

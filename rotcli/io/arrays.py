@@ -1,4 +1,4 @@
-"""numpy <-> Arrow for float columns without importing pandas.
+"""numpy <-> Arrow for float (and integer) columns without importing pandas.
 
 pyarrow's own conversions (``pa.array(ndarray)``, ``Array.to_numpy`` even zero-copy,
 ``ChunkedArray.to_numpy``) import pandas when it is installed: 0.4 s, more than a whole
@@ -35,6 +35,25 @@ def _chunk_to_numpy(chunk) -> np.ndarray:
     if buf is None or len(chunk) == 0:
         return np.empty(0, dtype=dtype)
     return np.frombuffer(buf, dtype=dtype, count=len(chunk), offset=chunk.offset * dtype.itemsize)
+
+
+def int_column_to_numpy(col) -> np.ndarray:
+    """An Arrow (chunked) integer array as int64 numpy; with nulls, float64 with NaN."""
+    import pyarrow as pa
+
+    if col.null_count:
+        return float_column_to_numpy(col)
+    chunks = col.chunks if hasattr(col, "chunks") else [col]
+    parts = []
+    for c in chunks:
+        if c.type != pa.int64():
+            c = c.cast(pa.int64())
+        buf = c.buffers()[1]
+        parts.append(np.empty(0, np.int64) if buf is None or len(c) == 0 else
+                     np.frombuffer(buf, dtype=np.int64, count=len(c), offset=c.offset * 8))
+    if not parts:
+        return np.empty(0, dtype=np.int64)
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
 
 def numpy_to_arrow(arr: np.ndarray):

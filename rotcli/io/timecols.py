@@ -159,26 +159,32 @@ def iso_to_ns(col, name: str) -> np.ndarray:
 
 
 def numeric_times(col) -> np.ndarray | None:
-    """A time column's numbers: int64 (exact) or float64; None when it is not numbers."""
+    """A time column's numbers: int64 (exact) or float64; None when it is not numbers.
+    (Through the buffers: pyarrow's to_numpy would import pandas, ~0.5 s.)"""
     import pyarrow as pa
     import pyarrow.compute as pc
+
+    from .arrays import float_column_to_numpy, int_column_to_numpy
 
     if isinstance(col, pa.ChunkedArray):
         col = col.combine_chunks()
     if pa.types.is_timestamp(col.type):
-        return pc.cast(pc.cast(col, pa.timestamp("ns")), pa.int64()).to_numpy(zero_copy_only=False)
+        return int_column_to_numpy(pc.cast(pc.cast(col, pa.timestamp("ns")), pa.int64()))
     if pa.types.is_integer(col.type) and col.null_count == 0:
-        return col.cast(pa.int64()).to_numpy(zero_copy_only=False)
+        return int_column_to_numpy(col)
     if pa.types.is_string(col.type):
         t = pc.utf8_trim_whitespace(col)
-        for typ in (pa.int64(), pa.float64()):
+        # a failing int64 cast costs a whole pass: skip it when the first cell is no integer
+        first = next((v for v in t.slice(0, 64).to_pylist() if v), "")
+        for typ in ((pa.int64(), pa.float64()) if first.lstrip("+-").isdigit() else (pa.float64(),)):
             try:
-                return t.cast(typ).to_numpy(zero_copy_only=False)
+                v = t.cast(typ)
             except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
                 continue
+            return int_column_to_numpy(v) if typ == pa.int64() else float_column_to_numpy(v)
         return None
     if pa.types.is_floating(col.type) or pa.types.is_integer(col.type):
-        return pc.cast(col, pa.float64()).to_numpy(zero_copy_only=False)
+        return float_column_to_numpy(pc.cast(col, pa.float64()))
     return None
 
 
