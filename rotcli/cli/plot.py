@@ -17,9 +17,10 @@ from .options import (CONTEXT_SETTINGS, SPEC, column_groups, debug_option, devic
               help="FILE.png, FILE.svg or FILE.pdf (default: INPUT's name with .png, in the current folder).")
 @click.option("--overwrite", is_flag=True, help="Replace the output file if it exists.")
 @click.option("--time", "time_col", default=None, metavar="COL",
-              help="The time column (default: one named like time/timestamp, else the row number).")
+              help="The time column, or SECS+NSECS (default: found as `rotcli info` finds it, else the "
+              "x axis is the row number).")
 @click.option("--time-unit", type=click.Choice(["s", "ms", "us", "ns"]), default=None,
-              help="Unit of the time column (default: from its name or size, as `rotcli info` says).")
+              help="Unit of the time column (default: from its name, then its values, as `rotcli info` says).")
 @click.option("--from", "from_spec", type=SPEC, default=None,
               help="Input representation (found from the column names when omitted).")
 @click.option("-c", "--columns", "columns", multiple=True, metavar="A,B,C,...",
