@@ -107,7 +107,8 @@ class TableSource:
         import pyarrow.parquet as pq
 
         try:
-            if self.path == "-":
+            if self.path == "-" or not _seekable(raw):
+                # a pipe, FIFO or /dev/stdin: Parquet's footer is at the end, so read it whole
                 data = raw.read()
                 self._pf = pq.ParquetFile(pa.BufferReader(data))
             else:
@@ -407,6 +408,13 @@ class _BadLines:
         if self.skipped:
             self.src.warnings.append(f"warning: {self.src.name}: skipped {self.skipped} line(s) with the wrong "
                                      f"number of fields (--bad-lines skip; the first: {self.first})")
+
+
+def _seekable(raw) -> bool:
+    try:
+        return bool(raw.seekable())
+    except (AttributeError, OSError, ValueError):
+        return False
 
 
 def _find_packed(sample: bytes, at_eof: bool, h: Header) -> list[Packed]:

@@ -27,6 +27,8 @@ def read_raw(read, size: int, name: str) -> bytes:
 def open_binary(path: str):
     """A binary stream for path ('-' = stdin), gunzipped for .gz."""
     if path == "-":
+        if sys.stdin is None:  # started with stdin closed (<&-)
+            raise RotcliError("<stdin>: standard input is closed; give the input file's name")
         return sys.stdin.buffer, False
     try:
         if os.path.isdir(path):

@@ -10,7 +10,7 @@ import sys
 from typing import Sequence
 
 from ..errors import RotcliError, RotcliUsageError
-from .atomic import AtomicFile, error_for
+from .atomic import AtomicFile, classify, error_for
 from .numeric import _PLAIN_INT, infer_column
 from .options import WriteOptions, resolve_format, split_gz
 
@@ -108,6 +108,8 @@ class TableSink:
 
     def _check(self, inputs):
         if self.to_stdout:
+            if sys.stdout is None:  # started with stdout closed (>&-)
+                raise RotcliError("<stdout>: standard output is closed; give -o FILE")
             if self.binary and _isatty(sys.stdout):
                 raise RotcliUsageError(
                     "refusing to write Parquet (binary) to a terminal; give -o FILE.parquet or pipe it",
@@ -115,9 +117,14 @@ class TableSink:
                 )
             return
         p = self.path
-        if os.path.isdir(p):
+        target = classify(p)
+        if target.kind == "directory":
             raise RotcliUsageError(f"output {p} is a directory; give a file name", option="--output")
-        if os.path.exists(p):
+        if target.kind == "dangling":
+            raise RotcliUsageError(
+                f"output {p} is a symbolic link to {target.path}, which does not exist; "
+                "remove the link or give another name", option="--output")
+        if target.kind in ("regular", "special"):
             for src in inputs or ():
                 if src in (None, "-"):
                     continue
@@ -129,7 +136,8 @@ class TableSink:
                     raise RotcliUsageError(
                         f"output {p} is the input file; write to another file (rotcli never "
                         "replaces its input)", option="--output")
-            if not self.opts.overwrite:
+            if target.kind == "regular" and not self.opts.overwrite:
+                # a device, FIFO or /dev/stdout is written into, not replaced: no --overwrite
                 raise RotcliUsageError(f"output {p} exists; pass --overwrite to replace it",
                                        option="--overwrite")
 
@@ -154,6 +162,12 @@ class TableSink:
                 self._out = self._gzip
             else:
                 self._out = f
+            if self._atomic.direct and self.binary:
+                if _isatty(f):
+                    self._atomic.abort()
+                    raise RotcliUsageError(f"refusing to write Parquet (binary) to a terminal ({self.path})",
+                                           option="--output")
+                self._out = _Positioned(self._out)  # a FIFO cannot tell() its position
         return self
 
     def __exit__(self, exc_type, exc, tb):
@@ -424,7 +438,9 @@ def _any_text_input(inputs) -> bool:
     if not inputs:
         return True
     for p in inputs:
-        if p == "-":
+        if p == "-" or not _regular_file(p):
+            # a pipe, FIFO or /dev/stdin: opening it again would eat rows the reader needs
+            # (Parquet string columns carry NATIVE_STRING_KEY anyway)
             return True
         try:
             with open(p, "rb") as f:
@@ -433,6 +449,15 @@ def _any_text_input(inputs) -> bool:
         except OSError:
             return True
     return False
+
+
+def _regular_file(path) -> bool:
+    import stat
+
+    try:
+        return stat.S_ISREG(os.stat(path).st_mode)
+    except (OSError, ValueError, TypeError):
+        return False
 
 
 def open_output(path: str | None, opts: WriteOptions | None = None, inputs: Sequence[str] = ()) -> TableSink:
