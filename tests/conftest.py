@@ -20,6 +20,26 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # for `import or
 # the default device's path, so they keep it; tests/test_small_jobs.py tests the rule itself.
 os.environ["ROTCLI_SMALL_JOB_ROWS"] = "0"
 
+
+def _test_cache_dir() -> str:
+    """The kernel cache of the test suite (issue 12): never the user's ~/.cache/rotcli.
+
+    One folder below the system temporary folder, shared by every test of a session and
+    by the processes the tests start (they inherit ROTCLI_CACHE_DIR), and kept between
+    sessions so that a second run of the suite does not compile every kernel again (a
+    cold cache costs about 2-5 s a program here).  ROTCLI_TEST_CACHE_DIR chooses another."""
+    import tempfile
+
+    path = os.environ.get("ROTCLI_TEST_CACHE_DIR") or os.path.join(
+        tempfile.gettempdir(), f"rotcli-test-cache-{os.getuid() if hasattr(os, 'getuid') else 'user'}")
+    os.makedirs(path, mode=0o700, exist_ok=True)
+    return path
+
+
+# before anything imports rotcli.engine: the caches are settled once per process
+os.environ["ROTCLI_CACHE_DIR"] = _test_cache_dir()
+os.environ.pop("POCL_CACHE_DIR", None)  # rotcli's own, checked PoCL cache below it
+
 # Angular error allowed against scipy (float64), SPEC section 3.
 TOL = {"double": 1e-12, "single": 1e-5}
 DTYPE = {"double": np.float64, "single": np.float32}

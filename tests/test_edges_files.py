@@ -223,3 +223,18 @@ def test_classify_names_what_a_path_is(tmp_path):
 
     with pytest.raises(RotcliError, match="too many levels"):
         classify(str(tmp_path / "loop"))
+
+
+def test_parquet_to_dev_stdout_on_a_terminal_is_refused(small):
+    import pty
+
+    main, term = pty.openpty()
+    try:
+        p = subprocess.run([sys.executable, "-m", "rotcli", "convert", str(small), *ARGV, "-o", "/dev/stdout",
+                            "--output-format", "parquet"], stdout=term, stderr=subprocess.PIPE, timeout=60,
+                           cwd=ROOT)
+    finally:
+        os.close(term)
+        os.close(main)
+    err = p.stderr.decode()
+    assert p.returncode == 2 and err.splitlines()[-1].startswith("Error: refusing to write Parquet"), err

@@ -1,8 +1,9 @@
 """The ``rotcli`` command group and the one place where errors become exit codes.
 
 Every failure ends as one ``Error: ...`` line on stderr: exit 1 for data and runtime
-errors, 2 for usage errors, 130 for Ctrl-C; a closed stdout ends quietly; a traceback is
-shown only with ``--debug`` (or ``ROTCLI_DEBUG=1``).
+errors, 2 for usage errors, 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP (each leaves no
+temporary file); a closed stdout ends quietly; a traceback is shown only with ``--debug``
+(or ``ROTCLI_DEBUG=1``).
 """
 
 from __future__ import annotations
@@ -68,10 +69,132 @@ def _quiet_stdout():
         pass
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, raised where the program is: every cleanup path that handles
+    Ctrl-C (the temporary output file) handles it too."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+_SIGNALS = ("SIGTERM", "SIGHUP")
+
+
+def _on_signal(signum, frame):
+    import signal
+
+    for name in _SIGNALS:  # one is enough: a second one must not interrupt the cleanup
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), signal.SIG_IGN)
+    raise Terminated(signum)
+
+
+def _install_signal_handlers() -> dict:
+    """SIGTERM/SIGHUP -> :class:`Terminated`; returns the handlers to put back."""
+    import signal
+    import threading
+
+    saved = {}
+    if threading.current_thread() is not threading.main_thread():
+        return saved
+    for name in _SIGNALS:
+        num = getattr(signal, name, None)
+        if num is None:
+            continue
+        try:
+            old = signal.getsignal(num)
+            if old == signal.SIG_IGN:  # nohup: stay ignored
+                continue
+            signal.signal(num, _on_signal)
+            saved[num] = old
+        except (OSError, ValueError):
+            pass
+    return saved
+
+
+def _restore_signal_handlers(saved: dict) -> None:
+    import signal
+
+    for num, old in saved.items():
+        try:
+            signal.signal(num, old if old is not None else signal.SIG_DFL)
+        except (OSError, ValueError, TypeError):
+            pass
+
+
+def _guard_std_streams() -> None:
+    """Started with stdin, stdout or stderr closed (``<&-``, ``>&-``, ``2>&-``): put
+    /dev/null on the descriptor, so that no file opened later lands on 0, 1 or 2 (and
+    receives what is meant for the terminal), and leave ``sys.stdin``/``sys.stdout``/
+    ``sys.stderr`` None, as Python set them: reading '-' or writing the table to stdout
+    then is an error, notes and errors are dropped."""
+    for fd, flags in ((0, os.O_RDONLY), (1, os.O_WRONLY), (2, os.O_WRONLY)):
+        try:
+            os.fstat(fd)
+        except OSError:
+            try:
+                new = os.open(os.devnull, flags)
+                if new != fd:
+                    os.dup2(new, fd)
+                    os.close(new)
+            except OSError:
+                pass
+
+
+def _echo_err(line: str) -> None:
+    try:
+        click.echo(line, err=True)
+    except (OSError, ValueError):  # stderr gone (a hung-up terminal)
+        pass
+
+
 def main(argv=None):
     from_command_line = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv or os.environ.get("ROTCLI_DEBUG", "") not in ("", "0")
+    if from_command_line:
+        _guard_std_streams()
+    saved_handlers = _install_signal_handlers()
+    try:
+        code = _run(argv, debug)
+    except Terminated as exc:  # a signal while an error was being reported
+        code = 128 + exc.signum
+    except KeyboardInterrupt:
+        code = 130
+    finally:
+        _restore_signal_handlers(saved_handlers)
+    try:
+        if sys.stdout is not None:
+            sys.stdout.flush()
+    except BrokenPipeError:
+        _quiet_stdout()
+    except (OSError, ValueError):
+        pass
+    if from_command_line:
+        # Everything is written, flushed and (output files) renamed into place: skip the
+        # interpreter's teardown, which with OpenCL loaded takes ~50 ms of every run.
+        try:
+            if sys.stderr is not None:
+                sys.stderr.flush()
+        except (OSError, ValueError):
+            pass
+        _cleanup_at_exit()
+        os._exit(code)
+    sys.exit(code)
+
+
+def _cleanup_at_exit() -> None:
+    """What atexit would do for rotcli (os._exit skips it): the private PoCL cache folder."""
+    eng = sys.modules.get("rotcli.engine.cachedir")
+    if eng is not None:
+        try:
+            eng.remove_private_caches()
+        except Exception:  # noqa: BLE001 - leaving a temporary folder is not worth an error
+            pass
+
+
+def _run(argv, debug) -> int:
     try:
         # make_context/invoke rather than cli.main: click's main turns EPIPE into exit 1
         with cli.make_context("rotcli", argv) as ctx:
@@ -80,7 +203,7 @@ def main(argv=None):
     except click.exceptions.Exit as exc:
         code = exc.exit_code
     except click.exceptions.Abort:
-        click.echo("Error: interrupted", err=True)
+        _echo_err("Error: interrupted")
         code = 130
     except click.UsageError as exc:
         if debug:
@@ -98,8 +221,14 @@ def main(argv=None):
     except BrokenPipeError:
         _quiet_stdout()
         code = 0
+    except Terminated as exc:
+        import signal
+
+        what = {getattr(signal, "SIGHUP", None): "hung up (SIGHUP)"}.get(exc.signum, "terminated (SIGTERM)")
+        _echo_err(f"Error: {what}")
+        code = 128 + exc.signum
     except KeyboardInterrupt:
-        click.echo("Error: interrupted", err=True)
+        _echo_err("Error: interrupted")
         code = 130
     except Exception as exc:  # noqa: BLE001 - the one boundary where every error is reported
         from ..errors import RotcliError
@@ -123,18 +252,4 @@ def main(argv=None):
                 err=True,
             )
             code = 1
-    try:
-        sys.stdout.flush()
-    except BrokenPipeError:
-        _quiet_stdout()
-    except (OSError, ValueError):
-        pass
-    if from_command_line:
-        # Everything is written, flushed and (output files) renamed into place: skip the
-        # interpreter's teardown, which with OpenCL loaded takes ~50 ms of every run.
-        try:
-            sys.stderr.flush()
-        except (OSError, ValueError):
-            pass
-        os._exit(code)
-    sys.exit(code)
+    return code

@@ -63,7 +63,16 @@ class DeviceContext:
                                tuple(defines) + self.defines, notify=self.on_build,
                                label=label or program_name, device_label=self.choice.label,
                                keep_binary=self.keep_binaries)
-            k = getattr(prog, kernel_name)
+            try:
+                k = getattr(prog, kernel_name)
+            except (AttributeError, self.cl.Error) as exc:
+                # a program without its kernels: a damaged driver cache (PoCL: a cut-short
+                # program.bc in a POCL_CACHE_DIR rotcli does not check)
+                from .program import KernelBuildError
+
+                raise KernelBuildError(
+                    f"kernels/{program_name} ({self.precision}) built without its kernel {kernel_name} "
+                    f"({exc}); the driver's cache may be damaged (POCL_CACHE_DIR)") from None
             self._kernels[key] = k
         return k
 

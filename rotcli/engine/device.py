@@ -7,11 +7,11 @@ machine without OpenCL still gets the NumPy path.
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import dataclass, asdict
-from pathlib import Path
 
 from ..errors import RotcliUsageError
+from .cachedir import cache_dir, remove_private_caches  # noqa: F401 - part of this module's API
+from .cachedir import prepare_environment as _prepare_caches
 
 NUMPY = "numpy"
 
@@ -33,60 +33,12 @@ class DeviceInfo:
         return asdict(self)
 
 
-_cache_dir_done = False
 _env_notes: list[str] = []  # what prepare_environment() had to say, for every Converter
 
 
-def cache_dir() -> Path:
-    """rotcli's per-user cache folder (compiled kernels live below it)."""
-    base = os.environ.get("ROTCLI_CACHE_DIR")
-    if base:
-        return Path(base)
-    xdg = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(xdg) / "rotcli"
-
-
-def _writable_dir(path: Path) -> bool:
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        probe = tempfile.NamedTemporaryFile(dir=path, prefix=".probe", delete=True)
-        probe.close()
-        return True
-    except OSError:
-        return False
-
-
 def prepare_environment() -> list[str]:
-    """Point PoCL at a writable kernel cache before pyopencl loads.
-
-    An unwritable PoCL cache shows up as "no devices", so when rotcli's cache folder is
-    not writable a private temporary folder is used instead.  Returns notes (for stderr).
-    """
-    global _cache_dir_done
-    notes: list[str] = []
-    if _cache_dir_done:
-        return notes
-    _cache_dir_done = True
-    if "POCL_CACHE_DIR" in os.environ and _writable_dir(Path(os.environ["POCL_CACHE_DIR"])):
-        return notes
-    wanted = cache_dir() / "pocl"
-    if _writable_dir(wanted):
-        os.environ["POCL_CACHE_DIR"] = str(wanted)
-    else:
-        tmp = Path(tempfile.gettempdir()) / f"rotcli-pocl-{os.getuid() if hasattr(os, 'getuid') else 'user'}"
-        if _writable_dir(tmp):
-            os.environ["POCL_CACHE_DIR"] = str(tmp)
-            notes.append(
-                f"note: kernel cache {wanted} is not writable; using {tmp} "
-                "(set ROTCLI_CACHE_DIR to choose another folder)"
-            )
-        else:
-            try:
-                tmp = Path(tempfile.mkdtemp(prefix="rotcli-pocl-"))
-                os.environ["POCL_CACHE_DIR"] = str(tmp)
-            except OSError:
-                pass
-            notes.append(f"note: kernel cache {wanted} is not writable; compiled kernels will not be kept")
+    """Settle the kernel caches before pyopencl loads (engine/cachedir.py); returns notes."""
+    notes = _prepare_caches()
     _env_notes.extend(notes)
     return notes
 

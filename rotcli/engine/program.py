@@ -2,9 +2,9 @@
 
 Kernels live in ``kernels/*.cl`` (installed as the ``rotcli.kernels`` package data).
 ``#include "rotmath.h"`` lines are expanded here, so the text handed to the driver is
-self-contained and the driver's own binary cache (PoCL: ``POCL_CACHE_DIR``) keys on the
-full source.  One program is built per (context, source, precision, vector width) and kept
-for the life of the process.
+self-contained.  One program is built per (context, source, precision, vector width) and
+kept for the life of the process; its binary is kept in rotcli's cache with a checksum,
+next to PoCL's own disk cache, which rotcli checks too (engine/cachedir.py).
 """
 
 from __future__ import annotations
@@ -114,7 +114,7 @@ def _binary_path(context, src: str, options: list[str]) -> Path | None:
 
     import pyopencl as cl
 
-    from .device import cache_dir
+    from .cachedir import kernel_cache_dir
 
     try:
         dev = context.devices[0]
@@ -125,7 +125,13 @@ def _binary_path(context, src: str, options: list[str]) -> Path | None:
     h = hashlib.sha256()
     for part in parts:
         h.update(part.encode("utf-8", "replace") + b"\0")
-    return cache_dir() / "programs" / (h.hexdigest() + ".bin")
+    folder, _ = kernel_cache_dir()
+    if folder is None:
+        return None
+    return folder / "programs" / (h.hexdigest() + ".bin")
+
+
+_MAGIC = b"ROTCLIB1"  # then the SHA-256 of the binary, then the binary
 
 
 def _first_use(path: Path | None) -> bool:
@@ -141,20 +147,30 @@ def _first_use(path: Path | None) -> bool:
 
 
 def _from_binary_cache(context, path: Path | None, options: list[str]):
-    """The program from rotcli's binary cache, or None (not there yet, or unusable).
+    """The program from rotcli's binary cache, or None (not there yet, or damaged).
 
-    The driver's own cache (PoCL's) still has to preprocess the source to find its
-    entry, about 40 ms a program; loading the binary skips that."""
+    An entry is checked against the checksum stored with it before the driver sees it: a
+    truncated or corrupt binary handed to clCreateProgramWithBinary can crash the driver
+    (PoCL: a segfault).  A damaged entry is removed, and the build from source replaces
+    it.  Loading skips PoCL's front end (about 40 ms a program)."""
+    import hashlib
+
     import pyopencl as cl
 
     if path is None:
         return None
     try:
-        binary = path.read_bytes()
+        blob = path.read_bytes()
     except OSError:
         return None
-    if not binary:
+    if not blob:
         return None  # seen once: the next source build stores the binary
+    head = len(_MAGIC) + 32
+    binary = blob[head:]
+    if (len(blob) <= head or not blob.startswith(_MAGIC)
+            or hashlib.sha256(binary).digest() != blob[len(_MAGIC):head]):
+        _remove(path)  # truncated, corrupt, or an entry of an older rotcli
+        return None
     try:
         with warnings.catch_warnings(), _compiler_output_hidden():
             warnings.simplefilter("ignore")
@@ -165,12 +181,14 @@ def _from_binary_cache(context, path: Path | None, options: list[str]):
 
 
 def _to_binary_cache(path: Path | None, prog, now: bool = False) -> None:
-    """Keep the binary of a program just built from source.
+    """Keep the binary of a program just built from source, with its checksum.
 
     Asking PoCL for the binary of a program it has just compiled from scratch costs
     another 0.4-0.5 s (it compiles the kernels then), and nothing when the program came
     from its cache.  So the first build only leaves an empty marker, and the second
     build (by then from PoCL's cache) stores the binary; ``now`` stores it at once."""
+    import hashlib
+
     import pyopencl as cl
 
     if path is None:
@@ -181,9 +199,9 @@ def _to_binary_cache(path: Path | None, prog, now: bool = False) -> None:
             _write_atomic(path, b"")
             return
         path.parent.mkdir(parents=True, exist_ok=True)
-        binary = prog.binaries[0]
+        binary = bytes(prog.binaries[0])
         if binary:
-            _write_atomic(path, bytes(binary))
+            _write_atomic(path, _MAGIC + hashlib.sha256(binary).digest() + binary)
     except (OSError, cl.Error, IndexError):
         pass
 
