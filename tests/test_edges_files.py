@@ -217,6 +217,12 @@ def test_classify_names_what_a_path_is(tmp_path):
     assert classify(str(tmp_path / "new.csv")).kind == "new"
     assert (classify(str(tmp_path / "l2")).kind, classify(str(tmp_path / "l2")).path) == ("regular", str(reg))
     assert classify(str(tmp_path / "p")).kind == "special"
+    # '..' in a link inside a linked folder counts from the real folder
+    (tmp_path / "d" / "real").mkdir(parents=True)
+    (tmp_path / "d" / "t.csv").write_text("x")
+    (tmp_path / "dlink").symlink_to("d/real")
+    (tmp_path / "d" / "real" / "l.csv").symlink_to("../t.csv")
+    assert classify(str(tmp_path / "dlink" / "l.csv")).path == str(tmp_path / "d" / "t.csv")
     assert classify(str(tmp_path)).kind == "directory"
     assert classify("/dev/stdout").fd == 1 and classify("/dev/fd/2").fd == 2
     from rotcli.errors import RotcliError

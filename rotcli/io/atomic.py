@@ -71,7 +71,9 @@ def classify(path: str) -> Target:
             return Target("new", p)
         if stat.S_ISLNK(st.st_mode):
             link = os.readlink(p)
-            p = os.path.normpath(os.path.join(os.path.dirname(p), link))
+            if not os.path.isabs(link):  # '..' in a link counts from the real folder
+                link = os.path.join(os.path.realpath(os.path.dirname(p)), link)
+            p = os.path.normpath(link)
             followed = True
             continue
         if stat.S_ISREG(st.st_mode):
