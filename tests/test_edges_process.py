@@ -272,7 +272,7 @@ def test_unusable_cache_folders_fall_back_with_one_note(small, tmp_path, opencl)
         p = bash(f"{ROTCLI} convert {small} {CL}", env={**base, **env})
         err = no_traceback(p)
         assert p.returncode == 0, (what, err)
-        got = notes(err)
+        got = [n for n in notes(err) if "building the OpenCL kernel" not in n]  # issue 18's note
         assert len(got) == 1 and "kernel cache" in got[0] and "not writable" in got[0], (what, err)
         assert str(tmp / f"rotcli-cache-{uid}") in got[0], (what, got)
     assert not (tmp_path / "gone").exists()  # a missing HOME is not created
@@ -282,7 +282,7 @@ def test_unusable_cache_folders_fall_back_with_one_note(small, tmp_path, opencl)
     (tmp / "elsewhere").mkdir()
     (tmp / f"rotcli-cache-{uid}").symlink_to(tmp / "elsewhere")
     p = bash(f"{ROTCLI} convert {small} {CL}", env={**base, "HOME": str(a_file)})
-    got = notes(no_traceback(p))
+    got = [n for n in notes(no_traceback(p)) if "building the OpenCL kernel" not in n]
     assert p.returncode == 0 and len(got) == 1 and "will not be kept" in got[0], p.stderr.decode()
     assert os.listdir(tmp / "elsewhere") == []
     assert [n for n in os.listdir(tmp) if n.startswith("rotcli-")] == [f"rotcli-cache-{uid}"]  # private ones gone

@@ -151,7 +151,8 @@ def test_unwritable_kernel_cache_still_works_with_a_note(tmp_path, opencl):
     err = p.stderr.decode()
     assert p.returncode == 0, err
     assert "Traceback" not in err
-    notes = _notes(err)
+    # one note on the cache (a first build in the fallback cache says so too: issue 18)
+    notes = [n for n in _notes(err) if "building the OpenCL kernel" not in n]
     assert len(notes) == 1 and "kernel cache" in notes[0] and "not writable" in notes[0], err
     _, got = read_csv(p.stdout)
     assert np.allclose(got[:, 1:], WANT, rtol=0, atol=1e-12)

@@ -185,7 +185,8 @@ def main(argv=None):
 
 
 def _cleanup_at_exit() -> None:
-    """What atexit would do for rotcli (os._exit skips it): the private PoCL cache folder."""
+    """What atexit would do for rotcli (os._exit skips it): record PoCL's cache for the next
+    run's check, remove this run's temporary cache folders."""
     eng = sys.modules.get("rotcli.engine.cachedir")
     if eng is not None:
         try:
