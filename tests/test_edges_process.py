@@ -199,6 +199,9 @@ def test_pocl_cache_check_removes_changed_and_cut_short_entries(tmp_path, monkey
     so.write_bytes(so.read_bytes()[:1000])  # truncated: the bus error
     assert cachedir.check_pocl_cache(pocl) == ["AA/PROG1"] and not (pocl / "AA/PROG1").exists()
     so2 = pocl / "AB/PROG2/kern/0-0-0/kern.so"
+    so2.write_bytes(so2.read_bytes())  # written again, unchanged (PoCL loading a binary): kept
+    os.utime(so2, ns=(1, 1))
+    assert cachedir.check_pocl_cache(pocl) == []
     data = bytearray(so2.read_bytes())
     data[100] ^= 1
     so2.write_bytes(bytes(data))  # same size, rewritten in place
@@ -239,7 +242,8 @@ def test_a_damaged_pocl_cache_entry_does_not_crash_a_run(small, tmp_path, opencl
     for d in used:
         key = f"{d.parent.name}/{d.name}"
         shutil.copytree(d, cache / "pocl" / key, copy_function=shutil.copy2)
-        mine[key] = cachedir._snapshot(cache / "pocl")[key]
+        mine[key] = {f: [*st, cachedir._sha256(str(cache / "pocl" / key / f))]
+                     for f, st in cachedir._snapshot(cache / "pocl")[key].items()}
         assert manifest.get(key) is not None
     (cache / "pocl.manifest").write_text(json.dumps(mine))
     libs = list((cache / "pocl").rglob("*.so"))

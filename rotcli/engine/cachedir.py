@@ -6,10 +6,11 @@ Two caches live below :func:`cache_dir`:
   verified before the driver sees it (engine/program.py).
 - ``pocl/``: PoCL's own disk cache (``POCL_CACHE_DIR``).  PoCL maps the kernel libraries
   it finds there without checking them, so one damaged file (a full disk, a killed copy)
-  crashed every later run with a bus error.  rotcli records the size and modification
-  time of each file there when a run ends (``pocl.manifest``) and, before PoCL loads,
-  removes every program folder holding a file that changed since, or an unrecorded kernel
-  library that is cut short (:func:`check_pocl_cache`).  PoCL rebuilds them.  Without that cache a warm run rebuilds each kernel for its launch size
+  crashed every later run with a bus error.  rotcli records the size, modification time
+  and SHA-256 of each file there when a run ends (``pocl.manifest``) and, before PoCL
+  loads, removes every program folder holding a file whose content changed since, or an
+  unrecorded kernel library that is cut short (:func:`check_pocl_cache`).  PoCL rebuilds
+  them.  Without that cache a warm run rebuilds each kernel for its launch size
   (about 2 s a program on a 2-core CPU): docs/bad_input.md has the numbers.
   A ``POCL_CACHE_DIR`` set by the user is used as it is, unchecked.
 
@@ -245,31 +246,61 @@ def _load_manifest(pocl: Path):
 def check_pocl_cache(pocl: Path) -> list[str]:
     """Remove the PoCL program folders that could crash PoCL; returns them.
 
-    A file recorded by an earlier run (:func:`record_pocl_cache`) must have its recorded
-    size and modification time (PoCL never rewrites a file in place); a file no run
-    recorded (another variant, a killed run, an older rotcli) must be whole: a kernel
+    A file recorded by an earlier run (:func:`record_pocl_cache`) must still have its
+    recorded size and modification time, or else its recorded SHA-256 (a file written
+    again with the same content, by a run whose record was overwritten, is sound); a file no
+    run recorded (another variant, a killed run, an older rotcli) must be whole: a kernel
     library an ELF file with its sections and segments inside it, a program.bc LLVM
     bitcode.  An unreadable manifest trusts nothing."""
     import time
 
     known = _load_manifest(pocl)
     now = _snapshot(pocl)
-    removed = []
+    removed, trusted = [], {}
     for key, files in now.items():
-        rec = known.get(key) if known is not None else None
-        if known is not None and rec == files:
-            continue
-        bad = known is None or (rec is not None and any(
-            f in rec and rec[f] != v for f, v in files.items()))
-        if not bad:
-            unverified = [f for f in files if rec is None or f not in rec]
-            bad = not all(_whole(os.path.join(pocl, key, f)) for f in unverified)
-        if bad:
+        entry = None if known is None else _verify(pocl, key, files, known.get(key) or {})
+        if entry is None:
             shutil.rmtree(os.path.join(pocl, key), ignore_errors=True)
             removed.append(key)
+        else:
+            trusted[key] = entry
     global _start
-    _start = (pocl, {k: v for k, v in now.items() if k not in removed}, time.time_ns() - 2_000_000_000)
+    _start = (pocl, trusted, time.time_ns() - 2_000_000_000)
     return sorted(removed)
+
+
+def _verify(pocl: Path, key: str, files: dict, rec: dict) -> dict | None:
+    """{file: [size, mtime_ns, sha256 or None]} for a sound folder, None for a damaged one."""
+    entry = {}
+    for f, (size, mtime) in files.items():
+        r = rec.get(f)
+        if r is not None and r[:2] == [size, mtime]:
+            entry[f] = r
+            continue
+        path = os.path.join(pocl, key, f)
+        if r is not None and len(r) > 2 and r[2]:
+            digest = _sha256(path)
+            if digest != r[2]:
+                return None
+            entry[f] = [size, mtime, digest]
+        elif _whole(path):
+            entry[f] = [size, mtime, None]  # hashed when the run ends
+        else:
+            return None
+    return entry
+
+
+def _sha256(path: str) -> str | None:
+    import hashlib
+
+    h = hashlib.sha256()
+    try:
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+    except OSError:
+        return None
+    return h.hexdigest()
 
 
 def _whole(path: str) -> bool:
@@ -313,17 +344,28 @@ def _elf_whole(path: str) -> bool:
 
 
 def record_pocl_cache() -> None:
-    """At the end of a run: note PoCL's files as they are now (those of runs going on at
-    the same time too: PoCL renames each file into place whole), so the next run can tell
-    damage from them."""
+    """At the end of a run: note PoCL's files as they are now, with their SHA-256 (those
+    of runs going on at the same time too: PoCL renames each file into place whole), so
+    that the next run can tell damage from them."""
     import json
 
     pocl = _pocl_checked
     if pocl is None or not pocl.is_dir():
         return
     try:
-        now = _snapshot(pocl, *_start[1:]) if _start is not None and _start[0] == pocl else _snapshot(pocl)
+        base = _start[1] if _start is not None and _start[0] == pocl else {}
+        since = _start[2] if _start is not None and _start[0] == pocl else 0
+        stats = _snapshot(pocl, {k: {f: v[:2] for f, v in e.items()} for k, e in base.items()}, since)
         old = _load_manifest(pocl) or {}
+        now = {}
+        for key, files in stats.items():
+            known = {**old.get(key, {}), **base.get(key, {})}
+            entry = {}
+            for f, st in files.items():
+                r = known.get(f)
+                digest = r[2] if r is not None and r[:2] == st and len(r) > 2 and r[2] else None
+                entry[f] = [*st, digest or _sha256(os.path.join(pocl, key, f))]
+            now[key] = entry
         if old == now:
             return
         man = _manifest_path(pocl)
