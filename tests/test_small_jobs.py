@@ -100,18 +100,30 @@ def test_a_first_kernel_build_says_so_once(tmp_path, opencl):
     assert again.out == first.out
 
 
-def test_devices_build_builds_every_program(tmp_path, opencl):
+def test_devices_build_builds_every_program_it_lists(tmp_path, opencl, monkeypatch):
     from rotcli.conversion.arrays import Converter
-    from rotcli.engine.prebuild import program_jobs
+    from rotcli.engine import prebuild
     from rotcli.specs import KIND_CODES
 
     conv = Converter(opencl.index, "double")
-    assert len(program_jobs(conv._ctx)) == len(KIND_CODES) ** 2 + 1  # every pair, and resampling
-    res = run_process(["devices", "--build", "--device", opencl.index, "--precision", "double"])
+    jobs = prebuild.program_jobs(conv._ctx)
+    assert len(jobs) == len(KIND_CODES) ** 2 + 1  # every pair, and resampling
+    # three of them, in-process (the whole list is the slow test below)
+    monkeypatch.setattr(prebuild, "program_jobs", lambda ctx: prebuild.__dict__["_all_jobs"](ctx)[:3])
+    res = run(["devices", "--build", "--device", opencl.index, "--precision", "double"])
     assert res.code == 0, res.err
-    assert f"built {len(KIND_CODES) ** 2 + 1} OpenCL programs for {opencl.index}" in res.out.decode()
+    assert f"built 3 OpenCL programs for {opencl.index}" in res.out.decode()
     res = run(["devices", "--build", "--device", "numpy"])
     assert res.code == 1 and "NumPy reference path needs no kernels" in res.err
+
+
+@pytest.mark.slow
+def test_devices_build_all_in_a_fresh_process(opencl):
+    from rotcli.specs import KIND_CODES
+
+    res = run_process(["devices", "--build", "--device", opencl.index, "--precision", "double"], timeout=1800)
+    assert res.code == 0, res.err
+    assert f"built {len(KIND_CODES) ** 2 + 1} OpenCL programs for {opencl.index}" in res.out.decode()
 
 
 # --- the compute-free paths of a small job: exactly what pyarrow.compute would give ----
