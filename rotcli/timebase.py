@@ -18,6 +18,11 @@ from .errors import RotcliError, RotcliUsageError
 DEDUPE = ("first", "last")
 UNIT_SECONDS = {"s": 1, "ms": Fraction(1, 10**3), "us": Fraction(1, 10**6), "ns": Fraction(1, 10**9)}
 
+# Durations a user may give (--step, --max-gap, 1 / --rate, a BVH Frame Time), in seconds:
+# from a femtosecond to 31.7 million years.  Beyond them a value is a typo, not a request.
+SECONDS_MIN, SECONDS_MAX = Fraction(1, 10**15), Fraction(10**15)
+MAX_SAMPLES = 10**9  # output samples one resample may make unless --max-samples says more
+
 
 class TimeError(RotcliError):
     """A bad time value; ``index`` is the 0-based position in the array given (or None)."""
@@ -43,15 +48,59 @@ def unit_seconds(time_unit: str) -> Fraction:
     return Fraction(UNIT_SECONDS[time_unit])
 
 
+def show(x) -> str:
+    """A user or data number as people write it (no ``np.float64(...)`` reprs), cut to 40 chars."""
+    if isinstance(x, str):
+        text = x
+    else:
+        v = x.item() if hasattr(x, "item") else x
+        text = repr(v) if isinstance(v, float) else str(v)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def count_text(n: int) -> str:
+    """A sample count: 1,000,000,000 up to 10**12, then 1.84e+19."""
+    return f"{n:,}" if n < 10**12 else f"{float(n):.3g}"
+
+
 def exact(x, option) -> Fraction:
     """A user number (int, float, decimal string) as an exact fraction of its decimal form."""
     try:
         if isinstance(x, (int, np.integer)):
             return Fraction(int(x))
-        f = Fraction(repr(float(x))) if not isinstance(x, str) else Fraction(x)
+        f = Fraction(repr(float(x))) if not isinstance(x, str) else Fraction(x.strip())
     except (TypeError, ValueError, OverflowError, ZeroDivisionError):
-        raise RotcliUsageError(f"{option} {x!r}: expected a number", option=option) from None
+        raise RotcliUsageError(f"{option} {show(x)}: expected a number", option=option) from None
     return f
+
+
+def seconds(x, option, *, hertz: bool = False) -> Fraction:
+    """A positive duration in seconds (or a rate in Hz) within [1e-15, 1e15], exactly.
+
+    NaN, infinities, zero, negatives and values outside the range (1e400, 1e-300) are
+    usage errors naming the option.
+    """
+    v = exact(x, option)
+    unit = "Hz" if hertz else "seconds"
+    if not v > 0:
+        raise RotcliUsageError(f"{option} {show(x)}: must be a positive number of {unit}", option=option)
+    if not SECONDS_MIN <= v <= SECONDS_MAX:
+        raise RotcliUsageError(
+            f"{option} {show(x)}: must be between 1e-15 and 1e15 {unit}", option=option
+        )
+    return v
+
+
+def check_samples(count: int, what: str, max_samples=None, option: str = "--rate") -> None:
+    """Refuse, before anything is allocated, a grid of more than ``max_samples`` samples."""
+    bound = MAX_SAMPLES if max_samples is None else int(max_samples)
+    if count > bound:
+        raise RotcliUsageError(
+            f"{what} would give {count_text(count)} output samples, more than the bound of "
+            f"{count_text(bound)}; use a coarser --rate/--step, a shorter --start/--end, or "
+            "raise the bound with --max-samples N",
+            option=option,
+        )
 
 
 class _Times:
@@ -184,7 +233,7 @@ def relative(t: np.ndarray, origin, kind: str) -> np.ndarray:
 
 
 def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_unit: str = "s",
-              dtype=np.float64) -> np.ndarray:
+              dtype=np.float64, max_samples=None) -> np.ndarray:
     """Output times ``start, start + dt, ...`` up to and including ``end`` (when it falls on the grid).
 
     ``first``/``last``: the track's own first and last time (the defaults of ``start``/``end``),
@@ -195,22 +244,21 @@ def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_u
     the decimal value of ``rate``/``step`` (sample k is ``start + round(k * dt)``), so no
     float64 rounding creeps in whatever the magnitude of the timestamps; a step finer than
     one unit of an integer column is an error.  Float columns: ``start + k * dt`` in float64.
+    A grid of more than ``max_samples`` (default :data:`MAX_SAMPLES`) samples is refused
+    before it is allocated.
     """
     unit = unit_seconds(time_unit)
     if (rate is None) == (step is None):
         raise RotcliUsageError("give exactly one of --rate or --step", option="--rate")
     if rate is not None:
-        r = exact(rate, "--rate")
-        if not r > 0:
-            raise RotcliUsageError(f"--rate {rate!r}: must be a positive number of Hz", option="--rate")
+        r = seconds(rate, "--rate", hertz=True)
         dt = 1 / (r * unit)  # in column units
-        what = f"--rate {rate} Hz"
+        what = f"--rate {show(rate)} Hz"
     else:
-        s = exact(step, "--step")
-        if not s > 0:
-            raise RotcliUsageError(f"--step {step!r}: must be a positive number of seconds", option="--step")
+        s = seconds(step, "--step")
         dt = s / unit
-        what = f"--step {step} s"
+        what = f"--step {show(step)} s"
+    option = "--rate" if rate is not None else "--step"
     dtype = np.dtype(dtype)
     is_int = dtype.kind in "iuM"
     start = first if start is None else start
@@ -225,14 +273,16 @@ def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_u
         s0, e0 = exact(start, "--start"), exact(end, "--end")
         if s0.denominator != 1 or e0.denominator != 1:
             raise RotcliUsageError(
-                f"--start/--end must be whole {time_unit} for an integer time column, got {start!r}, {end!r}",
+                f"--start/--end must be whole {time_unit} for an integer time column, got "
+                f"{show(start)}, {show(end)}",
                 option="--start",
             )
         s0, e0 = int(s0), int(e0)
         if e0 < s0:
-            raise RotcliUsageError(f"--end {end!r} is before --start {start!r}", option="--end")
+            raise RotcliUsageError(f"--end {show(end)} is before --start {show(start)}", option="--end")
         num, den = dt.numerator, dt.denominator
         kmax = ((e0 - s0) * den) // num
+        check_samples(kmax + 1, f"{what} from {show(start)} to {show(end)} {time_unit}", max_samples, option)
         # round(k * num / den), half up, exactly
         if (kmax + 1) * 2 * num < 2**62:
             k = np.arange(kmax + 1, dtype=np.int64)
@@ -241,18 +291,21 @@ def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_u
             off = np.array([(2 * k * num + den) // (2 * den) for k in range(kmax + 1)], dtype=np.int64)
         out = np.int64(s0) + off
         return out.astype(np.int64).view(dtype) if dtype.kind == "M" else out.astype(dtype)
-    s0, e0 = float(start), float(end)
+    try:
+        s0, e0 = float(start), float(end)
+    except (TypeError, ValueError, OverflowError):
+        s0 = e0 = float("nan")
     if not (np.isfinite(s0) and np.isfinite(e0)):
-        raise RotcliUsageError(f"--start/--end must be finite, got {start!r}, {end!r}", option="--start")
+        raise RotcliUsageError(f"--start/--end must be finite numbers, got {show(start)}, {show(end)}",
+                               option="--start")
     if e0 < s0:
-        raise RotcliUsageError(f"--end {end!r} is before --start {start!r}", option="--end")
+        raise RotcliUsageError(f"--end {show(end)} is before --start {show(start)}", option="--end")
     dtf = float(dt)
     # The number of samples from the exact decimal values (0 to 1.4 by 0.05 is 29 samples,
     # though 28 * 0.05 is 1.4000000000000001 in float64) ...
     span = (exact(end, "--end") - exact(start, "--start")) / dt
     kmax = span.numerator // span.denominator
-    if kmax > 2**40:
-        raise RotcliUsageError(f"{what} from {start!r} to {end!r} would give {kmax + 1} samples", option="--rate")
+    check_samples(kmax + 1, f"{what} from {show(start)} to {show(end)} {time_unit}", max_samples, option)
     # Each sample is the double nearest to the exact decimal start + k * dt (0.3, not
     # 0.30000000000000004, so samples that fall on keys hit them exactly): (A + k B) / C
     # with integers below 2**53 is one correctly rounded division.

@@ -153,7 +153,8 @@ def test_gimbal_lock_is_counted(tmp_path):
     assert third[0] == 0.0 and third[2] == 0.0
 
 
-def test_sign_continuous_across_chunks(tmp_path):
+def test_sign_continuous_across_chunks(tmp_path, monkeypatch):
+    monkeypatch.setattr("rotcli.cli.io_options.MIN_CHUNK_ROWS", 1)  # chunks of 37 rows, as asked
     rng = np.random.default_rng(3)
     steps = R.from_rotvec(rng.normal(scale=0.05, size=(500, 3)))
     track = steps[0]

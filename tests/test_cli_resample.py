@@ -153,7 +153,7 @@ def _two_tracks(interleave: bool) -> str:
     return "subject,t,qw,qx,qy,qz,n\n" + "\n".join(r[1] for r in rows) + "\n"
 
 
-def test_by_streams_contiguous_tracks_and_falls_back_for_interleaved(tmp_path):
+def test_by_gives_the_same_answer_for_contiguous_and_interleaved_tracks(tmp_path):
     together, mixed = tmp_path / "together.csv", tmp_path / "mixed.csv"
     together.write_text(_two_tracks(False))
     mixed.write_text(_two_tracks(True))
@@ -166,9 +166,9 @@ def test_by_streams_contiguous_tracks_and_falls_back_for_interleaved(tmp_path):
     assert [r[0] for r in rows] == ["a"] * 7 + ["b"] * 7
     # the counter n (0..3 at 10 Hz) is interpolated and rounded half up at 20 Hz
     assert column(header, rows, "n", int).tolist() == [0, 1, 1, 2, 2, 3, 3] * 2
-    # on stdin an interleaved file cannot be read twice: a clear error
+    # the table is read whole, on stdin too: interleaved tracks need no second read
     c = run(["resample", "-", *args], stdin=mixed.read_bytes())
-    assert c.code == 2 and "sort the input by the --by columns" in c.err
+    assert c.code == 0 and c.out == a.out, c.err
     d = run(["resample", "-", *args], stdin=together.read_bytes())
     assert d.code == 0 and d.out == a.out
     # a bad time inside the second track is reported with its row in the file

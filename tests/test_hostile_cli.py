@@ -87,7 +87,8 @@ def test_non_numeric_cell_names_row_and_column(tmp_path):
     check_failure(tmp_path, ["convert", f, *QARGS, "--to", "matrix"], 1, f, "row 2", "'qx'", "'abc'")
 
 
-def test_non_numeric_cell_in_a_later_chunk_names_the_row_in_the_file(tmp_path):
+def test_non_numeric_cell_in_a_later_chunk_names_the_row_in_the_file(tmp_path, monkeypatch):
+    monkeypatch.setattr("rotcli.cli.io_options.MIN_CHUNK_ROWS", 1)  # chunks of 7 rows, as asked
     rows = "".join(f"{i},1,0,0,0\n" for i in range(50)) + "50,1,0,zz,0\n"
     f = write(tmp_path, "in.csv", QHDR + rows)
     check_failure(tmp_path, ["convert", f, *QARGS, "--to", "matrix", "--chunk-rows", "7"], 1,

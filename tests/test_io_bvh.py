@@ -314,7 +314,8 @@ def _lines(path):
 
 
 @pytest.mark.parametrize("chunk", ["262144", "64"])
-def test_truncated_motion_is_a_one_line_error_naming_the_line(tmp_path, chunk):
+def test_truncated_motion_is_a_one_line_error_naming_the_line(tmp_path, chunk, monkeypatch):
+    monkeypatch.setattr("rotcli.cli.io_options.MIN_CHUNK_ROWS", 1)  # chunks of 64 frames, as asked
     lines = _lines(MOCAPBANK)
     o = Oracle(MOCAPBANK)
     cut = o.data_line - 1 + 250  # 0-based index of frame 250's line (file line cut + 1)

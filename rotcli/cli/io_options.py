@@ -7,6 +7,28 @@ import click
 _FORMATS = ["csv", "tsv", "txt", "parquet", "bvh", "tum", "kitti", "euroc"]
 _INPUT_FORMATS = _FORMATS
 
+# --chunk-rows: below MIN_CHUNK_ROWS the fixed cost of a chunk (a device call, Arrow
+# compute calls per column) dominates, about a millisecond a chunk, so smaller values are
+# raised to it (1024 rows of 100 columns is under 1 MB); above MAX_CHUNK_ROWS is a typo.
+MIN_CHUNK_ROWS = 1024
+MAX_CHUNK_ROWS = 1 << 30
+
+
+class ChunkRows(click.ParamType):
+    """A whole number of rows from 1 to MAX_CHUNK_ROWS."""
+
+    name = "N"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, int) and not isinstance(value, bool):
+            n = value
+        else:
+            text = str(value).strip()
+            n = int(text) if text.lstrip("+").isdigit() or (text.startswith("-") and text[1:].isdigit()) else None
+        if n is None or not 1 <= n <= MAX_CHUNK_ROWS:
+            self.fail(f"{str(value)[:40]!r}: give a whole number of rows from 1 to {MAX_CHUNK_ROWS}", param, ctx)
+        return n
+
 
 def input_options(f):
     """--input-format, --delimiter, --skip-rows, --comment, --no-header, --chunk-rows."""
@@ -29,8 +51,8 @@ def input_options(f):
         click.option("--bad-lines", type=click.Choice(["error", "skip"]), default="error", show_default=True,
                      help="Lines with the wrong number of fields: an error naming the line, or skip and "
                      "count them (a cut-off last line is always skipped with a warning)."),
-        click.option("--chunk-rows", type=click.IntRange(min=1), default=262144, show_default=True,
-                     metavar="N", help="Rows per chunk when streaming (bounds memory)."),
+        click.option("--chunk-rows", type=ChunkRows(), default=262144, show_default=True,
+                     metavar="N", help=f"Rows per chunk when streaming (bounds memory; at least {MIN_CHUNK_ROWS})."),
         click.option("--times-input", metavar="FILE", default=None,
                      help="KITTI poses (--input-format kitti): their times file, one time in seconds "
                      "per line, read as the column 'timestamp'."),
@@ -69,7 +91,7 @@ def read_options_from(kwargs: dict):
         skip_rows=kwargs.get("skip_rows") or 0,
         comment=kwargs.get("comment"),
         no_header=bool(kwargs.get("no_header")),
-        chunk_rows=kwargs.get("chunk_rows") or 262144,
+        chunk_rows=max(MIN_CHUNK_ROWS, kwargs.get("chunk_rows") or 262144),
         times_file=kwargs.get("times_input"),
         bad_lines=kwargs.get("bad_lines") or "error",
     )

@@ -46,6 +46,8 @@ from .progress import Progress
               help="Resample every group of rows with the same values in these columns on its own.")
 @click.option("--max-gap", type=str, default=None, metavar="DT",
               help="Seconds: output samples inside a longer gap between keys are NaN, not invented.")
+@click.option("--max-samples", type=click.IntRange(min=1), default=None, metavar="N",
+              help="Refuse, before computing anything, an output of more than N rows (default 1e9).")
 @click.option("--sort", is_flag=True, help="Sort rows by time first (otherwise unsorted times are an error).")
 @click.option("--dedupe", type=click.Choice(["first", "last"]), default=None,
               help="Keep the first or last of rows with the same time (otherwise an error).")
@@ -57,8 +59,8 @@ from .progress import Progress
 @click.option("-q", "--quiet", is_flag=True, help="No notes on stderr (warnings and errors still show).")
 @debug_option
 def resample(input, time_col, rate, step, times_file, method, from_spec, columns, to_spec, out_columns,
-             time_unit, start, end, extrapolate, by, max_gap, sort, dedupe, device, precision, progress, quiet,
-             unwrap, position, times_output, **io_kwargs):
+             time_unit, start, end, extrapolate, by, max_gap, max_samples, sort, dedupe, device, precision,
+             progress, quiet, unwrap, position, times_output, **io_kwargs):
     """Resample the rotation tracks of INPUT onto a new time base.
 
     Rotations are interpolated with slerp or squad (C1 at every key, also on uneven time
@@ -88,6 +90,11 @@ def resample(input, time_col, rate, step, times_file, method, from_spec, columns
             + (f" (got {' and '.join(given)})" if given else ""),
             option="--rate",
         )
+    from ..timebase import seconds
+
+    for value, option in ((rate, "--rate"), (step, "--step"), (max_gap, "--max-gap")):
+        if value is not None:  # absurd values are refused before the input is read
+            seconds(value, option, hertz=option == "--rate")
     ropts = read_options_from(io_kwargs)
     wopts = write_options_from(io_kwargs)
     col_groups, out_groups = column_groups(columns, out_columns, from_spec)
@@ -105,30 +112,19 @@ def resample(input, time_col, rate, step, times_file, method, from_spec, columns
     )
     output = io_kwargs.get("output")
     inputs = [input] + ([times_file] if times_file else [])
-    if by_cols:
-        try:
-            _run(input, ropts, output, wopts, inputs, streaming=True, tell=not quiet, **job)
-            return
-        except _NotContiguous as exc:
-            if input == "-":
-                raise RotcliUsageError(
-                    f"<stdin>: {exc}; --by on stdin streams one track at a time, so the rows of each "
-                    "track must be together: sort the input by the --by columns first",
-                    option="--by",
-                ) from None
-            # the temporary output was discarded: read the whole file instead
-    _run(input, ropts, output, wopts, inputs, streaming=False, tell=not quiet and not by_cols, **job)
+    _run(input, ropts, output, wopts, inputs, tell=not quiet, max_samples=max_samples, **job)
 
 
-class _NotContiguous(Exception):
-    pass
-
-
-def _run(input, ropts, output, wopts, inputs, *, streaming, tell, time_col, new_times, col_groups, out_groups,
+def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_groups, out_groups,
          from_spec, rate, step, start, end, time_unit, method, to_spec, extrapolate, max_gap, by_cols,
-         sort, dedupe, conv, quiet, plan, progress):
-    """Resample INPUT into OUTPUT; ``streaming`` reads and writes one --by track at a time."""
-    from ..errors import RotcliError, RotcliUsageError
+         sort, dedupe, conv, quiet, plan, progress, max_samples):
+    """Resample INPUT into OUTPUT.
+
+    The table is read whole, with --by too: a track needs all its keys, and a column's type
+    (interpolated float, or held integer/text) is inferred over the whole column, so the
+    answer does not depend on the order of the rows.
+    """
+    from ..errors import RotcliUsageError
     from ..io import describe_groups, discover_groups, group_from_columns, infer_types, name_conflict, open_table
     from ..io.timecols import choose, describe, parse_time_option, resolve, time_candidates
     from ..resampling.tables import resample_table
@@ -198,16 +194,14 @@ def _run(input, ropts, output, wopts, inputs, *, streaming, tell, time_col, new_
         ]
         rot_cols = [c for g in groups for c in g.columns]
 
-        def resample_piece(table, label="", offset=0):
-            others = [c for c in table.column_names if c not in rot_cols]
-            table = infer_types(table, others)
+        def resample_whole(table):
+            table = infer_types(table, [c for c in table.column_names if c not in rot_cols])
             tcol, tunit = pick_time(table)
             return resample_table(
                 table, tcol, new_times=new_times, groups=specs, rate=rate, step=step, start=start,
                 end=end, time_unit=tunit, method=method, to=to_spec, extrapolate=extrapolate,
-                max_gap=max_gap, by=None if streaming else by_cols, sort=sort, dedupe=dedupe,
-                converter=conv, source_name=src.name + label, row_offset=offset, unwrap=plan.unwrap,
-                on_warning=note,
+                max_gap=max_gap, by=by_cols, sort=sort, dedupe=dedupe, converter=conv,
+                source_name=src.name, unwrap=plan.unwrap, on_warning=note, max_samples=max_samples,
             )
 
         frame_time = _frame_time(rate, step) if plan.layout == "bvh" else None
@@ -215,41 +209,11 @@ def _run(input, ropts, output, wopts, inputs, *, streaming, tell, time_col, new_
             src.keep_header_text(wopts)
         bar = Progress(enabled=progress, label="resample: reading")
         with plan.open(wopts, inputs, frame_time=frame_time) as sink:
-            if not streaming:
-                table = src.read_all(numeric=rot_cols, on_rows=bar.update)
-                bar.stage(f"resample: interpolating {table.num_rows:,} rows")
-                out = resample_piece(table)
-                bar.stage(f"resample: writing {out.num_rows:,} rows")
-                sink.write(out)
-                bar.close()
-                for line in list(src.warnings) + getattr(sink, "notes", []):
-                    note(line)
-                return
-            bar.label = "resample"
-            schema = None
-            failed = None
-            for label, offset, track in _tracks_in_order(src, rot_cols, by_cols):
-                if failed is not None:
-                    continue  # finish the scan: a later interleaved track means "read it whole"
-                try:
-                    piece = resample_piece(track, f": {label}", offset)
-                except RotcliError as exc:
-                    failed = exc
-                    continue
-                bar.update(track.num_rows)
-                if schema is None:
-                    schema = piece.schema
-                elif piece.schema != schema:
-                    try:
-                        piece = piece.cast(schema)
-                    except Exception:  # noqa: BLE001 - arrow's cast errors vary
-                        raise RotcliUsageError(
-                            f"{src.name}: {label}: a column's type differs from the first track's "
-                            f"({piece.schema} vs {schema}); give --input-format/--delimiter or clean the file",
-                        ) from None
-                sink.write(piece)
-            if failed is not None:
-                raise failed
+            table = src.read_all(numeric=rot_cols, on_rows=bar.update)
+            bar.stage(f"resample: interpolating {table.num_rows:,} rows")
+            out = resample_whole(table)
+            bar.stage(f"resample: writing {out.num_rows:,} rows")
+            sink.write(out)
         bar.close()
         for line in list(src.warnings) + getattr(sink, "notes", []):
             note(line)
@@ -261,48 +225,6 @@ def _frame_time(rate, step) -> str:
     from ..timebase import exact
 
     return frame_time_text(1 / exact(rate, "--rate") if rate is not None else exact(step, "--step"))
-
-
-def _tracks_in_order(src, rot_cols, by_cols):
-    """(label, rows before it, table) for each --by track of a file whose tracks are contiguous.
-
-    Reads the file chunk by chunk and yields a track as soon as the next one starts, so
-    memory holds one track (plus a chunk) at a time.  Raises _NotContiguous when a track's
-    rows are split by another track's.
-    """
-    import pyarrow as pa
-
-    pending: list = []
-    key = None
-    start_row = 0
-    seen = set()
-    row = 0
-    for batch in src.batches(numeric=rot_cols):
-        n = batch.num_rows
-        if n == 0:
-            continue
-        cols = [batch.column(c).to_pylist() for c in by_cols]
-        keys = list(zip(*cols))
-        cut = [i for i in range(1, n) if keys[i] != keys[i - 1]]
-        begin = 0
-        for i in cut + [n]:
-            k = keys[begin]
-            if k != key:
-                if key is not None:
-                    yield _label(by_cols, key), start_row, pa.concat_tables(pending)
-                    seen.add(key)
-                if k in seen:
-                    raise _NotContiguous(f"the rows of {_label(by_cols, k)} are not together (row {row + begin + 1})")
-                key, pending, start_row = k, [], row + begin
-            pending.append(batch.slice(begin, i - begin))
-            begin = i
-        row += n
-    if key is not None:
-        yield _label(by_cols, key), start_row, pa.concat_tables(pending)
-
-
-def _label(by_cols, key) -> str:
-    return ", ".join(f"{c}={v!r}" for c, v in zip(by_cols, key))
 
 
 def _read_times(spec: str, time_col, ropts):

@@ -33,6 +33,7 @@ import re
 from fractions import Fraction
 
 from ..errors import RotcliError, RotcliUsageError
+from ..timebase import SECONDS_MAX, SECONDS_MIN
 from .reader import TableSource
 from .streams import open_binary, read_raw, short
 from .textscan import WHITESPACE, Header
@@ -269,6 +270,9 @@ class BvhSource(TableSource):
             ft = None
         if ft is None or ft <= 0:
             raise self._fail(f"expected 'Frame Time: SECONDS' (a positive number), found {_clip(line)!r}")
+        if not SECONDS_MIN <= ft <= SECONDS_MAX:
+            raise self._fail(f"Frame Time {_clip(m.group(1))} s is out of range: give a number of seconds "
+                             "between 1e-15 and 1e15 (0.0083333 for 120 fps)")
         self.frame_time = ft
         self.frame_time_text = m.group(1)
 

@@ -323,14 +323,18 @@ class TableSource:
         delim = " " if h.delimiter == WHITESPACE else h.delimiter
         bad = _BadLines(self)
         try:
+            # newlines_in_values: quoted cells may hold line ends (no measurable cost);
+            # single-threaded, pyarrow knows the number of a bad row (no measurable cost
+            # either).  Cells are read as bytes and checked as UTF-8 here, to name the row.
             reader = pcsv.open_csv(
                 self._stream,
                 read_options=pcsv.ReadOptions(column_names=names, block_size=self._block_size,
-                                              use_threads=True),
+                                              use_threads=False),
                 parse_options=pcsv.ParseOptions(delimiter=delim, quote_char='"', double_quote=True,
-                                                ignore_empty_lines=True, invalid_row_handler=bad),
+                                                newlines_in_values=True, ignore_empty_lines=True,
+                                                invalid_row_handler=bad),
                 convert_options=pcsv.ConvertOptions(
-                    column_types={n: pa.string() for n in names},
+                    column_types={n: pa.binary() for n in names},
                     include_columns=list(h.names),
                     strings_can_be_null=False,
                     quoted_strings_can_be_null=False,
@@ -343,6 +347,7 @@ class TableSource:
             raise self._parse_error(exc) from None
         except StopIteration:
             return
+        rows = 0
         while True:
             try:
                 b = reader.read_next_batch()
@@ -351,7 +356,38 @@ class TableSource:
                 return
             except pa.ArrowInvalid as exc:
                 raise self._parse_error(exc) from None
+            b = self._utf8(b, rows)
+            rows += b.num_rows
             yield b if self._splitter is None else self._splitter(b)
+
+    def where(self, row: int, line: int | None = None) -> str:
+        """'data row R (line L)' for the 1-based data row R: the line when it is known exactly
+        (every line so far one data row) or given (found by its text), else the row alone."""
+        stream, header = getattr(self, "_stream", None), getattr(self, "header", None)
+        if isinstance(stream, LineStream) and stream.regular and header is not None:
+            line = header.data_line + row - 1
+        return f"data row {row}" + (f" (line {line})" if line is not None else "")
+
+    def _utf8(self, batch, rows_before: int):
+        """Binary cells -> UTF-8 strings; invalid UTF-8 is an error naming the row and column."""
+        import pyarrow as pa
+
+        cols = []
+        for name, col in zip(batch.schema.names, batch.columns):
+            try:
+                cols.append(col.cast(pa.string()))
+            except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
+                for k, v in enumerate(col.to_pylist()):
+                    try:
+                        v.decode("utf-8")
+                    except UnicodeDecodeError as exc:
+                        raise RotcliError(
+                            f"{self.name}: {self.where(rows_before + k + 1)}, column {_clip(name)!r}: "
+                            f"not UTF-8 text (byte 0x{v[exc.start]:02x} at {_clip(repr(v), 60)}); "
+                            "save the file as UTF-8 (iconv -f LATIN1 -t UTF-8)"
+                        ) from None
+                raise
+        return pa.RecordBatch.from_arrays(cols, names=batch.schema.names)
 
     def _parse_error(self, exc):
         if getattr(self, "_bad_message", None):
@@ -364,9 +400,17 @@ class TableSource:
                 f"(delimiter {delimiter_name(self.header.delimiter)}); check --delimiter, --skip-rows "
                 f"and --comment ({msg})"
             )
+        m = re.search(r"CSV column #(\d+)", msg)
+        if m and int(m.group(1)) < len(self.header.names):  # name the column, not its index
+            msg = msg.replace(m.group(0), f"column {_clip(self.header.names[int(m.group(1))])!r}")
         if "invalid UTF8" in msg or "UTF8" in msg:
             return RotcliError(f"{self.name}: the file is not UTF-8 text ({msg})")
         return RotcliError(f"{self.name}: cannot parse the table ({msg})")
+
+
+def _clip(text: str, width: int = 40) -> str:
+    text = str(text)
+    return text if len(text) <= width else text[: width - 3] + "..."
 
 
 class _BadLines:
@@ -387,9 +431,13 @@ class _BadLines:
         text = row.text.rstrip("\r")
         line = stream.line_of(text)
         at = f"line {line}" if line is not None else "a line"
+        if row.number is not None:  # pyarrow's count of rows (single-threaded): the data row
+            at = src.where(row.number, line)
         shown = text if len(text) <= 60 else text[:57] + "..."
-        fields = f"{row.actual_columns} fields where the header has {row.expected_columns}"
+        expected = row.expected_columns - (1 if src.header.trailing_empty else 0)
+        fields = f"{row.actual_columns} fields where the header has {expected}"
         if stream.tail is not None and text == stream.tail and row.actual_columns < row.expected_columns:
+            at = f"line {line}" if line is not None else at
             src.warnings.append(f"warning: {src.name}: the last line ({at}: {shown!r}) has {fields}: the file "
                                 "seems cut off there (a logger that stopped?); it was skipped")
             return "skip"

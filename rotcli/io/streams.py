@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import io
 import os
-import re
 import sys
 
 from ..errors import RotcliError
 from .options import split_gz
+from .quoting import collapse_blanks, comment_dropper, last_line_end
 
 BLOCK = 1 << 20
 
@@ -48,7 +48,13 @@ def open_binary(path: str):
 
 
 class LineStream(io.RawIOBase):
-    """Prefix bytes + the rest of a stream, transformed in blocks of whole lines."""
+    """Prefix bytes + the rest of a stream, transformed in blocks of whole lines.
+
+    A block is cut only at a line end outside quoted cells, so a transform never sees half
+    of a quoted cell.  ``regular`` stays True while every line passed on is one data row
+    (no blank line, no quote that may hide a newline, no dropped comment line): then data
+    row k is line k of the stream, which error messages use to name the line.
+    """
 
     def __init__(self, head: bytes, raw, transform=None, source: str = "input", first_line: int = 1):
         self._pending = head
@@ -61,6 +67,8 @@ class LineStream(io.RawIOBase):
         self.tail = None  # the last line when it has no line end (a logger that stopped mid-line)
         self._line = first_line  # physical line number of the next block's first line
         self.recent: list = []  # (first line, block before, block after the transform), the last few
+        self.regular = True
+        self._last = b"\n"  # the byte before the block being looked at
 
     def line_of(self, text: str) -> int | None:
         """Physical line number of a recent line whose text is ``text`` (for error messages)."""
@@ -94,19 +102,30 @@ class LineStream(io.RawIOBase):
             if self._eof and not self._pending:
                 self._carry, whole = b"", data
             else:
-                cut = data.rfind(b"\n") + 1
+                cut = last_line_end(data) if self._transform is not None else data.rfind(b"\n") + 1
                 self._carry, whole = data[cut:], data[:cut]
             raw_whole = whole
             if self._eof and not self._pending and whole and not whole.endswith(b"\n"):
                 self.tail = whole[whole.rfind(b"\n") + 1:].decode("utf-8", errors="replace").rstrip("\r")
+            if whole and self.regular:
+                self._check_regular(whole)
             if whole and self._transform is not None:
+                n = len(whole)
                 whole = self._transform(whole)
+                if self.regular and len(whole) < n and whole.count(b"\n") != self._lines:
+                    self.regular = False  # a comment line was dropped
             if raw_whole:
                 self.recent = (self.recent + [(self._line, raw_whole, whole)])[-4:]
                 self._line += raw_whole.count(b"\n")
             self._out = whole
             if self._eof and not self._carry and not self._pending and not self._out:
                 return
+
+    def _check_regular(self, block: bytes) -> None:
+        self._lines = block.count(b"\n")
+        if b'"' in block or b"\n\n" in block or b"\n\r\n" in block or (self._last == b"\n" and block[:1] in b"\r\n"):
+            self.regular = False
+        self._last = block[-1:]
 
     def readinto(self, b):
         if not self._out:
@@ -131,25 +150,12 @@ class LineStream(io.RawIOBase):
 
 
 def make_transform(comment: str | None, whitespace: bool):
+    """block -> block: comment lines dropped, blank runs collapsed (quoted cells kept as they are)."""
     steps = []
     if comment:
-        pat = re.compile(rb"(?m)^[ \t]*" + re.escape(comment.encode()) + rb"[^\n]*(\n|\Z)")
-        key = comment.encode()
-
-        def drop_comments(block):
-            if key in block:
-                return pat.sub(b"", block)
-            return block
-
-        steps.append(drop_comments)
+        steps.append(comment_dropper(comment))
     if whitespace:
-        runs = re.compile(rb"[ \t]+")
-        edges = re.compile(rb"(?m)^ | (?=\r?$)")
-
-        def collapse(block):
-            return edges.sub(b"", runs.sub(b" ", block))
-
-        steps.append(collapse)
+        steps.append(collapse_blanks)
     if not steps:
         return None
 

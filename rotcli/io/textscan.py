@@ -14,6 +14,7 @@ import re
 from dataclasses import dataclass, field
 
 from ..errors import RotcliError, RotcliUsageError
+from .quoting import line_ends
 
 WHITESPACE = "whitespace"
 DEFAULT_COMMENTS = ("#", "//")
@@ -62,6 +63,11 @@ def parse_delimiter(text: str | None) -> str | None:
 
 def split_line(line: str, delim: str) -> list[str]:
     if delim == WHITESPACE:
+        if '"' in line:  # quoted cells keep their blanks: "a  b"
+            try:
+                return next(csv.reader([" ".join(line.split())], delimiter=" ", quotechar='"'))
+            except (csv.Error, StopIteration):
+                pass
         return line.split()
     try:
         return next(csv.reader([line], delimiter=delim, quotechar='"'))
@@ -145,17 +151,13 @@ def _lines_with_offsets(sample: bytes, at_eof: bool):
     out = []
     pos = 0
     n = len(sample)
-    while pos < n:
-        j = sample.find(b"\n", pos)
-        if j < 0:
-            if not at_eof:
-                break
-            j_end = n
-            raw = sample[pos:n]
-        else:
-            j_end = j + 1
-            raw = sample[pos:j]
-        text = raw.decode("utf-8", errors="replace").rstrip("\r")
+    # line ends outside quoted cells: a quoted header name or cell may hold a newline
+    ends = line_ends(sample)
+    if at_eof and (ends[-1] if ends else 0) < n:
+        ends.append(n)
+    for j_end in ends:
+        raw = sample[pos:j_end]
+        text = raw.decode("utf-8", errors="replace").rstrip("\n").rstrip("\r")
         out.append((text, pos, j_end))
         pos = j_end
     return out
@@ -239,6 +241,21 @@ def _table_start(lines, i, prefixes, delimiter) -> int:
                 return i  # no header line fits: leave it to the usual rules
             return cand[j][0]
     return i
+
+
+def _check_utf8_header(raw: bytes, line: int, delimiter: str, source: str) -> None:
+    """A header name that is not UTF-8 is an error naming its line and column, never U+FFFD."""
+    try:
+        raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        before = raw[: exc.start].decode("utf-8", errors="replace")
+        col = len(split_line(before + "x", delimiter))
+        name = split_line(raw.decode("utf-8", errors="backslashreplace").rstrip("\r\n"), delimiter)[col - 1:col]
+        shown = repr(name[0][:40]) if name else "?"
+        raise RotcliError(
+            f"{source}: line {line} (the header), column {col} ({shown}): not UTF-8 text "
+            f"(byte 0x{raw[exc.start]:02x}); save the file as UTF-8 (iconv -f LATIN1 -t UTF-8)"
+        ) from None
 
 
 def scan_header(sample: bytes, at_eof: bool, fmt: str, *, delimiter: str | None = None,
@@ -345,6 +362,8 @@ def scan_header(sample: bytes, at_eof: bool, fmt: str, *, delimiter: str | None 
             notes.append("no header line (the first line is numbers): columns named 0, 1, 2, ...")
     else:
         raw_names = head_fields
+        _check_utf8_header(sample[lines[i][1]:lines[i][2]], sample.count(b"\n", 0, lines[i][1]) + 1,
+                           delimiter, source)
 
     # Trailing delimiter on every line (Qualisys): one empty field at the end.
     trailing = False
@@ -385,7 +404,7 @@ def scan_header(sample: bytes, at_eof: bool, fmt: str, *, delimiter: str | None 
         names=names,
         delimiter=delimiter,
         data_offset=off,
-        data_line=data_index + 1,
+        data_line=sample.count(b"\n", 0, off) + 1,  # physical: a quoted header name may hold a newline
         trailing_empty=trailing,
         vendor=vendor,
         notes=notes,

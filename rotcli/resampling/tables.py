@@ -12,7 +12,7 @@ from ..reference import resample as ref
 from ..reference.unwrap import Unwrapper, check_unwrap_spec
 from ..specs import parse_spec
 from ..timebase import (
-    DEDUPE, TimeError, as_time_array, check_choice, exact, order_track, relative, time_base, ts_unit,
+    DEDUPE, TimeError, as_time_array, check_choice, check_samples, order_track, relative, seconds, time_base, ts_unit,
     unit_seconds,
 )
 from .arrays import EXTRAPOLATE, METHODS, _converter, _resample_sorted_track
@@ -84,6 +84,7 @@ def resample_table(
     row_offset: int = 0,
     unwrap: bool = False,
     on_warning=None,
+    max_samples=None,
 ):
     """Resample the rotation groups of a pandas DataFrame or pyarrow Table onto new times.
 
@@ -115,6 +116,8 @@ def resample_table(
     columns that increase within a track (counters, a second timestamp) are interpolated and
     rounded.  Gaps over 10x the median step, without ``max_gap``, are filled with a warning
     (``on_warning(message)``; default: :func:`warnings.warn`).
+    ``max_samples``: the most output rows (all tracks together) before anything is
+    computed, default :data:`rotcli.timebase.MAX_SAMPLES` (1e9).
     """
     import pyarrow as pa
 
@@ -128,7 +131,7 @@ def resample_table(
     names = list(table.column_names)
     where = f"{source_name}: " if source_name else ""
     if new_times is None and rate is None and step is None:
-        raise RotcliUsageError("give the output times: --rate, --step or --times (new_times=)", option="--rate")
+        raise RotcliUsageError("give the output times: --rate, --step or --times", option="--rate")
     if new_times is not None and (rate is not None or step is not None):
         raise RotcliUsageError("give only one of --rate, --step or --times", option="--times")
     dst = parse_spec(to, "--to") if to is not None else None
@@ -138,7 +141,7 @@ def resample_table(
             check_unwrap_spec(gdst)
     plans.unwrap = bool(unwrap)
     if not plans.groups:
-        raise RotcliUsageError("no rotation group to resample: give the columns with -c/--columns (groups=)", option="--columns")
+        raise RotcliUsageError("no rotation group to resample: give the columns with -c/--columns", option="--columns")
     by_cols = [by] if isinstance(by, str) else list(by or [])
     for c in by_cols:
         if c not in names:
@@ -162,9 +165,7 @@ def resample_table(
     t_np_dtype = np.int64 if t_all.dtype.kind == "i" else np.float64
     gap_units = None
     if max_gap is not None:
-        g = exact(max_gap, "--max-gap")
-        if not g > 0:
-            raise RotcliUsageError(f"--max-gap {max_gap!r}: must be a positive number of seconds", option="--max-gap")
+        g = seconds(max_gap, "--max-gap")
         gap_units = float(g / (unit if not is_ts else ts_unit(t_type)))
     if new_times is not None:
         nt_given, _ = as_time_array(new_times, f"{where}new_times")
@@ -182,8 +183,13 @@ def resample_table(
                   and _float_kind(table.column(c).type)]
     angles = {c: angle_unit(c, _float_values(table.column(c), None)) for c in float_cols}
     worst = None
+    if by_cols and table.column(0).num_chunks > 1:
+        # one chunk per column: a take per track on a many-chunk column costs the whole
+        # column (1e5 tracks took over 10 minutes), on one chunk only the rows taken
+        table = table.combine_chunks()
     tracks = _tracks(table, by_cols)
     pieces = []
+    total = 0
     for rows in tracks:
         tt = t_all[rows]
         track_where = where + (_track_label(table, by_cols, rows[0]) if by_cols else "")
@@ -194,7 +200,11 @@ def resample_table(
             nt = nt_given
         else:
             nt = time_base(tt[0], tt[-1], rate=rate, step=step, start=start, end=end,
-                           time_unit=t_type.unit if is_ts else time_unit, dtype=t_np_dtype)
+                           time_unit=t_type.unit if is_ts else time_unit, dtype=t_np_dtype,
+                           max_samples=max_samples)
+        total += np.shape(nt)[0]
+        check_samples(total, lambda: f"{where}{len(tracks)} tracks", max_samples,
+                      "--times" if new_times is not None else ("--rate" if rate is not None else "--step"))
         if gap_units is None and tt.shape[0] > 2:
             kind = "i" if tt.dtype.kind == "i" and np.asarray(nt).dtype.kind == "i" else "f"
             g = long_gap(relative(tt, tt[0], kind), relative(np.asarray(nt), tt[0], kind),
@@ -312,16 +322,37 @@ def _output_layout(names, plans: _Plans) -> list[str]:
     return out
 
 
+def _key_codes(col) -> np.ndarray:
+    """int64 codes of a --by column: equal values share a code, every NaN one code, nulls -1."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    col = col.combine_chunks() if isinstance(col, pa.ChunkedArray) else col
+    nulls = col.is_null().to_numpy(zero_copy_only=False)
+    if pa.types.is_floating(col.type):
+        v = col.cast(pa.float64()).to_numpy(zero_copy_only=False)
+        codes = np.unique(v, return_inverse=True)[1].reshape(-1).astype(np.int64)  # NaNs are one value
+    else:
+        codes = pc.dictionary_encode(col).indices.to_numpy(zero_copy_only=False)
+        codes = np.nan_to_num(codes, nan=-1).astype(np.int64) if codes.dtype.kind == "f" else codes.astype(np.int64)
+    codes[nulls] = -1
+    return codes
+
+
 def _tracks(table, by_cols) -> list[np.ndarray]:
+    """Row numbers of each track, tracks in order of first appearance, rows in file order.
+
+    One stable sort of the key codes: O(n log n) in rows, whatever the number of tracks.
+    """
     n = table.num_rows
     if not by_cols:
         return [np.arange(n)]
-    import pyarrow.compute as pc
-
-    keys = [pc.dictionary_encode(table.column(c).combine_chunks()).indices.to_numpy(zero_copy_only=False) for c in by_cols]
-    nulls = [table.column(c).is_null().to_numpy(zero_copy_only=False) for c in by_cols]
-    codes = np.stack([np.where(nl, -1, k.astype(np.int64)) for k, nl in zip(keys, nulls)], axis=1) if n else np.empty((0, len(by_cols)), np.int64)
-    _, first, inv = np.unique(codes, axis=0, return_index=True, return_inverse=True)
+    codes = [_key_codes(table.column(c)) for c in by_cols]
+    if len(codes) == 1:
+        key = codes[0]
+    else:
+        key = np.unique(np.stack(codes, axis=1), axis=0, return_inverse=True)[1].reshape(-1) if n else np.empty(0, np.int64)
+    _, first, inv = np.unique(key, return_index=True, return_inverse=True)
     inv = inv.reshape(-1)
     order = np.argsort(first)  # groups in order of first appearance
     rank = np.empty_like(order)
@@ -334,7 +365,8 @@ def _tracks(table, by_cols) -> list[np.ndarray]:
 
 def _track_label(table, by_cols, row) -> str:
     vals = [table.column(c)[int(row)].as_py() for c in by_cols]
-    return ", ".join(f"{c}={v!r}" for c, v in zip(by_cols, vals)) + ": "
+    shown = [repr(v) if len(repr(v)) <= 40 else repr(v)[:37] + "..." for v in vals]
+    return ", ".join(f"{c}={v}" for c, v in zip(by_cols, shown)) + ": "
 
 
 def _segments(tt, nt, kind):
