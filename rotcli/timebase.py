@@ -198,7 +198,7 @@ def order_track(t: np.ndarray, sort: bool = False, dedupe: str | None = None, na
                 j = int(np.flatnonzero(dec)[0]) + 1
                 raise TimeError(
                     f"{name}: times must increase, but row {row(j)} ({fmt_t(t[j])}) comes "
-                    f"before row {row(j - 1)} ({fmt_t(t[j - 1])}); use --sort (sort=True) to sort them",
+                    f"before row {row(j - 1)} ({fmt_t(t[j - 1])}); use --sort to sort them",
                     j,
                 )
             order = np.argsort(t, kind="stable")
@@ -212,7 +212,7 @@ def order_track(t: np.ndarray, sort: bool = False, dedupe: str | None = None, na
                 pp = j - 1 if order is None else int(order[j - 1])
                 raise TimeError(
                     f"{name}: row {row(pj)} repeats the time {fmt_t(ts[j])} of row {row(pp)}; "
-                    "use --dedupe first|last (dedupe=) to keep one of them",
+                    "use --dedupe first|last to keep one of them",
                     pj,
                 )
             keep = np.ones(ts.shape[0], dtype=bool)

@@ -85,7 +85,7 @@ def test_gz_and_chunks_and_row_numbers_in_errors(tmp_path):
     with open_table(str(p), ReadOptions(chunk_rows=300)) as src:
         assert src.format == "csv"
         sizes = []
-        with pytest.raises(RotcliError, match=r"big.csv.gz: row 701, column 'qw': 'abc' is not a number"):
+        with pytest.raises(RotcliError, match=r"big.csv.gz: data row 701 \(line 702\), column 'qw': 'abc' is not a number"):
             for b in src.batches(numeric=["qw"]):
                 sizes.append(b.num_rows)
     assert sizes == [300, 300]

@@ -55,8 +55,12 @@ def cli(debug):
     """
 
 
-def _one_line(text: str) -> str:
-    return " ".join(str(text).split())
+def _one_line(text: str, width: int = 320) -> str:
+    """One line of at most ``width`` characters: a longer one keeps its start and its advice."""
+    line = " ".join(str(text).split())
+    if len(line) > width:
+        line = line[: width - 110] + " ... " + line[-105:]
+    return line
 
 
 def _quiet_stdout():

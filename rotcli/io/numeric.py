@@ -54,10 +54,11 @@ def _clean(arr):
     return pc.if_else(na, pa.scalar(None, pa.string()), t)
 
 
-def parse_float_column(arr, column: str, source: str, row_offset: int = 0):
+def parse_float_column(arr, column: str, source: str, row_offset: int = 0, where=None):
     """A string (or numeric) Arrow array -> float64 numpy-friendly Arrow array, nulls as NaN.
 
-    ``row_offset``: data rows before this chunk, so errors name the row in the whole file.
+    ``row_offset``: data rows before this chunk, so errors name the row in the whole file;
+    ``where``: 1-based data row -> its text in messages (default 'row R').
     """
     import pyarrow as pa
 
@@ -90,13 +91,17 @@ def parse_float_column(arr, column: str, source: str, row_offset: int = 0):
         try:
             out = pc.cast(cleaned, pa.float64())
         except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
-            _raise_bad_cell(arr, cleaned, column, source, row_offset)
+            _raise_bad_cell(arr, cleaned, column, source, row_offset, where)
     if out.null_count:
         out = pc.fill_null(out, float("nan"))
     return out
 
 
-def _raise_bad_cell(raw, cleaned, column, source, row_offset):
+def _clip(text: str, width: int = 60) -> str:
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
+def _raise_bad_cell(raw, cleaned, column, source, row_offset, where=None):
     values = cleaned.to_pylist()
     for k, v in enumerate(values):
         if v is None:
@@ -112,8 +117,9 @@ def _raise_bad_cell(raw, cleaned, column, source, row_offset):
             if v is not None and "_" in v:
                 bad = raw[k].as_py()
                 break
+    at = where(row_offset + k + 1) if where is not None else f"row {row_offset + k + 1}"
     raise RotcliError(
-        f"{source}: row {row_offset + k + 1}, column {column!r}: {bad!r} is not a number; "
+        f"{source}: {at}, column {_clip(repr(column), 60)}: {_clip(repr(bad))} is not a number; "
         "rotation columns may hold numbers, empty cells or NaN (check -c/--columns, "
         "--delimiter, --skip-rows)"
     )

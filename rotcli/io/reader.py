@@ -289,7 +289,7 @@ class TableSource:
     def _numeric(self, table, numeric, row_offset):
         for c in numeric:
             i = table.schema.get_field_index(c)
-            arr = parse_float_column(table.column(i), c, self.name, row_offset)
+            arr = parse_float_column(table.column(i), c, self.name, row_offset, where=self.where)
             table = table.set_column(i, c, arr)
         return table
 

@@ -228,6 +228,7 @@ class TableSink:
 
         names = table.column_names
         if self._names is None:
+            _refuse_nested(table, self.name)  # before the header: nothing half-written
             self._names = list(names)
             self._out.write(self._header(names))
         elif list(names) != self._names:
@@ -440,3 +441,15 @@ def open_output(path: str | None, opts: WriteOptions | None = None, inputs: Sequ
     return TableSink(path, opts or WriteOptions(), inputs)
 
 
+def _refuse_nested(table, name: str) -> None:
+    """Lists, structs and maps (from Parquet) have no CSV form: refuse before writing anything."""
+    import pyarrow as pa
+
+    for f in table.schema:
+        t = f.type.value_type if pa.types.is_dictionary(f.type) else f.type
+        if pa.types.is_nested(t):
+            shown = str(t) if len(str(t)) <= 60 else str(t)[:57] + "..."
+            raise RotcliError(
+                f"{name}: column {f.name!r} holds nested values ({shown}), which a text table cannot "
+                "hold; write Parquet (-o OUT.parquet) or drop the column from the input first"
+            )

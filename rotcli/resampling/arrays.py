@@ -202,7 +202,7 @@ def _resample_sorted_track(t, vals, nt, src, dst, method, extrapolate, max_gap, 
             raise TimeError(
                 f"{where}{what}: sample {j + 1} at {fmt_t(nt[j])} is outside the input time range "
                 f"[{fmt_t(tk[0])}, {fmt_t(tk[-1])}]; use --extrapolate clamp|nan "
-                "(extrapolate=) or an output range inside the input",
+                "or an output range inside the input",
                 j,
             )
     gap = None
