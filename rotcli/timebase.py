@@ -9,6 +9,7 @@ turned into float64 (exact up to 2**53 units, 104 days of nanoseconds).
 from __future__ import annotations
 
 import math
+import re
 from fractions import Fraction
 
 import numpy as np
@@ -63,11 +64,18 @@ def count_text(n: int) -> str:
     return f"{n:,}" if n < 10**12 else f"{float(n):.3g}"
 
 
+_EXPONENT = re.compile(r"[eE]([+-]?\d+)$")
+
+
 def exact(x, option) -> Fraction:
     """A user number (int, float, decimal string) as an exact fraction of its decimal form."""
     try:
         if isinstance(x, (int, np.integer)):
             return Fraction(int(x))
+        if isinstance(x, str):
+            e = _EXPONENT.search(x.strip())
+            if e and abs(int(e.group(1))) > 1000:  # Fraction('1e999...9') would compute 10**(huge)
+                raise RotcliUsageError(f"{option} {show(x)}: the number is out of range", option=option)
         f = Fraction(repr(float(x))) if not isinstance(x, str) else Fraction(x.strip())
     except (TypeError, ValueError, OverflowError, ZeroDivisionError):
         raise RotcliUsageError(f"{option} {show(x)}: expected a number", option=option) from None
