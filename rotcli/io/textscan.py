@@ -14,7 +14,7 @@ import re
 from dataclasses import dataclass, field
 
 from ..errors import RotcliError, RotcliUsageError
-from .quoting import line_ends
+from .quoting import collapse_blanks, line_ends
 
 WHITESPACE = "whitespace"
 DEFAULT_COMMENTS = ("#", "//")
@@ -65,7 +65,7 @@ def split_line(line: str, delim: str) -> list[str]:
     if delim == WHITESPACE:
         if '"' in line:  # quoted cells keep their blanks: "a  b"
             try:
-                return next(csv.reader([" ".join(line.split())], delimiter=" ", quotechar='"'))
+                return next(csv.reader([collapse_blanks(line.encode()).decode()], delimiter=" ", quotechar='"'))
             except (csv.Error, StopIteration):
                 pass
         return line.split()
