@@ -43,24 +43,41 @@ def time_one(n_tracks: int, conv) -> float:
     return dt
 
 
+def measure(tracks, device=None, log=print) -> dict:
+    """{track count: seconds} on one warm Converter, plus the device label under 'device'."""
+    from rotcli.conversion.arrays import Converter
+
+    conv = Converter(device, "double")
+    time_one(100, conv)  # warm: kernels built
+    times = {"device": conv.device_label}
+    for n in tracks:
+        times[n] = time_one(n, conv)
+        log(f"{n:>8} tracks of 2 keys: {times[n]:8.2f} s  ({times[n] / n * 1e6:.0f} us a track)")
+    return times
+
+
+def markdown(times: dict) -> str:
+    """The report's section: one row per track count and the ratio to the count 10x smaller."""
+    counts = sorted(k for k in times if isinstance(k, int))
+    lines = ["", "## resample --by with many tracks", "",
+             "`benchmarks/bench_by.py`: tracks of 2 keys 0.1 s apart, interleaved, resampled at 100 Hz "
+             f"(11 rows a track, slerp) through `rotcli.resample_table` on {times['device']}. "
+             "Linear work gives a ratio of about 10 for 10x the tracks (issue 12: under 10x from 1e4 to 1e5).", "",
+             "| tracks | seconds | per track (us) | ratio to 10x fewer |", "|---:|---:|---:|---:|"]
+    for n in counts:
+        ratio = f"{times[n] / times[n // 10]:.1f}x" if n // 10 in times else "-"
+        lines.append(f"| {n:,} | {times[n]:.2f} | {times[n] / n * 1e6:.0f} | {ratio} |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tracks", type=int, nargs="+", default=[10_000, 100_000])
     ap.add_argument("--device", default=None)
     args = ap.parse_args(argv)
-    from rotcli.conversion.arrays import Converter
-
-    conv = Converter(args.device, "double")
-    time_one(100, conv)  # warm: kernels built
-    print(f"device: {conv.device_label}")
-    times = {}
-    for n in args.tracks:
-        times[n] = time_one(n, conv)
-        print(f"{n:>8} tracks of 2 keys: {times[n]:8.2f} s  ({times[n] / n * 1e6:.0f} us a track)")
-    big = max(times)
-    small = big // 10
-    if small in times:
-        print(f"ratio {big} / {small} tracks: {times[big] / times[small]:.1f}x (linear: 10x)")
+    times = measure(args.tracks, args.device)
+    print(f"device: {times['device']}")
+    print(markdown(times))
 
 
 if __name__ == "__main__":

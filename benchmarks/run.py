@@ -199,6 +199,10 @@ def main(argv=None):
         copies = {k: max(v, again.get(k, 0.0)) for k, v in copies.items()}
         bw = max(copies.values())
     res = [] if args.no_resample else bench_resample(sizes, log)
+    from . import bench_by  # resample --by with many tracks (issue 12)
+
+    by_md = "" if args.no_resample else bench_by.markdown(
+        bench_by.measure((100, 1000) if args.quick else (10_000, 100_000), log=log))
     e2e_res = None if args.no_e2e else e2e.run(quick=args.quick, log=log)
     plot_res = None
     if not args.no_plot:
@@ -212,6 +216,7 @@ def main(argv=None):
     out.parent.mkdir(parents=True, exist_ok=True)
     if plot_res:
         md = md.rstrip() + "\n\n" + "\n".join(plot_res)
+    md += by_md
     png = report.plot(rows, res, out.with_suffix(".png"))
     if png:
         md += f"\n![throughput against N]({png.name})\n"
