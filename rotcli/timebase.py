@@ -8,6 +8,7 @@ turned into float64 (exact up to 2**53 units, 104 days of nanoseconds).
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from fractions import Fraction
@@ -88,6 +89,17 @@ def seconds(x, option, *, hertz: bool = False) -> Fraction:
     NaN, infinities, zero, negatives and values outside the range (1e400, 1e-300) are
     usage errors naming the option.
     """
+    if type(x) in (str, int, float):
+        return _seconds_cached(x, option, hertz)  # the same --rate for each of 1e5 tracks
+    return _seconds(x, option, hertz)
+
+
+@functools.lru_cache(maxsize=64)
+def _seconds_cached(x, option, hertz):
+    return _seconds(x, option, hertz)
+
+
+def _seconds(x, option, hertz) -> Fraction:
     v = exact(x, option)
     unit = "Hz" if hertz else "seconds"
     if not v > 0:
@@ -99,10 +111,13 @@ def seconds(x, option, *, hertz: bool = False) -> Fraction:
     return v
 
 
-def check_samples(count: int, what: str, max_samples=None, option: str = "--rate") -> None:
-    """Refuse, before anything is allocated, a grid of more than ``max_samples`` samples."""
+def check_samples(count: int, what, max_samples=None, option: str = "--rate") -> None:
+    """Refuse, before anything is allocated, a grid of more than ``max_samples`` samples.
+
+    ``what``: the text (or a function giving it, called only on failure) naming the grid."""
     bound = MAX_SAMPLES if max_samples is None else int(max_samples)
     if count > bound:
+        what = what() if callable(what) else what
         raise RotcliUsageError(
             f"{what} would give {count_text(count)} output samples, more than the bound of "
             f"{count_text(bound)}; use a coarser --rate/--step, a shorter --start/--end, or "
@@ -261,11 +276,16 @@ def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_u
     if rate is not None:
         r = seconds(rate, "--rate", hertz=True)
         dt = 1 / (r * unit)  # in column units
-        what = f"--rate {show(rate)} Hz"
     else:
         s = seconds(step, "--step")
         dt = s / unit
-        what = f"--step {show(step)} s"
+
+    def what():  # messages are made only when one is needed (once per track otherwise)
+        return f"--rate {show(rate)} Hz" if rate is not None else f"--step {show(step)} s"
+
+    def grid():
+        return f"{what()} from {show(start)} to {show(end)} {time_unit}"
+
     option = "--rate" if rate is not None else "--step"
     dtype = np.dtype(dtype)
     is_int = dtype.kind in "iuM"
@@ -274,7 +294,7 @@ def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_u
     if is_int:
         if dt < 1:
             raise RotcliUsageError(
-                f"{what} is finer than the resolution of the integer time column "
+                f"{what()} is finer than the resolution of the integer time column "
                 f"(1 {time_unit}); use a coarser rate/step or the right --time-unit",
                 option="--rate" if rate is not None else "--step",
             )
@@ -290,7 +310,7 @@ def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_u
             raise RotcliUsageError(f"--end {show(end)} is before --start {show(start)}", option="--end")
         num, den = dt.numerator, dt.denominator
         kmax = ((e0 - s0) * den) // num
-        check_samples(kmax + 1, f"{what} from {show(start)} to {show(end)} {time_unit}", max_samples, option)
+        check_samples(kmax + 1, grid, max_samples, option)
         # round(k * num / den), half up, exactly
         if (kmax + 1) * 2 * num < 2**62:
             k = np.arange(kmax + 1, dtype=np.int64)
@@ -311,13 +331,13 @@ def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_u
     dtf = float(dt)
     # The number of samples from the exact decimal values (0 to 1.4 by 0.05 is 29 samples,
     # though 28 * 0.05 is 1.4000000000000001 in float64) ...
-    span = (exact(end, "--end") - exact(start, "--start")) / dt
+    s_f = exact(start, "--start")
+    span = (exact(end, "--end") - s_f) / dt
     kmax = span.numerator // span.denominator
-    check_samples(kmax + 1, f"{what} from {show(start)} to {show(end)} {time_unit}", max_samples, option)
+    check_samples(kmax + 1, grid, max_samples, option)
     # Each sample is the double nearest to the exact decimal start + k * dt (0.3, not
     # 0.30000000000000004, so samples that fall on keys hit them exactly): (A + k B) / C
     # with integers below 2**53 is one correctly rounded division.
-    s_f = exact(start, "--start")
     c = math.lcm(s_f.denominator, dt.denominator)
     a, b = int(s_f * c), int(dt * c)
     if max(abs(a), abs(a + kmax * b), c) < 2**53:
