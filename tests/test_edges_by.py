@@ -142,3 +142,15 @@ def test_by_output_equals_each_track_alone(tmp_path, interleave):
             ",".join(r) + "\n" for r in rows if r[0] == s))
         one = rows_of(run(["resample", alone, *ARGS]).out)
         assert [r for r in both[1:] if r[0] == s] == one[1:]
+
+
+def test_the_benchmark_runs_and_reports_a_row_per_track_count():
+    import os
+    import sys
+
+    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the repo root
+    from benchmarks import bench_by
+
+    times = bench_by.measure((10, 100), device="numpy", log=lambda *_: None)
+    md = bench_by.markdown(times)
+    assert "| 10 |" in md and "| 100 |" in md and "x |" in md.splitlines()[-1]

@@ -228,3 +228,27 @@ def test_no_u_fffd_is_ever_written(tmp_path):
         else:
             assert_clean_error(r, 1, "data row 1 (line 2)", "column 'x'")
         assert "\ufffd".encode() not in r.out
+
+
+def test_line_stream_never_cuts_inside_a_quoted_cell(monkeypatch):
+    """Blocks of 16 bytes: quoted cells longer than a block, '""' pairs and '#' lines inside."""
+    from rotcli.io import streams
+    from rotcli.io.quoting import last_line_end, line_ends
+
+    monkeypatch.setattr(streams, "BLOCK", 16)
+    cells = ['"a\n# b\n""c""\n' + "x" * 40 + '"', "plain", '"#"', '"""\n"""', '5"']
+    body = "".join(f"{i},{c}\n# drop me\n" for i, c in enumerate(cells)).encode()
+    seen = []
+
+    def transform(block):
+        seen.append(block)
+        return streams.make_transform("#", False)(block)
+
+    out = streams.LineStream(b"", __import__("io").BytesIO(body), transform).read()
+    assert out == "".join(f"{i},{c}\n" for i, c in enumerate(cells)).encode()
+    assert all(b.replace(b'5"', b'').count(b'"') % 2 == 0 for b in seen), seen  # blocks end outside quotes
+    # the helpers on their own
+    assert line_ends(b'a,"x\ny"\nb\n') == [8, 10]
+    assert line_ends(b'a,"x\ny') == [] and last_line_end(b'a\nb,"x\ny') == 2
+    assert line_ends(b'a,"x""') == []  # the closing quote may be half of a '""' pair
+    assert line_ends(b'5"\n6"\n') == [3, 6]  # a quote inside a field is a character
