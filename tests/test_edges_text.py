@@ -173,10 +173,15 @@ def test_ragged_row_300001_names_the_data_row_and_line(tmp_path):
     assert "Row #" not in res.err
 
 
-def test_ragged_row_after_a_blank_line_names_the_data_row_only(tmp_path):
+def test_ragged_row_after_a_blank_line_names_the_data_row_and_its_own_line(tmp_path):
     f = write(tmp_path, "rag.csv", "t,qw,qx,qy,qz\n0,1,0,0,0\n\n1,1,0,0,0\n2,1,0\n")
-    res = check_failure(tmp_path, ["convert", f, *CONVERT], 1, "data row 3 ")
-    assert "line" not in res.error_lines[0].split("has 3 fields")[0]  # the line is not known exactly
+    check_failure(tmp_path, ["convert", f, *CONVERT], 1, "data row 3 (line 5) has 3 fields")
+
+
+def test_a_bad_cell_after_a_blank_line_names_the_data_row_only(tmp_path):
+    f = write(tmp_path, "bad.csv", "t,qw,qx,qy,qz\n0,1,0,0,0\n\n1,1,zz,0,0\n")
+    res = check_failure(tmp_path, ["convert", f, *CONVERT], 1, "data row 2, column 'qx'")
+    assert "line" not in res.error_lines[0].split("column")[0]  # its line is not known exactly
 
 
 def test_error_lines_are_short_and_name_row_line_and_column(tmp_path):

@@ -188,7 +188,7 @@ def test_cut_off_last_line_is_skipped_with_a_warning_and_ragged_lines_are_errors
     ragged.write_text("\n".join(lines[:10] + [lines[10][:30]] + lines[11:-1]) + "\n")
     r = run(["convert", str(ragged), *NP, "--to", "matrix", "-o", str(tmp_path / "out.csv")])
     assert r.code == 1 and r.error_lines == [r.err.strip().splitlines()[-1]]
-    assert "ragged.csv: line 11 has 3 fields where the header has 9" in r.err and "--bad-lines skip" in r.err
+    assert "ragged.csv: data row 10 (line 11) has 3 fields where the header has 9" in r.err and "--bad-lines skip" in r.err
     assert not (tmp_path / "out.csv").exists()
     r = run(["convert", str(ragged), *NP, "--to", "matrix", "--bad-lines", "skip", "-q"])
     assert r.code == 0 and "skipped 1 line(s) with the wrong number of fields" in r.err and "line 11" in r.err

@@ -55,11 +55,11 @@ def cli(debug):
     """
 
 
-def _one_line(text: str, width: int = 320) -> str:
+def _one_line(text: str, width: int = 600) -> str:
     """One line of at most ``width`` characters: a longer one keeps its start and its advice."""
     line = " ".join(str(text).split())
     if len(line) > width:
-        line = line[: width - 110] + " ... " + line[-105:]
+        line = line[: width - 205] + " ... " + line[-200:]
     return line
 
 

@@ -374,8 +374,10 @@ class TableSource:
 
         cols = []
         for name, col in zip(batch.schema.names, batch.columns):
-            try:
-                cols.append(col.cast(pa.string()))
+            try:  # the same buffers typed as text, validated (no pyarrow.compute import)
+                text = pa.Array.from_buffers(pa.string(), len(col), col.buffers(), col.null_count, col.offset)
+                text.validate(full=True)
+                cols.append(text)
             except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
                 for k, v in enumerate(col.to_pylist()):
                     try:
