@@ -85,7 +85,7 @@ def test_gz_and_chunks_and_row_numbers_in_errors(tmp_path):
     with open_table(str(p), ReadOptions(chunk_rows=300)) as src:
         assert src.format == "csv"
         sizes = []
-        with pytest.raises(RotcliError, match=r"big.csv.gz: row 701, column 'qw': 'abc' is not a number"):
+        with pytest.raises(RotcliError, match=r"big.csv.gz: data row 701 \(line 702\), column 'qw': 'abc' is not a number"):
             for b in src.batches(numeric=["qw"]):
                 sizes.append(b.num_rows)
     assert sizes == [300, 300]
@@ -137,7 +137,7 @@ def test_errors_are_one_line_for_people(tmp_path):
         open_table(str(tmp_path / "e.csv"), ReadOptions())
     (tmp_path / "r.csv").write_text("a,b\n1,2\n1,2,3,4\n")
     with open_table(str(tmp_path / "r.csv"), ReadOptions()) as src, \
-            pytest.raises(RotcliError, match="r.csv: line 3 has 4 fields where the header has 2"):
+            pytest.raises(RotcliError, match=r"r.csv: data row 2 \(line 3\) has 4 fields where the header has 2"):
         src.read_all()
     with pytest.raises(RotcliUsageError, match="--delimiter"):
         open_table(str(tmp_path / "r.csv"), ReadOptions(delimiter="ab"))
