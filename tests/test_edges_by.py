@@ -89,6 +89,7 @@ def test_nan_keys_in_the_library_and_nulls_apart():
     assert k[0] == 1.0 and np.isnan(k[2]) and k[4] is None and len(k) == 6
 
 
+@pytest.mark.slow  # a wall-clock ratio: flaky on a loaded machine; benchmarks/bench_by.py measures it too
 def test_many_tracks_split_in_linear_time():
     from rotcli.resampling.tables import _tracks
 

@@ -24,7 +24,7 @@ from typing import Sequence
 
 from ..errors import RotcliError, RotcliUsageError
 from ..specs import parse_spec
-from .atomic import AtomicFile, error_for
+from .atomic import error_for
 from .options import POSE_LAYOUTS
 from .reader import TableSource
 from .timetext import ns_integers, seconds_text
