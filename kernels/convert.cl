@@ -574,6 +574,15 @@ INLINE void quat_to_euler(qv q, int s0, int s1, int s2, int extrinsic, rv ang[3]
     *gimbal = !case0;
 }
 
+/* The frame transform (rotcli/frames.py): a flag, then the 4x4 matrix M row by row. */
+#define FRAME_PARAMS const int frame,                                                      \
+    const real f00, const real f01, const real f02, const real f03,                        \
+    const real f10, const real f11, const real f12, const real f13,                        \
+    const real f20, const real f21, const real f22, const real f23,                        \
+    const real f30, const real f31, const real f32, const real f33
+#define FRAME_ARGS frame, f00, f01, f02, f03, f10, f11, f12, f13, f20, f21, f22, f23, \
+    f30, f31, f32, f33
+
 #if VW > 1
 typedef CAT(uchar, VW) uchar_vu __attribute__((aligned(1))); /* any address */
 #endif
@@ -583,7 +592,7 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
                          const int in_kind, const int in_flag, const int in_a0, const int in_a1,
                          const int in_a2, const real in_scale,
                          const int out_kind, const int out_flag, const int out_a0, const int out_a1,
-                         const int out_a2, const real out_scale, const int nt)
+                         const int out_a2, const real out_scale, const int nt, FRAME_PARAMS)
 {
     const int base = (int)get_global_id(0) * VW;
     if (base >= n) return;
@@ -592,6 +601,19 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
      * column transposes with half again as many shuffles (1e7 rows: 23.5 -> 25.2 ms) */
     qv q = to_quat(in, base, n, in_kind, in_flag, in_a0, in_a1, in_a2, in_scale,
                    out_kind == KIND_6D, &bad);
+    if (frame) {
+        /* rotcli/frames.py: q -> M q, M the 4x4 matrix of q -> L q R (then conjugated for
+         * --invert), L and R constant unit quaternions: axes change of basis, --pre,
+         * --post and --invert in one product, the same for every work-item (one branch
+         * on an argument, no second pass, no new program).  It keeps |q|, so the
+         * unnormalised quaternions of RAW_IN kinds stay as they were. */
+        qv r;
+        r.w = f00 * q.w + f01 * q.x + f02 * q.y + f03 * q.z;
+        r.x = f10 * q.w + f11 * q.x + f12 * q.y + f13 * q.z;
+        r.y = f20 * q.w + f21 * q.x + f22 * q.y + f23 * q.z;
+        r.z = f30 * q.w + f31 * q.x + f32 * q.y + f33 * q.z;
+        q = r;
+    }
     iv gimbal = (iv)(0);
     const int k = NCOLS(out_kind);
     const int raw = RAW_IN(in_kind);
@@ -708,10 +730,10 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
                                        const int in_a2, const real in_scale,               \
                                        const int out_flag, const int out_a0,               \
                                        const int out_a1, const int out_a2,                 \
-                                       const real out_scale, const int nt)                 \
+                                       const real out_scale, const int nt, FRAME_PARAMS)   \
     {                                                                                      \
         convert_rows(in, out, status, n, IN, in_flag, in_a0, in_a1, in_a2, in_scale, OUT,  \
-                     out_flag, out_a0, out_a1, out_a2, out_scale, nt);                     \
+                     out_flag, out_a0, out_a1, out_a2, out_scale, nt, FRAME_ARGS);         \
     }
 
 #define CONVERT_FROM(IN) \

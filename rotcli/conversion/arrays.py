@@ -125,16 +125,19 @@ class Converter:
         self.choice = Choice(None, None)
         self._note(f"note: {label}: {exc}; using the NumPy reference path instead")
 
-    def convert_array(self, a, src: Spec, dst: Spec, positive: bool = False, out=None, status=None):
+    def convert_array(self, a, src: Spec, dst: Spec, positive: bool = False, out=None, status=None,
+                      frame=None):
         """One fused conversion: returns :class:`ConvertResult` (no sign continuity).
 
-        ``src``/``dst``: :class:`Spec` or spec strings ('quat:xyzw', 'euler:ZYX:deg')."""
+        ``src``/``dst``: :class:`Spec` or spec strings ('quat:xyzw', 'euler:ZYX:deg').
+        ``frame``: a :class:`rotcli.Frame` (axes, pre/post, invert) applied in the same
+        pass."""
         from ..specs import parse_spec
 
         src = parse_spec(src, "src") if not isinstance(src, Spec) else src
         dst = parse_spec(dst, "dst") if not isinstance(dst, Spec) else dst
         a = np.asarray(a)
-        values, st = self._run(a, src, dst, positive, out, status)
+        values, st = self._run(a, src, dst, positive, out, status, frame)
         if self.dtype == np.float32 and src.kind in _SCALE_FREE and a.dtype == np.float64 and a.size:
             # rows of a scale-free kind beyond float32's range (1e300, 1e-300) came out
             # invalid: bring just those into range and convert them again
@@ -143,12 +146,12 @@ class Converter:
                 rows = a[bad]
                 fixed = _into_single_range(rows)
                 if fixed is not rows:
-                    v2, s2 = self._run(fixed, src, dst, positive, None, None)
+                    v2, s2 = self._run(fixed, src, dst, positive, None, None, frame)
                     values[bad] = v2
                     st[bad] = s2
         return ConvertResult(values, st)
 
-    def _run(self, a, src, dst, positive, out, status):
+    def _run(self, a, src, dst, positive, out, status, frame=None):
         if a.dtype != self.dtype:
             # float64 values beyond float32's range become inf in single precision, and
             # their rows NaN (counted): no RuntimeWarning for that on stderr
@@ -159,11 +162,12 @@ class Converter:
             from ..engine.program import KernelBuildError
 
             try:
-                return convert_cl(self._ctx, a, src, dst, positive=positive, out=out, status=status)
+                return convert_cl(self._ctx, a, src, dst, positive=positive, out=out, status=status,
+                                  frame=frame)
             except KernelBuildError as exc:
                 self.fall_back(exc)
         a = np.ascontiguousarray(a, dtype=self.dtype)
-        return ref.convert(a, src, dst, positive=positive)
+        return ref.convert(a, src, dst, positive=positive, frame=frame)
 
     def convert_chunk(
         self,
@@ -176,6 +180,7 @@ class Converter:
         where: str = "",
         out=None,
         status=None,
+        frame=None,
     ) -> ConvertResult:
         """Convert one chunk of a stream; ``track`` carries sign and counts across chunks.
 
@@ -186,7 +191,7 @@ class Converter:
         if sign not in SIGN_MODES:
             raise RotcliUsageError(f"--sign {sign!r}: use one of {', '.join(SIGN_MODES)}", option="--sign")
         track = track if track is not None else Track()
-        res = self.convert_array(a, src, dst, positive=(sign == "positive"), out=out, status=status)
+        res = self.convert_array(a, src, dst, positive=(sign == "positive"), out=out, status=status, frame=frame)
         n_bad = res.n_invalid
         if n_bad:
             bad_rows = np.flatnonzero(res.invalid)
@@ -232,13 +237,16 @@ def _why(src: Spec) -> str:
     return "a NaN, infinite or degenerate value"
 
 
-def convert_array(a, src: Spec, dst: Spec, *, sign=None, strict=False, converter: Converter) -> np.ndarray:
-    """An (n, k) or (k,) array in ``src`` -> the same rows in ``dst`` (shape checked)."""
+def convert_array(a, src: Spec, dst: Spec, *, sign=None, strict=False, converter: Converter,
+                  frame=None) -> np.ndarray:
+    """An (n, k) or (k,) array in ``src`` -> the same rows in ``dst`` (shape checked);
+    ``frame``: a :class:`rotcli.Frame` applied in the same pass (docs/frames.md)."""
     a = np.asarray(a, dtype=float)
     if a.ndim == 1 and a.shape[0] == src.ncols:
-        return convert_array(a[None, :], src, dst, sign=sign, strict=strict, converter=converter)[0]
+        return convert_array(a[None, :], src, dst, sign=sign, strict=strict, converter=converter,
+                             frame=frame)[0]
     if a.ndim != 2 or a.shape[1] != src.ncols:
         raise RotcliUsageError(
             f"{src.text} has {src.ncols} columns: expected an array of shape (n, {src.ncols}), got {a.shape}"
         )
-    return converter.convert_chunk(a, src, dst, sign=sign, strict=strict).values
+    return converter.convert_chunk(a, src, dst, sign=sign, strict=strict, frame=frame).values

@@ -282,8 +282,12 @@ def writable_pandas(table):
     return df
 
 
-def convert(data, from_, to, *, device=None, precision="auto", sign=None, strict=False, converter=None):
+def convert(data, from_, to, *, device=None, precision="auto", sign=None, strict=False, converter=None,
+            frame=None):
     """Convert rotations from one spec to another.
+
+    ``frame``: a :class:`rotcli.Frame` (``Frame.build(axes=..., pre=[...], post=[...],
+    invert=...)``, docs/frames.md) applied in the same pass.
 
     ``data``: an (n, k) array-like (returns an ndarray), a pandas DataFrame or a pyarrow
     Table whose columns are the rotation columns in the order of ``from_`` (returns the
@@ -295,14 +299,15 @@ def convert(data, from_, to, *, device=None, precision="auto", sign=None, strict
     conv = converter or Converter(device, precision)
     kind = _container_kind(data)
     if kind == "array":
-        return convert_array(data, src, dst, sign=sign, strict=strict, converter=conv)
+        return convert_array(data, src, dst, sign=sign, strict=strict, converter=conv, frame=frame)
     names = list(data.columns) if kind == "pandas" else list(data.column_names)
     if len(names) != src.ncols:
         raise RotcliUsageError(
             f"{src.text} has {src.ncols} columns but the table has {len(names)}: {names}; "
             "use rotcli.convert_table(table, columns=[...]) to pick them"
         )
-    return convert_table(data, from_=src, to=dst, columns=[names], converter=conv, sign=sign, strict=strict)
+    return convert_table(data, from_=src, to=dst, columns=[names], converter=conv, sign=sign, strict=strict,
+                         frame=frame)
 
 
 def _container_kind(data) -> str:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import RotcliError
+from ..frames import no_frame_args
 from ..specs import Spec
 from .context import DeviceContext
 
@@ -113,8 +114,12 @@ def convert_cl(
     positive: bool = False,
     out: np.ndarray | None = None,
     status: np.ndarray | None = None,
+    frame=None,
 ):
     """Run the fused kernel over (n, src.ncols) values; returns (values, status).
+
+    ``frame``: a :class:`rotcli.frames.Frame` applied between the input and output
+    stages (its 4x4 matrix goes in as kernel arguments: the same program, one pass).
 
     ``a`` is cast to the context's dtype and made C-contiguous (a Fortran-ordered array
     handed to a USE_HOST_PTR buffer would be read wrongly).  ``out``/``status`` may be
@@ -134,6 +139,7 @@ def convert_cl(
     if n == 0:
         return out, status
     kern, vw, consts = _plan(ctx, src, dst, positive)
+    fargs = frame.kernel_args(ctx.dtype) if frame is not None else no_frame_args(ctx.dtype)
     row_bytes = (src.ncols + k_out) * ctx.dtype.itemsize + 1
     piece = max(1, min(n, ctx.max_alloc // (max(src.ncols, k_out) * ctx.dtype.itemsize)))
     start = 0
@@ -144,7 +150,7 @@ def convert_cl(
         try:
             bi, bo, bs = ctx.in_buffer(ai), ctx.out_buffer(oi), ctx.out_buffer(si)
             ctx.launch(kern, ctx.global_size(-(-m // vw)), bi, bo, bs, np.int32(m), *consts,
-                       np.int32(use_nontemporal(ctx, ai, oi)))
+                       np.int32(use_nontemporal(ctx, ai, oi)), *fargs)
             ctx.read_back(bo, oi, (bs, si))
         except cl.Error as exc:
             if _is_oom(exc) and piece > 1024:

@@ -295,13 +295,17 @@ def from_quat(q: np.ndarray, spec: Spec, positive: bool = False):
     return np.ascontiguousarray(out, dtype=dt), gimbal
 
 
-def convert(a: np.ndarray, src: Spec, dst: Spec, positive: bool = False):
+def convert(a: np.ndarray, src: Spec, dst: Spec, positive: bool = False, frame=None):
     """(n, src.ncols) -> ((n, dst.ncols) values, uint8 status per row).
 
     status bit 0: the row is not a rotation (its output is NaN); bit 1: gimbal lock.
+    ``frame``: a :class:`rotcli.frames.Frame` applied to the unit quaternions between
+    the input and output stages (as the kernel does).
     """
     a = np.ascontiguousarray(a)
     q, bad = to_quat(a, src)
+    if frame is not None:
+        q = frame.apply(q)
     out, gimbal = from_quat(q, dst, positive=positive)
     out[bad] = np.nan
     status = (bad.astype(np.uint8) * STATUS_INVALID) | ((gimbal & ~bad).astype(np.uint8) * STATUS_GIMBAL)
