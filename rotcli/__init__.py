@@ -6,6 +6,8 @@ The Python API (nothing heavy is imported until it is used)::
     m = rotcli.convert(quats, "quat", "matrix")            # (n, 4) -> (n, 9)
     df2 = rotcli.convert_table(df, "quat:xyzw", "euler:ZYX:deg", columns=[["qx", "qy", "qz", "qw"]])
     q2 = rotcli.resample(times, quats, new_times, method="squad")
+    f = rotcli.Frame.build(axes="unity-to-ros", pre=["euler:XYZ:deg=90,0,0"])   # docs/frames.md
+    q3 = rotcli.convert(quats, "quat", "quat", frame=f)
 """
 
 __version__ = "0.1.0"
@@ -18,6 +20,7 @@ __all__ = [
     "parse_spec",
     "list_devices",
     "Converter",
+    "Frame",
     "RotcliError",
     "__version__",
 ]
@@ -40,6 +43,10 @@ def __getattr__(name):
         from .resampling.tables import resample_table
 
         return resample_table
+    if name == "Frame":
+        from .frames import Frame
+
+        return Frame
     if name == "parse_spec":
         from .specs import parse_spec
 

@@ -6,6 +6,7 @@ import itertools
 
 import click
 
+from .frame_options import check_relative, frame_options, make_frame
 from .io_options import input_options, output_options, read_options_from, write_options_from
 from .layouts import OutputPlan, layout_options, time_options
 from .options import (
@@ -35,13 +36,16 @@ from .progress import Progress
 @click.option("--strict", is_flag=True, help="Stop with an error at the first row that is not a rotation.")
 @layout_options
 @time_options
+@frame_options
 @input_options
 @click.option("--progress/--no-progress", default=None,
               help="Progress on stderr (default: when stderr is a terminal).")
 @click.option("-q", "--quiet", is_flag=True, help="No notes on stderr (warnings and errors still show).")
 @debug_option
 def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device, precision, sign,
-            strict, progress, quiet, unwrap, position, times_output, time_col, time_unit, **io_kwargs):
+def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device, precision, sign,
+            strict, axes, pre, post, invert, relative_to, drop_reference, progress, quiet, unwrap,
+            position, times_output, time_col, time_unit, **io_kwargs):
     """Convert rotation columns of INPUT from one representation to another.
 
     Every other column passes through unchanged and in place. INPUT may be '-' (stdin);
@@ -56,6 +60,12 @@ def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device,
       cat in.csv | rotcli convert - --from quat --to 6d | head
       rotcli convert walk.bvh -o walk_unwrapped.bvh            (continuous angles, same skeleton)
       rotcli convert euroc.csv --output-format tum -o poses.tum.txt
+      rotcli convert unity.csv -o ros.csv --from quat:xyzw --to quat:xyzw --axes unity-to-ros
+      rotcli convert imus.sto -o joints.csv --to euler:ZXY:deg --relative-to pelvis_imu
+
+    \b
+    Frames: Order: --axes, then --pre/--post, then --relative-to, then --invert
+    (R' = PRE . P R P^T . POST); see docs/frames.md.
     """
     from ..io import describe_groups, discover_groups, group_from_columns, name_conflict, open_table
     from ..io.readahead import read_ahead
@@ -72,6 +82,8 @@ def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device,
 
         raise RotcliUsageError("--to SPEC is required: the output representation (e.g. quat, euler:ZYX:deg)",
                                option="--to")
+    check_relative(relative_to, drop_reference)
+    frame = make_frame(axes, pre, post, invert)
     # A named device is set up (and checked) first; the default waits for the first
     # chunks, so that a small input never starts OpenCL (see make_converter)
     conv = make_converter(device, precision, quiet) if device_named(device) else None
@@ -108,6 +120,9 @@ def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device,
             keep_input=keep_input,
             source_name=src.name,
             unwrap=plan.unwrap,
+            frame=frame,
+            relative_to=relative_to,
+            drop_reference=drop_reference,
         )
         if plan.layout is None:
             src.keep_header_text(wopts)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from .frame_options import check_relative, frame_options, make_frame
 from .io_options import input_options, output_options, read_options_from, write_options_from
 from .layouts import OutputPlan, default_time_column, layout_options
 from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine_options, make_converter, note
@@ -53,6 +54,7 @@ from .progress import Progress
               help="Keep the first or last of rows with the same time (otherwise an error).")
 @engine_options
 @layout_options
+@frame_options
 @input_options
 @click.option("--progress/--no-progress", default=None,
               help="Progress on stderr (default: when stderr is a terminal).")
@@ -60,7 +62,8 @@ from .progress import Progress
 @debug_option
 def resample(input, time_col, rate, step, times_file, method, from_spec, columns, to_spec, out_columns,
              time_unit, start, end, extrapolate, by, max_gap, max_samples, sort, dedupe, device, precision,
-             progress, quiet, unwrap, position, times_output, **io_kwargs):
+             progress, quiet, axes, pre, post, invert, relative_to, drop_reference, unwrap, position,
+             times_output, **io_kwargs):
     """Resample the rotation tracks of INPUT onto a new time base.
 
     Rotations are interpolated with slerp or squad (C1 at every key, also on uneven time
@@ -80,6 +83,11 @@ def resample(input, time_col, rate, step, times_file, method, from_spec, columns
       rotcli resample trials.csv --time t --rate 60 --by subject,trial --max-gap 0.1
       rotcli resample walk.bvh --rate 30 -o walk30.bvh
       rotcli resample euroc.csv --input-format euroc --rate 20 --output-format tum -o poses.txt
+      rotcli resample imus.sto --time time --rate 200 --to euler:ZXY:deg --relative-to pelvis_imu
+
+    \b
+    Frames (docs/frames.md): --axes, then --pre/--post, then --relative-to, then --invert,
+    applied to the resampled rotations (the constant ones commute with slerp and squad).
     """
     from ..errors import RotcliUsageError
 
@@ -98,6 +106,8 @@ def resample(input, time_col, rate, step, times_file, method, from_spec, columns
     ropts = read_options_from(io_kwargs)
     wopts = write_options_from(io_kwargs)
     col_groups, out_groups = column_groups(columns, out_columns, from_spec)
+    check_relative(relative_to, drop_reference)
+    frame = make_frame(axes, pre, post, invert)
     by_cols = [c.strip() for c in by.split(",")] if by else None
     plan = OutputPlan(io_kwargs.get("output"), wopts.format, unwrap=unwrap, position=position,
                       times_output=times_output, to_spec=to_spec, from_spec=from_spec, col_groups=col_groups,
@@ -108,7 +118,8 @@ def resample(input, time_col, rate, step, times_file, method, from_spec, columns
         time_col=time_col, new_times=new_times, col_groups=col_groups, out_groups=out_groups,
         from_spec=from_spec, rate=rate, step=step, start=start, end=end, time_unit=time_unit,
         method=method, to_spec=to_spec, extrapolate=extrapolate, max_gap=max_gap, by_cols=by_cols,
-        sort=sort, dedupe=dedupe, conv=conv, quiet=quiet, plan=plan, progress=progress,
+        sort=sort, dedupe=dedupe, conv=conv, quiet=quiet, plan=plan, progress=progress, frame=frame,
+        relative_to=relative_to, drop_reference=drop_reference,
     )
     output = io_kwargs.get("output")
     inputs = [input] + ([times_file] if times_file else [])
@@ -117,7 +128,7 @@ def resample(input, time_col, rate, step, times_file, method, from_spec, columns
 
 def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_groups, out_groups,
          from_spec, rate, step, start, end, time_unit, method, to_spec, extrapolate, max_gap, by_cols,
-         sort, dedupe, conv, quiet, plan, progress, max_samples):
+         sort, dedupe, conv, quiet, plan, progress, max_samples, frame, relative_to, drop_reference):
     """Resample INPUT into OUTPUT.
 
     The table is read whole, with --by too: a track needs all its keys, and a column's type
@@ -189,9 +200,13 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
                 option="--out-columns",
             )
         specs = [
-            (list(g.columns), g.spec) + ((out_groups[i],) if out_groups else ())
+            (list(g.columns), g.spec, out_groups[i] if out_groups else None, g.prefix)
             for i, g in enumerate(groups)
         ]
+        if relative_to is not None:  # a bad name fails before any output is opened
+            from ..conversion.relative import reference_index
+
+            reference_index([(g.columns, g.prefix) for g in groups], relative_to)
         rot_cols = [c for g in groups for c in g.columns]
 
         def resample_whole(table):
@@ -202,6 +217,7 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
                 end=end, time_unit=tunit, method=method, to=to_spec, extrapolate=extrapolate,
                 max_gap=max_gap, by=by_cols, sort=sort, dedupe=dedupe, converter=conv,
                 source_name=src.name, unwrap=plan.unwrap, on_warning=note, max_samples=max_samples,
+                frame=frame, relative_to=relative_to, drop_reference=drop_reference,
             )
 
         frame_time = _frame_time(rate, step) if plan.layout == "bvh" else None

@@ -58,6 +58,9 @@ class TableConverter:
         keep_input: bool = False,
         source_name: str = "",
         unwrap: bool = False,
+        frame=None,
+        relative_to: str | None = None,
+        drop_reference: bool = False,
     ):
         """``groups``: (columns, input spec, prefix) per group, in order.  ``converter``
         may be set later (before the first batch); None then means the default device.
@@ -65,8 +68,20 @@ class TableConverter:
         ``dst``: the output spec of every group; None keeps each group's own spec and its
         column names (BVH output: each joint in its own channel order).  ``unwrap``: each
         row's angles the equivalent closest to the previous row's (rotcli.reference.unwrap).
+        ``frame``: a :class:`rotcli.Frame`; ``relative_to``: the reference group's prefix
+        or first column (:mod:`rotcli.conversion.relative`), dropped from the output with
+        ``drop_reference``.
         """
         self.converter = converter
+        self.frame = frame
+        self.reference = None
+        if relative_to is not None:
+            from .relative import reference_index
+
+            self.reference = reference_index([(g[0], g[2]) for g in groups], relative_to)
+        elif drop_reference:
+            raise RotcliUsageError("--drop-reference needs --relative-to", option="--drop-reference")
+        self.drop_reference = bool(drop_reference)
         self.dst = dst
         self.sign = sign
         self.strict = strict
@@ -116,11 +131,12 @@ class TableConverter:
             for gi, p in enumerate(self.plans)
         }
         out: list[str] = []
+        dropped = self.reference if self.drop_reference else None
         for i, c in enumerate(self.input_columns):
             gi = owner.get(c)
             if gi is None or self.keep_input:
                 out.append(c)
-            if gi is not None and anchor[gi] == i:
+            if gi is not None and anchor[gi] == i and gi != dropped:
                 out.extend(self.plans[gi].out_names)
         seen = set()
         for name in out:
@@ -144,26 +160,27 @@ class TableConverter:
         if self.converter is None:
             self.converter = Converter()
         produced = {}
-        for p in self.plans:
-            # float64 whatever the precision: the Converter casts, after bringing the
-            # scale-free kinds (quaternions, matrices) into single precision's range
-            a = np.empty((batch.num_rows, len(p.columns)), dtype=np.float64)
-            for j, c in enumerate(p.columns):
-                a[:, j] = _float_column(batch, c)
-            where = f"{self.source_name}: " if self.source_name else ""
-            if len(self.plans) > 1:
-                where += f"group {','.join(p.columns)}: "
-            if p.src.kind == "euler" and not p.src.degrees and a.size:
-                with np.errstate(invalid="ignore"):
-                    big = np.nanmax(np.where(np.isfinite(a), np.abs(a), 0.0))
-                p.angle_max = max(p.angle_max, float(big))
-            gimbal = p.track.n_gimbal
-            res = self.converter.convert_chunk(
-                a, p.src, p.dst, sign=self.sign, strict=self.strict, track=p.track, where=where
-            )
-            vals = res.values
+        rel = None
+        if self.reference is not None:  # {group index: values}, the dropped reference absent
+            from .relative import convert_batch_relative
+
+            rel = convert_batch_relative(self, batch, self.reference, self.drop_reference)
+        for gi, p in enumerate(self.plans):
+            a = None
+            if rel is not None:
+                if gi not in rel:
+                    continue
+                vals = rel[gi]
+            else:
+                a, where = self.group_input(batch, p)
+                gimbal = p.track.n_gimbal
+                res = self.converter.convert_chunk(
+                    a, p.src, p.dst, sign=self.sign, strict=self.strict, track=p.track, where=where,
+                    frame=self.frame,
+                )
+                vals = res.values
             if p.unwrap is not None:
-                if p.dst == p.src and p.src.kind == "euler":
+                if a is not None and self.frame is None and p.dst == p.src and p.src.kind == "euler":
                     # the same angles in: they stay as given (exactly) unless a turn or the
                     # second solution is needed to continue the previous row (and no third
                     # angle was set to 0 at gimbal lock)
@@ -177,6 +194,22 @@ class TableConverter:
         for name in self.output_columns:
             arrays.append(produced[name] if name in produced else batch.column(name))
         return pa.table(arrays, names=self.output_columns)
+
+    def group_input(self, batch, p: GroupPlan):
+        """(the group's (n, k) float64 values, the prefix of its messages)."""
+        # float64 whatever the precision: the Converter casts, after bringing the
+        # scale-free kinds (quaternions, matrices) into single precision's range
+        a = np.empty((batch.num_rows, len(p.columns)), dtype=np.float64)
+        for j, c in enumerate(p.columns):
+            a[:, j] = _float_column(batch, c)
+        where = f"{self.source_name}: " if self.source_name else ""
+        if len(self.plans) > 1:
+            where += f"group {','.join(p.columns)}: "
+        if p.src.kind == "euler" and not p.src.degrees and a.size:
+            with np.errstate(invalid="ignore"):
+                big = np.nanmax(np.where(np.isfinite(a), np.abs(a), 0.0))
+            p.angle_max = max(p.angle_max, float(big))
+        return a, where
 
     # ---------------------------------------------------------------- reporting
     def summary_lines(self) -> list[str]:
@@ -224,13 +257,18 @@ def convert_table(
     strict=False,
     converter: Converter | None = None,
     unwrap: bool = False,
+    frame=None,
+    relative_to: str | None = None,
+    drop_reference: bool = False,
 ):
     """Convert the rotation groups of a pandas DataFrame or pyarrow Table.
 
     ``columns``: one list of column names per group, in the order of ``from_``; when
     omitted the groups are found from the column names (as the CLI does).  Returns the
     same container type, other columns unchanged and in place.  ``unwrap``: continuous
-    Euler, rotation-vector or axis-angle output (see rotcli.reference.unwrap).
+    Euler, rotation-vector or axis-angle output (see rotcli.reference.unwrap).  ``frame``,
+    ``relative_to``, ``drop_reference``: as ``--axes/--pre/--post/--invert``
+    (:class:`rotcli.Frame`), ``--relative-to`` and ``--drop-reference`` (docs/frames.md).
     """
     import pyarrow as pa
 
@@ -262,6 +300,9 @@ def convert_table(
         strict=strict,
         keep_input=keep_input,
         unwrap=unwrap,
+        frame=frame,
+        relative_to=relative_to,
+        drop_reference=drop_reference,
     )
     out = tc.convert_batch(table)
     if is_pandas:

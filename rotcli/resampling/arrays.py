@@ -86,7 +86,9 @@ def _to_quat(values: np.ndarray, src: Spec, conv) -> tuple[np.ndarray, np.ndarra
     return valid, q
 
 
-def _from_quat(q: np.ndarray, dst: Spec, conv) -> np.ndarray:
+def _from_quat(q: np.ndarray, dst: Spec, conv, frame=None) -> np.ndarray:
+    if frame is not None:  # the frame (rotcli/frames) in the output conversion's pass
+        return conv.convert_array(q, _QUAT, dst, frame=frame).values
     if dst.kind == "quat" and dst.layout == "wxyz":
         return np.ascontiguousarray(q, dtype=conv.dtype)
     if dst.kind == "quat":
@@ -128,6 +130,7 @@ def resample(
     dedupe: str | None = None,
     converter=None,
     where: str = "",
+    frame=None,
 ):
     """Rotations at ``new_times`` interpolated from keys (``times``, ``rotations``).
 
@@ -145,6 +148,9 @@ def resample(
     ``device``, ``precision``: as ``--device`` / ``--precision``; ``converter`` reuses a
     :class:`rotcli.Converter` (and its device) instead.
     ``where``: a prefix for error messages (a file or group name).
+    ``frame``: a :class:`rotcli.Frame` (axes, pre/post, invert; docs/frames.md) applied
+    to the result (it commutes with slerp and squad, so it is the same as applying it
+    to the keys).
     """
     check_choice(method, METHODS, "--method")
     check_choice(extrapolate, EXTRAPOLATE, "--extrapolate")
@@ -170,13 +176,15 @@ def resample(
     if order is not None:
         t, vals = t[order], vals[order]
     conv = _converter(device, precision, converter)
-    out = _resample_sorted_track(t, vals, nt, src, dst, method, extrapolate, max_gap, conv, where)
+    out = _resample_sorted_track(t, vals, nt, src, dst, method, extrapolate, max_gap, conv, where,
+                                 frame=frame)
     return out[0] if scalar_out else out
 
 
 def _resample_sorted_track(t, vals, nt, src, dst, method, extrapolate, max_gap, conv, where,
-                           what="new_times"):
-    """The work of :func:`resample` once input times increase strictly."""
+                           what="new_times", frame=None, raw=False):
+    """The work of :func:`resample` once input times increase strictly (``raw``: return
+    the (m, 4) quaternions, before ``frame`` and the conversion to ``dst``)."""
     valid, q = _to_quat(vals, src, conv)
     n_keys = q.shape[0]
     if n_keys < 2:
@@ -212,4 +220,6 @@ def _resample_sorted_track(t, vals, nt, src, dst, method, extrapolate, max_gap, 
             raise RotcliUsageError(f"--max-gap {max_gap!r}: must be a positive time", option="--max-gap")
     q = ref.align_keys(q)
     quats = _evaluate(rel_keys, q, rel_new, method, extrapolate, gap, conv, is_sorted)
-    return _from_quat(quats, dst, conv)
+    if raw:
+        return quats
+    return _from_quat(quats, dst, conv, frame)

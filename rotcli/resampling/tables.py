@@ -15,7 +15,7 @@ from ..timebase import (
     DEDUPE, TimeError, as_time_array, check_choice, check_samples, order_track, relative, seconds, time_base, ts_unit,
     unit_seconds,
 )
-from .arrays import EXTRAPOLATE, METHODS, _converter, _resample_sorted_track
+from .arrays import EXTRAPOLATE, METHODS, _converter, _from_quat, _resample_sorted_track
 from .columns import angle_unit, circular, counter, is_counter, long_gap
 
 
@@ -85,6 +85,9 @@ def resample_table(
     unwrap: bool = False,
     on_warning=None,
     max_samples=None,
+    frame=None,
+    relative_to=None,
+    drop_reference: bool = False,
 ):
     """Resample the rotation groups of a pandas DataFrame or pyarrow Table onto new times.
 
@@ -118,6 +121,9 @@ def resample_table(
     (``on_warning(message)``; default: :func:`warnings.warn`).
     ``max_samples``: the most output rows (all tracks together) before anything is
     computed, default :data:`rotcli.timebase.MAX_SAMPLES` (1e9).
+    ``frame`` (:class:`rotcli.Frame`), ``relative_to``, ``drop_reference``: as ``--axes``
+    ``--pre`` ``--post`` ``--invert``, ``--relative-to`` and ``--drop-reference``, applied
+    to the resampled rotations (docs/frames.md).
     """
     import pyarrow as pa
 
@@ -137,11 +143,19 @@ def resample_table(
     dst = parse_spec(to, "--to") if to is not None else None
     plans = _plan_groups(names, groups, dst, out_columns, time)
     if unwrap:
-        for _, _, gdst, _ in plans.groups:
+        for _, _, gdst, _, _ in plans.groups:
             check_unwrap_spec(gdst)
     plans.unwrap = bool(unwrap)
     if not plans.groups:
         raise RotcliUsageError("no rotation group to resample: give the columns with -c/--columns", option="--columns")
+    plans.frame = frame
+    if relative_to is not None:
+        from ..conversion.relative import reference_index
+
+        plans.reference = reference_index([(g[0], g[4]) for g in plans.groups], relative_to)
+        plans.drop_reference = bool(drop_reference)
+    elif drop_reference:
+        raise RotcliUsageError("--drop-reference needs --relative-to", option="--drop-reference")
     by_cols = [by] if isinstance(by, str) else list(by or [])
     for c in by_cols:
         if c not in names:
@@ -248,9 +262,12 @@ def resample_table(
 
 class _Plans:
     def __init__(self):
-        self.groups = []  # (columns, src, dst, out_names)
+        self.groups = []  # (columns, src, dst, out_names, prefix)
         self.owned = set()
         self.unwrap = False
+        self.frame = None  # rotcli.Frame
+        self.reference = None  # index of the --relative-to group
+        self.drop_reference = False
 
 
 def _plan_groups(names, groups, dst, out_columns, time) -> _Plans:
@@ -298,14 +315,16 @@ def _plan_groups(names, groups, dst, out_columns, time) -> _Plans:
             out_names = cols
         else:
             out_names = tuple(prefix + s for s in gdst.default_suffixes())
-        plans.groups.append((cols, src, gdst, out_names))
+        plans.groups.append((cols, src, gdst, out_names, prefix))
     return plans
 
 
 def _output_layout(names, plans: _Plans) -> list[str]:
     # a group written under its own names keeps each column where it stood in the input
-    same = {c for g in plans.groups if tuple(g[3]) == tuple(g[0]) for c in g[0]}
-    first = {g[0][0]: g for g in plans.groups if not set(g[0]) <= same}
+    same = {c for gi, g in enumerate(plans.groups) if tuple(g[3]) == tuple(g[0])
+            and not (plans.drop_reference and gi == plans.reference) for c in g[0]}
+    first = {g[0][0]: g for gi, g in enumerate(plans.groups)
+             if not set(g[0]) <= same and not (plans.drop_reference and gi == plans.reference)}
     out = []
     for c in names:
         if c in same:
@@ -391,16 +410,28 @@ def _resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, metho
     """One track: {output column name: numpy array or arrow array}."""
     res = {time: np.asarray(nt)}
     kind = "i" if (tt.dtype.kind == "i" and nt.dtype.kind == "i") else "f"
-    for cols, src, gdst, out_names in plans.groups:
+    relative = plans.reference is not None
+    outs, inputs = [], []
+    for cols, src, gdst, out_names, _ in plans.groups:
         vals = np.empty((rows.shape[0], len(cols)), dtype=np.float64)
         for j, c in enumerate(cols):
             vals[:, j] = _float_values(table.column(c), rows)
         gw = where + (f"group {','.join(cols)}: " if len(plans.groups) > 1 else "")
-        out = _resample_sorted_track(tt, vals, nt, src, gdst, method, extrapolate, gap, conv, gw,
-                                     what="output time")
+        outs.append(_resample_sorted_track(tt, vals, nt, src, gdst, method, extrapolate, gap, conv, gw,
+                                           what="output time", frame=plans.frame, raw=relative))
+        inputs.append(vals)
+    if relative:  # rotcli/conversion/relative.py: on the resampled rotations
+        from ..conversion.relative import finish_relative
+
+        outs = finish_relative(outs, plans.reference, plans.frame, [g[2] for g in plans.groups],
+                               lambda q, d, f: _from_quat(q, d, conv, f), plans.drop_reference)
+    for (cols, src, gdst, out_names, _), out, vals in zip(plans.groups, outs, inputs):
+        if out is None:  # the dropped reference
+            continue
         if plans.unwrap:
             w = Unwrapper(gdst)
-            if gdst == src:  # continue from the input's own first angles (BVH: as the file has them)
+            if gdst == src and plans.frame is None and not relative:
+                # continue from the input's own first angles (BVH: as the file has them)
                 w(vals[np.isfinite(vals).all(axis=1)][:1])
             out = w(out)
         for j, name in enumerate(out_names):

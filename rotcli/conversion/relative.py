@@ -1,0 +1,148 @@
+"""``--relative-to GROUP``: every other group G written as REF^-1 . G, row by row.
+
+The order of operations is axes, then pre/post, then relative, then invert
+(docs/frames.md).  With the frame constants L and R of :mod:`rotcli.frames`,
+
+    (L r R)^-1 (L g R) = R^-1 (r^-1 g) R,
+
+so a relative group needs only the per-row product ``r^-1 g`` of the *input* rotations
+(one quaternion product per row, in NumPy) and then the constant map ``q -> R^-1 q R``
+(conjugated for ``--invert``), which the conversion kernel applies in the same pass as the
+output conversion (:meth:`rotcli.frames.Frame.then_relative`).  The reference group
+itself gets the whole frame and is not made relative to itself (or is dropped).
+
+A row where the reference is not a rotation (NaN) is NaN in every relative group.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import RotcliUsageError
+from ..specs import parse_spec
+
+QUAT = parse_spec("quat")
+_SEPARATORS = "_.:-/ "
+
+
+def reference_index(groups: Sequence[tuple[Sequence[str], str]], name: str,
+                    option: str = "--relative-to") -> int:
+    """Index of the group called ``name``: by its prefix (with or without the trailing
+    separator, 'Hips_' or 'Hips') or by its first column.  ``groups``: (columns, prefix)."""
+    if len(groups) < 2:
+        raise RotcliUsageError(
+            f"{option} {name}: needs at least two rotation groups (found {len(groups)}); "
+            "give each group with -c/--columns",
+            option=option,
+        )
+    want = str(name)
+    hits = []
+    for gi, (cols, prefix) in enumerate(groups):
+        p = str(prefix or "")
+        names = {str(cols[0])}
+        if p:
+            names |= {p, p.rstrip(_SEPARATORS)}
+        if want in names:
+            hits.append(gi)
+    if len(hits) == 1:
+        return hits[0]
+    listing = "; ".join(_label(cols, prefix) for cols, prefix in groups)
+    if not hits:
+        raise RotcliUsageError(
+            f"{option} {name}: no rotation group is called that; name one by its prefix or its "
+            f"first column: {listing}",
+            option=option,
+        )
+    raise RotcliUsageError(
+        f"{option} {name}: {len(hits)} groups match ({'; '.join(_label(*groups[i]) for i in hits)}); "
+        "name the group by its first column",
+        option=option,
+    )
+
+
+def _label(cols, prefix) -> str:
+    p = str(prefix or "").rstrip(_SEPARATORS)
+    return f"{p} (first column {cols[0]})" if p else f"first column {cols[0]}"
+
+
+def conj_times(r: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """r^-1 g for (n, 4) unit quaternions (wxyz), row by row, in their dtype.
+
+    Written column by column into one output (16 products and 12 sums over columns);
+    NaN in either row gives a NaN row."""
+    r = np.asarray(r)
+    g = np.asarray(g)
+    out = np.empty(np.broadcast_shapes(r.shape, g.shape), dtype=np.result_type(r, g))
+    rw, rx, ry, rz = (r[:, i] for i in range(4))
+    gw, gx, gy, gz = (g[:, i] for i in range(4))
+    # conj(r) = (rw, -rx, -ry, -rz)
+    out[:, 0] = rw * gw + rx * gx + ry * gy + rz * gz
+    out[:, 1] = rw * gx - rx * gw - ry * gz + rz * gy
+    out[:, 2] = rw * gy + rx * gz - ry * gw - rz * gx
+    out[:, 3] = rw * gz - rx * gy + ry * gx - rz * gw
+    return out
+
+
+def relative_frame(frame):
+    """The constant map of a relative group (None when it is the identity)."""
+    if frame is None:
+        return None
+    rel = frame.then_relative()
+    if not rel.invert and tuple(rel.right) == (1.0, 0.0, 0.0, 0.0):
+        return None
+    return rel
+
+
+def convert_batch_relative(tc, batch, ref: int, drop_reference: bool) -> dict:
+    """:class:`rotcli.table.TableConverter`'s groups of one batch with ``--relative-to``:
+    {group index: (n, k) values in the group's output spec} (no dropped reference).
+
+    Pass 1 turns every group into quaternions (the strict check of each group's own rows
+    happens here, with its own spec in the message); then the reference is written with
+    the whole frame, and every other group as r^-1 g with :func:`relative_frame`, each
+    by one more kernel pass (the output conversion it needs anyway) plus one product."""
+    from .arrays import Track
+    from ..reference.sign import default_sign
+
+    conv = tc.converter
+    quats = []
+    for gi, p in enumerate(tc.plans):
+        a, where = tc.group_input(batch, p)
+        dropped = gi == ref and drop_reference
+        # the dropped reference counts its bad rows here; the others count them in pass 2
+        track = p.track if dropped else Track(rows_done=p.track.rows_done)
+        res = conv.convert_chunk(a, p.src, QUAT, sign="keep", strict=tc.strict, track=track, where=where)
+        quats.append((res.values, where))
+    produced = {}
+    rq = quats[ref][0]
+    rel_frame = relative_frame(tc.frame)
+    for gi, p in enumerate(tc.plans):
+        if gi == ref and drop_reference:
+            continue
+        q, where = quats[gi]
+        frame = tc.frame if gi == ref else rel_frame
+        if gi != ref:
+            q = conj_times(rq, q)
+        sign = tc.sign or default_sign(p.src.is_quat)
+        res = conv.convert_chunk(q, QUAT, p.dst, sign=sign, strict=False, track=p.track, where=where,
+                                 frame=frame)
+        produced[gi] = res.values
+    return produced
+
+
+def finish_relative(quats: list, ref: int, frame, dsts: list, from_quat, drop_reference: bool) -> list:
+    """Resampled quaternions (wxyz, one (m, 4) array per group, on the same output times)
+    -> each group's output in its spec (None for a dropped reference): the reference with
+    the whole frame, the others as r^-1 g with :func:`relative_frame`.
+    ``from_quat(q, dst, frame)`` does the output conversion."""
+    rq = quats[ref]
+    rel_frame = relative_frame(frame)
+    out = []
+    for gi, (q, dst) in enumerate(zip(quats, dsts)):
+        if gi == ref:
+            out.append(None if drop_reference else from_quat(q, dst, frame))
+        else:
+            out.append(from_quat(conj_times(rq, q), dst, rel_frame))
+    return out
