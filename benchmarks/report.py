@@ -35,7 +35,7 @@ def bars(row, bw):
     return ok2, ok5, t5
 
 
-def markdown(rows, res, e2e, bw, machine, device, sizes, elapsed, quick=False, copies=None):
+def markdown(rows, res, e2e, bw, machine, device, sizes, elapsed, quick=False, copies=None, frames=None):
     L = ["# rotcli benchmarks", ""]
     if quick:
         L += ["*Quick mode (`--quick`): small sizes, numbers not meaningful.*", ""]
@@ -83,6 +83,8 @@ def markdown(rows, res, e2e, bw, machine, device, sizes, elapsed, quick=False, c
             L.append(f"| {r['method']} | {r['n']:,d} | {r['keys']:,d} | {_ms(r['rotcli'])} | {r['peer']} | "
                      f"{_ms(r['peer_s'])} | {r['peer_s'] / r['rotcli']:.1f}x |")
         L.append("")
+    if frames:
+        L += frames
     if e2e:
         L += e2e
     return "\n".join(L) + "\n"

@@ -157,6 +157,7 @@ def main(argv=None):
     ap.add_argument("--no-e2e", action="store_true", help="skip the end-to-end CLI cases")
     ap.add_argument("--no-resample", action="store_true", help="skip slerp/squad")
     ap.add_argument("--no-plot", action="store_true", help="skip `rotcli plot` against convert")
+    ap.add_argument("--no-frames", action="store_true", help="skip --pre/--post and --relative-to")
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")
     sizes = tuple(int(float(s)) for s in args.sizes.split(",")) if args.sizes else (
@@ -203,6 +204,11 @@ def main(argv=None):
 
     by_md = "" if args.no_resample else bench_by.markdown(
         bench_by.measure((100, 1000) if args.quick else (10_000, 100_000), log=log))
+    frames_md = None
+    if not args.no_frames:
+        from . import bench_frames
+
+        frames_md = bench_frames.run(quick=args.quick, log=log)
     e2e_res = None if args.no_e2e else e2e.run(quick=args.quick, log=log)
     plot_res = None
     if not args.no_plot:
@@ -211,7 +217,7 @@ def main(argv=None):
         plot_res = bench_plot.run(quick=args.quick, log=log)
     elapsed = time.perf_counter() - t_start
     md = report.markdown(rows, res, e2e_res, bw, machine, device, sizes, elapsed, quick=args.quick,
-                         copies=copies)
+                         copies=copies, frames=frames_md)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     if plot_res:

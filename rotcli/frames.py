@@ -21,6 +21,7 @@ program.  ``M`` is orthogonal: it keeps ``|q|``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Sequence
 
 import numpy as np
@@ -182,21 +183,32 @@ class Frame:
     @property
     def matrix(self) -> np.ndarray:
         """The 4x4 matrix M of the whole map on quaternions (wxyz): q' = M q."""
+        return self._matrix.copy()
+
+    @cached_property
+    def _matrix(self) -> np.ndarray:
         m = left_matrix(self.left) @ right_matrix(self.right)
         if self.invert:
             m[1:] *= -1
         return m
 
+    @cached_property
+    def _kernel_args(self) -> dict:
+        return {}
+
     def apply(self, q: np.ndarray) -> np.ndarray:
         """(n, 4) quaternions (wxyz) -> M q, in their own dtype (the NumPy path)."""
         q = np.asarray(q)
-        m = self.matrix.astype(q.dtype if q.dtype.kind == "f" else np.float64)
+        m = self._matrix.astype(q.dtype if q.dtype.kind == "f" else np.float64)
         return q @ m.T
 
     def kernel_args(self, dtype) -> tuple:
         """The kernel's FRAME_PARAMS: the flag 1, then M row by row in ``dtype``."""
-        real = np.dtype(dtype).type
-        return (np.int32(1),) + tuple(real(v) for v in self.matrix.reshape(16))
+        key = np.dtype(dtype)
+        args = self._kernel_args.get(key)
+        if args is None:  # made once per frame and dtype (a 1e4-row call takes ~0.1 ms)
+            args = self._kernel_args[key] = (np.int32(1),) + tuple(key.type(v) for v in self._matrix.reshape(16))
+        return args
 
     def then_relative(self) -> "Frame":
         """The frame of a group written relative to a reference that had this frame too:

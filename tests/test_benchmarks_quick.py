@@ -16,6 +16,7 @@ from benchmarks.families import families
 def test_quick_benchmark_writes_report(tmp_path, capsys):
     out = tmp_path / "bench.md"
     assert run.main(["--quick", "--sizes", "300", "--no-e2e", "--no-resample", "--no-plot", "--out", str(out)]) == 0
+    assert "## Frames" in out.read_text()
     text = out.read_text()
     assert "# rotcli benchmarks" in text and "Device:" in text and "## N = 300" in text
     for fam in families():
