@@ -245,3 +245,18 @@ def test_relative_ambiguous_name(np64):
     assert angle_between(_group(out, "a"), Rotation.from_quat(
         t.select(cols[1][:]).to_pandas().to_numpy(), scalar_first=True).inv()
         * Rotation.from_quat(t.select(cols[0]).to_pandas().to_numpy(), scalar_first=True)).max() <= 1e-12
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_conj_times_is_the_quaternion_product(dtype):
+    from rotcli.relative import conj_times
+
+    r, g = random_rotations(200, 1), random_rotations(200, 2)
+    q = conj_times(r.as_quat(scalar_first=True).astype(dtype), g.as_quat(scalar_first=True).astype(dtype))
+    assert q.dtype == dtype and q.shape == (200, 4)
+    want = (r.inv() * g).as_quat(scalar_first=True)
+    s = np.sign(np.sum(q * want, axis=1))[:, None]
+    assert np.max(np.abs(q - s * want)) <= (1e-15 if dtype == np.float64 else 1e-6) * 4
+    bad = r.as_quat(scalar_first=True)
+    bad[3] = np.nan
+    assert np.isnan(conj_times(bad, g.as_quat(scalar_first=True))[3]).all()
