@@ -257,6 +257,9 @@ def test_conj_times_is_the_quaternion_product(dtype):
     want = (r.inv() * g).as_quat(scalar_first=True)
     s = np.sign(np.sum(q * want, axis=1))[:, None]
     assert np.max(np.abs(q - s * want)) <= (1e-15 if dtype == np.float64 else 1e-6) * 4
+    gq = g.as_quat(scalar_first=True).astype(dtype)
+    inp = conj_times(r.as_quat(scalar_first=True).astype(dtype), gq, inplace=True)
+    assert inp is not None and np.array_equal(inp, q) and np.array_equal(gq, q)  # written into g
     bad = r.as_quat(scalar_first=True)
     bad[3] = np.nan
     assert np.isnan(conj_times(bad, g.as_quat(scalar_first=True))[3]).all()

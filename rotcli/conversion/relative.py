@@ -67,28 +67,32 @@ def _label(cols, prefix) -> str:
     return f"{p} (first column {cols[0]})" if p else f"first column {cols[0]}"
 
 
-def conj_times(r: np.ndarray, g: np.ndarray) -> np.ndarray:
-    """r^-1 g for (n, 4) unit quaternions (wxyz), row by row, in their dtype.
+def conj_times(r: np.ndarray, g: np.ndarray, inplace: bool = False) -> np.ndarray:
+    """r^-1 g for (n, 4) unit quaternions (wxyz), row by row, in their dtype (written
+    into ``g`` when ``inplace`` and ``g`` is a C-contiguous float array).
 
     Each quaternion is read as a pair of complex numbers, w + x i + (y + z i) j, by a view
     of its row (no copy): (a + b j)(c + d j) = (a c - b conj(d)) + (a d + b conj(c)) j, and
     r^-1 = conj(r1) - r2 j, so r^-1 g = (conj(r1) g1 + r2 conj(g2)) + (conj(r1) g2 -
-    r2 conj(g1)) j: six complex products and sums over the rows, 4x faster than the
-    sixteen real products and twelve sums column by column (1e6 rows: 80 against 320 ms
-    on the loaded 2-core machine).  NaN in either row gives a NaN row."""
+    r2 conj(g1)) j: a few complex operations over the rows, three temporaries.  Measured
+    at 1e6 rows on the (loaded) 2-core machine: 71-82 ms in place, 111-127 ms into a new
+    array with one more temporary, 240-320 ms as sixteen real products and twelve sums
+    column by column.  NaN in either row gives a NaN row."""
     dtype = np.result_type(r, g)
     ctype = np.complex64 if dtype == np.float32 else np.complex128
     rc = np.ascontiguousarray(r, dtype=dtype).view(ctype)
-    gc = np.ascontiguousarray(g, dtype=dtype).view(ctype)
-    out = np.empty_like(gc)
-    r1 = np.conj(rc[:, 0])
-    t = np.multiply(rc[:, 1], np.conj(gc[:, 1]))
-    np.multiply(r1, gc[:, 0], out=out[:, 0])
-    out[:, 0] += t
-    np.multiply(rc[:, 1], np.conj(gc[:, 0]), out=t)
-    np.multiply(r1, gc[:, 1], out=out[:, 1])
-    out[:, 1] -= t
-    return out.view(dtype)
+    own = inplace and g.dtype == dtype and g.flags.c_contiguous and g.flags.writeable
+    gc = (g if own else np.array(g, dtype=dtype, order="C")).view(ctype)
+    a = np.conjugate(rc[:, 0])
+    t = np.conjugate(gc[:, 1])
+    t *= rc[:, 1]  # r2 conj(g2)
+    b = np.conjugate(gc[:, 0])
+    b *= rc[:, 1]  # r2 conj(g1)
+    np.multiply(a, gc[:, 0], out=gc[:, 0])
+    gc[:, 0] += t
+    np.multiply(a, gc[:, 1], out=gc[:, 1])
+    gc[:, 1] -= b
+    return gc.view(dtype)
 
 
 def relative_frame(frame):
@@ -130,7 +134,7 @@ def convert_batch_relative(tc, batch, ref: int, drop_reference: bool) -> dict:
         q, where = quats[gi]
         frame = tc.frame if gi == ref else rel_frame
         if gi != ref:
-            q = conj_times(rq, q)
+            q = conj_times(rq, q, inplace=True)  # q: this batch's own pass-1 output
         sign = tc.sign or default_sign(p.src.is_quat)
         res = conv.convert_chunk(q, QUAT, p.dst, sign=sign, strict=False, track=p.track, where=where,
                                  frame=frame)
@@ -150,5 +154,5 @@ def finish_relative(quats: list, ref: int, frame, dsts: list, from_quat, drop_re
         if gi == ref:
             out.append(None if drop_reference else from_quat(q, dst, frame))
         else:
-            out.append(from_quat(conj_times(rq, q), dst, rel_frame))
+            out.append(from_quat(conj_times(rq, q, inplace=True), dst, rel_frame))
     return out
