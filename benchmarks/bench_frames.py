@@ -40,12 +40,12 @@ def bench(sizes, log=print):
     import pyarrow as pa
     from scipy.spatial.transform import Rotation
 
-    from rotcli.core import Converter
+    from rotcli.conversion.arrays import Converter
     from rotcli.engine.convert import alloc_out
     from rotcli.frames import Frame
     from rotcli.reference.convert import from_quat
     from rotcli.specs import parse_spec
-    from rotcli.table import convert_table
+    from rotcli.conversion.tables import convert_table
 
     conv = Converter(None, "double")
     frame = Frame.build(pre=PRE, post=POST)

@@ -574,7 +574,7 @@ INLINE void quat_to_euler(qv q, int s0, int s1, int s2, int extrinsic, rv ang[3]
     *gimbal = !case0;
 }
 
-/* The frame transform (rotcli/frames.py): a flag, then the 4x4 matrix M row by row. */
+/* The frame transform (rotcli/frames): a flag, then the 4x4 matrix M row by row. */
 #define FRAME_PARAMS const int frame,                                                      \
     const real f00, const real f01, const real f02, const real f03,                        \
     const real f10, const real f11, const real f12, const real f13,                        \
@@ -602,7 +602,7 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
     qv q = to_quat(in, base, n, in_kind, in_flag, in_a0, in_a1, in_a2, in_scale,
                    out_kind == KIND_6D, &bad);
     if (frame) {
-        /* rotcli/frames.py: q -> M q, M the 4x4 matrix of q -> L q R (then conjugated for
+        /* rotcli/frames: q -> M q, M the 4x4 matrix of q -> L q R (then conjugated for
          * --invert), L and R constant unit quaternions: axes change of basis, --pre,
          * --post and --invert in one product, the same for every work-item (one branch
          * on an argument, no second pass, no new program).  It keeps |q|, so the

@@ -236,7 +236,7 @@ def test_relative_bad_input(np64, kw, why):
 def test_relative_ambiguous_name(np64):
     t = _table([random_rotations(5, 1), random_rotations(5, 2)], ["a", "b"])
     cols = [["a_qw", "a_qx", "a_qy", "a_qz"], ["b_qw", "b_qx", "b_qy", "b_qz"]]
-    from rotcli.relative import reference_index
+    from rotcli.conversion.relative import reference_index
 
     assert reference_index([(c, "") for c in cols], "b_qw") == 1
     with pytest.raises(RotcliUsageError, match="2 groups match"):
@@ -249,7 +249,7 @@ def test_relative_ambiguous_name(np64):
 
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
 def test_conj_times_is_the_quaternion_product(dtype):
-    from rotcli.relative import conj_times
+    from rotcli.conversion.relative import conj_times
 
     r, g = random_rotations(200, 1), random_rotations(200, 2)
     q = conj_times(r.as_quat(scalar_first=True).astype(dtype), g.as_quat(scalar_first=True).astype(dtype))

@@ -14,6 +14,7 @@ ALLOWED = {
     "conversion": {"engine", "reference", "specs", "errors", "io", "timebase"},
     "resampling": {"conversion", "engine", "reference", "specs", "errors", "io", "timebase"},
     "timebase": {"errors"},
+    "frames": {"reference", "specs", "errors"},
     "engine": {"reference", "specs", "errors"},
     "reference": {"specs", "errors"},
     "specs": {"errors"},

@@ -106,8 +106,9 @@ def relative_frame(frame):
 
 
 def convert_batch_relative(tc, batch, ref: int, drop_reference: bool) -> dict:
-    """:class:`rotcli.table.TableConverter`'s groups of one batch with ``--relative-to``:
-    {group index: (n, k) values in the group's output spec} (no dropped reference).
+    """:class:`rotcli.conversion.tables.TableConverter`'s groups of one batch with
+    ``--relative-to``: {group index: (n, k) values in the group's output spec} (no
+    dropped reference).
 
     Pass 1 turns every group into quaternions (the strict check of each group's own rows
     happens here, with its own spec in the message); then the reference is written with

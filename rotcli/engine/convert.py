@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import RotcliError
-from ..frames import no_frame_args
 from ..specs import Spec
 from .context import DeviceContext
 
@@ -79,6 +78,19 @@ def alloc_out(a: np.ndarray, k_out: int, dtype) -> np.ndarray:
     return raw[off:off + n * k_out * itemsize].view(dtype).reshape(n, k_out)
 
 
+_NO_FRAME = {}
+
+
+def _no_frame_args(dtype) -> tuple:
+    """The kernel's FRAME_PARAMS (kernels/convert.cl) when there is no frame: the flag 0,
+    then an unused identity matrix (rotcli/frames: Frame.kernel_args)."""
+    key = np.dtype(dtype)
+    args = _NO_FRAME.get(key)
+    if args is None:
+        args = _NO_FRAME[key] = (np.int32(0),) + tuple(key.type(v) for v in np.eye(4).reshape(16))
+    return args
+
+
 def _is_oom(exc) -> bool:
     text = str(exc).upper()
     return any(s in text for s in ("MEM_OBJECT_ALLOCATION_FAILURE", "OUT_OF_RESOURCES", "OUT_OF_HOST_MEMORY"))
@@ -139,7 +151,7 @@ def convert_cl(
     if n == 0:
         return out, status
     kern, vw, consts = _plan(ctx, src, dst, positive)
-    fargs = frame.kernel_args(ctx.dtype) if frame is not None else no_frame_args(ctx.dtype)
+    fargs = frame.kernel_args(ctx.dtype) if frame is not None else _no_frame_args(ctx.dtype)
     row_bytes = (src.ncols + k_out) * ctx.dtype.itemsize + 1
     piece = max(1, min(n, ctx.max_alloc // (max(src.ncols, k_out) * ctx.dtype.itemsize)))
     start = 0

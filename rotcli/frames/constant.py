@@ -15,7 +15,7 @@ same for every row.  The conversion kernel applies ``M`` between its input and o
 stages (kernels/convert.cl), so a frame costs no second pass over the data and no new
 program.  ``M`` is orthogonal: it keeps ``|q|``.
 
-``--relative-to`` (a second, per-row product) lives in :mod:`rotcli.relative`.
+``--relative-to`` (a second, per-row product) lives in :mod:`rotcli.conversion.relative`.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .errors import RotcliUsageError
+from ..errors import RotcliUsageError
 
 # Presets of --axes: name -> MAP (new axis i = the old axis written at position i).
 AXES_PRESETS = {
@@ -76,7 +76,7 @@ def axes_matrix(text: str, option: str = "--axes") -> np.ndarray:
 
 def _quat_of_proper(m: np.ndarray) -> np.ndarray:
     """Unit quaternion (wxyz) of a 3x3 rotation matrix given exactly (Shepperd)."""
-    from .reference.convert import quat_from_rotmat
+    from ..reference.convert import quat_from_rotmat
 
     return quat_from_rotmat(np.asarray(m, dtype=np.float64)[None])[0]
 
@@ -84,8 +84,8 @@ def _quat_of_proper(m: np.ndarray) -> np.ndarray:
 def parse_rotation(text: str, option: str) -> np.ndarray:
     """A constant rotation ``SPEC=VALUES`` (``euler:XYZ:deg=90,0,30``, ``quat=1,0,0,0``,
     ``rotvec=0.1,-0.2,0.3``) -> its unit quaternion (wxyz, float64)."""
-    from .reference.convert import STATUS_INVALID, convert
-    from .specs import parse_spec
+    from ..reference.convert import STATUS_INVALID, convert
+    from ..specs import parse_spec
 
     raw = str(text).strip()
     example = "such as euler:XYZ:deg=90,0,30, quat=1,0,0,0 or rotvec=0.1,-0.2,0.3"
@@ -123,7 +123,7 @@ def _is_float(c: str) -> bool:
 
 def quat_mul(a, b) -> np.ndarray:
     """Hamilton product of two quaternions (wxyz), broadcast over leading axes."""
-    from .reference.convert import quat_multiply
+    from ..reference.convert import quat_multiply
 
     return quat_multiply(np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64))
 
@@ -215,19 +215,6 @@ class Frame:
         (L r R)^-1 (L g R) = R^-1 (r^-1 g) R, so the group's own map is q -> R^-1 q R
         applied to r^-1 g (then conjugated for --invert)."""
         return Frame(tuple(float(v) for v in quat_conj(self.right)), self.right, self.invert)
-
-
-NO_FRAME_ARGS = {}
-
-
-def no_frame_args(dtype) -> tuple:
-    """The kernel's FRAME_PARAMS when there is no frame (flag 0; M unused)."""
-    key = np.dtype(dtype)
-    args = NO_FRAME_ARGS.get(key)
-    if args is None:
-        real = key.type
-        args = NO_FRAME_ARGS[key] = (np.int32(0),) + tuple(real(v) for v in np.eye(4).reshape(16))
-    return args
 
 
 def _as_quat(item, option) -> np.ndarray:
