@@ -168,7 +168,7 @@ class Frame:
         p = _IDENTITY
         if axes is not None:
             m = axes_matrix(axes)
-            p = _quat_of_proper(np.linalg.det(m) * m)
+            p = _quat_of_proper(np.round(np.linalg.det(m)) * m)  # det is +-1: P' = det(P) P is proper
         a = _IDENTITY
         for item in pre:
             a = quat_mul(a, _as_quat(item, "--pre"))
