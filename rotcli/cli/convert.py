@@ -43,7 +43,6 @@ from .progress import Progress
 @click.option("-q", "--quiet", is_flag=True, help="No notes on stderr (warnings and errors still show).")
 @debug_option
 def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device, precision, sign,
-def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device, precision, sign,
             strict, axes, pre, post, invert, relative_to, drop_reference, progress, quiet, unwrap,
             position, times_output, time_col, time_unit, **io_kwargs):
     """Convert rotation columns of INPUT from one representation to another.
