@@ -263,3 +263,19 @@ def test_conj_times_is_the_quaternion_product(dtype):
     bad = r.as_quat(scalar_first=True)
     bad[3] = np.nan
     assert np.isnan(conj_times(bad, g.as_quat(scalar_first=True))[3]).all()
+
+
+@pytest.mark.parametrize("dst", ["euler:ZYX:deg", "rotvec"])
+def test_frame_with_unwrap_uses_the_rotated_angles(np64, dst):
+    """--unwrap after a frame: the output is the framed rotation (the shortcut that keeps an
+    Euler input's own angles must not bring back the unrotated ones)."""
+    import pandas as pd
+
+    r = random_rotations(50, 21)
+    src = "euler:ZYX:deg" if dst.startswith("euler") else "rotvec"
+    df = pd.DataFrame(to_values(src, r), columns=["a", "b", "c"])
+    kw = dict(axes="x,z,y", pre=PRE[:1])
+    out = rotcli.convert_table(df, src, dst, columns=[["a", "b", "c"]], converter=np64, unwrap=True,
+                               frame=Frame.build(**kw))
+    err = angle_between(from_values(dst, out.to_numpy(float)), expected(r, **kw))
+    assert err.max() <= 1e-12
