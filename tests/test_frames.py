@@ -219,6 +219,10 @@ def test_relative_nan_reference_row_makes_other_groups_nan(conv64):
     out = rotcli.convert_table(t, to="rotvec", converter=conv64, relative_to="a")
     vals = out.drop(columns="frame").to_numpy(float)
     assert np.isnan(vals[3]).all() and np.isfinite(np.delete(vals, 3, axis=0)).all()
+    from rotcli.errors import InvalidRowsError
+
+    with pytest.raises(InvalidRowsError, match=r"group a_qw,a_qx,a_qy,a_qz: row 4 is not a rotation \(a zero, NaN"):
+        rotcli.convert_table(t, to="rotvec", converter=conv64, relative_to="a", strict=True)
 
 
 @pytest.mark.parametrize("kw,why", [
