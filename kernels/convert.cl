@@ -587,8 +587,8 @@ INLINE void quat_to_euler(qv q, int s0, int s1, int s2, int extrinsic, rv ang[3]
 typedef CAT(uchar, VW) uchar_vu __attribute__((aligned(1))); /* any address */
 #endif
 
-INLINE void convert_rows(__global const real *in, __global real *out, __global uchar *status,
-                         const int n,
+INLINE void convert_rows(__global const real *in, __global const real *ref, const int use_ref,
+                         __global real *out, __global uchar *status, const int n,
                          const int in_kind, const int in_flag, const int in_a0, const int in_a1,
                          const int in_a2, const real in_scale,
                          const int out_kind, const int out_flag, const int out_a0, const int out_a1,
@@ -601,6 +601,17 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
      * column transposes with half again as many shuffles (1e7 rows: 23.5 -> 25.2 ms) */
     qv q = to_quat(in, base, n, in_kind, in_flag, in_a0, in_a1, in_a2, in_scale,
                    out_kind == KIND_6D, &bad);
+    if (use_ref) {
+        /* --relative-to (rotcli/conversion/relative.py): q -> r^-1 q, r the row's unit
+         * quaternion (wxyz) of the reference group from a second input; a row whose
+         * reference is not a rotation is not one either.  A compile-time constant: the
+         * conversion kernels have no such code. */
+        iv bad_r;
+        qv r = to_quat(ref, base, n, KIND_QUAT, 0, 0, 0, 0, K(1.0), 1, &bad_r);
+        bad = bad || bad_r;
+        r.x = -r.x; r.y = -r.y; r.z = -r.z;
+        q = qmul(r, q);
+    }
     if (frame) {
         /* rotcli/frames: q -> M q, M the 4x4 matrix of q -> L q R (then conjugated for
          * --invert), L and R constant unit quaternions: axes change of basis, --pre,
@@ -732,9 +743,24 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
                                        const int out_a1, const int out_a2,                 \
                                        const real out_scale, const int nt, FRAME_PARAMS)   \
     {                                                                                      \
-        convert_rows(in, out, status, n, IN, in_flag, in_a0, in_a1, in_a2, in_scale, OUT,  \
+        convert_rows(in, in, 0, out, status, n, IN, in_flag, in_a0, in_a1, in_a2, in_scale, \
+                     OUT, out_flag, out_a0, out_a1, out_a2, out_scale, nt, FRAME_ARGS);    \
+    }
+
+/* --relative-to: quaternions (wxyz) of a group and of the reference group in, r^-1 q
+ * (then the frame) out in the output kind: the per-row product in the output pass.  Built
+ * (-DONLY_REL_OUT) only when --relative-to asks for it. */
+#define CONVERT_REL_KERNEL(OUT)                                                           \
+    __kernel void convert_rel_##OUT(__global const real *in, __global const real *ref,    \
+                                    __global real *out, __global uchar *status,          \
+                                    const int n, const int out_flag, const int out_a0,   \
+                                    const int out_a1, const int out_a2,                  \
+                                    const real out_scale, const int nt, FRAME_PARAMS)    \
+    {                                                                                      \
+        convert_rows(in, ref, 1, out, status, n, KIND_QUAT, 0, 0, 0, 0, K(1.0), OUT,       \
                      out_flag, out_a0, out_a1, out_a2, out_scale, nt, FRAME_ARGS);         \
     }
+#define CONVERT_REL_KERNEL_X(OUT) CONVERT_REL_KERNEL(OUT)
 
 #define CONVERT_FROM(IN) \
     CONVERT_KERNEL(IN, 0) CONVERT_KERNEL(IN, 1) CONVERT_KERNEL(IN, 2) CONVERT_KERNEL(IN, 3) \
@@ -744,7 +770,9 @@ INLINE void convert_rows(__global const real *in, __global real *out, __global u
  * a small program loads from the driver's cache in a few ms, where the program of all 64
  * kernels took ~100 ms (and 3 s to compile cold).  Without them, every kernel is built. */
 #define CONVERT_KERNEL_X(IN, OUT) CONVERT_KERNEL(IN, OUT)
-#if defined(ONLY_IN) && defined(ONLY_OUT)
+#if defined(ONLY_REL_OUT)
+CONVERT_REL_KERNEL_X(ONLY_REL_OUT)
+#elif defined(ONLY_IN) && defined(ONLY_OUT)
 CONVERT_KERNEL_X(ONLY_IN, ONLY_OUT)
 #else
 CONVERT_FROM(0) CONVERT_FROM(1) CONVERT_FROM(2) CONVERT_FROM(3)

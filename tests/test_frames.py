@@ -253,7 +253,7 @@ def test_relative_ambiguous_name(np64):
 
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
 def test_conj_times_is_the_quaternion_product(dtype):
-    from rotcli.conversion.relative import conj_times
+    from rotcli.reference.convert import conj_times
 
     r, g = random_rotations(200, 1), random_rotations(200, 2)
     q = conj_times(r.as_quat(scalar_first=True).astype(dtype), g.as_quat(scalar_first=True).astype(dtype))

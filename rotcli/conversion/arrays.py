@@ -126,18 +126,19 @@ class Converter:
         self._note(f"note: {label}: {exc}; using the NumPy reference path instead")
 
     def convert_array(self, a, src: Spec, dst: Spec, positive: bool = False, out=None, status=None,
-                      frame=None):
+                      frame=None, ref_quats=None):
         """One fused conversion: returns :class:`ConvertResult` (no sign continuity).
 
         ``src``/``dst``: :class:`Spec` or spec strings ('quat:xyzw', 'euler:ZYX:deg').
         ``frame``: a :class:`rotcli.Frame` (axes, pre/post, invert) applied in the same
-        pass."""
+        pass; ``ref_quats``: (n, 4) unit quaternions (wxyz) of a --relative-to reference (``src``
+        quat:wxyz): each row is written as ref^-1 q, in the same pass."""
         from ..specs import parse_spec
 
         src = parse_spec(src, "src") if not isinstance(src, Spec) else src
         dst = parse_spec(dst, "dst") if not isinstance(dst, Spec) else dst
         a = np.asarray(a)
-        values, st = self._run(a, src, dst, positive, out, status, frame)
+        values, st = self._run(a, src, dst, positive, out, status, frame, ref_quats)
         if self.dtype == np.float32 and src.kind in _SCALE_FREE and a.dtype == np.float64 and a.size:
             # rows of a scale-free kind beyond float32's range (1e300, 1e-300) came out
             # invalid: bring just those into range and convert them again
@@ -146,12 +147,13 @@ class Converter:
                 rows = a[bad]
                 fixed = _into_single_range(rows)
                 if fixed is not rows:
-                    v2, s2 = self._run(fixed, src, dst, positive, None, None, frame)
+                    v2, s2 = self._run(fixed, src, dst, positive, None, None, frame,
+                                       None if ref_quats is None else np.asarray(ref_quats)[bad])
                     values[bad] = v2
                     st[bad] = s2
         return ConvertResult(values, st)
 
-    def _run(self, a, src, dst, positive, out, status, frame=None):
+    def _run(self, a, src, dst, positive, out, status, frame=None, ref_quats=None):
         if a.dtype != self.dtype:
             # float64 values beyond float32's range become inf in single precision, and
             # their rows NaN (counted): no RuntimeWarning for that on stderr
@@ -163,11 +165,11 @@ class Converter:
 
             try:
                 return convert_cl(self._ctx, a, src, dst, positive=positive, out=out, status=status,
-                                  frame=frame)
+                                  frame=frame, ref=ref_quats)
             except KernelBuildError as exc:
                 self.fall_back(exc)
         a = np.ascontiguousarray(a, dtype=self.dtype)
-        return ref.convert(a, src, dst, positive=positive, frame=frame)
+        return ref.convert(a, src, dst, positive=positive, frame=frame, ref=ref_quats)
 
     def convert_chunk(
         self,
@@ -181,6 +183,7 @@ class Converter:
         out=None,
         status=None,
         frame=None,
+        ref_quats=None,
     ) -> ConvertResult:
         """Convert one chunk of a stream; ``track`` carries sign and counts across chunks.
 
@@ -191,7 +194,8 @@ class Converter:
         if sign not in SIGN_MODES:
             raise RotcliUsageError(f"--sign {sign!r}: use one of {', '.join(SIGN_MODES)}", option="--sign")
         track = track if track is not None else Track()
-        res = self.convert_array(a, src, dst, positive=(sign == "positive"), out=out, status=status, frame=frame)
+        res = self.convert_array(a, src, dst, positive=(sign == "positive"), out=out, status=status, frame=frame,
+                                 ref_quats=ref_quats)
         n_bad = res.n_invalid
         if n_bad:
             bad_rows = np.flatnonzero(res.invalid)

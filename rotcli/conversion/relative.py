@@ -6,10 +6,14 @@ The order of operations is axes, then pre/post, then relative, then invert
     (L r R)^-1 (L g R) = R^-1 (r^-1 g) R,
 
 so a relative group needs only the per-row product ``r^-1 g`` of the *input* rotations
-(one quaternion product per row, in NumPy) and then the constant map ``q -> R^-1 q R``
-(conjugated for ``--invert``), which the conversion kernel applies in the same pass as the
-output conversion (:meth:`rotcli.frames.Frame.then_relative`).  The reference group
-itself gets the whole frame and is not made relative to itself (or is dropped).
+and then the constant map ``q -> R^-1 q R`` (conjugated for ``--invert``,
+:meth:`rotcli.frames.Frame.then_relative`).  Every group is first turned into unit
+quaternions (one kernel pass each); then one more pass per group writes the output: for a
+relative group, a kernel that reads its quaternions and the reference's, and does the
+product, the constant map and the output conversion together (kernels/convert.cl,
+``convert_rel_OUT``; the NumPy reference: :func:`rotcli.reference.convert.conj_times`).
+The reference group itself gets the whole frame and is not made relative to itself (or
+is dropped).
 
 A row where the reference is not a rotation (NaN) is NaN in every relative group.
 """
@@ -67,34 +71,6 @@ def _label(cols, prefix) -> str:
     return f"{p} (first column {cols[0]})" if p else f"first column {cols[0]}"
 
 
-def conj_times(r: np.ndarray, g: np.ndarray, inplace: bool = False) -> np.ndarray:
-    """r^-1 g for (n, 4) unit quaternions (wxyz), row by row, in their dtype (written
-    into ``g`` when ``inplace`` and ``g`` is a C-contiguous float array).
-
-    Each quaternion is read as a pair of complex numbers, w + x i + (y + z i) j, by a view
-    of its row (no copy): (a + b j)(c + d j) = (a c - b conj(d)) + (a d + b conj(c)) j, and
-    r^-1 = conj(r1) - r2 j, so r^-1 g = (conj(r1) g1 + r2 conj(g2)) + (conj(r1) g2 -
-    r2 conj(g1)) j: a few complex operations over the rows, three temporaries.  Measured
-    at 1e6 rows on the (loaded) 2-core machine: 71-82 ms in place, 111-127 ms into a new
-    array with one more temporary, 240-320 ms as sixteen real products and twelve sums
-    column by column.  NaN in either row gives a NaN row."""
-    dtype = np.result_type(r, g)
-    ctype = np.complex64 if dtype == np.float32 else np.complex128
-    rc = np.ascontiguousarray(r, dtype=dtype).view(ctype)
-    own = inplace and g.dtype == dtype and g.flags.c_contiguous and g.flags.writeable
-    gc = (g if own else np.array(g, dtype=dtype, order="C")).view(ctype)
-    a = np.conjugate(rc[:, 0])
-    t = np.conjugate(gc[:, 1])
-    t *= rc[:, 1]  # r2 conj(g2)
-    b = np.conjugate(gc[:, 0])
-    b *= rc[:, 1]  # r2 conj(g1)
-    np.multiply(a, gc[:, 0], out=gc[:, 0])
-    gc[:, 0] += t
-    np.multiply(a, gc[:, 1], out=gc[:, 1])
-    gc[:, 1] -= b
-    return gc.view(dtype)
-
-
 def relative_frame(frame):
     """The constant map of a relative group (None when it is the identity)."""
     if frame is None:
@@ -134,11 +110,10 @@ def convert_batch_relative(tc, batch, ref: int, drop_reference: bool) -> dict:
             continue
         q, where = quats[gi]
         frame = tc.frame if gi == ref else rel_frame
-        if gi != ref:
-            q = conj_times(rq, q, inplace=True)  # q: this batch's own pass-1 output
         sign = tc.sign or default_sign(p.src.is_quat)
+        # r^-1 g in the output pass (kernels/convert.cl, convert_rel_OUT)
         res = conv.convert_chunk(q, QUAT, p.dst, sign=sign, strict=False, track=p.track, where=where,
-                                 frame=frame)
+                                 frame=frame, ref_quats=None if gi == ref else rq)
         produced[gi] = res.values
     return produced
 
@@ -147,13 +122,14 @@ def finish_relative(quats: list, ref: int, frame, dsts: list, from_quat, drop_re
     """Resampled quaternions (wxyz, one (m, 4) array per group, on the same output times)
     -> each group's output in its spec (None for a dropped reference): the reference with
     the whole frame, the others as r^-1 g with :func:`relative_frame`.
-    ``from_quat(q, dst, frame)`` does the output conversion."""
+    ``from_quat(q, dst, frame, ref_quats)`` does the output conversion (ref^-1 q in the
+    same pass)."""
     rq = quats[ref]
     rel_frame = relative_frame(frame)
     out = []
     for gi, (q, dst) in enumerate(zip(quats, dsts)):
         if gi == ref:
-            out.append(None if drop_reference else from_quat(q, dst, frame))
+            out.append(None if drop_reference else from_quat(q, dst, frame, None))
         else:
-            out.append(from_quat(conj_times(rq, q, inplace=True), dst, rel_frame))
+            out.append(from_quat(q, dst, rel_frame, rq))
     return out

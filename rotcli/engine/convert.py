@@ -118,6 +118,26 @@ def _plan(ctx: DeviceContext, src: Spec, dst: Spec, positive: bool):
     return plan
 
 
+def _plan_relative(ctx: DeviceContext, dst: Spec, positive: bool):
+    """(kernel, rows per work-item, the scalar arguments between n and nt) of the
+    --relative-to pass (kernels/convert.cl, convert_rel_OUT: quaternions of a group and of
+    its reference in, r^-1 q in ``dst`` out): one program per output kind, built only
+    when --relative-to is used."""
+    key = ("relative", dst, positive)
+    plan = ctx.plans.get(key)
+    if plan is None:
+        from ..specs import parse_spec
+
+        vw = rows_per_item(ctx, parse_spec("quat"), dst)
+        kern = ctx.kernel("convert.cl", f"convert_rel_{dst.code}", vw, defines=(f"-DONLY_REL_OUT={dst.code}",),
+                          label=f"relative quat->{dst.kind}")
+        out_flag, out_a = _spec_args(dst, positive)
+        consts = (np.int32(out_flag), np.int32(out_a[0]), np.int32(out_a[1]), np.int32(out_a[2]),
+                  ctx.dtype.type(1.0 / dst.angle_scale))
+        plan = ctx.plans[key] = (kern, vw, consts)
+    return plan
+
+
 def convert_cl(
     ctx: DeviceContext,
     a: np.ndarray,
@@ -127,11 +147,14 @@ def convert_cl(
     out: np.ndarray | None = None,
     status: np.ndarray | None = None,
     frame=None,
+    ref: np.ndarray | None = None,
 ):
     """Run the fused kernel over (n, src.ncols) values; returns (values, status).
 
     ``frame``: a :class:`rotcli.frames.Frame` applied between the input and output
     stages (its 4x4 matrix goes in as kernel arguments: the same program, one pass).
+    ``ref``: (n, 4) unit quaternions (wxyz) of a --relative-to reference; ``a`` must then
+    be unit quaternions (wxyz) too, and each row is written as ref^-1 a (then the frame).
 
     ``a`` is cast to the context's dtype and made C-contiguous (a Fortran-ordered array
     handed to a USE_HOST_PTR buffer would be read wrongly).  ``out``/``status`` may be
@@ -150,7 +173,15 @@ def convert_cl(
         status = np.empty(n, dtype=np.uint8)
     if n == 0:
         return out, status
-    kern, vw, consts = _plan(ctx, src, dst, positive)
+    if ref is not None:
+        if src.kind != "quat" or src.layout != "wxyz":
+            raise ValueError(f"a relative conversion takes quat:wxyz rows, not {src.text}")
+        ref = np.ascontiguousarray(ref, dtype=ctx.dtype)
+        if ref.shape != a.shape:
+            raise ValueError(f"the reference has shape {ref.shape}, the rows {a.shape}")
+        kern, vw, consts = _plan_relative(ctx, dst, positive)
+    else:
+        kern, vw, consts = _plan(ctx, src, dst, positive)
     fargs = frame.kernel_args(ctx.dtype) if frame is not None else _no_frame_args(ctx.dtype)
     row_bytes = (src.ncols + k_out) * ctx.dtype.itemsize + 1
     piece = max(1, min(n, ctx.max_alloc // (max(src.ncols, k_out) * ctx.dtype.itemsize)))
@@ -161,7 +192,8 @@ def convert_cl(
         m = stop - start
         try:
             bi, bo, bs = ctx.in_buffer(ai), ctx.out_buffer(oi), ctx.out_buffer(si)
-            ctx.launch(kern, ctx.global_size(-(-m // vw)), bi, bo, bs, np.int32(m), *consts,
+            ins = (bi,) if ref is None else (bi, ctx.in_buffer(ref[start:stop]))
+            ctx.launch(kern, ctx.global_size(-(-m // vw)), *ins, bo, bs, np.int32(m), *consts,
                        np.int32(use_nontemporal(ctx, ai, oi)), *fargs)
             ctx.read_back(bo, oi, (bs, si))
         except cl.Error as exc:

@@ -15,6 +15,10 @@ STATUS_INVALID = 1
 STATUS_GIMBAL = 2
 
 
+def parse_quat_spec() -> Spec:
+    return Spec("quat", "wxyz")
+
+
 def _eps(dtype) -> float:
     return float(np.finfo(dtype).eps)
 
@@ -42,6 +46,34 @@ def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _normalise(q: np.ndarray) -> np.ndarray:
     return q / np.sqrt(np.sum(q * q, axis=-1, keepdims=True))
+
+
+def conj_times(r: np.ndarray, g: np.ndarray, inplace: bool = False) -> np.ndarray:
+    """r^-1 g for (n, 4) unit quaternions (wxyz), row by row, in their dtype (written
+    into ``g`` when ``inplace`` and ``g`` is a C-contiguous float array).
+
+    Each quaternion is read as a pair of complex numbers, w + x i + (y + z i) j, by a view
+    of its row (no copy): (a + b j)(c + d j) = (a c - b conj(d)) + (a d + b conj(c)) j, and
+    r^-1 = conj(r1) - r2 j, so r^-1 g = (conj(r1) g1 + r2 conj(g2)) + (conj(r1) g2 -
+    r2 conj(g1)) j: a few complex operations over the rows, three temporaries.  Measured
+    at 1e6 rows on the (loaded) 2-core machine: 71-82 ms in place, 111-127 ms into a new
+    array with one more temporary, 240-320 ms as sixteen real products and twelve sums
+    column by column.  NaN in either row gives a NaN row."""
+    dtype = np.result_type(r, g)
+    ctype = np.complex64 if dtype == np.float32 else np.complex128
+    rc = np.ascontiguousarray(r, dtype=dtype).view(ctype)
+    own = inplace and g.dtype == dtype and g.flags.c_contiguous and g.flags.writeable
+    gc = (g if own else np.array(g, dtype=dtype, order="C")).view(ctype)
+    a = np.conjugate(rc[:, 0])
+    t = np.conjugate(gc[:, 1])
+    t *= rc[:, 1]  # r2 conj(g2)
+    b = np.conjugate(gc[:, 0])
+    b *= rc[:, 1]  # r2 conj(g1)
+    np.multiply(a, gc[:, 0], out=gc[:, 0])
+    gc[:, 0] += t
+    np.multiply(a, gc[:, 1], out=gc[:, 1])
+    gc[:, 1] -= b
+    return gc.view(dtype)
 
 
 # --------------------------------------------------------------------------- to quat
@@ -295,15 +327,21 @@ def from_quat(q: np.ndarray, spec: Spec, positive: bool = False):
     return np.ascontiguousarray(out, dtype=dt), gimbal
 
 
-def convert(a: np.ndarray, src: Spec, dst: Spec, positive: bool = False, frame=None):
+def convert(a: np.ndarray, src: Spec, dst: Spec, positive: bool = False, frame=None, ref=None):
     """(n, src.ncols) -> ((n, dst.ncols) values, uint8 status per row).
 
     status bit 0: the row is not a rotation (its output is NaN); bit 1: gimbal lock.
     ``frame``: a :class:`rotcli.frames.Frame` applied to the unit quaternions between
     the input and output stages (as the kernel does).
+    ``ref``: (n, 4) unit quaternions (wxyz) of a --relative-to reference: each row
+    becomes ref^-1 q before the frame (``src`` then is quat:wxyz).
     """
     a = np.ascontiguousarray(a)
     q, bad = to_quat(a, src)
+    if ref is not None:  # --relative-to: ref^-1 q, row by row
+        r, bad_r = to_quat(np.ascontiguousarray(ref, dtype=a.dtype), parse_quat_spec())
+        q = conj_times(r, q, inplace=True)
+        bad = bad | bad_r
     if frame is not None:
         q = frame.apply(q)
     out, gimbal = from_quat(q, dst, positive=positive)

@@ -86,9 +86,10 @@ def _to_quat(values: np.ndarray, src: Spec, conv) -> tuple[np.ndarray, np.ndarra
     return valid, q
 
 
-def _from_quat(q: np.ndarray, dst: Spec, conv, frame=None) -> np.ndarray:
-    if frame is not None:  # the frame (rotcli/frames) in the output conversion's pass
-        return conv.convert_array(q, _QUAT, dst, frame=frame).values
+def _from_quat(q: np.ndarray, dst: Spec, conv, frame=None, ref_quats=None) -> np.ndarray:
+    if frame is not None or ref_quats is not None:
+        # the frame (rotcli/frames) and a --relative-to product in the output conversion's pass
+        return conv.convert_array(q, _QUAT, dst, frame=frame, ref_quats=ref_quats).values
     if dst.kind == "quat" and dst.layout == "wxyz":
         return np.ascontiguousarray(q, dtype=conv.dtype)
     if dst.kind == "quat":

@@ -424,7 +424,7 @@ def _resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, metho
         from ..conversion.relative import finish_relative
 
         outs = finish_relative(outs, plans.reference, plans.frame, [g[2] for g in plans.groups],
-                               lambda q, d, f: _from_quat(q, d, conv, f), plans.drop_reference)
+                               lambda q, d, f, r: _from_quat(q, d, conv, f, r), plans.drop_reference)
     for (cols, src, gdst, out_names, _), out, vals in zip(plans.groups, outs, inputs):
         if out is None:  # the dropped reference
             continue
