@@ -89,7 +89,8 @@ def markdown(device, rows):
          f"same call with `--pre {PRE[0]} --post {POST[0]}` (one 4x4 product in the same kernel pass; "
          "`--axes` and `--invert` are the same product), calls alternated, medians in ms.  The last row "
          "of each size converts a table of two quaternion groups, plain and with `--relative-to` the "
-         "first (pass 1 to quaternions, the per-row product in NumPy, pass 2 to the output).", "",
+         "first (pass 1 to quaternions, pass 2 reads both groups' quaternions and does the product and the "
+         "output conversion).", "",
          "| conversion | N | plain (ms) | with frame (ms) | ratio |", "|---|---:|---:|---:|---:|"]
     for r in rows:
         L.append(f"| {r['what']} | {r['n']:,d} | {r['plain'] * 1e3:.2f} | {r['framed'] * 1e3:.2f} | "
