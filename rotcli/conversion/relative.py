@@ -22,8 +22,6 @@ from __future__ import annotations
 
 from typing import Sequence
 
-import numpy as np
-
 from ..errors import RotcliUsageError
 from ..specs import parse_spec
 
