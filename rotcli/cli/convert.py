@@ -7,6 +7,7 @@ import itertools
 import click
 
 from .frame_options import check_relative, frame_options, make_frame
+from .datasets import dataset_options, run_if_dataset
 from .io_options import input_options, output_options, read_options_from, write_options_from
 from .layouts import OutputPlan, layout_options, time_options
 from .options import (
@@ -16,8 +17,9 @@ from .progress import Progress
 
 
 @click.command("convert", context_settings=CONTEXT_SETTINGS)
-@click.argument("input", metavar="INPUT")
+@click.argument("inputs", metavar="INPUT...", nargs=-1, required=True)
 @output_options
+@dataset_options
 @click.option("--from", "from_spec", type=SPEC, default=None,
               help="Input representation (e.g. quat, quat:xyzw, matrix:col, euler:ZYX:deg). "
               "Found from the column names when omitted.")
@@ -42,13 +44,14 @@ from .progress import Progress
               help="Progress on stderr (default: when stderr is a terminal).")
 @click.option("-q", "--quiet", is_flag=True, help="No notes on stderr (warnings and errors still show).")
 @debug_option
-def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device, precision, sign,
+def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device, precision, sign,
             strict, axes, pre, post, invert, relative_to, drop_reference, progress, quiet, unwrap,
             position, times_output, time_col, time_unit, **io_kwargs):
     """Convert rotation columns of INPUT from one representation to another.
 
     Every other column passes through unchanged and in place. INPUT may be '-' (stdin);
-    OUTPUT defaults to stdout.
+    OUTPUT defaults to stdout.  Several INPUTs, a folder or a quoted glob go to -o OUTDIR,
+    mirroring their paths (see docs/scale.md; --jobs N, --scheduler ADDRESS).
 
     \b
     Examples:
@@ -61,11 +64,15 @@ def convert(input, from_spec, to_spec, columns, out_columns, keep_input, device,
       rotcli convert euroc.csv --output-format tum -o poses.tum.txt
       rotcli convert unity.csv -o ros.csv --from quat:xyzw --to quat:xyzw --axes unity-to-ros
       rotcli convert imus.sto -o joints.csv --to euler:ZXY:deg --relative-to pelvis_imu
+      rotcli convert archive/ -o euler/ --to euler:ZYX:deg --jobs 2
 
     \b
     Frames: Order: --axes, then --pre/--post, then --relative-to, then --invert
     (R' = PRE . P R P^T . POST); see docs/frames.md.
     """
+    if run_if_dataset("convert", inputs, io_kwargs):
+        return
+    input = inputs[0]
     from ..io import describe_groups, discover_groups, group_from_columns, name_conflict, open_table
     from ..io.readahead import read_ahead
     from ..conversion.tables import TableConverter

@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from .frame_options import check_relative, frame_options, make_frame
+from .datasets import dataset_options, run_if_dataset
 from .io_options import input_options, output_options, read_options_from, write_options_from
 from .layouts import OutputPlan, default_time_column, layout_options
 from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine_options, make_converter, note
@@ -12,8 +13,9 @@ from .progress import Progress
 
 
 @click.command("resample", context_settings=CONTEXT_SETTINGS)
-@click.argument("input", metavar="INPUT")
+@click.argument("inputs", metavar="INPUT...", nargs=-1, required=True)
 @output_options
+@dataset_options
 @click.option("--time", "time_col", default=None, metavar="COL",
               help="The time column, or SECS+NSECS for a two-part ROS stamp (default: the format's own "
               "(BVH, TUM, KITTI with --times-input, EuRoC), else the one `rotcli info` names; resample "
@@ -60,7 +62,7 @@ from .progress import Progress
               help="Progress on stderr (default: when stderr is a terminal).")
 @click.option("-q", "--quiet", is_flag=True, help="No notes on stderr (warnings and errors still show).")
 @debug_option
-def resample(input, time_col, rate, step, times_file, method, from_spec, columns, to_spec, out_columns,
+def resample(inputs, time_col, rate, step, times_file, method, from_spec, columns, to_spec, out_columns,
              time_unit, start, end, extrapolate, by, max_gap, max_samples, sort, dedupe, device, precision,
              progress, quiet, axes, pre, post, invert, relative_to, drop_reference, unwrap, position,
              times_output, **io_kwargs):
@@ -84,11 +86,19 @@ def resample(input, time_col, rate, step, times_file, method, from_spec, columns
       rotcli resample walk.bvh --rate 30 -o walk30.bvh
       rotcli resample euroc.csv --input-format euroc --rate 20 --output-format tum -o poses.txt
       rotcli resample imus.sto --time time --rate 200 --to euler:ZXY:deg --relative-to pelvis_imu
+      rotcli resample fleet/ -o out/ --time t --rate 50 --by robot,run --jobs 2
 
     \b
     Frames (docs/frames.md): --axes, then --pre/--post, then --relative-to, then --invert,
     applied to the resampled rotations (the constant ones commute with slerp and squad).
+
+    Several INPUTs, a folder (Hive key=value partitions included) or a quoted glob go to
+    -o OUTDIR, one output per file; with --by, every track is resampled whole wherever its
+    rows lie, into OUTDIR/KEY=VALUE/part-0.parquet (see docs/scale.md).
     """
+    if run_if_dataset("resample", inputs, io_kwargs):
+        return
+    input = inputs[0]
     from ..errors import RotcliUsageError
 
     given = [o for o, v in (("--rate", rate), ("--step", step), ("--times", times_file)) if v is not None]

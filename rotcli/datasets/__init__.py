@@ -1,0 +1,20 @@
+"""Many files and partitioned datasets: one conversion or resampling per file, on local
+worker processes or on a Dask cluster.
+
+- :mod:`.inputs`   INPUT... (files, directories, globs, hive ``key=value`` partitions) ->
+  a list of :class:`~.inputs.Item` and the output path planned for each.
+- :mod:`.jobs`     what a worker runs: the single-file command itself on one file, so a file
+  of a dataset is byte-identical to what ``rotcli convert FILE -o OUT`` writes.
+- :mod:`.runner`   where jobs run: in-process (``--jobs 1``), a dask.distributed
+  ``LocalCluster`` or spawned processes (``--jobs N``), an existing scheduler
+  (``--scheduler ADDRESS``).
+- :mod:`.shuffle`  ``resample --by`` over a dataset: a gather of every track's rows by key,
+  then one resampling per track.
+- :mod:`.driver`   plans, runs, reports failures per file and shows progress.
+
+Nothing here imports Dask unless ``--jobs`` > 1 or a scheduler is asked for.
+"""
+
+from .inputs import Item, expand_inputs, is_dataset_call, plan_outputs
+
+__all__ = ["Item", "expand_inputs", "is_dataset_call", "plan_outputs"]

@@ -1,0 +1,165 @@
+"""Runs ``convert`` or ``resample`` over many files: plan, execute, report per file.
+
+Called by the CLI when INPUT... is more than one file, a folder, a glob, or ``-o`` is a
+folder.  Every failure is one ``Error: FILE: ...`` line as it happens; the other files are
+still written; at the end a RotcliError lists the failed files (exit 1).  ``--fail-fast``
+stops at the first failure.  A failed file leaves nothing behind: the single-file command
+writes through a temporary file and a rename, and the temporary files a dying worker leaves
+are removed here at the end.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+from ..errors import RotcliError, RotcliUsageError
+from .inputs import expand_inputs, plan_outputs
+from .progress import FilesProgress
+
+_VERB = {"convert": "converted", "resample": "resampled"}
+
+
+def _echo(line: str) -> None:
+    sys.stderr.write(line + "\n")
+    sys.stderr.flush()
+
+
+def _abs_times(spec):
+    if not spec:
+        return spec
+    if os.path.exists(spec):
+        return os.path.abspath(spec)
+    path, sep, col = spec.rpartition(":")
+    if sep and os.path.exists(path):
+        return os.path.abspath(path) + ":" + col
+    return spec
+
+
+def job_params(params: dict) -> dict:
+    """The command's parameters as each job gets them (inputs and output are set per job)."""
+    p = {k: v for k, v in params.items() if k not in ("inputs", "output")}
+    if p.get("times_file"):
+        p["times_file"] = _abs_times(p["times_file"])
+    return p
+
+
+class _Notes:
+    """Prints each note once: notes that differ only by the file they name are the same note."""
+
+    def __init__(self, quiet: bool):
+        self.quiet = quiet
+        self.seen: set = set()
+
+    def show(self, lines, name: str, bar) -> None:
+        if self.quiet:
+            return
+        for ln in lines:
+            key = ln.replace(name, "{}")
+            if key in self.seen:
+                continue
+            self.seen.add(key)
+            bar.clear()
+            _echo(ln)
+
+
+def execute(runner, fn, tasks, names, *, fail_fast: bool, notes: _Notes, bar) -> tuple[dict, list]:
+    """Run ``tasks``; returns ({index: result of the good ones}, [(name, error)]) in input order."""
+    good: dict = {}
+    failed: dict = {}
+    for i, res in runner.run(fn, tasks):
+        notes.show(res.get("notes") or (), names[i], bar)
+        if res["ok"]:
+            good[i] = res
+        else:
+            failed[i] = res["error"]
+            bar.clear()
+            _echo(f"Error: {res['error']}")
+            if fail_fast:
+                runner.stop()
+        bar.done(i, ok=res["ok"])
+    return good, [(names[i], failed[i]) for i in sorted(failed)]
+
+
+def _clean_temporaries(outputs) -> None:
+    """Remove the temporary files (``.NAME.*.tmp``) that a killed worker left beside ``outputs``."""
+    by_folder: dict = {}
+    for out in outputs:
+        by_folder.setdefault(os.path.dirname(os.path.abspath(out)), set()).add(os.path.basename(out))
+    for folder, names in by_folder.items():
+        try:
+            entries = os.listdir(folder)
+        except OSError:
+            continue
+        for e in entries:
+            if e.startswith(".") and e.endswith(".tmp"):
+                base = e[1:-4].rsplit(".", 1)[0]
+                if base in names:
+                    try:
+                        os.unlink(os.path.join(folder, e))
+                    except OSError:
+                        pass
+
+
+def _check_existing(outputs, overwrite: bool) -> None:
+    if overwrite:
+        return
+    existing = [o for o in outputs if os.path.exists(o)]
+    if existing:
+        more = f" (and {len(existing) - 1} more)" if len(existing) > 1 else ""
+        raise RotcliUsageError(f"output {existing[0]} exists{more}; pass --overwrite to replace them",
+                               option="--overwrite")
+
+
+def _summary(command, failed, total, stopped, what="files"):
+    if not failed:
+        return
+    names = ", ".join(n for n, _ in failed)
+    if stopped:
+        raise RotcliError(f"stopped at the first failure (--fail-fast): {names}; "
+                          f"the {what} not yet written were left out")
+    raise RotcliError(f"{len(failed)} of {total} {what} failed: {names}")
+
+
+def run_dataset(command: str, params: dict, *, jobs: int, scheduler: str | None, fail_fast: bool) -> None:
+    """``rotcli COMMAND INPUT... -o OUTDIR`` (see the module's docstring)."""
+    from .runner import make_runner
+
+    output = params.get("output")
+    if output in (None, "-"):
+        raise RotcliUsageError(
+            "several inputs (or a folder, or a glob) need -o OUTDIR, a folder for the output files",
+            option="--output",
+        )
+    quiet = bool(params.get("quiet"))
+    items = expand_inputs(params["inputs"], output)
+    by = params.get("by") if command == "resample" else None
+    if by:
+        from .shuffle_run import run_by
+
+        return run_by(params, items, output, jobs=jobs, scheduler=scheduler, fail_fast=fail_fast)
+    outs = plan_outputs(items, output, params.get("output_format"))
+    _check_existing(outs, bool(params.get("overwrite")))
+    jp = job_params(params)
+    tasks = [
+        {"command": command, "params": jp, "input": os.path.abspath(it.path), "output": os.path.abspath(o),
+         "label": it.path}
+        for it, o in zip(items, outs)
+    ]
+    names = [it.path for it in items]
+    t0 = time.monotonic()
+    bar = FilesProgress(params.get("progress"), command, items)
+    runner = make_runner(jobs, scheduler)
+    try:
+        from .jobs import run_file
+
+        good, failed = execute(runner, run_file, tasks, names, fail_fast=fail_fast, notes=_Notes(quiet), bar=bar)
+    finally:
+        bar.close()
+        runner.close()
+        _clean_temporaries(outs)
+    if not quiet:
+        _echo(f"rotcli: {_VERB[command]} {len(good)} of {len(items)} files into {output} "
+              f"in {time.monotonic() - t0:.1f} s ({runner.kind})")
+    _summary(command, failed, len(items), fail_fast and bool(failed))
