@@ -73,9 +73,12 @@ def execute(runner, fn, tasks, names, *, fail_fast: bool, notes: _Notes, bar) ->
         if res["ok"]:
             good[i] = res
         else:
-            failed[i] = res["error"]
+            err = res["error"] or "failed"
+            if names[i] not in err:
+                err = f"{names[i]}: {err}"
+            failed[i] = err
             bar.clear()
-            _echo(f"Error: {res['error']}")
+            _echo(f"Error: {err}")
             if fail_fast:
                 runner.stop()
         bar.done(i, ok=res["ok"])

@@ -19,7 +19,8 @@ import time
 
 # Test hook, read by workers only (never the driver): ROTCLI_TEST_CRASH=TEXT makes a worker
 # process exit abruptly after writing the first batch of any input whose path contains
-# TEXT; TEXT@FOLDER does so once per input (a marker file in FOLDER remembers it).  Used by
+# TEXT; TEXT@FOLDER does so once per input (a marker file in FOLDER remembers it); several
+# such specs may be given, separated by commas.  Used by
 # tests/test_datasets_*.py to check that a dying worker leaves no half-written file.
 CRASH_ENV = "ROTCLI_TEST_CRASH"
 _in_worker = False
@@ -44,17 +45,20 @@ def _in_a_worker() -> bool:
 
 
 def _arm_crash(path: str) -> None:
-    spec = os.environ.get(CRASH_ENV, "")
-    if not spec:
+    for spec in os.environ.get(CRASH_ENV, "").split(","):
+        text, _, marker_dir = spec.partition("@")
+        if not text or text not in path or not _in_a_worker():
+            continue
+        if marker_dir:
+            marker = os.path.join(marker_dir, os.path.basename(path) + ".crashed")
+            if os.path.exists(marker):
+                continue
+            open(marker, "w").close()
+        _crash_after_first_write()
         return
-    text, _, marker_dir = spec.partition("@")
-    if not text or text not in path or not _in_a_worker():
-        return
-    if marker_dir:
-        marker = os.path.join(marker_dir, os.path.basename(path) + ".crashed")
-        if os.path.exists(marker):
-            return
-        open(marker, "w").close()
+
+
+def _crash_after_first_write() -> None:
     from ..io import writer
 
     original = writer.TableSink.write

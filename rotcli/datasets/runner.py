@@ -23,7 +23,14 @@ import os
 from ..errors import RotcliError, RotcliUsageError
 
 DASK_HINT = 'pip install "rotcli[dask]"  (dask and distributed)'
-CONNECT_TIMEOUT_S = 20
+
+
+def _connect_timeout() -> float:
+    """Seconds to wait for --scheduler (ROTCLI_CONNECT_TIMEOUT, default 20)."""
+    try:
+        return max(float(os.environ.get("ROTCLI_CONNECT_TIMEOUT", "20")), 0.5)
+    except ValueError:
+        return 20.0
 
 
 def _lost(what: str) -> dict:
@@ -173,7 +180,7 @@ class DaskRunner:
             distributed = _import_distributed("--scheduler")
             self.kind = f"Dask scheduler {scheduler}"
             try:
-                self.client = distributed.Client(scheduler, timeout=CONNECT_TIMEOUT_S,
+                self.client = distributed.Client(scheduler, timeout=_connect_timeout(),
                                                  set_as_default=True)
             except (OSError, TimeoutError) as exc:
                 raise RotcliError(
