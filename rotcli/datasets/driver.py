@@ -144,7 +144,9 @@ def run_dataset(command: str, params: dict, *, jobs: int, scheduler: str | None,
         return run_by(params, items, output, jobs=jobs, scheduler=scheduler, fail_fast=fail_fast)
     outs = plan_outputs(items, output, params.get("output_format"))
     _check_existing(outs, bool(params.get("overwrite")))
-    jp = job_params(params)
+    # Checked once, here, before any job ran.  A job may run twice (Dask reruns the tasks of a
+    # worker that died before its results arrived): a second run replaces its own first output.
+    jp = dict(job_params(params), overwrite=True)
     tasks = [
         {"command": command, "params": jp, "input": os.path.abspath(it.path), "output": os.path.abspath(o),
          "label": it.path}

@@ -191,10 +191,15 @@ class DaskRunner:
         else:
             distributed = _import_distributed("--jobs")
             self.kind = f"Dask LocalCluster ({jobs} processes x 1 thread)"
-            self._cluster = distributed.LocalCluster(
-                n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None,
-                silence_logs=logging.ERROR,
-            )
+            import dask
+
+            # one file per worker thread at a time: a worker that dies takes only its own
+            # file's task with it (the other files wait at the scheduler, not in its queue)
+            with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+                self._cluster = distributed.LocalCluster(
+                    n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                )
             self.client = distributed.Client(self._cluster, set_as_default=True)
 
     def run(self, fn, tasks):

@@ -65,6 +65,7 @@ def run_by(params, items, outdir, *, jobs: int, scheduler, fail_fast: bool) -> N
         outs = [os.path.join(outdir, key_path(by_cols, k), "part-0" + _EXT[fmt]) for k, _, _ in tracks]
         _check_existing(outs, bool(params.get("overwrite")))
         labels = [f"{outdir}: track {key_label(by_cols, k)}" for k, _, _ in tracks]
+        jp = dict(jp, overwrite=True)  # checked just above; a rerun replaces its own output
         track_tasks = [
             {"params": jp, "by": by_cols, "pieces": pieces, "label": lab, "output": os.path.abspath(o)}
             for (k, pieces, _), lab, o in zip(tracks, labels, outs)
