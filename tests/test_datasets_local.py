@@ -226,3 +226,27 @@ def test_spawned_workers_same_bytes_and_a_dying_worker_leaves_nothing_half_writt
     for rel in ("sub/dies_once.csv", "sub/take_03.csv"):
         assert (tmp_path / "out" / rel).read_bytes() == single(tmp_path, "convert", tmp_path / "in" / rel,
                                                                "x.csv", extra)
+
+
+def test_progress_shows_files_and_rows_out_of_the_total(tmp_path):
+    import io
+
+    from rotcli.datasets.inputs import expand_inputs
+    from rotcli.datasets.progress import FilesProgress
+
+    archive(tmp_path / "in", n_files=3, rows=200)
+    pq.write_table(pcsv.read_csv(tmp_path / "in" / "take_00.csv"), tmp_path / "in" / "take_09.parquet")
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    stream = Tty()
+    bar = FilesProgress(None, "convert", expand_inputs([tmp_path / "in"]), stream=stream, delay=0)
+    bar._thread.join(timeout=30)
+    bar.done(0)
+    bar.done(3, ok=False)
+    assert stream.getvalue().endswith("rotcli convert: 2/4 files, 1 failed, ~400/~800 rows, 0 s")
+    bar.close()
+    assert stream.getvalue().endswith("\r\x1b[K")
+    assert FilesProgress(None, "convert", [], stream=io.StringIO()).enabled is False  # not a terminal

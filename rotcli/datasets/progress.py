@@ -59,9 +59,11 @@ class FilesProgress:
         self.delay = delay
         self.shown = False
         self._lock = threading.Lock()
+        self._thread = None
         if self.enabled and rows is None:
             paths = [it.path for it in items]
-            threading.Thread(target=self._count, args=(paths,), daemon=True).start()
+            self._thread = threading.Thread(target=self._count, args=(paths,), daemon=True)
+            self._thread.start()
 
     def _count(self, paths):
         for i, p in enumerate(paths):
