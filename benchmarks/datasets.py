@@ -58,13 +58,26 @@ def write_files(folder: Path, files: int, rows: int, runs: int = 0, parquet: boo
             pcsv.write_csv(table, folder / f"take_{i:03d}.csv")
 
 
-def timed(args, env=None) -> float:
+CPU: dict = {}  # label -> CPU seconds (user + sys) of each timed run, the workers' included
+
+
+def _children_cpu() -> float:
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def timed(args, env=None, label=None) -> float:
+    c0 = _children_cpu()
     t0 = time.perf_counter()
     p = subprocess.run(ROTCLI + [str(a) for a in args], capture_output=True, text=True,
                        env=dict(os.environ, **(env or {})))
     dt = time.perf_counter() - t0
     if p.returncode != 0:
         raise SystemExit(f"rotcli {' '.join(map(str, args))} failed: {p.stderr}")
+    if label:
+        CPU.setdefault(label, []).append(_children_cpu() - c0)
     return dt
 
 
@@ -165,18 +178,20 @@ def main(argv=None):
             for label, extra, env in modes:  # alternated, so a busy spell hits every mode
                 shutil.rmtree(work / "out", ignore_errors=True)
                 loads[label].append(load())
-                times[label].append(timed(CONVERT + [src, "-o", work / "out"] + extra, env))
+                times[label].append(timed(CONVERT + [src, "-o", work / "out"] + extra, env, label))
         total_rows = args.files * args.rows
         print(f"{args.files} CSV files x {args.rows:,} rows ({size / 1e6:.0f} MB), "
               f"`rotcli convert DIR -o OUT --to euler:ZYX:deg`, best and median of {args.repeat}, whole process:\n")
-        print("| run | best | median | rows/s (best) | speed-up (best) | load avg at start |")
-        print("|---|---|---|---|---|---|")
+        print("| run | best | median | rows/s (best) | speed-up (best) | CPU s (min) | load avg at start |")
+        print("|---|---|---|---|---|---|---|")
         base = min(times["--jobs 1"])
         figures = {"files": args.files, "rows": args.rows, "mb": size / 1e6}
         for label, _, _ in modes:
             b, med = min(times[label]), float(np.median(times[label]))
-            figures[label] = {"best": b, "median": med, "runs": times[label], "loads": loads[label]}
-            print(f"| {label} | {b:.2f} s | {med:.2f} s | {total_rows / b:,.0f} | {base / b:.2f}x | "
+            cpu = min(CPU[label])
+            figures[label] = {"best": b, "median": med, "runs": times[label], "loads": loads[label],
+                              "cpu": CPU[label]}
+            print(f"| {label} | {b:.2f} s | {med:.2f} s | {total_rows / b:,.0f} | {base / b:.2f}x | {cpu:.1f} | "
                   f"{', '.join(f'{x:.1f}' for x in loads[label])} |")
         rates = one_worker_rates(src / "take_000.csv", args.rows, work)
         figures["one_worker_rows_per_s"] = rates

@@ -250,3 +250,18 @@ def test_progress_shows_files_and_rows_out_of_the_total(tmp_path):
     bar.close()
     assert stream.getvalue().endswith("\r\x1b[K")
     assert FilesProgress(None, "convert", [], stream=io.StringIO()).enabled is False  # not a terminal
+
+
+def test_a_worker_keeps_one_opencl_context_for_all_its_files(tmp_path):
+    from rotcli.engine import context
+    from rotcli.engine.device import list_devices
+
+    if not list_devices():
+        pytest.skip("no OpenCL device on this machine")
+    archive(tmp_path / "a", n_files=1)
+    archive(tmp_path / "b", n_files=3)
+    assert run(["convert", tmp_path / "a", "-o", tmp_path / "oa", *CONVERT]).code == 0
+    before = {k: id(v) for k, v in context._contexts.items()}
+    assert before
+    assert run(["convert", tmp_path / "b", "-o", tmp_path / "ob", *CONVERT]).code == 0
+    assert {k: id(v) for k, v in context._contexts.items()} == before
