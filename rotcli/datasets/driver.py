@@ -155,7 +155,7 @@ def run_dataset(command: str, params: dict, *, jobs: int, scheduler: str | None,
     names = [it.path for it in items]
     t0 = time.monotonic()
     bar = FilesProgress(params.get("progress"), command, items)
-    runner = make_runner(jobs, scheduler)
+    runner = make_runner(min(jobs, len(tasks)), scheduler)
     try:
         from .jobs import run_file
 
