@@ -39,9 +39,14 @@ def _abs_times(spec):
 
 def job_params(params: dict) -> dict:
     """The command's parameters as each job gets them (inputs and output are set per job)."""
+    if params.get("times_output"):
+        raise RotcliUsageError(
+            "--times-output names one file, and every input would write it; convert the files one "
+            "at a time for KITTI times files", option="--times-output")
     p = {k: v for k, v in params.items() if k not in ("inputs", "output")}
-    if p.get("times_file"):
-        p["times_file"] = _abs_times(p["times_file"])
+    for k in ("times_file", "times_input"):  # files every job reads: by absolute path
+        if p.get(k):
+            p[k] = _abs_times(p[k])
     return p
 
 

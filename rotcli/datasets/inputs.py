@@ -25,7 +25,9 @@ from ..errors import RotcliUsageError
 from ..io.options import format_from_path, normalise_format, split_gz
 
 _MAGIC = set("*?[")
-_EXT = {"csv": ".csv", "tsv": ".tsv", "txt": ".txt", "parquet": ".parquet"}
+# the extension an output of each --output-format gets (TUM and KITTI are text, EuRoC a CSV)
+_EXT = {"csv": ".csv", "tsv": ".tsv", "txt": ".txt", "parquet": ".parquet", "bvh": ".bvh",
+        "tum": ".txt", "kitti": ".txt", "euroc": ".csv"}
 
 
 @dataclass(frozen=True)
@@ -149,17 +151,15 @@ def expand_inputs(inputs, outdir: str | None = None) -> list[Item]:
 def output_name(rel: str, in_format: str | None, output_format: str | None) -> str:
     """The output path below OUTDIR for an input's ``rel``: the same, unless the format changes.
 
-    ``--output-format`` (or a BVH input, which rotcli does not write: CSV then) replaces
-    the extension; a text output keeps a ``.gz``.
+    ``--output-format`` replaces the extension when it names another one; a text output
+    keeps a ``.gz``.
     """
     fmt = normalise_format(output_format, "--output-format")
-    if fmt is None and in_format == "bvh":
-        fmt = "csv"
-    if fmt is None or fmt == in_format:
+    if fmt is None or fmt == in_format or _EXT[fmt] == _EXT.get(in_format or ""):
         return rel
     base, gz = split_gz(rel)
     stem = os.path.splitext(base)[0] if format_from_path(base) else base
-    return stem + _EXT[fmt] + (".gz" if gz and fmt != "parquet" else "")
+    return stem + _EXT[fmt] + (".gz" if gz and fmt not in ("parquet", "bvh") else "")
 
 
 def plan_outputs(items, outdir: str, output_format: str | None) -> list[str]:

@@ -31,7 +31,8 @@ def run_by(params, items, outdir, *, jobs: int, scheduler, fail_fast: bool) -> N
         raise RotcliUsageError(f"--by {params['by']!r}: empty column name in the list", option="--by")
     fmt = normalise_format(params.get("output_format"), "--output-format") or "parquet"
     if fmt not in _EXT:
-        raise RotcliUsageError(f"--output-format {fmt}: rotcli does not write it", option="--output-format")
+        raise RotcliUsageError(f"--output-format {fmt}: resample --by over several files writes a folder of "
+                               "parquet, csv, tsv or txt partitions", option="--output-format")
     quiet = bool(params.get("quiet"))
     if os.path.exists(outdir) and not os.path.isdir(outdir):
         raise RotcliUsageError(f"output {outdir} is a file; resample --by over several files writes a "
