@@ -265,3 +265,16 @@ def test_a_worker_keeps_one_opencl_context_for_all_its_files(tmp_path):
     assert before
     assert run(["convert", tmp_path / "b", "-o", tmp_path / "ob", *CONVERT]).code == 0
     assert {k: id(v) for k, v in context._contexts.items()} == before
+
+
+def test_bvh_files_stay_bvh_or_follow_output_format(tmp_path):
+    pattern = os.path.join(ROOT, "tests", "data", "*.bvh")
+    r = run(["convert", pattern, "-o", tmp_path / "out", "-q"])
+    assert r.code == 0, r.err
+    names = files_below(tmp_path / "out")
+    assert names == ["bvh_mixamo_20tab_test_freebvh.bvh", "bvh_mocapbank_20tab_test.bvh"]
+    src = os.path.join(ROOT, "tests", "data", names[1])
+    assert (tmp_path / "out" / names[1]).read_bytes() == single(tmp_path, "convert", src, "x.bvh", ["-q"])
+    r = run(["convert", pattern, "-o", tmp_path / "csv", "--output-format", "csv", "--to", "quat", "-q"])
+    assert r.code == 0, r.err
+    assert files_below(tmp_path / "csv") == [n[:-4] + ".csv" for n in names]
