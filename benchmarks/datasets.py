@@ -157,13 +157,64 @@ def scheduler_overhead(work: Path, n_tiny: int = 40) -> dict:
                 os.killpg(p.pid, signal.SIGKILL)
 
 
+def plan(fig: dict, total: float = 1e9, cores: int = 16, machines=(1, 4, 16, 64), part_rows: float = 1e6,
+         fs_gb_s: float = 1.0, pq_bytes_per_row: float = 88.0) -> list[str]:
+    """The 1e9-row plan, computed from the measured figures (markdown lines).
+
+    Assumed, not measured: ``cores`` worker processes per machine at this machine's per-core
+    rates, a shared file system of ``fs_gb_s`` GB/s for all machines together, Parquet input
+    of ``pq_bytes_per_row`` (11 float64/int64 columns).
+    """
+    import math
+
+    rc = fig["one_worker_rows_per_s_parquet"]["convert"]
+    rr = fig["one_worker_rows_per_s_parquet"]["resample"]
+    ov = max(fig.get("scheduler_overhead_s", {}).get("overhead", 0.0), 0.0)
+    n_rows, files = fig["rows"], fig["files"]
+    m_small, m_big = fig["peak_rss_mb"]["resample"], fig["peak_rss_mb_resample_4x"]
+    per_row_mb = (m_big - m_small) / (3 * n_rows)
+    mem_res = m_small + per_row_mb * (part_rows - n_rows)
+    shuffle_s_per_row = max(fig["resample_by_shuffle_s"] - fig["resample_per_file_s"], 0.0) / (files * n_rows)
+    n_files = math.ceil(total / part_rows)
+    io_floor = 2 * total * pq_bytes_per_row / (fs_gb_s * 1e9)  # read the input, write the output
+    scratch = 2 * total * pq_bytes_per_row / (fs_gb_s * 1e9)  # the --by pieces: written once, read once
+    out = [
+        f"Partitions of {part_rows:,.0f} rows: {n_files:,} Parquet files.  Per file: convert "
+        f"{part_rows / rc:.2f} s, resample {part_rows / rr:.2f} s on one worker, against {ov * 1e3:.1f} ms of "
+        f"scheduler overhead ({100 * ov / (part_rows / rc):.2f}% of a convert).",
+        f"Memory per worker: convert {fig['peak_rss_mb']['convert']:.0f} MB whatever the file size (chunked); "
+        f"resample {mem_res:.0f} MB for a {part_rows:,.0f}-row file ({per_row_mb * 1e3:.2f} MB per 1,000 rows "
+        f"above {m_small:.0f} MB at {n_rows:,}), plus ~30 MB for a Dask worker.",
+        f"Shuffle of split tracks (`resample --by`): {shuffle_s_per_row * 1e9:.0f} ns per row of one worker's "
+        f"time on top of the resampling, and {scratch:.0f} s of scratch traffic at {fs_gb_s:g} GB/s "
+        f"({2 * total * pq_bytes_per_row / 1e9:.0f} GB written and read).",
+        "",
+        f"| machines x {cores} workers | convert, CPU bound | resample, CPU bound | resample --by (+ shuffle) "
+        f"| file-system floor ({fs_gb_s:g} GB/s) |",
+        "|---|---|---|---|---|",
+    ]
+    for n in machines:
+        w = n * cores
+        waves = math.ceil(n_files / w)
+        tc = waves * (part_rows / rc + ov)
+        tr = waves * (part_rows / rr + ov)
+        tb = tr + total * shuffle_s_per_row / w
+        out.append(f"| {n} x {cores} = {w} | {tc:,.0f} s | {tr:,.0f} s | {tb:,.0f} s + {scratch:.0f} s I/O | "
+                   f"{io_floor:,.0f} s |")
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
+    ap.add_argument("--plan", metavar="FIGURES.json", help="print the 1e9-row plan from a run's JSON line")
     ap.add_argument("--files", type=int, default=8)
     ap.add_argument("--rows", type=int, default=300_000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--skip-overhead", action="store_true")
     args = ap.parse_args(argv)
+    if args.plan:
+        print("\n".join(plan(json.loads(Path(args.plan).read_text()))))
+        return
     work = Path(tempfile.mkdtemp(prefix="rotcli-bench-datasets-"))
     try:
         src = work / "in"
@@ -233,6 +284,7 @@ def main(argv=None):
             print(f"\nPer tiny file (100 rows): in-process {ov['in-process'] * 1e3:.1f} ms, through a Dask "
                   f"scheduler with one worker {ov['cluster'] * 1e3:.1f} ms: overhead {ov['overhead'] * 1e3:.1f} ms "
                   "per file.")
+        print("\n" + "\n".join(plan(figures)))
         print("\n" + json.dumps(figures))
     finally:
         shutil.rmtree(work, ignore_errors=True)
