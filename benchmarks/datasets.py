@@ -89,18 +89,15 @@ def peak_rss_mb(args) -> float:
 
 def one_worker_rates(src: Path, rows: int, work: Path, ext: str = ".csv") -> dict:
     """rows/s of one job in a warm process (what a worker does per file, startup excluded)."""
-    from rotcli.cli.main import cli  # noqa: F401 - registers the commands
+    from rotcli.cli.convert import convert
+    from rotcli.cli.resample import resample
     from rotcli.datasets.jobs import call_command
-    from rotcli.specs import parse_spec
 
-    base = dict(columns=(), out_columns=(), from_spec=None, device=None, precision="auto", quiet=True,
-                output_format=None, float_format=None, overwrite=True, input_format=None, delimiter=None,
-                skip_rows=0, comment=None, no_header=False, chunk_rows=262144)
-    conv = dict(base, to_spec=parse_spec("euler:ZYX:deg"), keep_input=False, sign=None, strict=False,
-                progress=False)
-    res = dict(base, time_col="t", rate="100", step=None, times_file=None, method="squad", to_spec=None,
-               time_unit="s", start=None, end=None, extrapolate="error", by=None, max_gap=None, sort=False,
-               dedupe=None)
+    def params(cmd, argv):  # the parameters as the command line gives them
+        return dict(cmd.make_context(cmd.name, ["IN"] + argv).params)
+
+    conv = params(convert, ["--to", "euler:ZYX:deg", "-q", "--overwrite"])
+    res = params(resample, ["--time", "t", "--rate", "100", "-q", "--overwrite"])
     out = {}
     for name, params in (("convert", conv), ("resample", res)):
         best = float("inf")
