@@ -208,6 +208,7 @@ def main(argv=None):
     ap.add_argument("--rows", type=int, default=300_000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--skip-overhead", action="store_true")
+    ap.add_argument("--jobs-only", action="store_true", help="only the --jobs 1 / --jobs 2 table")
     args = ap.parse_args(argv)
     if args.plan:
         print("\n".join(plan(json.loads(Path(args.plan).read_text()))))
@@ -241,6 +242,9 @@ def main(argv=None):
                               "cpu": CPU[label]}
             print(f"| {label} | {b:.2f} s | {med:.2f} s | {total_rows / b:,.0f} | {base / b:.2f}x | {cpu:.1f} | "
                   f"{', '.join(f'{x:.1f}' for x in loads[label])} |")
+        if args.jobs_only:
+            print("\n" + json.dumps(figures))
+            return
         rates = one_worker_rates(src / "take_000.csv", args.rows, work)
         figures["one_worker_rows_per_s"] = rates
         write_files(work / "pq", 1, args.rows, parquet=True)
