@@ -412,8 +412,10 @@ def test_missing_input_and_bad_output_places(tmp_path):
     old.write_bytes(PRECIOUS)
     assert_clean_error(run_cli("convert", f, "--to", "matrix", "-o", old), 2, "exists", "--overwrite")
     assert old.read_bytes() == PRECIOUS
+    # -o naming a folder writes FOLDER/in.csv (rotcli.datasets): here that is the input itself
     res = run_cli("convert", f, "--to", "matrix", "-o", tmp_path)
-    assert_clean_error(res, 2, "directory")
+    assert_clean_error(res, 2, "is the input file")
+    assert open(f).read() == GOOD
 
 
 def test_parquet_to_terminal_is_refused(tmp_path, monkeypatch):

@@ -110,7 +110,11 @@ def _clean_temporaries(outputs) -> None:
                         pass
 
 
-def _check_existing(outputs, overwrite: bool) -> None:
+def _check_existing(outputs, overwrite: bool, inputs=()) -> None:
+    for src, out in zip(inputs, outputs):
+        if os.path.exists(out) and os.path.samefile(src, out):
+            raise RotcliUsageError(f"output {out} is the input file {src}; give another output folder "
+                                   "(rotcli never replaces its input)", option="--output")
     if overwrite:
         return
     existing = [o for o in outputs if os.path.exists(o)]
@@ -148,7 +152,7 @@ def run_dataset(command: str, params: dict, *, jobs: int, scheduler: str | None,
 
         return run_by(params, items, output, jobs=jobs, scheduler=scheduler, fail_fast=fail_fast)
     outs = plan_outputs(items, output, params.get("output_format"))
-    _check_existing(outs, bool(params.get("overwrite")))
+    _check_existing(outs, bool(params.get("overwrite")), [it.path for it in items])
     # Checked once, here, before any job ran.  A job may run twice (Dask reruns the tasks of a
     # worker that died before its results arrived): a second run replaces its own first output.
     jp = dict(job_params(params), overwrite=True)
