@@ -102,7 +102,7 @@ def one_worker_rates(src: Path, rows: int, work: Path, ext: str = ".csv") -> dic
     for name, params in (("convert", conv), ("resample", res)):
         best = float("inf")
         for _ in range(3):
-            r = call_command(name, params, str(src), str(work / f"one_{name}{ext}"))
+            r = call_command(f"rotcli.cli.{name}:{name}", params, str(src), str(work / f"one_{name}{ext}"))
             assert r["ok"], r["error"]
             best = min(best, r["seconds"])
         out[name] = rows / best

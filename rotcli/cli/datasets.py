@@ -36,6 +36,11 @@ def run_if_dataset(command: str, inputs, kwargs: dict) -> bool:
         return False
     from ..datasets.driver import run_dataset
 
-    params = dict(click.get_current_context().params)
-    run_dataset(command, params, jobs=jobs, scheduler=scheduler, fail_fast=fail_fast)
+    from .io_options import read_options_from
+
+    ctx = click.get_current_context()
+    params = dict(ctx.params)
+    ref = f"{ctx.command.callback.__module__}:{command}"  # each job imports and runs this command
+    run_dataset(ref, params, ropts=read_options_from(params), jobs=jobs, scheduler=scheduler,
+                fail_fast=fail_fast)
     return True

@@ -10,7 +10,11 @@ worker processes or on a Dask cluster.
   (``--scheduler ADDRESS``).
 - :mod:`.shuffle`  ``resample --by`` over a dataset: a gather of every track's rows by key,
   then one resampling per track.
-- :mod:`.driver`   plans, runs, reports failures per file and shows progress.
+- :mod:`.driver`   plans, runs, reports failures per file (with :mod:`.common`, shared with
+  :mod:`.shuffle_run`, the two rounds of ``--by``) and shows progress (:mod:`.progress`).
+
+The CLI hands its commands over by reference ('rotcli.cli.convert:convert'), so this
+package imports no part of rotcli.cli.
 
 Nothing here imports Dask unless ``--jobs`` > 1 or a scheduler is asked for.
 """

@@ -11,131 +11,23 @@ are removed here at the end.
 from __future__ import annotations
 
 import os
-import sys
 import time
 
-from ..errors import RotcliError, RotcliUsageError
+from ..errors import RotcliUsageError
+from .common import Notes, check_existing, clean_temporaries, echo, summary, execute, job_params
 from .inputs import expand_inputs, plan_outputs
 from .progress import FilesProgress
 
 _VERB = {"convert": "converted", "resample": "resampled"}
 
 
-def _echo(line: str) -> None:
-    sys.stderr.write(line + "\n")
-    sys.stderr.flush()
+def run_dataset(command: str, params: dict, *, ropts=None, jobs: int, scheduler: str | None,
+                fail_fast: bool) -> None:
+    """``rotcli COMMAND INPUT... -o OUTDIR`` (see the module's docstring).
 
-
-def _abs_times(spec):
-    if not spec:
-        return spec
-    if os.path.exists(spec):
-        return os.path.abspath(spec)
-    path, sep, col = spec.rpartition(":")
-    if sep and os.path.exists(path):
-        return os.path.abspath(path) + ":" + col
-    return spec
-
-
-def job_params(params: dict) -> dict:
-    """The command's parameters as each job gets them (inputs and output are set per job)."""
-    if params.get("times_output"):
-        raise RotcliUsageError(
-            "--times-output names one file, and every input would write it; convert the files one "
-            "at a time for KITTI times files", option="--times-output")
-    p = {k: v for k, v in params.items() if k not in ("inputs", "output")}
-    for k in ("times_file", "times_input"):  # files every job reads: by absolute path
-        if p.get(k):
-            p[k] = _abs_times(p[k])
-    return p
-
-
-class _Notes:
-    """Prints each note once: notes that differ only by the file they name are the same note."""
-
-    def __init__(self, quiet: bool):
-        self.quiet = quiet
-        self.seen: set = set()
-
-    def show(self, lines, name: str, bar) -> None:
-        if self.quiet:
-            return
-        for ln in lines:
-            key = ln.replace(name, "{}")
-            if key in self.seen:
-                continue
-            self.seen.add(key)
-            bar.clear()
-            _echo(ln)
-
-
-def execute(runner, fn, tasks, names, *, fail_fast: bool, notes: _Notes, bar) -> tuple[dict, list]:
-    """Run ``tasks``; returns ({index: result of the good ones}, [(name, error)]) in input order."""
-    good: dict = {}
-    failed: dict = {}
-    for i, res in runner.run(fn, tasks):
-        notes.show(res.get("notes") or (), names[i], bar)
-        if res["ok"]:
-            good[i] = res
-        else:
-            err = res["error"] or "failed"
-            if names[i] not in err:
-                err = f"{names[i]}: {err}"
-            failed[i] = err
-            bar.clear()
-            _echo(f"Error: {err}")
-            if fail_fast:
-                runner.stop()
-        bar.done(i, ok=res["ok"])
-    return good, [(names[i], failed[i]) for i in sorted(failed)]
-
-
-def _clean_temporaries(outputs) -> None:
-    """Remove the temporary files (``.NAME.*.tmp``) that a killed worker left beside ``outputs``."""
-    by_folder: dict = {}
-    for out in outputs:
-        by_folder.setdefault(os.path.dirname(os.path.abspath(out)), set()).add(os.path.basename(out))
-    for folder, names in by_folder.items():
-        try:
-            entries = os.listdir(folder)
-        except OSError:
-            continue
-        for e in entries:
-            if e.startswith(".") and e.endswith(".tmp"):
-                base = e[1:-4].rsplit(".", 1)[0]
-                if base in names:
-                    try:
-                        os.unlink(os.path.join(folder, e))
-                    except OSError:
-                        pass
-
-
-def _check_existing(outputs, overwrite: bool, inputs=()) -> None:
-    for src, out in zip(inputs, outputs):
-        if os.path.exists(out) and os.path.samefile(src, out):
-            raise RotcliUsageError(f"output {out} is the input file {src}; give another output folder "
-                                   "(rotcli never replaces its input)", option="--output")
-    if overwrite:
-        return
-    existing = [o for o in outputs if os.path.exists(o)]
-    if existing:
-        more = f" (and {len(existing) - 1} more)" if len(existing) > 1 else ""
-        raise RotcliUsageError(f"output {existing[0]} exists{more}; pass --overwrite to replace them",
-                               option="--overwrite")
-
-
-def _summary(command, failed, total, stopped, what="files"):
-    if not failed:
-        return
-    names = ", ".join(n for n, _ in failed)
-    if stopped:
-        raise RotcliError(f"stopped at the first failure (--fail-fast): {names}; "
-                          f"the {what} not yet written were left out")
-    raise RotcliError(f"{len(failed)} of {total} {what} failed: {names}")
-
-
-def run_dataset(command: str, params: dict, *, jobs: int, scheduler: str | None, fail_fast: bool) -> None:
-    """``rotcli COMMAND INPUT... -o OUTDIR`` (see the module's docstring)."""
+    ``command``: the click command as 'module:name' (each job imports and runs it on one
+    file); ``params``: its parsed parameters; ``ropts``: its ReadOptions (for ``--by``).
+    """
     from .runner import make_runner
 
     output = params.get("output")
@@ -146,13 +38,14 @@ def run_dataset(command: str, params: dict, *, jobs: int, scheduler: str | None,
         )
     quiet = bool(params.get("quiet"))
     items = expand_inputs(params["inputs"], output)
-    by = params.get("by") if command == "resample" else None
+    verb = command.rpartition(":")[2]
+    by = params.get("by") if verb == "resample" else None
     if by:
         from .shuffle_run import run_by
 
-        return run_by(params, items, output, jobs=jobs, scheduler=scheduler, fail_fast=fail_fast)
+        return run_by(command, params, ropts, items, output, jobs=jobs, scheduler=scheduler, fail_fast=fail_fast)
     outs = plan_outputs(items, output, params.get("output_format"))
-    _check_existing(outs, bool(params.get("overwrite")), [it.path for it in items])
+    check_existing(outs, bool(params.get("overwrite")), [it.path for it in items])
     # Checked once, here, before any job ran.  A job may run twice (Dask reruns the tasks of a
     # worker that died before its results arrived): a second run replaces its own first output.
     jp = dict(job_params(params), overwrite=True)
@@ -163,17 +56,17 @@ def run_dataset(command: str, params: dict, *, jobs: int, scheduler: str | None,
     ]
     names = [it.path for it in items]
     t0 = time.monotonic()
-    bar = FilesProgress(params.get("progress"), command, items)
+    bar = FilesProgress(params.get("progress"), verb, items)
     runner = make_runner(min(jobs, len(tasks)), scheduler)
     try:
         from .jobs import run_file
 
-        good, failed = execute(runner, run_file, tasks, names, fail_fast=fail_fast, notes=_Notes(quiet), bar=bar)
+        good, failed = execute(runner, run_file, tasks, names, fail_fast=fail_fast, notes=Notes(quiet), bar=bar)
     finally:
         bar.close()
         runner.close()
-        _clean_temporaries(outs)
+        clean_temporaries(outs)
     if not quiet:
-        _echo(f"rotcli: {_VERB[command]} {len(good)} of {len(items)} files into {output} "
+        echo(f"rotcli: {_VERB[verb]} {len(good)} of {len(items)} files into {output} "
               f"in {time.monotonic() - t0:.1f} s ({runner.kind})")
-    _summary(command, failed, len(items), fail_fast and bool(failed))
+    summary(verb, failed, len(items), fail_fast and bool(failed))

@@ -90,18 +90,21 @@ def describe_error(exc: BaseException) -> str:
     return f"internal error ({type(exc).__name__}: {' '.join(str(exc).split())}); rerun with --debug and report it"
 
 
-def _command(name: str):
-    if name == "convert":
-        from ..cli.convert import convert
+def _command(ref: str):
+    """'package.module:name' -> the click command's function (imported here, in the worker).
 
-        return convert
-    from ..cli.resample import resample
+    The CLI hands rotcli.datasets its commands by reference, so that this package does not
+    import rotcli.cli (which imports it) and a Dask worker imports the command by name.
+    """
+    import importlib
 
-    return resample
+    module, _, name = ref.partition(":")
+    return getattr(importlib.import_module(module), name).callback
 
 
-def call_command(name: str, params: dict, src: str, out: str, *, label: str | None = None) -> dict:
-    """Run command ``name`` on one input ``src`` into ``out`` with the run's other ``params``.
+def call_command(ref: str, params: dict, src: str, out: str, *, label: str | None = None) -> dict:
+    """Run the command ``ref`` ('module:name') on one input ``src`` into ``out`` with the run's
+    other ``params``.
 
     ``label``: how messages name ``src`` (default: ``src`` itself).
     """
@@ -110,7 +113,7 @@ def call_command(name: str, params: dict, src: str, out: str, *, label: str | No
     kw.update(inputs=(src,), output=out, jobs=1, scheduler=None, fail_fast=False)
     if "progress" in kw:
         kw["progress"] = False
-    cmd = _command(name)
+    cmd = _command(ref)
     saved = sys.stderr
     buf = io.StringIO()
     sys.stderr = buf
@@ -120,7 +123,7 @@ def call_command(name: str, params: dict, src: str, out: str, *, label: str | No
         if folder:
             os.makedirs(folder, exist_ok=True)
         _arm_crash(src)
-        cmd.callback(**kw)
+        cmd(**kw)
     except KeyboardInterrupt:
         raise
     except BaseException as exc:  # noqa: BLE001 - reported per file, the run goes on
@@ -142,5 +145,5 @@ def call_command(name: str, params: dict, src: str, out: str, *, label: str | No
 
 
 def run_file(task: dict) -> dict:
-    """One file of a run: ``task`` = {command, params, input, output}."""
+    """One file of a run: ``task`` = {command ('module:name'), params, input, output, label}."""
     return call_command(task["command"], task["params"], task["input"], task["output"], label=task.get("label"))

@@ -71,13 +71,12 @@ def split_file(task: dict) -> dict:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from ..cli.io_options import read_options_from
     from ..io import open_table
 
     t0 = time.monotonic()
     path, by_cols = task["input"], task["by"]
     try:
-        with open_table(path, read_options_from(task["params"])) as src:
+        with open_table(path, task["ropts"]) as src:
             table = _with_partitions(src.read_all(), task["partitions"])
         for c in by_cols:
             if c not in table.column_names:
@@ -151,7 +150,7 @@ def resample_track(task: dict) -> dict:
     try:
         pq.write_table(_concat([pq.read_table(p) for p in task["pieces"]]), track_in)
         params = dict(task["params"], output_format="parquet", float_format=None, overwrite=True)
-        res = call_command("resample", params, track_in, track_out, label=label)
+        res = call_command(task["command"], params, track_in, track_out, label=label)
         if not res["ok"]:
             return res
         table = pq.read_table(track_out)

@@ -8,7 +8,7 @@ import tempfile
 import time
 
 from ..errors import RotcliError, RotcliUsageError
-from .driver import _Notes, _check_existing, _clean_temporaries, _echo, _summary, execute, job_params
+from .common import Notes, check_existing, clean_temporaries, echo, summary, execute, job_params
 from .progress import FilesProgress
 from .shuffle import gather, key_label, key_path, resample_track, split_file
 
@@ -22,7 +22,8 @@ class _Keys:
         self.path = label
 
 
-def run_by(params, items, outdir, *, jobs: int, scheduler, fail_fast: bool) -> None:
+def run_by(command: str, params, ropts, items, outdir, *, jobs: int, scheduler, fail_fast: bool) -> None:
+    """``command``: the resample command's 'module:name'; ``ropts``: its ReadOptions."""
     from ..io.options import normalise_format
     from .runner import make_runner
 
@@ -43,11 +44,12 @@ def run_by(params, items, outdir, *, jobs: int, scheduler, fail_fast: bool) -> N
     names = [it.path for it in items]
     t0 = time.monotonic()
     runner = make_runner(jobs, scheduler)
-    notes = _Notes(quiet)
+    notes = Notes(quiet)
     outs: list = []
     try:
         split_tasks = [
-            {"params": jp, "input": os.path.abspath(it.path), "partitions": it.partitions, "by": by_cols,
+            {"params": jp, "ropts": ropts, "input": os.path.abspath(it.path), "partitions": it.partitions,
+             "by": by_cols,
              "scratch": scratch, "index": i}
             for i, it in enumerate(items)
         ]
@@ -64,11 +66,12 @@ def run_by(params, items, outdir, *, jobs: int, scheduler, fail_fast: bool) -> N
             )
         tracks = gather([good[i] for i in sorted(good)], by_cols)
         outs = [os.path.join(outdir, key_path(by_cols, k), "part-0" + _EXT[fmt]) for k, _, _ in tracks]
-        _check_existing(outs, bool(params.get("overwrite")))
+        check_existing(outs, bool(params.get("overwrite")))
         labels = [f"{outdir}: track {key_label(by_cols, k)}" for k, _, _ in tracks]
         jp = dict(jp, overwrite=True)  # checked just above; a rerun replaces its own output
         track_tasks = [
-            {"params": jp, "by": by_cols, "pieces": pieces, "label": lab, "output": os.path.abspath(o)}
+            {"command": command, "params": jp, "by": by_cols, "pieces": pieces, "label": lab,
+             "output": os.path.abspath(o)}
             for (k, pieces, _), lab, o in zip(tracks, labels, outs)
         ]
         bar = FilesProgress(params.get("progress"), "resample", [_Keys(lab) for lab in labels],
@@ -81,8 +84,8 @@ def run_by(params, items, outdir, *, jobs: int, scheduler, fail_fast: bool) -> N
     finally:
         runner.close()
         shutil.rmtree(scratch, ignore_errors=True)
-        _clean_temporaries(outs)
+        clean_temporaries(outs)
     if not quiet:
-        _echo(f"rotcli: resampled {len(done)} of {len(tracks)} tracks (--by {','.join(by_cols)}) from "
+        echo(f"rotcli: resampled {len(done)} of {len(tracks)} tracks (--by {','.join(by_cols)}) from "
               f"{len(items)} files into {outdir} in {time.monotonic() - t0:.1f} s ({runner.kind})")
-    _summary("resample", failed, len(tracks), fail_fast and bool(failed), what="tracks")
+    summary("resample", failed, len(tracks), fail_fast and bool(failed), what="tracks")
