@@ -104,17 +104,24 @@ def pairs(ours, floor, n: int):
 
 
 def resample_split(csv: Path, out: Path) -> dict:
-    """read / math / write seconds of one in-process resample of ``csv`` (200 Hz -> 100 Hz)."""
+    """read / math / write seconds of one in-process resample of ``csv`` (200 Hz -> 100 Hz),
+    on the default device, its context and programs made before the clock starts."""
+    from rotcli.conversion.arrays import Converter
     from rotcli.io import ReadOptions, infer_types, open_output, open_table
     from rotcli.io.options import WriteOptions
     from rotcli.resampling.tables import resample_table
 
+    import pyarrow as pa
+
+    conv = Converter()
+    warm = pa.table({"t": np.arange(4.0), "qw": np.ones(4), "qx": np.zeros(4), "qy": np.zeros(4), "qz": np.zeros(4)})
+    resample_table(warm, "t", rate=1, groups=[(["qw", "qx", "qy", "qz"], "quat")], converter=conv)
     t0 = time.perf_counter()
     with open_table(str(csv), ReadOptions()) as src:
         table = src.read_all(numeric=["qw", "qx", "qy", "qz"])
     table = infer_types(table, ["t"])
     t1 = time.perf_counter()
-    res = resample_table(table, "t", rate=100, groups=[(["qw", "qx", "qy", "qz"], "quat")])
+    res = resample_table(table, "t", rate=100, groups=[(["qw", "qx", "qy", "qz"], "quat")], converter=conv)
     t2 = time.perf_counter()
     with open_output(str(out), WriteOptions(overwrite=True)) as sink:
         sink.write(res)
