@@ -484,3 +484,31 @@ def test_a_small_plot_never_starts_opencl(tmp_path):
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert p.returncode == 0, p.stderr
     assert out.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_compare_file_with_its_time_in_another_unit(tmp_path):
+    """A TUM file (seconds) compared with the CSV (epoch ns) it was made from: the dots lie on
+    the line's time axis, each file's times read in its own unit (not INPUT's)."""
+    n = 200
+    ns = 1403715524907143168 + np.arange(n, dtype=np.int64) * 5_000_000
+    a = np.linspace(0.0, 2.0, n)
+    lines = ["timestamp,x,y,z,qw,qx,qy,qz"]
+    lines += [f"{ns[i]},0,0,0,{float(np.cos(a[i] / 2))!r},0,0,{float(np.sin(a[i] / 2))!r}" for i in range(n)]
+    main = tmp_path / "gt.csv"
+    main.write_text("\n".join(lines) + "\n")
+    tum = tmp_path / "gt.tum.txt"
+    r = run(["convert", main, "--output-format", "tum", "-o", tum, "-q"])
+    assert r.code == 0, r.err
+    assert tum.read_text().splitlines()[1].startswith("1403715524.907143168 ")
+    from rotcli import Converter
+    from rotcli.io import ReadOptions
+    from rotcli.plot.data import prepare
+
+    data = prepare(str(main), ReadOptions(), Converter("numpy"), compare=[str(tum)])
+    (gp,) = data.groups
+    (other,) = gp.others
+    assert other is not None
+    assert np.allclose(gp.main.x, (ns - ns[0]) * 1e-9, atol=1e-12)
+    assert np.allclose(other.x, gp.main.x, atol=1e-6)  # seconds vs ns: the same instants
+    # (a float of epoch seconds holds them to 2.4e-7 s)
+    assert abs(data.x_range[0]) < 1e-6 and abs(data.x_range[1] - (n - 1) * 0.005) < 1e-6

@@ -129,7 +129,9 @@ def prepare(input, ropts, converter, *, col_groups=None, from_spec=None, shown=N
         gp.marks.gaps = marks_gaps
         gp.main.speed[marks_gaps] = np.nan  # no speed across a gap: the line breaks there
     for other, n in others:
-        ox = tb.x(other.t, n)
+        # each file's times in its own unit (a TUM file in seconds beside EuRoC's ns)
+        ounit = other.own_unit or time_unit or (other.time.unit if other.time is not None else None)
+        ox = tb.x_in(other.t, n, ounit)
         for gp, og, oa in zip(groups, other.groups, other.arrays):
             if og is None:
                 gp.others.append(None)

@@ -137,3 +137,13 @@ class TimeAxis:
         if t.dtype.kind == "i" and isinstance(self.t0, (int, np.integer)):
             return (t - np.int64(self.t0)).astype(np.float64) * self.scale  # exact before the cast
         return (t.astype(np.float64) - float(self.t0)) * self.scale
+
+    def x_in(self, t, n: int, unit: str | None) -> np.ndarray:
+        """x of another file's ``n`` rows whose raw times ``t`` are in ``unit`` (a --compare
+        file's own: TUM seconds beside EuRoC nanoseconds), on this axis."""
+        from ..io.timecols import to_seconds_scale
+
+        if not self.has_time or t is None or unit is None or unit == self.unit:
+            return self.x(t, n)
+        x = t.astype(np.float64) * to_seconds_scale(unit)
+        return x if self.t0 is None else x - float(self.t0) * self.scale
