@@ -245,3 +245,46 @@ def test_real_tum_and_kitti_files(tmp_path):
     r = _ok(run(["convert", str(poses), "--output-format", "kitti", "-q"]))
     assert [[x.split(" ")[i] for i in (3, 7, 11)] for x in r.text.splitlines()] == \
         [[k[3], k[7], k[11]] for k in kraw]
+
+
+def _ros_pose_csv(path, n=40, with_receipt=True):
+    """rostopic echo -p of a PoseStamped: '%time' (when it arrived, 5 us late) and the stamp
+    split over secs + nsecs, 10 Hz."""
+    rng = np.random.default_rng(7)
+    q = Rotation.from_rotvec(np.cumsum(rng.normal(scale=0.05, size=(n, 3)), axis=0)).as_quat()
+    stamp = 1600000000 * 10**9 + 1234 + np.arange(n, dtype=np.int64) * 100_000_000
+    head = ["field.header.seq", "field.header.stamp.secs", "field.header.stamp.nsecs",
+            "field.pose.position.x", "field.pose.position.y", "field.pose.position.z",
+            "field.pose.orientation.x", "field.pose.orientation.y", "field.pose.orientation.z",
+            "field.pose.orientation.w"]
+    lines = [",".join((["%time"] if with_receipt else []) + head)]
+    for i in range(n):
+        s = int(stamp[i])
+        cells = ([str(s + 5000)] if with_receipt else []) + [str(i), str(s // 10**9), str(s % 10**9),
+                                                             f"{i * 0.1:.1f}", "0.5", "1.5"]
+        lines.append(",".join(cells + [repr(float(v)) for v in q[i]]))
+    Path(path).write_text("\n".join(lines) + "\n")
+    return stamp
+
+
+def test_pose_output_takes_the_two_part_ros_stamp(tmp_path):
+    """The time of a TUM/EuRoC line is the stamp resample chose (secs+nsecs), exact, not
+    another time-like column interpolated beside it; --time SECS+NSECS works for poses too."""
+    src = tmp_path / "pose.csv"
+    stamp = _ros_pose_csv(src)
+    out = tmp_path / "p.tum.txt"
+    _ok(run(["resample", src, "--rate", "20", "--output-format", "tum", "-o", out]))
+    rows = [ln.split() for ln in out.read_text().splitlines()[1:]]
+    grid = stamp[0] + np.arange(len(rows), dtype=np.int64) * 50_000_000
+    assert len(rows) == 79 and [r[0] for r in rows] == [seconds(str(v)) for v in grid]
+    assert rows[1][1] == "0.05"
+    eu = tmp_path / "p.csv"
+    _ok(run(["convert", src, "--time", "field.header.stamp.secs+field.header.stamp.nsecs",
+             "--output-format", "euroc", "-o", eu]))
+    assert [ln.split(",")[0] for ln in eu.read_text().splitlines()[1:]] == [str(v) for v in stamp]
+    # without '%time' the stamp is the only time: found, not "no time column"
+    src2 = tmp_path / "pose2.csv"
+    _ros_pose_csv(src2, with_receipt=False)
+    out2 = tmp_path / "p2.tum.txt"
+    _ok(run(["convert", src2, "--output-format", "tum", "-o", out2]))
+    assert [ln.split()[0] for ln in out2.read_text().splitlines()[1:]] == [seconds(str(v)) for v in stamp]

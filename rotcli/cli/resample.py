@@ -201,6 +201,11 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
                 chosen["label"] = tv.col.label if tv is not None else time_col
                 found = tv.unit if tv is not None and tv.kind == "number" else None
                 chosen["unit"] = time_unit or own_unit or found or "s"
+                pose = getattr(plan, "pose", None)
+                if pose is not None and time_col is None and tv is not None:
+                    pose.time = tv.col.label  # TUM/KITTI/EuRoC lines: the time the grid is made of
+                    if tv.kind == "number" and pose.time_unit is None:
+                        pose.time_unit = chosen["unit"]
             return chosen["label"], chosen["unit"]
         to_spec, out_groups = plan.dst(to_spec), plan.out_columns(out_groups)
         if out_groups and len(out_groups) != len(groups):

@@ -225,16 +225,15 @@ def plan_pose_output(source, layout: str, groups, *, time: str | None = None, ti
             raise RotcliUsageError(f"{source.name}: {what} output needs the position columns: {why}; "
                                    "give --position X,Y,Z", option="--position")
         pos = found[0]
-    if time is not None:
-        if time not in names:
-            raise RotcliUsageError(f"{source.name}: --time {time!r} is not a column", option="--time")
-        tcol = time
+    from .timecols import parse_time_option, time_candidates
+
+    if time is not None:  # a column, or SECS+NSECS (ROS): as resample and info take it
+        tcol = parse_time_option(time, names, source.name).label
     else:
         tcol = getattr(source, "time_column", None)
         if tcol is None and getattr(source, "layout", None) != "kitti":
-            from .inspect import find_time_column
-
-            cands = [c for c in find_time_column(names) if c not in rot_cols and c not in pos]
+            cands = [tc.label for tc in time_candidates(names)
+                     if not set(tc.parts) & (rot_cols | set(pos))]
             tcol = cands[0] if cands else None
     if tcol is None and (layout != "kitti" or times_output):
         hint = ""
@@ -327,6 +326,24 @@ class PoseSink(TableSink):
                                   "(from its name or size); give --time-unit if it is not")
         return self.plan.time_unit
 
+    def _time(self, table):
+        """(the time column, its unit): secs+nsecs pairs and ISO-8601 text as int64 ns."""
+        import pyarrow as pa
+
+        from .timecols import _combined, _is_iso, iso_to_ns, parse_time_option, resolve
+
+        tc = parse_time_option(self.plan.time, table.column_names, self.plan.source_name)
+        if tc.split:
+            tv = resolve(tc, table.column)
+            if tv is None:
+                raise RotcliError(f"{self.plan.source_name}: time {tc.label}: the seconds and nanoseconds "
+                                  "must be whole numbers on every line")
+            return pa.array(tv.values), "ns"
+        col = table.column(tc.parts[0])
+        if _is_iso(_combined(col)):
+            return pa.array(iso_to_ns(_combined(col), tc.parts[0])), "ns"
+        return col, self._time_unit(col)
+
     def write(self, table) -> None:
         import pyarrow as pa
 
@@ -334,8 +351,7 @@ class PoseSink(TableSink):
         where = self.name
         cols, names = [], []
         if p.time is not None and p.layout != "kitti":
-            col = table.column(p.time)
-            unit = self._time_unit(col)
+            col, unit = self._time(table)
             if p.layout == "euroc":
                 cols.append(ns_integers(col, unit, p.time, where, self.rows))
             else:
@@ -350,8 +366,8 @@ class PoseSink(TableSink):
         names += [f"c{i}" for i in range(len(cols) - len(names))]
         super().write(pa.table(cols, names=names))
         if self._times_sink is not None:
-            col = table.column(p.time)
-            t = seconds_text(col, self._time_unit(col), p.time, where, self.rows - table.num_rows)
+            col, unit = self._time(table)
+            t = seconds_text(col, unit, p.time, where, self.rows - table.num_rows)
             self._times_sink.write(pa.table([t], names=["t"]))
 
     def _position(self, table, name):
