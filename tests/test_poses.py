@@ -288,3 +288,17 @@ def test_pose_output_takes_the_two_part_ros_stamp(tmp_path):
     out2 = tmp_path / "p2.tum.txt"
     _ok(run(["convert", src2, "--output-format", "tum", "-o", out2]))
     assert [ln.split()[0] for ln in out2.read_text().splitlines()[1:]] == [seconds(str(v)) for v in stamp]
+
+
+def test_kitti_times_output_and_poses_never_share_a_file(tmp_path):
+    """--times-output naming the -o file would leave only the times (exit 0, poses lost):
+    a usage error before anything is written.  Two outputs into /dev/null are fine."""
+    src = tmp_path / "gt.csv"
+    write_euroc(src, n=20)
+    out = tmp_path / "same.txt"
+    for args in (["-o", out, "--times-output", out], ["-o", out, "--times-output", tmp_path / "." / "same.txt"]):
+        r = run(["convert", src, "--input-format", "euroc", "--output-format", "kitti", *args])
+        assert r.code == 2 and len(r.error_lines) == 1 and "--times-output" in r.err, r.err
+        assert "Traceback" not in r.err and not out.exists()
+    _ok(run(["convert", src, "--input-format", "euroc", "--output-format", "kitti", "-o", os.devnull,
+             "--times-output", os.devnull, "-q"]))

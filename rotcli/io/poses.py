@@ -272,8 +272,15 @@ class PoseSink(TableSink):
             if plan.times_output == "-" and self.to_stdout:
                 raise RotcliUsageError("--times-output - and the poses cannot both go to stdout; give -o FILE "
                                        "or --times-output FILE", option="--times-output")
+            from .atomic import classify
+
             topts = dataclasses.replace(opts, format="txt", delimiter=" ")
-            self._times_sink = _TimesSink(plan.times_output, topts, list(inputs) + [path])
+            here = classify(path) if not self.to_stdout else None
+            there = classify(plan.times_output) if plan.times_output != "-" else None
+            if here is not None and there is not None and here.path == there.path and here.kind != "special":
+                raise RotcliUsageError(f"--times-output {plan.times_output} is the poses' own output file "
+                                       "(-o); give the times another name", option="--times-output")
+            self._times_sink = _TimesSink(plan.times_output, topts, list(inputs))
 
     def _header(self, names) -> bytes:
         if self.plan.layout == "tum":
