@@ -302,3 +302,15 @@ def test_kitti_times_output_and_poses_never_share_a_file(tmp_path):
         assert "Traceback" not in r.err and not out.exists()
     _ok(run(["convert", src, "--input-format", "euroc", "--output-format", "kitti", "-o", os.devnull,
              "--times-output", os.devnull, "-q"]))
+
+
+def test_a_tum_file_read_as_euroc_is_refused(tmp_path):
+    """A TUM file (space-separated, '# timestamp tx ...', seconds) given --input-format euroc
+    was read with its seconds taken as ns (1305031098.6659 -> 1.305 s), exit 0."""
+    tum = tmp_path / "gt.txt"
+    tum.write_text("# timestamp tx ty tz qx qy qz qw\n1305031098.6659 1.3563 0.6305 1.6380 0.6132 0.5962 -0.3311 "
+                   "-0.3986\n1305031098.6758 1.3543 0.6306 1.6360 0.6129 0.5966 -0.3316 -0.3980\n")
+    out = tmp_path / "o.txt"
+    r = run(["convert", tum, "--input-format", "euroc", "--output-format", "tum", "-o", out])
+    assert r.code == 1 and len(r.error_lines) == 1 and "gt.txt" in r.err and "EuRoC" in r.err, r.err
+    assert "comma" in r.err and not out.exists()

@@ -81,6 +81,13 @@ class PoseSource(TableSource):
                     f"{self.name}: not a EuRoC pose file: its header should start with '#timestamp [ns], "
                     f"p_RS_R_x [m], ...' and name 8 or more columns (found {n}: "
                     f"{', '.join(self.columns[:4])}{', ...' if n > 4 else ''})")
+            if self.header.delimiter != ",":  # a TUM file would have its seconds read as ns
+                from .textscan import delimiter_name
+
+                raise RotcliError(
+                    f"{self.name}: not a EuRoC pose file: EuRoC is comma-separated with times in integer "
+                    f"ns, this one is {delimiter_name(self.header.delimiter)} (a TUM file? "
+                    "--input-format tum)")
             self.time_column = self.columns[0]
             self.position_columns = tuple(self.columns[1:4])
             return
