@@ -86,7 +86,7 @@ class PoseSource(TableSource):
 
                 raise RotcliError(
                     f"{self.name}: not a EuRoC pose file: EuRoC is comma-separated with times in integer "
-                    f"ns, this one is {delimiter_name(self.header.delimiter)} (a TUM file? "
+                    f"ns; this one is separated by {delimiter_name(self.header.delimiter)} (a TUM file? "
                     "--input-format tum)")
             self.time_column = self.columns[0]
             self.position_columns = tuple(self.columns[1:4])
