@@ -314,3 +314,19 @@ def test_a_tum_file_read_as_euroc_is_refused(tmp_path):
     r = run(["convert", tum, "--input-format", "euroc", "--output-format", "tum", "-o", out])
     assert r.code == 1 and len(r.error_lines) == 1 and "gt.txt" in r.err and "EuRoC" in r.err, r.err
     assert "comma" in r.err and not out.exists()
+
+
+@pytest.mark.parametrize("layout", ["tum", "kitti"])
+def test_a_line_without_its_time_is_an_error_not_a_short_line(tmp_path, layout):
+    """An empty time cell gave a TUM line of 7 fields (and an empty line in KITTI's times
+    file), exit 0; EuRoC already refused it.  Now the row is named and nothing is left."""
+    src = tmp_path / "t.csv"
+    lines = ["t,x,y,z,qw,qx,qy,qz"] + [f"{i * 0.01:.2f},{i},0.5,0.25,1,0,0,0" for i in range(1500)]
+    lines[1400] = ",1399,0.5,0.25,1,0,0,0"
+    src.write_text("\n".join(lines) + "\n")
+    out, times = tmp_path / "o.txt", tmp_path / "times.txt"
+    extra = ["--times-output", times] if layout == "kitti" else []
+    r = run(["convert", src, "--chunk-rows", "1024", "--output-format", layout, "-o", out, *extra])
+    assert r.code == 1 and len(r.error_lines) == 1, r.err
+    assert "row 1400" in r.err and "'t'" in r.err and "Traceback" not in r.err
+    assert not out.exists() and not times.exists()

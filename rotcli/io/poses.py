@@ -369,7 +369,7 @@ class PoseSink(TableSink):
             if p.layout == "euroc":
                 cols.append(ns_integers(col, unit, p.time, where, self.rows))
             else:
-                cols.append(seconds_text(col, unit, p.time, where, self.rows))
+                cols.append(self._every_line(seconds_text(col, unit, p.time, where, self.rows), self.rows))
             names.append("t")
         pos = [self._position(table, c) for c in p.positions]
         rot = [table.column(c) for c in p.rotation]
@@ -381,8 +381,32 @@ class PoseSink(TableSink):
         super().write(pa.table(cols, names=names))
         if self._times_sink is not None:
             col, unit = self._time(table)
-            t = seconds_text(col, unit, p.time, where, self.rows - table.num_rows)
+            row0 = self.rows - table.num_rows
+            t = self._every_line(seconds_text(col, unit, p.time, where, row0), row0)
             self._times_sink.write(pa.table([t], names=["t"]))
+
+    def _every_line(self, t, row0: int):
+        """``t`` (the times of rows from ``row0``) with no missing or NaN time: a TUM line or a
+        KITTI times line without one would be a short line that readers misparse."""
+        import numpy as np
+        import pyarrow as pa
+        import pyarrow.compute as pc
+
+        if isinstance(t, pa.ChunkedArray):
+            t = t.combine_chunks()
+        if pa.types.is_floating(t.type):
+            bad = pc.is_null(t, nan_is_null=True)
+        elif pa.types.is_string(t.type):  # text passed through: '' or a NaN token
+            low = pc.utf8_lower(pc.utf8_trim_whitespace(t))
+            bad = pc.fill_null(pc.is_in(low, value_set=pa.array(["", "nan", "-nan", "+nan"])), True)
+        else:
+            bad = pc.is_null(t)
+        if pc.any(bad).as_py():
+            i = int(np.flatnonzero(bad.to_numpy(zero_copy_only=False))[0])
+            what = "TUM" if self.plan.layout == "tum" else "KITTI's times file"
+            raise RotcliError(f"{self.plan.source_name}: row {row0 + i + 1}: column {self.plan.time!r} has no "
+                              f"time; {what} needs one on every line")
+        return t
 
     def _position(self, table, name):
         """Text positions stay the same text; they must read as numbers."""
