@@ -289,8 +289,18 @@ def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_u
     option = "--rate" if rate is not None else "--step"
     dtype = np.dtype(dtype)
     is_int = dtype.kind in "iuM"
+    given = (start is not None, end is not None)
     start = first if start is None else start
     end = last if end is None else end
+
+    def reversed_range():  # the end the user did not give is the input's own: say so
+        if given == (True, False):
+            return RotcliUsageError(f"--start {show(start)} is after the input's last time {show(end)}",
+                                    option="--start")
+        if given == (False, True):
+            return RotcliUsageError(f"--end {show(end)} is before the input's first time {show(start)}",
+                                    option="--end")
+        return RotcliUsageError(f"--end {show(end)} is before --start {show(start)}", option="--end")
     if is_int:
         if dt < 1:
             raise RotcliUsageError(
@@ -307,7 +317,7 @@ def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_u
             )
         s0, e0 = int(s0), int(e0)
         if e0 < s0:
-            raise RotcliUsageError(f"--end {show(end)} is before --start {show(start)}", option="--end")
+            raise reversed_range()
         num, den = dt.numerator, dt.denominator
         kmax = ((e0 - s0) * den) // num
         check_samples(kmax + 1, grid, max_samples, option)
@@ -327,7 +337,7 @@ def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_u
         raise RotcliUsageError(f"--start/--end must be finite numbers, got {show(start)}, {show(end)}",
                                option="--start")
     if e0 < s0:
-        raise RotcliUsageError(f"--end {show(end)} is before --start {show(start)}", option="--end")
+        raise reversed_range()
     dtf = float(dt)
     # The number of samples from the exact decimal values (0 to 1.4 by 0.05 is 29 samples,
     # though 28 * 0.05 is 1.4000000000000001 in float64) ...

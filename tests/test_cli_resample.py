@@ -110,6 +110,12 @@ def test_by_max_gap_and_bad_times(tmp_path):
     (["--rate", "100", "--start", "-1"], 1, "--extrapolate"),
     (["--rate", "-5"], 2, "--rate"),
     (["--rate", "100", "--method", "cubic"], 2, "--method"),
+    # only one end given: the other is the input's own, and the message says so
+    (["--rate", "100", "--start", "9"], 2, "--start 9 is after the input's last time 5.000211"),
+    (["--rate", "100", "--end", "-3"], 2, "--end -3 is before the input's first time 0"),
+    (["--rate", "100", "--start", "4", "--end", "3"], 2, "--end 3 is before --start 4"),
+    (["--rate", "100", "--start", "1702540805123667679", "--time", "timestamp_ns"], 2,
+     "--start 1702540805123667679 is after the input's last time 1702540805123667678"),
 ])
 def test_usage_and_range_errors(args, code, needle):
     r = run(["resample", SAMPLE_CSV, "--time", "time", *args, "-q"])
