@@ -196,3 +196,22 @@ def test_a_small_job_imports_neither_pyopencl_nor_pyarrow_compute(tmp_path):
                        capture_output=True, env=env, cwd=ROOT, timeout=120)
     assert p.returncode == 0, p.stderr.decode()
     assert "PYOPENCL=[]" in p.stderr.decode(), p.stderr.decode()
+
+
+def test_a_small_resample_does_not_start_opencl(tmp_path, opencl):
+    """resample of a small input (a 455-frame BVH, a 100-row CSV) waited for OpenCL and up to
+    three kernel builds (about 9 s cold here); it now uses the NumPy reference like convert."""
+    f = tmp_path / "small.csv"
+    n = 100
+    t = np.arange(n) / 50.0
+    a = 0.5 * t
+    rows = ["t,qw,qx,qy,qz"] + [f"{float(t[i])!r},{float(np.cos(a[i]))!r},0,0,{float(np.sin(a[i]))!r}" for i in range(n)]
+    f.write_text("\n".join(rows) + "\n")
+    out = tmp_path / "o.csv"
+    args = ["resample", f, "--time", "t", "--rate", "30", "--to", "euler:ZYX", "-q"]
+    assert not _probe([*args, "-o", out], {}, tmp_path)
+    want = run([*args, "--device", "numpy"])
+    assert want.code == 0 and out.read_bytes() == want.out
+    # at the threshold, or with a device named, the device does the work
+    assert _probe([*args, "-o", out, "--overwrite"], {"ROTCLI_SMALL_JOB_ROWS": str(n)}, tmp_path)
+    assert _probe([*args, "-o", out, "--overwrite", "--device", opencl.index], {}, tmp_path)

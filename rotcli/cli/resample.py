@@ -8,7 +8,8 @@ from .frame_options import check_relative, frame_options, make_frame
 from .datasets import dataset_options, run_if_dataset
 from .io_options import input_options, output_options, read_options_from, write_options_from
 from .layouts import OutputPlan, default_time_column, layout_options
-from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine_options, make_converter, note
+from .options import (CONTEXT_SETTINGS, SPEC, column_groups, debug_option, device_named, engine_options,
+                      make_converter, note)
 from .progress import Progress
 
 
@@ -122,7 +123,13 @@ def resample(inputs, time_col, rate, step, times_file, method, from_spec, column
     plan = OutputPlan(io_kwargs.get("output"), wopts.format, unwrap=unwrap, position=position,
                       times_output=times_output, to_spec=to_spec, from_spec=from_spec, col_groups=col_groups,
                       out_groups=out_groups, by=by_cols, times_file=times_file)
-    conv = make_converter(device, precision, quiet)
+    # A named device is set up (and checked) first; the default waits for the row count, so
+    # that a small input never starts OpenCL nor waits for a kernel build (as convert)
+    if device_named(device):
+        conv = make_converter(device, precision, quiet)
+    else:
+        def conv(rows):
+            return make_converter(device, precision, quiet, rows=rows)
     new_times = _read_times(times_file, time_col, ropts) if times_file else None
     job = dict(
         time_col=time_col, new_times=new_times, col_groups=col_groups, out_groups=out_groups,
@@ -227,10 +234,11 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
         def resample_whole(table):
             table = infer_types(table, [c for c in table.column_names if c not in rot_cols])
             tcol, tunit = pick_time(table)
+            converter = conv(table.num_rows) if callable(conv) and not hasattr(conv, "convert_array") else conv
             return resample_table(
                 table, tcol, new_times=new_times, groups=specs, rate=rate, step=step, start=start,
                 end=end, time_unit=tunit, method=method, to=to_spec, extrapolate=extrapolate,
-                max_gap=max_gap, by=by_cols, sort=sort, dedupe=dedupe, converter=conv,
+                max_gap=max_gap, by=by_cols, sort=sort, dedupe=dedupe, converter=converter,
                 source_name=src.name, unwrap=plan.unwrap, on_warning=note, max_samples=max_samples,
                 frame=frame, relative_to=relative_to, drop_reference=drop_reference,
             )
