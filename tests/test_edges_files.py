@@ -111,6 +111,17 @@ def test_parquet_gzip_and_proc_fd_through_pipes(medium, tmp_path):
     assert p.returncode == 0 and f"rows: {len(q)}" in p.stdout.decode(), p.stderr.decode()
 
 
+def test_gzip_on_stdin_says_how_to_feed_it():
+    """Gzip data on stdin cannot be 'named .gz': the message says what works instead."""
+    import gzip
+
+    data = gzip.compress(b"t,qw,qx,qy,qz\n0,1,0,0,0\n")
+    for verb in (["convert", "-", "--to", "matrix"], ["info", "-"], ["resample", "-", "--rate", "10"]):
+        r = run_cli(*verb, stdin=data)
+        assert_clean_error(r, 1, "<stdin>", "gzip-compressed", "zcat")
+        assert "name it .gz" not in r.err
+
+
 # -- outputs ---------------------------------------------------------------------------------
 @pytest.fixture
 def small(tmp_path):

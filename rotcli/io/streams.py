@@ -186,6 +186,8 @@ def refuse_binary(sample: bytes, source: str) -> None:
     """A text table holds no NUL bytes: name what the file is instead of parsing noise."""
     for magic, what in _MAGIC:
         if sample.startswith(magic):
+            if magic == b"\x1f\x8b" and source == "<stdin>":  # a pipe has no name to give .gz
+                what = "gzip-compressed; decompress it into the pipe (zcat FILE.gz | rotcli ...) or give FILE.gz"
             raise RotcliError(f"{source}: this is not a text table: it is {what}")
     head = sample[: 1 << 16]
     if b"\x00" in head:
