@@ -330,3 +330,14 @@ def test_a_line_without_its_time_is_an_error_not_a_short_line(tmp_path, layout):
     assert r.code == 1 and len(r.error_lines) == 1, r.err
     assert "row 1400" in r.err and "'t'" in r.err and "Traceback" not in r.err
     assert not out.exists() and not times.exists()
+
+
+def test_position_or_time_among_the_rotation_columns_is_a_usage_error(tmp_path):
+    """--position/--time naming a rotation column ended in 'internal error (KeyError ...)'."""
+    src = tmp_path / "q.csv"
+    src.write_text("t,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n0.1,1,0,0,1,0,0,0\n")
+    for extra, option in ((["--position", "qx,qy,qz"], "--position"), (["--time", "qx"], "--time")):
+        r = run(["convert", src, "--output-format", "tum", "-o", tmp_path / "o.txt", *extra])
+        assert r.code == 2 and len(r.error_lines) == 1, r.err
+        assert "internal error" not in r.err and option in r.err and "qx" in r.err and "rotation" in r.err
+        assert "__rotcli" not in r.err and not (tmp_path / "o.txt").exists()

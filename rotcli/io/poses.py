@@ -251,6 +251,13 @@ def plan_pose_output(source, layout: str, groups, *, time: str | None = None, ti
         raise RotcliUsageError(
             f"{source.name}: {what} {'output' if layout != 'kitti' else '--times-output'} needs a time "
             f"column and none was found{hint}; give --time COL", option="--time")
+    for option, cols in (("--position", pos), ("--time", parse_time_option(tcol, names, source.name).parts
+                                                 if tcol is not None else ())):
+        clash = [c for c in cols if c in rot_cols]
+        if clash:  # the rotation columns are replaced by the layout's own before writing
+            raise RotcliUsageError(
+                f"{source.name}: {option} {clash[0]!r} is one of the rotation columns "
+                f"({', '.join(groups[0].columns)}); give another column", option=option)
     unit = time_unit or getattr(source, "time_unit", None)
     return PosePlan(layout, tcol, unit, pos, rotation_names(layout), times_output, source.name)
 
