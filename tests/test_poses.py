@@ -341,3 +341,15 @@ def test_position_or_time_among_the_rotation_columns_is_a_usage_error(tmp_path):
         assert r.code == 2 and len(r.error_lines) == 1, r.err
         assert "internal error" not in r.err and option in r.err and "qx" in r.err and "rotation" in r.err
         assert "__rotcli" not in r.err and not (tmp_path / "o.txt").exists()
+
+
+@pytest.mark.parametrize("verb", [["convert"], ["resample", "--rate", "50"]])
+def test_quiet_pose_output_prints_no_notes(tmp_path, verb):
+    """-q ('no notes on stderr') still printed the pose writer's note about the time unit."""
+    src = tmp_path / "t.csv"  # a time column whose unit the writer works out (epoch ns)
+    src.write_text("stamp,x,y,z,qw,qx,qy,qz\n" + "".join(
+        f"{1403715524907143168 + i * 5_000_000},0,0,0,1,0,0,0\n" for i in range(10)))
+    r = _ok(run([verb[0], src, *verb[1:], "--output-format", "tum", "-o", tmp_path / "o.txt", "-q"]))
+    assert r.err == ""
+    r = _ok(run([verb[0], src, *verb[1:], "--output-format", "tum", "-o", tmp_path / "o2.txt"]))
+    assert "stamp" in r.err  # without -q the notes say which time column and unit

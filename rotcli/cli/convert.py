@@ -148,7 +148,7 @@ def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device
             if not wrote:
                 sink.write(tc.convert_batch(_empty_batch(src.columns, tc.numeric_columns)))
         bar.close()
-    for line in list(src.warnings) + tc.summary_lines() + getattr(sink, "notes", []):
+    for line in list(src.warnings) + tc.summary_lines() + ([] if quiet else getattr(sink, "notes", [])):
         note(line)
 
 

@@ -254,7 +254,7 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
             bar.stage(f"resample: writing {out.num_rows:,} rows")
             sink.write(out)
         bar.close()
-        for line in list(src.warnings) + getattr(sink, "notes", []):
+        for line in list(src.warnings) + ([] if quiet else getattr(sink, "notes", [])):
             note(line)
 
 
