@@ -379,3 +379,17 @@ def test_explicit_from_overrides_the_channel_order():
     cols = ["t", "Hips_Zrotation", "other", "Hips_Xrotation", "Hips_Yrotation"]
     with pytest.raises(Exception, match="sequence and unit are not in"):
         discover_groups(cols)
+
+
+def test_a_bvh_on_stdin_without_its_format_says_to_name_it(tmp_path):
+    """A BVH piped in (or a file without .bvh) was read as a one-column CSV named HIERARCHY:
+    `info` reported it so with exit 0, `convert` said no rotation columns."""
+    data = open(MIXAMO, "rb").read()
+    noext = tmp_path / "take"
+    noext.write_bytes(data)
+    for args, stdin in ((["info", "-"], data), (["convert", "-", "--to", "quat"], data), (["info", str(noext)], b"")):
+        r = run(args, stdin=stdin)
+        assert r.code == 1 and len(r.error_lines) == 1 and r.out == b"", (args, r.err)
+        assert "BVH" in r.err and "--input-format bvh" in r.err and "Traceback" not in r.err
+    r = run(["info", "-", "--input-format", "bvh"], stdin=data)
+    assert r.code == 0 and "69 frames" in r.text, r.err

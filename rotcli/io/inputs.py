@@ -23,4 +23,11 @@ def open_table(path: str, opts: ReadOptions | None = None) -> TableSource:
     if opts.times_file is not None:
         raise RotcliUsageError("--times-input is for KITTI poses (--input-format kitti), which have no "
                                "time column", option="--times-input")
-    return TableSource(path, opts)
+    src = TableSource(path, opts)
+    if fmt is None and [str(c).strip().upper() for c in src.columns] == ["HIERARCHY"]:
+        src.close()  # a BVH piped in, or without its .bvh: read once, so it cannot be re-read as one
+        from ..errors import RotcliError
+
+        raise RotcliError(f"{src.name}: this looks like a BVH file (it starts with HIERARCHY); give "
+                          "--input-format bvh, or name it .bvh")
+    return src
