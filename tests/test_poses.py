@@ -245,3 +245,111 @@ def test_real_tum_and_kitti_files(tmp_path):
     r = _ok(run(["convert", str(poses), "--output-format", "kitti", "-q"]))
     assert [[x.split(" ")[i] for i in (3, 7, 11)] for x in r.text.splitlines()] == \
         [[k[3], k[7], k[11]] for k in kraw]
+
+
+def _ros_pose_csv(path, n=40, with_receipt=True):
+    """rostopic echo -p of a PoseStamped: '%time' (when it arrived, 5 us late) and the stamp
+    split over secs + nsecs, 10 Hz."""
+    rng = np.random.default_rng(7)
+    q = Rotation.from_rotvec(np.cumsum(rng.normal(scale=0.05, size=(n, 3)), axis=0)).as_quat()
+    stamp = 1600000000 * 10**9 + 1234 + np.arange(n, dtype=np.int64) * 100_000_000
+    head = ["field.header.seq", "field.header.stamp.secs", "field.header.stamp.nsecs",
+            "field.pose.position.x", "field.pose.position.y", "field.pose.position.z",
+            "field.pose.orientation.x", "field.pose.orientation.y", "field.pose.orientation.z",
+            "field.pose.orientation.w"]
+    lines = [",".join((["%time"] if with_receipt else []) + head)]
+    for i in range(n):
+        s = int(stamp[i])
+        cells = ([str(s + 5000)] if with_receipt else []) + [str(i), str(s // 10**9), str(s % 10**9),
+                                                             f"{i * 0.1:.1f}", "0.5", "1.5"]
+        lines.append(",".join(cells + [repr(float(v)) for v in q[i]]))
+    Path(path).write_text("\n".join(lines) + "\n")
+    return stamp
+
+
+def test_pose_output_takes_the_two_part_ros_stamp(tmp_path):
+    """The time of a TUM/EuRoC line is the stamp resample chose (secs+nsecs), exact, not
+    another time-like column interpolated beside it; --time SECS+NSECS works for poses too."""
+    src = tmp_path / "pose.csv"
+    stamp = _ros_pose_csv(src)
+    out = tmp_path / "p.tum.txt"
+    _ok(run(["resample", src, "--rate", "20", "--output-format", "tum", "-o", out]))
+    rows = [ln.split() for ln in out.read_text().splitlines()[1:]]
+    grid = stamp[0] + np.arange(len(rows), dtype=np.int64) * 50_000_000
+    assert len(rows) == 79 and [r[0] for r in rows] == [seconds(str(v)) for v in grid]
+    assert rows[1][1] == "0.05"
+    eu = tmp_path / "p.csv"
+    _ok(run(["convert", src, "--time", "field.header.stamp.secs+field.header.stamp.nsecs",
+             "--output-format", "euroc", "-o", eu]))
+    assert [ln.split(",")[0] for ln in eu.read_text().splitlines()[1:]] == [str(v) for v in stamp]
+    # without '%time' the stamp is the only time: found, not "no time column"
+    src2 = tmp_path / "pose2.csv"
+    _ros_pose_csv(src2, with_receipt=False)
+    out2 = tmp_path / "p2.tum.txt"
+    _ok(run(["convert", src2, "--output-format", "tum", "-o", out2]))
+    assert [ln.split()[0] for ln in out2.read_text().splitlines()[1:]] == [seconds(str(v)) for v in stamp]
+
+
+def test_kitti_times_output_and_poses_never_share_a_file(tmp_path):
+    """--times-output naming the -o file would leave only the times (exit 0, poses lost):
+    a usage error before anything is written.  Two outputs into /dev/null are fine."""
+    src = tmp_path / "gt.csv"
+    write_euroc(src, n=20)
+    out = tmp_path / "same.txt"
+    for args in (["-o", out, "--times-output", out], ["-o", out, "--times-output", tmp_path / "." / "same.txt"]):
+        r = run(["convert", src, "--input-format", "euroc", "--output-format", "kitti", *args])
+        assert r.code == 2 and len(r.error_lines) == 1 and "--times-output" in r.err, r.err
+        assert "Traceback" not in r.err and not out.exists()
+    _ok(run(["convert", src, "--input-format", "euroc", "--output-format", "kitti", "-o", os.devnull,
+             "--times-output", os.devnull, "-q"]))
+
+
+def test_a_tum_file_read_as_euroc_is_refused(tmp_path):
+    """A TUM file (space-separated, '# timestamp tx ...', seconds) given --input-format euroc
+    was read with its seconds taken as ns (1305031098.6659 -> 1.305 s), exit 0."""
+    tum = tmp_path / "gt.txt"
+    tum.write_text("# timestamp tx ty tz qx qy qz qw\n1305031098.6659 1.3563 0.6305 1.6380 0.6132 0.5962 -0.3311 "
+                   "-0.3986\n1305031098.6758 1.3543 0.6306 1.6360 0.6129 0.5966 -0.3316 -0.3980\n")
+    out = tmp_path / "o.txt"
+    r = run(["convert", tum, "--input-format", "euroc", "--output-format", "tum", "-o", out])
+    assert r.code == 1 and len(r.error_lines) == 1 and "gt.txt" in r.err and "EuRoC" in r.err, r.err
+    assert "comma" in r.err and not out.exists()
+
+
+@pytest.mark.parametrize("layout", ["tum", "kitti"])
+def test_a_line_without_its_time_is_an_error_not_a_short_line(tmp_path, layout):
+    """An empty time cell gave a TUM line of 7 fields (and an empty line in KITTI's times
+    file), exit 0; EuRoC already refused it.  Now the row is named and nothing is left."""
+    src = tmp_path / "t.csv"
+    lines = ["t,x,y,z,qw,qx,qy,qz"] + [f"{i * 0.01:.2f},{i},0.5,0.25,1,0,0,0" for i in range(1500)]
+    lines[1400] = ",1399,0.5,0.25,1,0,0,0"
+    src.write_text("\n".join(lines) + "\n")
+    out, times = tmp_path / "o.txt", tmp_path / "times.txt"
+    extra = ["--times-output", times] if layout == "kitti" else []
+    r = run(["convert", src, "--chunk-rows", "1024", "--output-format", layout, "-o", out, *extra])
+    assert r.code == 1 and len(r.error_lines) == 1, r.err
+    assert "row 1400" in r.err and "'t'" in r.err and "Traceback" not in r.err
+    assert not out.exists() and not times.exists()
+
+
+def test_position_or_time_among_the_rotation_columns_is_a_usage_error(tmp_path):
+    """--position/--time naming a rotation column ended in 'internal error (KeyError ...)'."""
+    src = tmp_path / "q.csv"
+    src.write_text("t,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n0.1,1,0,0,1,0,0,0\n")
+    for extra, option in ((["--position", "qx,qy,qz"], "--position"), (["--time", "qx"], "--time")):
+        r = run(["convert", src, "--output-format", "tum", "-o", tmp_path / "o.txt", *extra])
+        assert r.code == 2 and len(r.error_lines) == 1, r.err
+        assert "internal error" not in r.err and option in r.err and "qx" in r.err and "rotation" in r.err
+        assert "__rotcli" not in r.err and not (tmp_path / "o.txt").exists()
+
+
+@pytest.mark.parametrize("verb", [["convert"], ["resample", "--rate", "50"]])
+def test_quiet_pose_output_prints_no_notes(tmp_path, verb):
+    """-q ('no notes on stderr') still printed the pose writer's note about the time unit."""
+    src = tmp_path / "t.csv"  # a time column whose unit the writer works out (epoch ns)
+    src.write_text("stamp,x,y,z,qw,qx,qy,qz\n" + "".join(
+        f"{1403715524907143168 + i * 5_000_000},0,0,0,1,0,0,0\n" for i in range(10)))
+    r = _ok(run([verb[0], src, *verb[1:], "--output-format", "tum", "-o", tmp_path / "o.txt", "-q"]))
+    assert r.err == ""
+    r = _ok(run([verb[0], src, *verb[1:], "--output-format", "tum", "-o", tmp_path / "o2.txt"]))
+    assert "stamp" in r.err  # without -q the notes say which time column and unit

@@ -81,6 +81,13 @@ class PoseSource(TableSource):
                     f"{self.name}: not a EuRoC pose file: its header should start with '#timestamp [ns], "
                     f"p_RS_R_x [m], ...' and name 8 or more columns (found {n}: "
                     f"{', '.join(self.columns[:4])}{', ...' if n > 4 else ''})")
+            if self.header.delimiter != ",":  # a TUM file would have its seconds read as ns
+                from .textscan import delimiter_name
+
+                raise RotcliError(
+                    f"{self.name}: not a EuRoC pose file: EuRoC is comma-separated with times in integer "
+                    f"ns; this one is separated by {delimiter_name(self.header.delimiter)} (a TUM file? "
+                    "--input-format tum)")
             self.time_column = self.columns[0]
             self.position_columns = tuple(self.columns[1:4])
             return
@@ -225,16 +232,15 @@ def plan_pose_output(source, layout: str, groups, *, time: str | None = None, ti
             raise RotcliUsageError(f"{source.name}: {what} output needs the position columns: {why}; "
                                    "give --position X,Y,Z", option="--position")
         pos = found[0]
-    if time is not None:
-        if time not in names:
-            raise RotcliUsageError(f"{source.name}: --time {time!r} is not a column", option="--time")
-        tcol = time
+    from .timecols import parse_time_option, time_candidates
+
+    if time is not None:  # a column, or SECS+NSECS (ROS): as resample and info take it
+        tcol = parse_time_option(time, names, source.name).label
     else:
         tcol = getattr(source, "time_column", None)
         if tcol is None and getattr(source, "layout", None) != "kitti":
-            from .inspect import find_time_column
-
-            cands = [c for c in find_time_column(names) if c not in rot_cols and c not in pos]
+            cands = [tc.label for tc in time_candidates(names)
+                     if not set(tc.parts) & (rot_cols | set(pos))]
             tcol = cands[0] if cands else None
     if tcol is None and (layout != "kitti" or times_output):
         hint = ""
@@ -245,6 +251,13 @@ def plan_pose_output(source, layout: str, groups, *, time: str | None = None, ti
         raise RotcliUsageError(
             f"{source.name}: {what} {'output' if layout != 'kitti' else '--times-output'} needs a time "
             f"column and none was found{hint}; give --time COL", option="--time")
+    for option, cols in (("--position", pos), ("--time", parse_time_option(tcol, names, source.name).parts
+                                                 if tcol is not None else ())):
+        clash = [c for c in cols if c in rot_cols]
+        if clash:  # the rotation columns are replaced by the layout's own before writing
+            raise RotcliUsageError(
+                f"{source.name}: {option} {clash[0]!r} is one of the rotation columns "
+                f"({', '.join(groups[0].columns)}); give another column", option=option)
     unit = time_unit or getattr(source, "time_unit", None)
     return PosePlan(layout, tcol, unit, pos, rotation_names(layout), times_output, source.name)
 
@@ -273,8 +286,15 @@ class PoseSink(TableSink):
             if plan.times_output == "-" and self.to_stdout:
                 raise RotcliUsageError("--times-output - and the poses cannot both go to stdout; give -o FILE "
                                        "or --times-output FILE", option="--times-output")
+            from .atomic import classify
+
             topts = dataclasses.replace(opts, format="txt", delimiter=" ")
-            self._times_sink = _TimesSink(plan.times_output, topts, list(inputs) + [path])
+            here = classify(path) if not self.to_stdout else None
+            there = classify(plan.times_output) if plan.times_output != "-" else None
+            if here is not None and there is not None and here.path == there.path and here.kind != "special":
+                raise RotcliUsageError(f"--times-output {plan.times_output} is the poses' own output file "
+                                       "(-o); give the times another name", option="--times-output")
+            self._times_sink = _TimesSink(plan.times_output, topts, list(inputs))
 
     def _header(self, names) -> bytes:
         if self.plan.layout == "tum":
@@ -327,6 +347,24 @@ class PoseSink(TableSink):
                                   "(from its name or size); give --time-unit if it is not")
         return self.plan.time_unit
 
+    def _time(self, table):
+        """(the time column, its unit): secs+nsecs pairs and ISO-8601 text as int64 ns."""
+        import pyarrow as pa
+
+        from .timecols import _combined, _is_iso, iso_to_ns, parse_time_option, resolve
+
+        tc = parse_time_option(self.plan.time, table.column_names, self.plan.source_name)
+        if tc.split:
+            tv = resolve(tc, table.column)
+            if tv is None:
+                raise RotcliError(f"{self.plan.source_name}: time {tc.label}: the seconds and nanoseconds "
+                                  "must be whole numbers on every line")
+            return pa.array(tv.values), "ns"
+        col = table.column(tc.parts[0])
+        if _is_iso(_combined(col)):
+            return pa.array(iso_to_ns(_combined(col), tc.parts[0])), "ns"
+        return col, self._time_unit(col)
+
     def write(self, table) -> None:
         import pyarrow as pa
 
@@ -334,12 +372,11 @@ class PoseSink(TableSink):
         where = self.name
         cols, names = [], []
         if p.time is not None and p.layout != "kitti":
-            col = table.column(p.time)
-            unit = self._time_unit(col)
+            col, unit = self._time(table)
             if p.layout == "euroc":
                 cols.append(ns_integers(col, unit, p.time, where, self.rows))
             else:
-                cols.append(seconds_text(col, unit, p.time, where, self.rows))
+                cols.append(self._every_line(seconds_text(col, unit, p.time, where, self.rows), self.rows))
             names.append("t")
         pos = [self._position(table, c) for c in p.positions]
         rot = [table.column(c) for c in p.rotation]
@@ -350,9 +387,33 @@ class PoseSink(TableSink):
         names += [f"c{i}" for i in range(len(cols) - len(names))]
         super().write(pa.table(cols, names=names))
         if self._times_sink is not None:
-            col = table.column(p.time)
-            t = seconds_text(col, self._time_unit(col), p.time, where, self.rows - table.num_rows)
+            col, unit = self._time(table)
+            row0 = self.rows - table.num_rows
+            t = self._every_line(seconds_text(col, unit, p.time, where, row0), row0)
             self._times_sink.write(pa.table([t], names=["t"]))
+
+    def _every_line(self, t, row0: int):
+        """``t`` (the times of rows from ``row0``) with no missing or NaN time: a TUM line or a
+        KITTI times line without one would be a short line that readers misparse."""
+        import numpy as np
+        import pyarrow as pa
+        import pyarrow.compute as pc
+
+        if isinstance(t, pa.ChunkedArray):
+            t = t.combine_chunks()
+        if pa.types.is_floating(t.type):
+            bad = pc.is_null(t, nan_is_null=True)
+        elif pa.types.is_string(t.type):  # text passed through: '' or a NaN token
+            low = pc.utf8_lower(pc.utf8_trim_whitespace(t))
+            bad = pc.fill_null(pc.is_in(low, value_set=pa.array(["", "nan", "-nan", "+nan"])), True)
+        else:
+            bad = pc.is_null(t)
+        if pc.any(bad).as_py():
+            i = int(np.flatnonzero(bad.to_numpy(zero_copy_only=False))[0])
+            what = "TUM" if self.plan.layout == "tum" else "KITTI's times file"
+            raise RotcliError(f"{self.plan.source_name}: row {row0 + i + 1}: column {self.plan.time!r} has no "
+                              f"time; {what} needs one on every line")
+        return t
 
     def _position(self, table, name):
         """Text positions stay the same text; they must read as numbers."""
