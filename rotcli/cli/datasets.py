@@ -10,7 +10,7 @@ def dataset_options(f):
     opts = [
         click.option("-j", "--jobs", type=click.IntRange(min=1), default=1, show_default=True, metavar="N",
                      help="Many inputs: convert N files at a time on N local worker processes "
-                     "(a Dask LocalCluster when dask is installed, else spawned processes)."),
+                     "(spawned processes; ROTCLI_LOCAL_WORKERS=dask: a Dask LocalCluster)."),
         click.option("--scheduler", metavar="ADDRESS", default=None, envvar="ROTCLI_SCHEDULER",
                      help="Many inputs: run on an existing Dask cluster, e.g. tcp://10.0.0.5:8786 "
                      "(or $ROTCLI_SCHEDULER); the workers must see the same paths."),

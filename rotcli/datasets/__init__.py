@@ -5,8 +5,8 @@ worker processes or on a Dask cluster.
   a list of :class:`~.inputs.Item` and the output path planned for each.
 - :mod:`.jobs`     what a worker runs: the single-file command itself on one file, so a file
   of a dataset is byte-identical to what ``rotcli convert FILE -o OUT`` writes.
-- :mod:`.runner`   where jobs run: in-process (``--jobs 1``), a dask.distributed
-  ``LocalCluster`` or spawned processes (``--jobs N``), an existing scheduler
+- :mod:`.runner`   where jobs run: in-process (``--jobs 1``), spawned processes (``--jobs N``;
+  a dask.distributed ``LocalCluster`` with ROTCLI_LOCAL_WORKERS=dask), an existing scheduler
   (``--scheduler ADDRESS``).
 - :mod:`.shuffle`  ``resample --by`` over a dataset: a gather of every track's rows by key,
   then one resampling per track.

@@ -1,13 +1,13 @@
 """Where the jobs of a run execute.
 
 - :class:`InProcess`: ``--jobs 1`` -- one after another in this process (Dask not imported).
-- :class:`DaskRunner`: ``--jobs N`` -- a dask.distributed ``LocalCluster`` of N worker
-  processes with one thread each (Dask's workers are spawned, never forked, which OpenCL
-  needs); or ``--scheduler ADDRESS`` -- an existing cluster.  A worker that dies is replaced
+- :class:`DaskRunner`: ``--scheduler ADDRESS`` -- an existing cluster; or ``--jobs N`` with
+  ``ROTCLI_LOCAL_WORKERS=dask`` -- a dask.distributed ``LocalCluster`` of N worker processes
+  with one thread each (Dask's workers are spawned, never forked, which OpenCL needs).  A worker that dies is replaced
   and its task rescheduled by Dask (``distributed.scheduler.allowed-failures``, default 3
   times) before the file is reported failed.
-- :class:`SpawnPool`: ``--jobs N`` where Dask is not installed (or with
-  ``ROTCLI_LOCAL_WORKERS=processes``) -- N spawned processes, each fed one task at a time,
+- :class:`SpawnPool`: ``--jobs N`` (the default; ``ROTCLI_LOCAL_WORKERS=processes`` says so
+  explicitly) -- N spawned processes, each fed one task at a time,
   so a process that dies costs exactly its own task: retried once on a fresh process,
   then reported failed.
 
@@ -251,12 +251,10 @@ def make_runner(jobs: int, scheduler: str | None):
     choice = os.environ.get("ROTCLI_LOCAL_WORKERS", "").strip().lower()
     if choice not in ("", "dask", "processes"):
         raise RotcliUsageError(f"ROTCLI_LOCAL_WORKERS={choice!r}: use dask or processes", option="--jobs")
-    if choice != "processes":
-        try:
-            import distributed  # noqa: F401
-        except ImportError:
-            if choice == "dask":
-                _import_distributed("ROTCLI_LOCAL_WORKERS=dask")
-        else:
-            return DaskRunner(jobs=jobs)
+    if choice == "dask":
+        # Measured on 2 cores (docs/scale.md): 8 files of 3e5 rows took 1.05x of --jobs 1 on
+        # a LocalCluster (2-4 s to start and close, ~3 CPU s of its own) and 1.47x on spawned
+        # processes, so those are the default and the LocalCluster is asked for by name
+        _import_distributed("ROTCLI_LOCAL_WORKERS=dask")
+        return DaskRunner(jobs=jobs)
     return SpawnPool(jobs)
