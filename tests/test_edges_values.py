@@ -1,7 +1,7 @@
 """Issue 12 (part B): absurd option values are usage errors, and the work has a bound.
 
 Every case ends as the SPEC contract says: one ``Error: ...`` line naming the option (or
-the BVH line), exit 2 (1 for a BVH file's own Frame Time), no output file, an existing
+the BVH line), exit 2, no output file, an existing
 output untouched.  The CLI runs in-process.
 """
 
@@ -69,7 +69,7 @@ def test_bvh_frame_time_out_of_range_names_the_line(tmp_path, frame_time):
     k = next(i for i, ln in enumerate(lines) if ln.startswith(b"Frame Time"))
     lines[k] = b"Frame Time: " + frame_time.encode()
     f = write(tmp_path, "ft.bvh", b"\n".join(lines))
-    res = check_failure(tmp_path, ["convert", f, "--to", "quat", "-q"], 1, f"line {k + 1}:", "Frame Time", frame_time)
+    res = check_failure(tmp_path, ["convert", f, "--to", "quat", "-q"], 2, f"line {k + 1}:", "Frame Time", frame_time)
     assert "out of range" in res.err
 
 
