@@ -265,11 +265,11 @@ class BvhSource(TableSource):
             if line:
                 break
         m = re.fullmatch(r"frame\s*time\s*:?\s*(\S+)", line, re.I)
+        e = re.search(r"[eE]([+-]?\d+)$", m.group(1)) if m else None
+        if e and abs(int(e.group(1))) > 1000:  # Fraction('1e999999999') would compute 10**(huge)
+            raise self._fail(f"Frame Time {_clip(m.group(1))} s is out of range: give a number of seconds "
+                             "between 1e-15 and 1e15 (0.0083333 for 120 fps)", usage=True)
         try:
-            e = re.search(r"[eE]([+-]?\d+)$", m.group(1)) if m else None
-            if e and abs(int(e.group(1))) > 1000:  # Fraction('1e999999999') would compute 10**(huge)
-                raise self._fail(f"Frame Time {_clip(m.group(1))} s is out of range: give a number of seconds "
-                                 "between 1e-15 and 1e15 (0.0083333 for 120 fps)", usage=True)
             ft = Fraction(m.group(1)) if m else None
         except (ValueError, ZeroDivisionError):
             ft = None
