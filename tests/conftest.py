@@ -101,6 +101,17 @@ def conv64(request):
 
 
 @pytest.fixture
+def opencl():
+    """The default OpenCL device's DeviceInfo, or a skip when the machine has none."""
+    from rotcli.engine.device import list_devices
+
+    devs = list_devices()
+    if not devs:
+        pytest.skip("no OpenCL device on this machine")
+    return next(d for d in devs if d.default)
+
+
+@pytest.fixture
 def cl64():
     return get_converter("opencl", "double")
 

@@ -23,7 +23,7 @@ from rotcli.engine import cachedir
 from rotcli.engine import context as context_mod
 from rotcli.engine import program as program_mod
 from rotcli.specs import parse_spec
-from rotcli.engine.device import list_devices, prepare_environment
+from rotcli.engine.device import prepare_environment
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ROTCLI = f"{sys.executable} -m rotcli"
@@ -114,14 +114,6 @@ def test_closed_standard_streams(small, tmp_path):
 
 
 # -- rotcli's program binaries ---------------------------------------------------------------
-@pytest.fixture
-def opencl():
-    devs = list_devices()
-    if not devs:
-        pytest.skip("no OpenCL device on this machine")
-    return next(d for d in devs if d.default)
-
-
 def convert_in_a_process(src, cache, extra_env=None):
     env = {"ROTCLI_CACHE_DIR": str(cache), "ROTCLI_DEVICE": None}
     env.update(extra_env or {})

@@ -20,7 +20,6 @@ from test_hostile_cli import PRECIOUS, assert_clean_error, leftovers, read_csv, 
 from rotcli.conversion.arrays import Converter
 from rotcli.engine import context as context_mod
 from rotcli.engine import program as program_mod
-from rotcli.engine.device import list_devices
 from rotcli.errors import RotcliError
 from rotcli.specs import parse_spec
 
@@ -36,14 +35,6 @@ ENV = ("ROTCLI_DEVICE", "ROTCLI_NO_OPENCL", "ROTCLI_FORCE_NO_FP64")
 def _clean_env(monkeypatch):
     for var in ENV:
         monkeypatch.delenv(var, raising=False)
-
-
-@pytest.fixture
-def opencl():
-    devs = list_devices()
-    if not devs:
-        pytest.skip("no OpenCL device on this machine")
-    return next(d for d in devs if d.default)
 
 
 @pytest.fixture

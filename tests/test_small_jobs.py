@@ -13,7 +13,6 @@ import pytest
 from clirun import ROOT, run, run_process
 
 from rotcli.conversion.arrays import SMALL_JOB_ROWS
-from rotcli.engine.device import list_devices
 
 
 def _csv(n: int) -> bytes:
@@ -41,14 +40,6 @@ def _probe(args, env_extra: dict, tmp_path):
     err = p.stderr.decode()
     assert p.returncode == 0, err
     return "PYOPENCL=True" in err
-
-
-@pytest.fixture
-def opencl():
-    devs = list_devices()
-    if not devs:
-        pytest.skip("no OpenCL device on this machine")
-    return next(d for d in devs if d.default)
 
 
 def test_a_small_input_is_converted_without_opencl(tmp_path, opencl):

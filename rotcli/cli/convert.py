@@ -11,7 +11,8 @@ from .datasets import dataset_options, run_if_dataset
 from .io_options import input_options, output_options, read_options_from, write_options_from
 from .layouts import OutputPlan, layout_options, time_options
 from .options import (
-    CONTEXT_SETTINGS, SPEC, column_groups, debug_option, device_named, engine_options, make_converter, note,
+    CONTEXT_SETTINGS, SPEC, column_groups, debug_option, device_named, engine_options, group_finder, make_converter,
+    note, note_renamed,
 )
 from .progress import Progress
 
@@ -73,7 +74,7 @@ def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device
     if run_if_dataset("convert", inputs, io_kwargs):
         return
     input = inputs[0]
-    from ..io import describe_groups, discover_groups, group_from_columns, name_conflict, open_table
+    from ..io import open_table
     from ..io.readahead import read_ahead
     from ..conversion.tables import TableConverter
 
@@ -95,26 +96,11 @@ def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device
     conv = make_converter(device, precision, quiet) if device_named(device) else None
     with open_table(input, ropts) as src:
 
-        def find():
-            if col_groups:
-                given = [group_from_columns(g, from_spec, src.columns, src.name) for g in col_groups]
-                for g in given:
-                    warn = name_conflict(g.columns, g.spec)
-                    if warn:
-                        note(warn)
-                return given
-            found = discover_groups(src.columns, from_spec, source_name=src.name)
-            src.check_unique([c for g in found if not g.by_position for c in g.columns])
-            if not quiet:
-                note(describe_groups(found, src.name))
-            return found
-
-        groups = plan.groups(src, find, None if quiet else note)
+        groups = plan.groups(src, group_finder(src, col_groups, from_spec, src.columns, tell=not quiet),
+                             None if quiet else note)
         plan.bind(src, groups, time=time_col, time_unit=time_unit)
         if not quiet:
-            for new_name, old_name in src.renamed.items():
-                note(f"note: {src.name}: column name {old_name!r} appears more than once; "
-                     f"a later one is written as {new_name!r}")
+            note_renamed(src)
         tc = TableConverter(
             src.columns,
             [(g.columns, g.spec, g.prefix) for g in groups],

@@ -101,3 +101,33 @@ def debug_option(f):
 
 def note(msg: str) -> None:
     click.echo(msg, err=True)
+
+
+def group_finder(src, col_groups, from_spec, candidates, tell: bool):
+    """What finds the rotation groups of an open input: the groups of -c (with a warning
+    where their names contradict --from), or discovery among ``candidates`` (said on
+    stderr when ``tell``)."""
+    from ..io import describe_groups, discover_groups, group_from_columns, name_conflict
+
+    def find():
+        if col_groups:
+            given = [group_from_columns(g, from_spec, src.columns, src.name) for g in col_groups]
+            for g in given:
+                warn = name_conflict(g.columns, g.spec)
+                if warn:
+                    note(warn)
+            return given
+        found = discover_groups(candidates, from_spec, source_name=src.name)
+        src.check_unique([c for g in found if not g.by_position for c in g.columns])
+        if tell:
+            note(describe_groups(found, src.name))
+        return found
+
+    return find
+
+
+def note_renamed(src) -> None:
+    """One note for each repeated column name the reader made unique."""
+    for new_name, old_name in src.renamed.items():
+        note(f"note: {src.name}: column name {old_name!r} appears more than once; "
+             f"a later one is written as {new_name!r}")

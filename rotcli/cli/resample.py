@@ -9,7 +9,7 @@ from .datasets import dataset_options, run_if_dataset
 from .io_options import input_options, output_options, read_options_from, write_options_from
 from .layouts import OutputPlan, default_time_column, layout_options
 from .options import (CONTEXT_SETTINGS, SPEC, column_groups, debug_option, device_named, engine_options,
-                      make_converter, note)
+                      group_finder, make_converter, note, note_renamed)
 from .progress import Progress
 
 
@@ -153,7 +153,7 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
     answer does not depend on the order of the rows.
     """
     from ..errors import RotcliUsageError
-    from ..io import describe_groups, discover_groups, group_from_columns, infer_types, name_conflict, open_table
+    from ..io import infer_types, open_table
     from ..io.timecols import choose, describe, parse_time_option, resolve, time_candidates
     from ..resampling.tables import resample_table
 
@@ -169,26 +169,11 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
                 raise RotcliUsageError(f"{src.name}: --by column {c!r} is not a column", option="--by")
         candidates = [c for c in src.columns if c not in tparts and c not in (by_cols or ())]
 
-        def find():
-            if col_groups:
-                given = [group_from_columns(g, from_spec, src.columns, src.name) for g in col_groups]
-                for g in given:
-                    warn = name_conflict(g.columns, g.spec)
-                    if warn:
-                        note(warn)
-                return given
-            found = discover_groups(candidates, from_spec, source_name=src.name)
-            src.check_unique([c for g in found if not g.by_position for c in g.columns])
-            if tell:
-                note(describe_groups(found, src.name))
-            return found
-
-        groups = plan.groups(src, find, note if tell else None)
+        groups = plan.groups(src, group_finder(src, col_groups, from_spec, candidates, tell=tell),
+                             note if tell else None)
         plan.bind(src, groups, time=time_col, time_unit=time_unit or own_unit)
         if not quiet:
-            for new_name, old_name in src.renamed.items():
-                note(f"note: {src.name}: column name {old_name!r} appears more than once; "
-                     f"a later one is written as {new_name!r}")
+            note_renamed(src)
         chosen: dict = {}
 
         def pick_time(table):
