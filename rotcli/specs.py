@@ -30,10 +30,8 @@ KIND_CODES = {name: i for i, name in enumerate(_KINDS)}
 _AXES = "xyz"
 
 VALID_FORMS = (
-    "quat, quat:wxyz, quat:xyzw, matrix, matrix:row, matrix:col, "
-    "euler:SEQ, euler:SEQ:deg (SEQ: three of x/y/z, no two neighbours equal; "
-    "UPPERCASE intrinsic, lowercase extrinsic, e.g. euler:ZYX, euler:xyz:deg), "
-    "axisangle, axisangle:deg, rotvec, rotvec:deg, mrp, gibbs, 6d"
+    "quat[:wxyz|:xyzw], matrix[:row|:col], euler:SEQ[:deg] (SEQ e.g. ZYX intrinsic, xyz extrinsic), "
+    "axisangle[:deg], rotvec[:deg], mrp, gibbs, 6d"
 )
 
 EULER_SEQUENCES = tuple(

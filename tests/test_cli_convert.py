@@ -177,6 +177,9 @@ def test_usage_errors_are_one_line_exit_2(tmp_path):
     r = run(["convert", SAMPLE_CSV, "--to", "euler:XXY"])
     assert r.code == 2 and r.err.startswith("Error: ") and "valid forms" in r.err
     assert len(r.err.strip().splitlines()) == 1
+    for bad in ("eulr:ZYX", "quat:zyxw", "matrix:diag"):  # one line of about 300 characters at most
+        r = run(["convert", SAMPLE_CSV, "--to", bad])
+        assert r.code == 2 and len(r.err.strip().splitlines()) == 1 and len(r.err.strip()) <= 310, r.err
     r = run(["convert", SAMPLE_CSV, "-c", "Hips_qw,Hips_qx,Hips_qy,Hips_qz", "--to", "matrix"])
     assert r.code == 2 and "--from" in r.err
     r = run(["convert", SAMPLE_CSV, "--from", "quat", "-c", "Hips_qw,Hips_qx,Hips_qy", "--to", "matrix"])

@@ -120,7 +120,7 @@ def _raise_bad_cell(raw, cleaned, column, source, row_offset, where=None):
     at = where(row_offset + k + 1) if where is not None else f"row {row_offset + k + 1}"
     raise RotcliError(
         f"{source}: {at}, column {_clip(repr(column), 60)}: {_clip(repr(bad))} is not a number; "
-        "rotation columns may hold numbers, empty cells or NaN (check -c/--columns, "
+        "this column must hold numbers, empty cells or NaN (check -c/--columns, "
         "--delimiter, --skip-rows)"
     )
 
