@@ -13,13 +13,14 @@ from __future__ import annotations
 import argparse
 import os
 import re
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+
+from .timing import wall
 
 ROOT = Path(__file__).resolve().parents[1]
 BAR_RATIO = 4.0
@@ -41,18 +42,6 @@ def write_track(path: Path, n: int):
     q[rng.integers(0, n, 50)] = np.nan
     table = pa.table({"t": t, "qw": q[:, 0], "qx": q[:, 1], "qy": q[:, 2], "qz": q[:, 3]})
     pacsv.write_csv(table, path, pacsv.WriteOptions(quoting_style="needed"))
-
-
-def _wall(cmd, repeat):
-    best = None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        p = subprocess.run(cmd, capture_output=True, text=True)
-        dt = time.perf_counter() - t0
-        if p.returncode != 0:
-            raise RuntimeError(f"{' '.join(map(str, cmd))} failed: {p.stderr.strip()[-300:]}")
-        best = dt if best is None else min(best, dt)
-    return best
 
 
 def _svg_points(path: Path) -> int:
@@ -92,12 +81,12 @@ def run(quick: bool = False, log=print, rows: int | None = None):
         cases = [("PNG, quaternion components", ["-o", str(d / "p.png")]),
                  ("SVG, Euler ZYX degrees (unwrapped)", ["-o", str(d / "p.svg"), "--as", "euler:ZYX:deg"]),
                  ("PDF, Euler ZYX degrees (unwrapped)", ["-o", str(d / "p.pdf"), "--as", "euler:ZYX:deg"])]
-        t_conv = _wall(convert, reps)
+        t_conv = wall(convert, reps)
         log(f"plot bench {n} rows: convert {t_conv:.2f} s")
         results = []
         for label, extra in cases:
             cmd = [py, "-m", "rotcli", "plot", str(inp), "--overwrite", "-q"] + extra
-            t = _wall(cmd, reps)
+            t = wall(cmd, reps)
             out = Path(extra[1])
             results.append((label, t, out.stat().st_size))
             log(f"plot bench {n} rows: {label} {t:.2f} s ({t / t_conv:.1f}x convert), "

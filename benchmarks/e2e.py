@@ -7,13 +7,14 @@ from __future__ import annotations
 
 import cProfile
 import pstats
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+
+from .timing import wall
 
 PANDAS_SCRIPT = """
 import sys, pandas as pd
@@ -30,31 +31,20 @@ CLI_ARGS = ["convert", "--from", "quat", "--to", "euler:ZYX", "-c", "qw,qx,qy,qz
             "--out-columns", "yaw,pitch,roll", "--overwrite"]
 
 
-def _write_inputs(folder: Path, n: int):
+def write_inputs(folder: Path, n: int, rate: float = 120.0):
+    """in{n}.csv and in{n}.parquet: t (at ``rate`` Hz), qw, qx, qy, qz of random rotations."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
     from scipy.spatial.transform import Rotation
 
     q = Rotation.random(n, random_state=1).as_quat(scalar_first=True)
-    t = np.arange(n) / 120.0
+    t = np.arange(n) / rate
     table = pa.table({"t": t, "qw": q[:, 0], "qx": q[:, 1], "qy": q[:, 2], "qz": q[:, 3]})
     csv, parquet = folder / f"in{n}.csv", folder / f"in{n}.parquet"
     pacsv.write_csv(table, csv, pacsv.WriteOptions(quoting_style="needed"))
     pq.write_table(table, parquet)
     return csv, parquet
-
-
-def _wall(cmd, repeat=1):
-    best = None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        p = subprocess.run(cmd, capture_output=True, text=True)
-        dt = time.perf_counter() - t0
-        if p.returncode != 0:
-            raise RuntimeError(f"{' '.join(map(str, cmd))} failed: {p.stderr.strip()[-300:]}")
-        best = dt if best is None else min(best, dt)
-    return best
 
 
 def _split(inp: Path, out: Path):
@@ -123,15 +113,15 @@ def run(quick: bool = False, log=print):
     lines = ["## End-to-end CLI", ""]
     with tempfile.TemporaryDirectory(prefix="rotcli-bench-") as d:
         d = Path(d)
-        csv, parquet = _write_inputs(d, n)
-        small_csv, _ = _write_inputs(d, 100)
+        csv, parquet = write_inputs(d, n)
+        small_csv, _ = write_inputs(d, 100)
         rows = []
         for inp in (csv, parquet):
             ext = inp.suffix
             out = d / f"out{ext}"
             reps = 1 if quick else 3  # best of 3 whole processes each
-            ours = _wall([py, "-m", "rotcli", CLI_ARGS[0], str(inp), "-o", str(out)] + CLI_ARGS[1:], reps)
-            theirs = _wall([py, "-c", PANDAS_SCRIPT, str(inp), str(d / f"pd{ext}")], reps)
+            ours = wall([py, "-m", "rotcli", CLI_ARGS[0], str(inp), "-o", str(out)] + CLI_ARGS[1:], reps)
+            theirs = wall([py, "-c", PANDAS_SCRIPT, str(inp), str(d / f"pd{ext}")], reps)
             total, g = _split(inp, d / f"split{ext}")
             rows.append((ext[1:], ours, theirs, total, g))
             log(f"e2e {ext[1:]} {n} rows: rotcli {ours:.2f} s, pandas+scipy {theirs:.2f} s; in-process "
@@ -153,11 +143,11 @@ def run(quick: bool = False, log=print):
         lines.append("")
         # a small file: whole process and where the time goes
         rep = 1 if quick else 5
-        whole = _wall([py, "-m", "rotcli", CLI_ARGS[0], str(small_csv), "-o", str(d / "o100.csv")] + CLI_ARGS[1:], rep)
-        start = _wall([py, "-c", "pass"], rep)
-        imp_cli = _wall([py, "-c", "import rotcli.cli.main"], rep)
-        imp_np = _wall([py, "-c", "import numpy, pyopencl"], rep)
-        ctx = _wall([py, "-c", "from rotcli.conversion.arrays import Converter; from rotcli.specs import parse_spec as p; "
+        whole = wall([py, "-m", "rotcli", CLI_ARGS[0], str(small_csv), "-o", str(d / "o100.csv")] + CLI_ARGS[1:], rep)
+        start = wall([py, "-c", "pass"], rep)
+        imp_cli = wall([py, "-c", "import rotcli.cli.main"], rep)
+        imp_np = wall([py, "-c", "import numpy, pyopencl"], rep)
+        ctx = wall([py, "-c", "from rotcli.conversion.arrays import Converter; from rotcli.specs import parse_spec as p; "
                      "import numpy as np; c = Converter(None, 'double'); "
                      "c.convert_array(np.ones((100, 4)), p('quat'), p('euler:ZYX'))"], rep)
         log(f"e2e 100-row CSV: whole process {whole:.3f} s (python {start:.3f}, import rotcli.cli {imp_cli:.3f}, "

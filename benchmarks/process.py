@@ -17,13 +17,15 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+
+from .e2e import write_inputs
+from .timing import wall
 
 PY = sys.executable
 
@@ -68,38 +70,14 @@ SMALL_FLOOR = "import numpy, pyarrow, pyarrow.csv"
 CONVERT = ["convert", "--from", "quat", "-c", "qw,qx,qy,qz", "--to", "matrix", "-q", "--overwrite"]
 
 
-def _inputs(folder: Path, n: int):
-    import pyarrow as pa
-    import pyarrow.csv as pacsv
-    import pyarrow.parquet as pq
-    from scipy.spatial.transform import Rotation
-
-    q = Rotation.random(n, random_state=1).as_quat(scalar_first=True)
-    t = np.arange(n) / 200.0
-    table = pa.table({"t": t, "qw": q[:, 0], "qx": q[:, 1], "qy": q[:, 2], "qz": q[:, 3]})
-    csv, parquet = folder / f"in{n}.csv", folder / f"in{n}.parquet"
-    pacsv.write_csv(table, csv, pacsv.WriteOptions(quoting_style="needed"))
-    pq.write_table(table, parquet)
-    return csv, parquet
-
-
-def _once(cmd) -> float:
-    t0 = time.perf_counter()
-    p = subprocess.run([str(c) for c in cmd], capture_output=True, text=True)
-    dt = time.perf_counter() - t0
-    if p.returncode != 0:
-        raise RuntimeError(f"{' '.join(map(str, cmd))} failed: {p.stderr.strip()[-300:]}")
-    return dt
-
-
 def pairs(ours, floor, n: int):
     """(median ours, median floor, median ratio) of ``n`` alternating runs, after a warm-up of each."""
-    _once(ours)
-    _once(floor)
+    wall(ours)
+    wall(floor)
     a, b = [], []
     for _ in range(n):
-        a.append(_once(ours))
-        b.append(_once(floor))
+        a.append(wall(ours))
+        b.append(wall(floor))
     return statistics.median(a), statistics.median(b), statistics.median(x / y for x, y in zip(a, b))
 
 
@@ -130,20 +108,17 @@ def resample_split(csv: Path, out: Path) -> dict:
 
 
 def run(n_rows: int = 1_000_000, n_pairs: int = 5, log=print) -> list[str]:
-    try:
-        import polars  # noqa: F401
+    import importlib.util
 
-        have_polars = True
-    except ImportError:
-        have_polars = False
+    have_polars = importlib.util.find_spec("polars") is not None
     lines = ["## The whole process against its floor", "",
              f"Alternating pairs, {n_pairs} of each; the ratio is the median of the pairs' ratios "
              "(rotcli / floor: below 1 is faster than the floor).", "",
              "| case | rotcli (s) | floor (s) | ratio | floor |", "|---|---:|---:|---:|---|"]
     with tempfile.TemporaryDirectory(prefix="rotcli-process-") as d:
         d = Path(d)
-        csv, parquet = _inputs(d, n_rows)
-        small, _ = _inputs(d, 100)
+        csv, parquet = write_inputs(d, n_rows, rate=200.0)
+        small, _ = write_inputs(d, 100, rate=200.0)
         cases = [("100-row CSV convert", [PY, "-m", "rotcli", *CONVERT[:1], small, "-o", d / "s.csv", *CONVERT[1:]],
                   [PY, "-c", SMALL_FLOOR], "`python -c \"import numpy, pyarrow, pyarrow.csv\"`")]
         if have_polars:
@@ -163,7 +138,7 @@ def run(n_rows: int = 1_000_000, n_pairs: int = 5, log=print) -> list[str]:
         if not have_polars:
             lines += ["", "(polars is not installed: `pip install polars` for the polars floor.)"]
         split = resample_split(csv, d / "r.csv")
-        whole = _once([PY, "-m", "rotcli", "resample", csv, "--time", "t", "--rate", "100", "-q",
+        whole = wall([PY, "-m", "rotcli", "resample", csv, "--time", "t", "--rate", "100", "-q",
                        "-o", d / "r2.csv", "--overwrite"])
         log(f"resample {n_rows:,} rows CSV 200 -> 100 Hz: whole process {whole:.2f} s; in-process "
             + ", ".join(f"{k} {v:.2f} s" for k, v in split.items()))

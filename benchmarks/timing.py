@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import statistics
+import subprocess
 import time
 
 
@@ -39,4 +40,18 @@ def best_time(fn, repeat: int = 20) -> float:
         t0 = time.perf_counter()
         fn()
         best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def wall(cmd, repeat: int = 1) -> float:
+    """Best wall time of ``repeat`` runs of the process ``cmd``; a failure is an error."""
+    cmd = [str(c) for c in cmd]
+    best = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        dt = time.perf_counter() - t0
+        if p.returncode != 0:
+            raise RuntimeError(f"{' '.join(cmd)} failed: {p.stderr.strip()[-300:]}")
+        best = dt if best is None else min(best, dt)
     return best

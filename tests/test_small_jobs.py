@@ -100,7 +100,8 @@ def test_devices_build_builds_every_program_it_lists(tmp_path, opencl, monkeypat
     jobs = prebuild.program_jobs(conv._ctx)
     assert len(jobs) == len(KIND_CODES) ** 2 + 1  # every pair, and resampling
     # three of them, in-process (the whole list is the slow test below)
-    monkeypatch.setattr(prebuild, "program_jobs", lambda ctx: prebuild.__dict__["_all_jobs"](ctx)[:3])
+    every = prebuild.program_jobs
+    monkeypatch.setattr(prebuild, "program_jobs", lambda ctx: every(ctx)[:3])
     res = run(["devices", "--build", "--device", opencl.index, "--precision", "double"])
     assert res.code == 0, res.err
     assert f"built 3 OpenCL programs for {opencl.index}" in res.out.decode()

@@ -41,6 +41,3 @@ def build_all(ctx: DeviceContext, on_progress=None) -> tuple[int, float]:
     finally:
         ctx.keep_binaries = False
     return len(jobs), time.perf_counter() - t0
-
-
-_all_jobs = program_jobs  # the full list, whatever program_jobs is patched to (tests)
