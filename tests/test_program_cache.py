@@ -1,6 +1,6 @@
-"""rotcli's cache of compiled program binaries (engine/program.py): the first build leaves a
-marker, the second stores the binary, later ones load it; a damaged or unusable entry is
-rebuilt from source, and an unwritable cache only costs speed."""
+"""rotcli's cache of compiled program binaries (engine/program.py): the first build stores
+the binary with its checksum, later ones load it; a damaged or unusable entry is rebuilt from
+source, and an unwritable cache only costs speed."""
 
 from __future__ import annotations
 
@@ -55,21 +55,32 @@ def entries(tmp_path):
     return sorted(folder.glob("*.bin")) if folder.exists() else []
 
 
-def test_marker_then_binary_then_load(monkeypatch, tmp_path, opencl):
+def test_binary_stored_at_first_build_then_loaded(monkeypatch, tmp_path, opencl):
+    """Issue 33: one cold run leaves the cache warm.  Planted bug caught: storing only an
+    empty marker at the first build (rotcli 0.1.0) fails the size check below."""
     spy = Spy(monkeypatch)
     got = fresh_process_convert(monkeypatch, opencl)
     assert np.abs(got - WANT).max() < 1e-14
     (entry,) = entries(tmp_path)
-    assert entry.stat().st_size == 0  # first build: a marker only
+    assert entry.stat().st_size > 0  # first build: the binary itself, not a marker
 
     got = fresh_process_convert(monkeypatch, opencl)
     assert np.abs(got - WANT).max() < 1e-14
-    assert entries(tmp_path) == [entry] and entry.stat().st_size > 0
-
-    got = fresh_process_convert(monkeypatch, opencl)
-    assert np.abs(got - WANT).max() < 1e-14
-    assert spy.loaded == [False, False, True]
+    assert entries(tmp_path) == [entry]
+    assert spy.loaded == [False, True]  # the second process loads, no compile
     assert not list((tmp_path / "cache" / "programs").glob(".tmp-*"))
+
+
+def test_old_empty_marker_is_replaced_by_the_binary(monkeypatch, tmp_path, opencl):
+    fresh_process_convert(monkeypatch, opencl)
+    (entry,) = entries(tmp_path)
+    entry.write_bytes(b"")  # what rotcli 0.1.0 left after a first build
+    spy = Spy(monkeypatch)
+    got = fresh_process_convert(monkeypatch, opencl)
+    assert np.abs(got - WANT).max() < 1e-14
+    assert spy.loaded == [False]
+    (again,) = entries(tmp_path)
+    assert again == entry and again.stat().st_size > 0
 
 
 def test_damaged_entry_is_rebuilt_from_source(monkeypatch, tmp_path, opencl):
@@ -80,8 +91,9 @@ def test_damaged_entry_is_rebuilt_from_source(monkeypatch, tmp_path, opencl):
     got = fresh_process_convert(monkeypatch, opencl)
     assert np.abs(got - WANT).max() < 1e-14
     assert spy.loaded == [False]
-    (again,) = entries(tmp_path)  # the damaged entry is gone: the build left a new marker
-    assert again == entry and again.stat().st_size == 0
+    (again,) = entries(tmp_path)  # the damaged entry is gone: the build stored a good one
+    assert again == entry and again.stat().st_size > 0
+    assert fresh_process_convert(monkeypatch, opencl) is not None and spy.loaded == [False, True]
 
 
 def test_entry_is_per_build_options(monkeypatch, tmp_path, opencl):

@@ -45,7 +45,6 @@ class DeviceContext:
         native = dev.native_vector_width_double if precision == "double" else dev.native_vector_width_float
         self.convert_vector_width = _pow2_width(native)
         self.on_build = None  # called with a note before a program is compiled from source
-        self.keep_binaries = False  # store a binary at its first build (rotcli devices --build)
         self._kernels: dict = {}
         self._typed: set = set()
         self.plans: dict = {}  # per conversion: see engine/convert.py, _plan
@@ -61,8 +60,7 @@ class DeviceContext:
         if k is None:
             prog = get_program(self.context, program_name, self.precision, vw, self.clang_sqrt,
                                tuple(defines) + self.defines, notify=self.on_build,
-                               label=label or program_name, device_label=self.choice.label,
-                               keep_binary=self.keep_binaries)
+                               label=label or program_name, device_label=self.choice.label)
             try:
                 k = getattr(prog, kernel_name)
             except (AttributeError, self.cl.Error) as exc:

@@ -32,12 +32,8 @@ def build_all(ctx: DeviceContext, on_progress=None) -> tuple[int, float]:
     total)`` is called after each."""
     jobs = program_jobs(ctx)
     t0 = time.perf_counter()
-    ctx.keep_binaries = True
-    try:
-        for done, job in enumerate(jobs, 1):
-            job()
-            if on_progress is not None:
-                on_progress(done, len(jobs))
-    finally:
-        ctx.keep_binaries = False
+    for done, job in enumerate(jobs, 1):
+        job()
+        if on_progress is not None:
+            on_progress(done, len(jobs))
     return len(jobs), time.perf_counter() - t0

@@ -65,15 +65,12 @@ _programs: dict = {}
 
 
 def get_program(context, name: str, precision: str, vector_width: int, clang_sqrt: bool = False,
-                defines: tuple = (), notify=None, label: str | None = None, device_label: str = "",
-                keep_binary: bool = False):
+                defines: tuple = (), notify=None, label: str | None = None, device_label: str = ""):
     """Build (once per process) and return the program ``name`` for ``context``.
 
     ``defines``: extra ``-D`` options (e.g. the kinds of a conversion kernel).
     ``notify``: called with one note before a program that no cache holds yet is
-    compiled (seconds, once per device and precision); ``label`` names it there.
-    ``keep_binary``: store the binary at once, not at the second build (see
-    :func:`_to_binary_cache`)."""
+    compiled (seconds, once per device and precision); ``label`` names it there."""
     import pyopencl as cl
 
     key = (id(context), name, precision, vector_width, clang_sqrt, tuple(defines))
@@ -104,7 +101,7 @@ def get_program(context, name: str, precision: str, vector_width: int, clang_sqr
             f"{first[0] if first else exc}"
         ) from None
     _programs[key] = prog
-    _to_binary_cache(path, prog, now=keep_binary)
+    _to_binary_cache(path, prog)
     return prog
 
 
@@ -164,7 +161,8 @@ def _from_binary_cache(context, path: Path | None, options: list[str]):
     except OSError:
         return None
     if not blob:
-        return None  # seen once: the next source build stores the binary
+        _remove(path)  # an empty marker left by rotcli 0.1.0: build from source, store
+        return None
     head = len(_MAGIC) + 32
     binary = blob[head:]
     if (len(blob) <= head or not blob.startswith(_MAGIC)
@@ -180,13 +178,14 @@ def _from_binary_cache(context, path: Path | None, options: list[str]):
         return None
 
 
-def _to_binary_cache(path: Path | None, prog, now: bool = False) -> None:
+def _to_binary_cache(path: Path | None, prog) -> None:
     """Keep the binary of a program just built from source, with its checksum.
 
-    Asking PoCL for the binary of a program it has just compiled from scratch costs
-    another 0.4-0.5 s (it compiles the kernels then), and nothing when the program came
-    from its cache.  So the first build only leaves an empty marker, and the second
-    build (by then from PoCL's cache) stores the binary; ``now`` stores it at once."""
+    Stored at the first build, so one cold run leaves the cache warm (issue 33).  Asking
+    PoCL for the binary of a program it has just compiled costs another 0.4-0.5 s once;
+    rotcli 0.1.0 skipped that by leaving an empty marker and storing the binary at the
+    second build, which made a cold test run leave the cache half warm and made users
+    compile each pair twice."""
     import hashlib
 
     import pyopencl as cl
@@ -194,10 +193,6 @@ def _to_binary_cache(path: Path | None, prog, now: bool = False) -> None:
     if path is None:
         return
     try:
-        if not now and not path.exists():
-            path.parent.mkdir(parents=True, exist_ok=True)
-            _write_atomic(path, b"")
-            return
         path.parent.mkdir(parents=True, exist_ok=True)
         binary = bytes(prog.binaries[0])
         if binary:
