@@ -4,6 +4,7 @@ a full disk or a killed copy leaves them."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -134,12 +135,12 @@ def test_damaged_program_binaries_are_rebuilt_never_loaded(small, tmp_path, open
     warm_pocl = {"POCL_CACHE_DIR": os.environ["POCL_CACHE_DIR"]}  # PoCL warm: builds are quick
     cache = tmp_path / "cache"
     monkeypatch.setenv("ROTCLI_CACHE_DIR", str(cache))
-    for _ in range(2):  # a marker, then the binary with its checksum (in this process: quick)
-        monkeypatch.setattr(context_mod, "_contexts", {})
-        monkeypatch.setattr(program_mod, "_programs", {})
-        conv = Converter(opencl.index, "double")
-        m = conv.convert_array(np.array([[1.0, 0, 0, 0]]), parse_spec("quat"), parse_spec("matrix")).values
-        assert m.ravel().tolist() == CL_WANT
+    # the first build stores the binary with its checksum (in this process: quick)
+    monkeypatch.setattr(context_mod, "_contexts", {})
+    monkeypatch.setattr(program_mod, "_programs", {})
+    conv = Converter(opencl.index, "double")
+    m = conv.convert_array(np.array([[1.0, 0, 0, 0]]), parse_spec("quat"), parse_spec("matrix")).values
+    assert m.ravel().tolist() == CL_WANT
     (entry,) = program_entries(cache)
     good = entry.read_bytes()
     assert good.startswith(b"ROTCLIB1") and len(good) > 1000
@@ -153,9 +154,9 @@ def test_damaged_program_binaries_are_rebuilt_never_loaded(small, tmp_path, open
     for what, data in damaged.items():
         entry.write_bytes(data)
         convert_in_a_process(small, cache, warm_pocl)
-        assert entry.stat().st_size == 0, what  # removed; the build from source left a marker
-    convert_in_a_process(small, cache, warm_pocl)
-    assert entry.read_bytes().startswith(b"ROTCLIB1")  # and the next run stores it again
+        # removed, never loaded; the build from source stored a whole binary again
+        now = entry.read_bytes()
+        assert now.startswith(b"ROTCLIB1") and hashlib.sha256(now[40:]).digest() == now[8:40], what
     assert not list((cache / "programs").glob(".tmp-*"))
 
 
