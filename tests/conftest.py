@@ -147,3 +147,24 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "slow" in item.keywords:
             item.add_marker(skip)
+
+
+def pytest_report_header(config):
+    """One line on the kernel cache: how many programs a cold run compiles (issue 33)."""
+    from cachenote import cache_line
+
+    return cache_line(_test_cache_dir(), _opencl_device_wanted())[0]
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_sessionstart(session):
+    """With -q pytest shows no header: the line is written only when there is compiling
+    to wait for."""
+    reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+    if reporter is None or reporter.showheader:
+        return
+    from cachenote import cache_line
+
+    line, todo = cache_line(_test_cache_dir(), _opencl_device_wanted())
+    if todo:
+        reporter.write_line(line)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import time
 
 import click
 
@@ -77,10 +78,17 @@ def devices(as_json, build, device, precision):
     click.echo("Also available: numpy (the NumPy reference path, --device numpy).")
 
 
+def _report_points(total: int) -> set:
+    """The counts after which a build off a terminal prints a line: every tenth of the
+    programs (at least every program of a short list) and the last."""
+    step = max(1, -(-total // 10))
+    return set(range(step, total, step)) | {total}
+
+
 def _build(device, precision):
     """Build (or load from the caches) every program of one device and precision."""
     from ..conversion.arrays import Converter
-    from ..engine.prebuild import build_all
+    from ..engine.prebuild import build_all, programs, uncached
     from ..errors import RotcliError
 
     conv = Converter(device, precision)
@@ -90,10 +98,18 @@ def _build(device, precision):
         raise RotcliError("no OpenCL device to build for: the NumPy reference path needs no kernels")
     label = f"{conv.device_label} ({conv.precision})"
     is_tty = click.get_text_stream("stderr").isatty()
+    todo = len(uncached(conv._ctx))
+    t0 = time.perf_counter()
 
     def progress(done, total):
+        text = f"building OpenCL programs for {label}: {done}/{total} ({time.perf_counter() - t0:.0f} s)"
         if is_tty:
-            click.echo(f"\rbuilding OpenCL programs for {label}: {done}/{total}", err=True, nl=done == total)
+            click.echo("\r" + text, err=True, nl=done == total)
+        elif done in _report_points(total):
+            click.echo(text, err=True)  # a log or a pipe: a line every tenth (issue 33)
 
+    if todo:
+        note(f"note: {todo} of {len(programs(conv._ctx))} programs are not cached yet; each takes "
+             "seconds to build, once")
     count, seconds = build_all(conv._ctx, progress)
     click.echo(f"built {count} OpenCL programs for {label} in {seconds:.1f} s; they are cached for later runs")

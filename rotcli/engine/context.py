@@ -6,13 +6,25 @@ process, so repeated conversions reuse the context, the built programs and the k
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from ..errors import RotcliError
 from .device import Choice
-from .program import DEFAULT_VECTOR_WIDTH, get_program
+from .program import DEFAULT_VECTOR_WIDTH, get_program, is_cached
 
 LOCAL_SIZE = 256
+
+
+class ProgramRef(NamedTuple):
+    """One program of a context, as :meth:`DeviceContext.kernel` builds it: the job that
+    uses it and ``rotcli devices --build`` name it the same way."""
+    source: str        # kernels/NAME
+    kernel: str        # a kernel of it
+    vector_width: int | None  # rows per work-item (None: the context's default)
+    defines: tuple = ()
+    label: str | None = None
 
 
 class DeviceContext:
@@ -73,6 +85,16 @@ class DeviceContext:
                     f"({exc}); the driver's cache may be damaged (POCL_CACHE_DIR)") from None
             self._kernels[key] = k
         return k
+
+    def kernel_of(self, ref: ProgramRef):
+        """:meth:`kernel` for a :class:`ProgramRef`."""
+        return self.kernel(ref.source, ref.kernel, ref.vector_width, ref.defines, ref.label)
+
+    def is_cached(self, ref: ProgramRef) -> bool:
+        """Whether ``ref``'s program is built or in the binary cache (no build)."""
+        vw = self.vector_width if ref.vector_width is None else ref.vector_width
+        return is_cached(self.context, ref.source, self.precision, vw, self.clang_sqrt,
+                         tuple(ref.defines) + self.defines)
 
     def launch(self, kern, global_size: int, *args):
         """Enqueue ``kern`` over ``global_size`` work-items with ``args``.

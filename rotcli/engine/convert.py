@@ -6,7 +6,7 @@ import numpy as np
 
 from ..errors import RotcliError
 from ..specs import Spec
-from .context import DeviceContext
+from .context import DeviceContext, ProgramRef
 
 
 def _spec_args(spec: Spec, positive: bool = False):
@@ -96,6 +96,20 @@ def _is_oom(exc) -> bool:
     return any(s in text for s in ("MEM_OBJECT_ALLOCATION_FAILURE", "OUT_OF_RESOURCES", "OUT_OF_HOST_MEMORY"))
 
 
+def conversion_program(ctx: DeviceContext, src: Spec, dst: Spec) -> ProgramRef:
+    """The program of the conversion src -> dst (one per pair of kinds)."""
+    return ProgramRef("convert.cl", f"convert_{src.code}_{dst.code}", rows_per_item(ctx, src, dst),
+                      (f"-DONLY_IN={src.code}", f"-DONLY_OUT={dst.code}"), f"{src.kind}->{dst.kind}")
+
+
+def relative_program(ctx: DeviceContext, dst: Spec) -> ProgramRef:
+    """The program of the --relative-to pass into ``dst`` (one per output kind)."""
+    from ..specs import parse_spec
+
+    return ProgramRef("convert.cl", f"convert_rel_{dst.code}", rows_per_item(ctx, parse_spec("quat"), dst),
+                      (f"-DONLY_REL_OUT={dst.code}",), f"relative quat->{dst.kind}")
+
+
 def _plan(ctx: DeviceContext, src: Spec, dst: Spec, positive: bool):
     """(kernel, rows per work-item, the scalar arguments between n and nt) of a
     conversion, made once per context.  Making them on every call cost 35 us of a
@@ -104,10 +118,9 @@ def _plan(ctx: DeviceContext, src: Spec, dst: Spec, positive: bool):
     key = (src, dst, positive)
     plan = ctx.plans.get(key)
     if plan is None:
-        vw = rows_per_item(ctx, src, dst)
-        kern = ctx.kernel("convert.cl", f"convert_{src.code}_{dst.code}", vw,
-                          defines=(f"-DONLY_IN={src.code}", f"-DONLY_OUT={dst.code}"),
-                          label=f"{src.kind}->{dst.kind}")
+        prog = conversion_program(ctx, src, dst)
+        vw = prog.vector_width
+        kern = ctx.kernel_of(prog)
         in_flag, in_a = _spec_args(src)
         out_flag, out_a = _spec_args(dst, positive)
         real = ctx.dtype.type
@@ -126,11 +139,9 @@ def _plan_relative(ctx: DeviceContext, dst: Spec, positive: bool):
     key = ("relative", dst, positive)
     plan = ctx.plans.get(key)
     if plan is None:
-        from ..specs import parse_spec
-
-        vw = rows_per_item(ctx, parse_spec("quat"), dst)
-        kern = ctx.kernel("convert.cl", f"convert_rel_{dst.code}", vw, defines=(f"-DONLY_REL_OUT={dst.code}",),
-                          label=f"relative quat->{dst.kind}")
+        prog = relative_program(ctx, dst)
+        vw = prog.vector_width
+        kern = ctx.kernel_of(prog)
         out_flag, out_a = _spec_args(dst, positive)
         consts = (np.int32(out_flag), np.int32(out_a[0]), np.int32(out_a[1]), np.int32(out_a[2]),
                   ctx.dtype.type(1.0 / dst.angle_scale))

@@ -1,27 +1,42 @@
 """Build every OpenCL program of a device ahead of time (``rotcli devices --build``).
 
-A conversion builds one small program per (input kind, output kind) on first use: a few
-seconds each, once per device and precision, then a cached binary loads in about 10 ms.
-Building them all at install time means no job waits for one later."""
+A conversion builds one small program per (input kind, output kind) on first use, and
+``--relative-to`` one per output kind: a few seconds each, once per device and precision,
+then a cached binary loads in about 10 ms.  Building them all at install time means no
+job waits for one later."""
 
 from __future__ import annotations
 
 import time
 
 from ..specs import KIND_CODES, parse_spec
-from .context import DeviceContext
-from .convert import _plan
+from .context import DeviceContext, ProgramRef
+from .convert import conversion_program, relative_program
+from .resample import RESAMPLING
 
 # One spec per kind: layouts, Euler axes and units are kernel arguments, not programs.
 _ONE_SPEC = {"euler": "euler:ZYX"}
 
 
-def program_jobs(ctx: DeviceContext) -> list:
-    """Callables, each building one program of ``ctx`` (conversions, then resampling)."""
+def programs(ctx: DeviceContext) -> list[ProgramRef]:
+    """Every program a job may build on ``ctx``: the conversions, the --relative-to
+    passes, then resampling."""
     specs = [parse_spec(_ONE_SPEC.get(k, k)) for k in KIND_CODES]
-    jobs = [lambda s=s, d=d: _plan(ctx, s, d, False) for s in specs for d in specs]
-    jobs.append(lambda: ctx.kernel("resample.cl", "segments", label="resampling"))
-    return jobs
+    refs = [conversion_program(ctx, s, d) for s in specs for d in specs]
+    refs += [relative_program(ctx, d) for d in specs]
+    refs.append(RESAMPLING)
+    return refs
+
+
+def program_jobs(ctx: DeviceContext) -> list:
+    """Callables, each building (or loading) one program of :func:`programs`."""
+    return [lambda r=r: ctx.kernel_of(r) for r in programs(ctx)]
+
+
+def uncached(ctx: DeviceContext) -> list[ProgramRef]:
+    """The programs of :func:`programs` that rotcli's binary cache does not hold yet:
+    hashes and file lookups, no build."""
+    return [r for r in programs(ctx) if not ctx.is_cached(r)]
 
 
 def build_all(ctx: DeviceContext, on_progress=None) -> tuple[int, float]:

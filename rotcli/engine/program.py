@@ -77,9 +77,7 @@ def get_program(context, name: str, precision: str, vector_width: int, clang_sqr
     prog = _programs.get(key)
     if prog is not None:
         return prog
-    src = kernel_source(name)
-    options = build_options(precision, vector_width, clang_sqrt) + list(defines)
-    path = _binary_path(context, src, options)
+    src, options, path = _program_key(context, name, precision, vector_width, clang_sqrt, defines)
     prog = _from_binary_cache(context, path, options)
     if prog is not None:
         _programs[key] = prog
@@ -103,6 +101,25 @@ def get_program(context, name: str, precision: str, vector_width: int, clang_sqr
     _programs[key] = prog
     _to_binary_cache(path, prog)
     return prog
+
+
+def _program_key(context, name, precision, vector_width, clang_sqrt, defines):
+    """(source text, build options, binary cache path) of a program."""
+    src = kernel_source(name)
+    options = build_options(precision, vector_width, clang_sqrt) + list(defines)
+    return src, options, _binary_path(context, src, options)
+
+
+def is_cached(context, name: str, precision: str, vector_width: int, clang_sqrt: bool = False,
+              defines: tuple = ()) -> bool:
+    """Whether rotcli's binary cache holds this program (built in this process or stored by
+    an earlier one): a hash and a file lookup, no build (the test suite's header counts the
+    programs a cold run will compile with it)."""
+    key = (id(context), name, precision, vector_width, clang_sqrt, tuple(defines))
+    if key in _programs:
+        return True
+    path = _program_key(context, name, precision, vector_width, clang_sqrt, defines)[2]
+    return path is not None and path.is_file() and path.stat().st_size > 0
 
 
 def _binary_path(context, src: str, options: list[str]) -> Path | None:

@@ -14,10 +14,12 @@ import numpy as np
 
 from ..errors import RotcliError
 from ..reference import resample as ref
-from .context import DeviceContext
+from .context import DeviceContext, ProgramRef
 from .convert import _is_oom
 
 ROW_WIDTH = {"slerp": 12, "squad": 24}
+# one program holds both kernels (segments, resample)
+RESAMPLING = ProgramRef("resample.cl", "resample", None, (), "resampling")
 MODES = {"clamp": 0, "nan": 1}
 
 
@@ -77,7 +79,7 @@ def segment_table_cl(ctx: DeviceContext, times: np.ndarray, q: np.ndarray, metho
     qk = np.ascontiguousarray(q, dtype=ctx.dtype)
     sw = ROW_WIDTH[method]
     seg = np.empty((n - 1, sw), dtype=ctx.dtype)
-    kern = ctx.kernel("resample.cl", "segments", label="resampling")
+    kern = ctx.kernel_of(RESAMPLING._replace(kernel="segments"))
     b_seg = ctx.out_buffer(seg)
     try:
         ctx.launch(
@@ -151,7 +153,7 @@ def resample_cl(ctx: DeviceContext, track: PreparedTrack, new_times: np.ndarray,
         return out
     if is_sorted is None:
         is_sorted = bool(m < 2 or np.all(new_times[1:] >= new_times[:-1]))
-    kern = ctx.kernel("resample.cl", "resample", label="resampling")
+    kern = ctx.kernel_of(RESAMPLING)
     vw = ctx.vector_width
     per_group = ctx.local_size * vw
     # pieces: bounded by the largest allocation and a whole number of work-groups
