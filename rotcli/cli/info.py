@@ -73,6 +73,8 @@ def _g(x, digits=6):
 
 
 def format_report(r: dict) -> str:
+    from ..io.inspect import GAP_STEPS, LONG_GAP_STEPS
+
     lines = []
     how = r["format"].upper()
     if r.get("delimiter"):
@@ -87,8 +89,10 @@ def format_report(r: dict) -> str:
     lines.append(f"rows: {r['rows']}")
     lines.append(f"columns ({len(r['columns'])}):")
     width = max((len(c["name"]) for c in r["columns"]), default=0)
+    tw = max((len(c["type"]) for c in r["columns"]), default=0)
     for c in r["columns"]:
-        lines.append(f"  {c['name']:<{width}}  {c['type']}")
+        also = f"  (header {c['header']!r}; --time takes either)" if c.get("header") else ""
+        lines.append(f"  {c['name']:<{width}}  {c['type']:<{tw}}{also}".rstrip())
     t = r.get("time")
     if t:
         how = {"split": "seconds + nanoseconds, as exact int64 ns", "text": "ISO-8601 text, as int64 ns"}
@@ -102,7 +106,8 @@ def format_report(r: dict) -> str:
             lines.append(f"  jitter: std {_g(t.get('jitter_std_s'), 3)} s, max {_g(t.get('jitter_max_s'), 3)} s")
             gaps = t.get("gaps", 0)
             gap = f"; largest {_g(t['largest_gap_s'], 4)} s before row {t['largest_gap_row']}" if gaps else ""
-            lines.append(f"  gaps (> 1.5 steps): {gaps}{gap}")
+            lines.append(f"  gaps (> {_g(GAP_STEPS)} steps): {gaps}{gap}; over {_g(LONG_GAP_STEPS)} steps "
+                         f"(plot's bands, resample's warning): {t.get('long_gaps', 0)}")
             ni = t.get("non_increasing_steps", 0)
             first = f" (first at row {t['first_non_increasing_row']})" if ni else ""
             lines.append(f"  non-increasing steps: {ni}{first}")

@@ -105,7 +105,10 @@ class TableConverter:
                         option="--out-columns",
                     )
             else:
-                names = tuple(cols) if dst is None else default_out_names(prefix, dst)
+                # the input's own names where the output has its layout (as resample does:
+                # --axes/--pre/--sign with quat:xyzw in and out keeps head_rot_x..w, issue 33)
+                same = dst is None or dst == src or dst.text == src.text
+                names = tuple(cols) if same else default_out_names(prefix, dst)
             self.plans.append(GroupPlan(tuple(cols), src, names, Track(), dst=gdst,
                                         unwrap=_unwrapper(gdst) if unwrap else None))
         self.input_columns = list(input_columns)

@@ -39,7 +39,11 @@ def job_params(params: dict) -> dict:
 
 
 class Notes:
-    """Prints each note once: notes that differ only by the file they name are the same note."""
+    """Prints each note once: notes that differ only by the file they name are the same note.
+
+    A line that starts with the file's name is that file's own report (``NAME: found 1
+    rotation group: ...``, ``NAME: time column ...``): every file gets its own, also where
+    it reads like another file's (issue 33: the second of two Xsens DOT files got none)."""
 
     def __init__(self, quiet: bool):
         self.quiet = quiet
@@ -49,10 +53,11 @@ class Notes:
         if self.quiet:
             return
         for ln in lines:
-            key = ln.replace(name, "{}")
-            if key in self.seen:
-                continue
-            self.seen.add(key)
+            if not ln.startswith(name + ": "):
+                key = ln.replace(name, "{}")
+                if key in self.seen:
+                    continue
+                self.seen.add(key)
             bar.clear()
             echo(ln)
 

@@ -10,6 +10,13 @@ from .discover import _candidates, _FAMILY, _label, _natural_spec, derive_prefix
 from .numeric import text_type_name
 from .timecols import _is_iso as is_iso, choose, describe, time_candidates, to_seconds_scale
 
+# Two gap rules, on purpose: `info` counts every step over 1.5 median steps (one dropped
+# frame is a gap worth knowing about); `plot` draws a band and breaks its speed line, and
+# `resample` warns, only past 10 median steps (rotcli.plot.series.GAP_FACTOR): a line broken
+# at every dropped frame of a jittery logger says nothing.  info reports both counts.
+GAP_STEPS = 1.5
+LONG_GAP_STEPS = 10.0
+
 _NUM = r"^\s*[+-]?(\d+\.?\d*([eE][+-]?\d+)?|\.\d+([eE][+-]?\d+)?|[nN][aA][nN]|[iI]nf(inity)?)\s*$"
 
 
@@ -74,12 +81,13 @@ def time_stats(name: str, t, unit: str = "s", why: str | None = None) -> dict:
         med = float(np.median(pos))
         out["median_step_s"] = med
         out["median_rate_hz"] = 1.0 / med if med > 0 else None
-        regular = pos[pos <= 1.5 * med]  # gaps are counted below, not as jitter
+        regular = pos[pos <= GAP_STEPS * med]  # gaps are counted below, not as jitter
         dev = regular - med
         out["jitter_std_s"] = float(np.std(dev))
         out["jitter_max_s"] = float(np.max(np.abs(dev)))
-        gaps = np.nonzero(df > 1.5 * med)[0]
+        gaps = np.nonzero(df > GAP_STEPS * med)[0]
         out["gaps"] = int(len(gaps))
+        out["long_gaps"] = int(np.count_nonzero(df > LONG_GAP_STEPS * med))
         if len(gaps):
             k = int(gaps[np.argmax(df[gaps])])
             out["largest_gap_s"] = float(df[k])
@@ -187,6 +195,13 @@ class _GroupStats:
         return out
 
 
+def _header_texts(src, cols) -> dict:
+    """name -> its header cell where that is the name behind a comment mark ('#timestamp
+    [ns]' read as 'timestamp [ns]'): --time takes both spellings."""
+    raw = getattr(getattr(src, "header", None), "raw_text", None) or {}
+    return {c: raw[c] for c in cols if c in raw and raw[c] != c and raw[c].lstrip("#/ ") == c}
+
+
 def inspect_table(src) -> dict:
     """Everything `rotcli info` prints, as a dict (JSON-ready)."""
     import numpy as np
@@ -247,6 +262,8 @@ def inspect_table(src) -> dict:
     report["rows"] = rows
     report["columns"] = [{"name": c, "type": types.get(c, "empty" if src.format != "parquet" else "?")}
                          for c in cols]
+    for c, text in _header_texts(src, cols).items():
+        report["columns"][cols.index(c)]["header"] = text
     if src.format == "parquet":
         report["columns"] = [{"name": f.name, "type": str(f.type)} for f in src.schema]
     report["groups"] = [s.result() for s in stats]

@@ -88,7 +88,10 @@ def parse_shown(text: str | None):
         return None
     if text.strip().lower() == "speed":
         return "speed"
-    return parse_spec(text, "--as")
+    try:
+        return parse_spec(text, "--as")
+    except RotcliUsageError as exc:  # the forms of a spec, and the one --as adds
+        raise RotcliUsageError(f"{exc}; or speed (the angular speed alone)", option="--as") from None
 
 
 def prepare(input, ropts, converter, *, col_groups=None, from_spec=None, shown=None, time_col=None,

@@ -10,7 +10,10 @@ import math
 
 import numpy as np
 
-GAP_FACTOR = 10.0  # a step longer than this many median steps is a gap
+GAP_FACTOR = 10.0  # a step longer than this many median steps is a gap: a band, and the speed line
+# breaks there.  `info` also counts shorter gaps (over 1.5 steps: one dropped frame) and reports
+# this count beside them; marking those here would break the line at every dropped frame
+# (rotcli/io/inspect.py, GAP_STEPS and LONG_GAP_STEPS)
 
 
 def unwrap_angles(values: np.ndarray, degrees: bool) -> np.ndarray:
