@@ -34,6 +34,7 @@ def cache_line(cache_dir: str, device: str | None) -> tuple[str, int]:
     if not todo:
         return f"{where}: all {total} programs cached", 0
     minutes = todo * SECONDS_PER_PROGRAM / 60
+    more = f"about {minutes:.0f} min" if minutes >= 1 else "under a minute"
     return (f"{where}: {todo} of the {total} programs of 'rotcli devices --build' are not cached "
-            f"yet; this run compiles those the tests use, up to about {minutes:.0f} min more than a "
+            f"yet; this run compiles those the tests use, up to {more} more than a "
             f"warm run ({SECONDS_PER_PROGRAM:.0f} s a program on 2 cores); later runs load them"), todo
