@@ -149,7 +149,7 @@ def test_gimbal_lock_is_counted(tmp_path):
     assert r.code == 0, r.err
     assert "2 row(s)" in r.err and "gimbal lock" in r.err
     header, rows = read_csv_text(r.out)
-    third = column(header, rows, "X3_deg")
+    third = column(header, rows, "c")  # the same spec in and out keeps the input names (issue 33)
     assert third[0] == 0.0 and third[2] == 0.0
 
 
