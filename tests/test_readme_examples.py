@@ -109,3 +109,24 @@ def test_readme_block_runs_as_written(heading, commands, tmp_path, monkeypatch):
                 assert os.path.getsize(o) > 0, f"{line}: {o} is empty"
         ran += 1
     assert ran
+
+
+def test_the_example_files_are_what_their_generator_writes(tmp_path, monkeypatch):
+    """sample_data/make_example_files.py (seeded) writes the committed files again."""
+    import sys
+
+    import pyarrow.parquet as pq
+
+    monkeypatch.syspath_prepend(os.path.join(ROOT, "sample_data"))
+    import make_example_files as gen
+
+    monkeypatch.setattr(gen, "HERE", tmp_path)
+    gen.main()
+    sample = os.path.join(ROOT, "sample_data")
+    for name in ("poses.csv", "imu.csv", "trials.csv", "euroc.csv"):
+        assert (tmp_path / name).read_bytes() == open(os.path.join(sample, name), "rb").read(), name
+    parts = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*.parquet"))
+    assert len(parts) == 4
+    for p in parts:
+        assert pq.read_table(tmp_path / p).equals(pq.read_table(os.path.join(sample, p))), p
+    sys.modules.pop("make_example_files", None)
