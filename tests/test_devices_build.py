@@ -93,3 +93,24 @@ def test_uncached_counts_without_building(opencl, tmp_path, monkeypatch):
     assert len(list((tmp_path / "cache").rglob("programs/*.bin"))) == 1
     ctx2 = DeviceContext(choose_device(opencl.index), "double")  # a later process, as it were
     assert quat not in prebuild.uncached(ctx2)
+
+
+def test_the_test_runs_first_line_counts_a_cold_cache(opencl, tmp_path, monkeypatch):
+    """tests/cachenote.py on an empty cache: every program of both precisions, the time
+    it adds, and the folder.  Planted bug caught: is_cached true for any program with a
+    cache path (the file not looked at)."""
+    from cachenote import SECONDS_PER_PROGRAM, cache_line
+    from rotcli.engine import context as context_mod
+    from rotcli.engine import prebuild
+
+    monkeypatch.setattr(context_mod, "_contexts", {})  # contexts of no built program
+    monkeypatch.setenv("ROTCLI_CACHE_DIR", str(tmp_path))
+    line, todo = cache_line(str(tmp_path), opencl.index)
+    ctxs = list(context_mod._contexts.values())
+    total = sum(len(prebuild.programs(c)) for c in ctxs)
+    assert todo == total and len(ctxs) in (1, 2)
+    assert f"rotcli kernel cache {tmp_path} ({opencl.index}, double" in line
+    assert f"{total} of the {total} programs" in line
+    assert f"about {total * SECONDS_PER_PROGRAM / 60:.0f} min more than a warm run" in line
+    assert cache_line(str(tmp_path), None) == (
+        f"rotcli kernel cache {tmp_path}: no OpenCL device, the OpenCL tests skip", 0)
