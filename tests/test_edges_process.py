@@ -4,6 +4,7 @@ a full disk or a killed copy leaves them."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -134,7 +135,7 @@ def test_damaged_program_binaries_are_rebuilt_never_loaded(small, tmp_path, open
     warm_pocl = {"POCL_CACHE_DIR": os.environ["POCL_CACHE_DIR"]}  # PoCL warm: builds are quick
     cache = tmp_path / "cache"
     monkeypatch.setenv("ROTCLI_CACHE_DIR", str(cache))
-    for _ in range(2):  # a marker, then the binary with its checksum (in this process: quick)
+    for _ in range(2):  # the binary with its checksum at the first build; the second loads it
         monkeypatch.setattr(context_mod, "_contexts", {})
         monkeypatch.setattr(program_mod, "_programs", {})
         conv = Converter(opencl.index, "double")
@@ -153,9 +154,11 @@ def test_damaged_program_binaries_are_rebuilt_never_loaded(small, tmp_path, open
     for what, data in damaged.items():
         entry.write_bytes(data)
         convert_in_a_process(small, cache, warm_pocl)
-        assert entry.stat().st_size == 0, what  # removed; the build from source left a marker
+        # removed, and the build from source stored a good entry at once (issue 33: no marker)
+        again = entry.read_bytes()
+        assert again.startswith(b"ROTCLIB1") and hashlib.sha256(again[40:]).digest() == again[8:40], what
     convert_in_a_process(small, cache, warm_pocl)
-    assert entry.read_bytes().startswith(b"ROTCLIB1")  # and the next run stores it again
+    assert entry.read_bytes() == again  # a later run loads it, leaving it as it is
     assert not list((cache / "programs").glob(".tmp-*"))
 
 
