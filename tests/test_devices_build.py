@@ -114,3 +114,35 @@ def test_the_test_runs_first_line_counts_a_cold_cache(opencl, tmp_path, monkeypa
     assert f"about {total * SECONDS_PER_PROGRAM / 60:.0f} min more than a warm run" in line
     assert cache_line(str(tmp_path), None) == (
         f"rotcli kernel cache {tmp_path}: no OpenCL device, the OpenCL tests skip", 0)
+
+
+@pytest.mark.parametrize("to", ["quat", "quat:xyzw", "matrix:col", "euler:zyx:deg", "axisangle", "rotvec:deg",
+                                "mrp", "gibbs", "6d"])
+def test_relative_to_into_every_output_kind(conv, to):
+    """ref^-1 . g into every output kind (one --relative-to program each), against scipy;
+    in both precisions, so one cold test run leaves every program of `devices --build`
+    cached (the run's first line then says nothing more is to compile)."""
+    import numpy as np
+    import pyarrow as pa
+    from conftest import tol
+    from oracle import angular_error, random_rotations
+
+    import rotcli
+    from rotcli.specs import parse_spec
+
+    n = 2000
+    rots = {"ref": random_rotations(n, 21), "thigh": random_rotations(n, 22)}
+    cols, data = [], []
+    for pre, r in rots.items():
+        q = r.as_quat(scalar_first=True)
+        for j, s in enumerate("wxyz"):
+            cols.append(f"{pre}_q{s}")
+            data.append(pa.array(q[:, j]))
+    out = rotcli.convert_table(pa.table(data, names=cols), to=to, converter=conv, relative_to="ref")
+    spec = parse_spec(to)
+    for pre, want in (("thigh", rots["ref"].inv() * rots["thigh"]), ("ref", rots["ref"])):
+        got = np.stack([out.column(c).to_numpy() for c in out.column_names if c.startswith(pre + "_")], axis=1)
+        assert got.shape == (n, spec.ncols)
+        err = angular_error(spec, got, want)
+        assert np.nanmax(err) <= tol(conv), (pre, np.nanmax(err))
+        assert not np.isnan(err).any()
