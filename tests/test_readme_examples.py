@@ -88,7 +88,8 @@ def test_the_readme_has_its_examples():
 @pytest.mark.parametrize("heading,commands", BLOCKS, ids=[h for h, _ in BLOCKS])
 def test_readme_block_runs_as_written(heading, commands, tmp_path, monkeypatch):
     """Planted bug caught: the plot example's `-o docs/plot_example.png`, which exists (exit 2)."""
-    pytest.importorskip("matplotlib") if any(" plot " in c for c in commands) else None
+    if any(c.startswith("rotcli plot ") for c in commands):
+        pytest.importorskip("matplotlib")
     for rel in COPIED:
         shutil.copytree(os.path.join(ROOT, rel), tmp_path / rel)
     shutil.copytree(os.path.join(ROOT, "docs"), tmp_path / "docs", ignore=shutil.ignore_patterns("*.md"))
