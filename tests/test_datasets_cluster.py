@@ -15,7 +15,7 @@ import pytest
 
 pytest.importorskip("distributed")
 
-from clirun import run, run_process  # noqa: E402
+from clirun import ROOT, run, run_process  # noqa: E402
 from datasets_util import archive, split_tracks  # noqa: E402
 from test_datasets_local import RESAMPLE, check_by_output, files_below, single  # noqa: E402
 
@@ -53,6 +53,9 @@ def cluster(tmp_path_factory):
     env = dict(os.environ, DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="1",
                DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION="1.0")
     env.pop("ROTCLI_SCHEDULER", None)
+    # the scheduler unpickles the task graph, which names rotcli's functions: it must import
+    # this checkout's rotcli even where rotcli is not installed (it runs in another folder)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (ROOT, env.get("PYTHONPATH")) if p)
     wenv = dict(env, ROTCLI_TEST_CRASH=f"dies_always,dies_once@{marks}")
     procs = []
     log = open(base / "cluster.log", "wb")
