@@ -217,8 +217,12 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
         rot_cols = [c for g in groups for c in g.columns]
 
         def resample_whole(table):
-            table = infer_types(table, [c for c in table.column_names if c not in rot_cols])
+            # the time column is chosen on its text: decimal seconds beyond a double's digits are
+            # then read exactly (resample_table), every other column as its numbers
+            texts = [c for c in tparts if c in table.column_names and c not in rot_cols]
+            table = infer_types(table, [c for c in table.column_names if c not in rot_cols and c not in texts])
             tcol, tunit = pick_time(table)
+            table = infer_types(table, [c for c in texts if c != tcol])
             converter = conv(table.num_rows) if callable(conv) and not hasattr(conv, "convert_array") else conv
             return resample_table(
                 table, tcol, new_times=new_times, groups=specs, rate=rate, step=step, start=start,

@@ -196,8 +196,9 @@ class TimeValues:
     values: np.ndarray
     unit: str
     why: str
-    kind: str  # 'number', 'split' (secs+nsecs: int64 ns), 'text' (ISO-8601: int64 ns)
-    text_style: tuple = ("T", "", 0)  # text: (date-time separator, zone suffix, fraction digits)
+    kind: str  # 'number', 'split' (secs+nsecs: int64 ns), 'text' (ISO-8601: int64 ns), 'decimal'
+    text_style: tuple = ("T", "", 0)  # text: (date-time separator, zone suffix, fraction digits);
+    # decimal: (its unit, fraction digits)
 
 
 def resolve(tc: TimeCol, get: Callable) -> TimeValues | None:
@@ -296,6 +297,10 @@ def output_columns(tv: TimeValues, nt: np.ndarray, types: dict) -> dict:
     in its style; {name: arrow array}."""
     import pyarrow as pa
 
+    if tv.kind == "decimal":
+        from .timetext import ns_decimal_text
+
+        return {tv.col.parts[0]: ns_decimal_text(nt, *tv.text_style)}
     if tv.kind == "split":
         hi, lo = tv.col.parts
         return {hi: pa.array(nt // np.int64(10**9)).cast(types[hi], safe=False),
@@ -310,3 +315,36 @@ def output_columns(tv: TimeValues, nt: np.ndarray, types: dict) -> dict:
     if sep != "T":
         txt = np.char.replace(txt, "T", sep)
     return {tv.col.parts[0]: pa.array([s + zone for s in txt.tolist()], pa.string())}
+
+
+def exact_decimal_time(tv: TimeValues, col, unit: str, start, end, new_times):
+    """A column of decimal time text that a double would change (``1403715524.907143168`` s):
+    (its TimeValues as exact int64 ns of kind 'decimal', and ``start``/``end``/``new_times``,
+    given in ``unit``, in ns); anything else comes back as it was.  Finer than 1 ns: rounded
+    half to even (docs/resampling.md)."""
+    import dataclasses
+    from fractions import Fraction
+
+    from ..timebase import exact
+    from .timetext import decimal_ns
+
+    found = decimal_ns(col, unit, inexact_only=True) if len(tv.col.parts) == 1 else None
+    if found is None:
+        return tv, start, end, new_times
+    ns, digits = found
+    k = SCALE["ns"] // SCALE[unit]
+
+    def to_ns(x, option):
+        return None if x is None else str(round(exact(x, option) * k))
+
+    if new_times is not None:
+        v = np.asarray(new_times)
+        if v.dtype.kind in "iu":
+            new_times = v.astype(np.int64) * np.int64(k)
+        elif np.all(np.isfinite(v)):
+            new_times = np.array([round(Fraction(repr(float(x))) * k) for x in v.reshape(-1)], dtype=np.int64)
+        else:  # refused later, naming the sample
+            new_times = v * k
+    tv = dataclasses.replace(tv, values=ns, unit="ns", kind="decimal", why=tv.why + ", read exactly",
+                             text_style=(unit, digits))
+    return tv, to_ns(start, "--start"), to_ns(end, "--end"), new_times

@@ -140,3 +140,83 @@ def _fmt(d: Decimal) -> str:
 
 def looks_integer(text: str) -> bool:
     return re.match(_INT, text) is not None
+
+
+_DECIMAL = r"^\s*[-+]?([0-9]+\.[0-9]*|\.[0-9]+)\s*$"
+_PLAIN = r"^\s*[-+]?([0-9]+\.?[0-9]*|\.[0-9]+)\s*$"
+
+
+def decimal_ns(col, unit: str, *, inexact_only: bool = False):
+    """Decimal time text (``1403715524.907143168`` s) -> (int64 ns, fraction digits), exactly;
+    None unless every cell is a plain decimal number and one has a fraction (integers and
+    exponents keep their own paths).  Digits finer than 1 ns are rounded half to even.
+    ``inexact_only``: None too when every cell has 15 significant digits or fewer, so that a
+    double holds it exactly as written (``0.01`` stays a float column)."""
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    if isinstance(col, pa.ChunkedArray):
+        col = col.combine_chunks()
+    if not (pa.types.is_string(col.type) or pa.types.is_large_string(col.type)) or len(col) == 0 \
+            or col.null_count:
+        return None
+    t = pc.utf8_trim_whitespace(col.cast(pa.string()))
+    if not pc.all(pc.match_substring_regex(t, _PLAIN)).as_py() or \
+            not pc.any(pc.match_substring_regex(t, _DECIMAL)).as_py():
+        return None
+    if inexact_only:
+        sig = pc.replace_substring_regex(t, r"^[-+]?0*", "")
+        sig = pc.replace_substring_regex(pc.replace_substring_regex(sig, r"\.?0*$", ""), r"\.", "")
+        if int(pc.max(pc.utf8_length(pc.replace_substring_regex(sig, r"^0*", ""))).as_py() or 0) <= 15:
+            return None
+    places = 9 - PLACES[unit]  # digits of a ns in this unit
+    neg = pc.starts_with(t, "-").to_numpy(zero_copy_only=False)
+    t = pc.replace_substring_regex(t, r"^[-+]", "")
+    parts = pc.split_pattern(pc.binary_join_element_wise(t, ".", ""), ".")  # always 2 parts or more
+    whole = pc.list_element(parts, 0)
+    frac = pc.list_element(parts, 1)
+    digits = int(pc.max(pc.utf8_length(frac)).as_py() or 0)
+    whole = pc.if_else(pc.equal(whole, ""), "0", whole)
+    if int(pc.max(pc.utf8_length(whole)).as_py()) > 19 - places:
+        return None  # does not fit int64 ns: the float path says so
+    w = whole.cast(pa.int64()).to_numpy(zero_copy_only=False)
+    if np.abs(w).max() >= 2 ** 62 // 10 ** places:
+        return None
+    if digits <= places:
+        f = pc.utf8_rpad(frac, width=places, padding="0") if places else frac
+        fv = f.cast(pa.int64()).to_numpy(zero_copy_only=False) if places else np.zeros(len(w), np.int64)
+        v = w * np.int64(10 ** places) + fv
+    else:  # finer than 1 ns: exact decimals, half to even
+        from decimal import ROUND_HALF_EVEN
+
+        scale = Decimal(10) ** places
+        v = np.array([int((Decimal(f"{a}.{b or 0}") * scale).to_integral_value(ROUND_HALF_EVEN))
+                      for a, b in zip(whole.to_pylist(), frac.to_pylist())], dtype=np.int64)
+    if np.abs(v).max() >= 2 ** 62:
+        return None
+    return np.where(neg, -v, v), digits
+
+
+def ns_decimal_text(ns, unit: str, digits: int):
+    """int64 ns -> decimal text in ``unit``, with at least ``digits`` fraction digits (more where
+    a time needs them, at most a ns's), the inverse of :func:`decimal_ns`."""
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    places = 9 - PLACES[unit]
+    ns = np.asarray(ns, dtype=np.int64)
+    k = max(0, min(digits, places))
+    while k < places and np.any(ns % np.int64(10 ** (places - k))):
+        k += 1
+    a = np.abs(ns)
+    scale = np.int64(10 ** places)
+    whole = pa.array(a // scale).cast(pa.string())
+    if k == 0:
+        text = whole
+    else:
+        frac = pc.utf8_lpad(pa.array((a % scale) // np.int64(10 ** (places - k))).cast(pa.string()), width=k,
+                            padding="0")
+        text = pc.binary_join_element_wise(whole, frac, ".")
+    return pc.if_else(pa.array(ns < 0), pc.binary_join_element_wise("-", text, ""), text)

@@ -168,6 +168,11 @@ def resample_table(
         if tv is None:
             raise TimeError(f"time column {time!r} is not numeric (type string); give a column of numbers "
                             "(seconds, nanoseconds, ...) or ISO-8601 text with --time")
+        if tv.kind == "number":  # decimal text beyond a double's digits: exact int64 ns
+            from ..io.timecols import exact_decimal_time
+
+            tv, start, end, new_times = exact_decimal_time(tv, table.column(time), time_unit, start, end,
+                                                           new_times)
         table = table.append_column(time, pa.array(tv.values)) if time not in names else \
             table.set_column(names.index(time), time, pa.array(tv.values))
         if tv.kind != "number":  # secs+nsecs and ISO text are int64 ns
