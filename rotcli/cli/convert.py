@@ -99,6 +99,7 @@ def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device
         groups = plan.groups(src, group_finder(src, col_groups, from_spec, src.columns, tell=not quiet),
                              None if quiet else note)
         plan.bind(src, groups, time=time_col, time_unit=time_unit)
+        positions = plan.positions(groups, frame, relative_to, None if quiet else note)
         if not quiet:
             note_renamed(src)
         tc = TableConverter(
@@ -115,6 +116,7 @@ def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device
             frame=frame,
             relative_to=relative_to,
             drop_reference=drop_reference,
+            positions=positions,
         )
         if plan.layout is None:
             src.keep_header_text(wopts)

@@ -13,9 +13,11 @@ def layout_options(f):
                      help="Euler, rotation-vector and axis-angle output: each row the equivalent value "
                      "closest to the previous row's (no jumps of a turn; default: on for BVH output, "
                      "else off: scipy's ranges)."),
-        click.option("--position", metavar="X,Y,Z", default=None,
-                     help="TUM/KITTI/EuRoC output: the position columns (default: found by name: x,y,z, "
-                     "tx.., p_*_x, pos_x, 'Position X', KITTI's translation)."),
+        click.option("--position", metavar="X,Y,Z", multiple=True,
+                     help="The position columns, moved with --axes/--pre/--invert/--relative-to as the "
+                     "rotations are. TUM/KITTI/EuRoC output: default found by name (x,y,z, tx.., p_*_x, "
+                     "pos_x, 'Position X', KITTI's translation). A table: once per rotation group, in "
+                     "group order ('-' for a group without)."),
         click.option("--times-output", metavar="FILE", default=None,
                      help="KITTI output: write the times (seconds, one a line) to FILE."),
     ]
@@ -64,6 +66,9 @@ class OutputPlan:
             self.unwrap = True if unwrap is None else unwrap
         elif layout is not None:
             what = layout.upper() if layout != "euroc" else "EuRoC"
+            if len(position) > 1:
+                raise RotcliUsageError(f"--position was given {len(position)} times; {what} output holds one "
+                                       "position a line", option="--position")
             for option, value in (("--to", to_spec), ("--out-columns", out_groups), ("--keep-input", keep_input),
                                   ("--unwrap", unwrap)):
                 if value:
@@ -74,13 +79,15 @@ class OutputPlan:
                                        option="--by")
             self.unwrap = False
         else:
-            for option, value in (("--position", position), ("--times-output", times_output)):
-                if value:
-                    raise RotcliUsageError(f"{option} applies to --output-format tum, kitti or euroc",
-                                           option=option)
+            if times_output:
+                raise RotcliUsageError("--times-output applies to --output-format kitti",
+                                       option="--times-output")
             self.unwrap = bool(unwrap)
-        self.position = split_columns([position], "--position")[0] if position else None
+        self.positions_given = [None if p.strip() == "-" else tuple(split_columns([p], "--position")[0])
+                                for p in position]
+        self.position = self.positions_given[0] if layout is not None and position else None
         self.times_output = times_output
+        self.frame = None
 
     def groups(self, src, find, tell=None):
         """The rotation groups: each BVH joint's rotation channels, else ``find()``."""
@@ -122,11 +129,47 @@ class OutputPlan:
             self.pose = plan_pose_output(src, self.layout, groups, time=time, time_unit=time_unit,
                                          position=self.position, times_output=self.times_output)
 
+    def positions(self, groups, frame, relative_to, tell=None):
+        """The position triples that follow the frame: (group index or None, (x, y, z)) each
+        (rotcli/frames/positions.py); a table without --position: ``tell`` says only the
+        rotations moved."""
+        from ..frames.positions import moves
+
+        self.frame = frame
+        given = self.positions_given
+        if self.layout is None and given and len(given) != len(groups):
+            from ..errors import RotcliUsageError
+
+            raise RotcliUsageError(
+                f"--position was given {len(given)} time(s) but there are {len(groups)} rotation group(s) ("
+                + "; ".join(",".join(g.columns) for g in groups[:4]) + "); give it once per group, in that "
+                "order, '-' for a group without positions", option="--position")
+        if self.layout is None and given:  # checked by the table, and moved when the frame moves positions
+            return [(gi, cols) for gi, cols in enumerate(given) if cols is not None]
+        if not moves(frame, relative_to):
+            return []
+        if self.layout == "bvh":
+            from ..io.bvh_writer import bvh_positions
+
+            return bvh_positions(self.source, groups, frame, relative_to)
+        if self.layout is not None:
+            return [(0, tuple(self.pose.positions))]
+        if tell is not None:  # a table without --position: its positions cannot be known
+            from ..io.poses import find_positions
+
+            found = find_positions(self.source.columns, [c for g in groups for c in g.columns])
+            seen = f" ({'; '.join(','.join(t) for t in found[:3])} look like positions)" if found else ""
+            tell(f"note: {self.source.name}: only the rotations were transformed; positions{seen} are "
+                 "written as they are: give --position X,Y,Z to move them with the frame")
+        return []
+
     def open(self, wopts, inputs, *, frames=None, frame_time=None):
         if self.layout == "bvh":
             from ..io.bvh_writer import BvhSink
 
-            return BvhSink(self.output, wopts, inputs, self.source, frames=frames, frame_time=frame_time)
+            moved = self.frame is not None and self.frame.moves_positions
+            return BvhSink(self.output, wopts, inputs, self.source, frames=frames, frame_time=frame_time,
+                           offsets=self.frame.position_matrix if moved else None)
         if self.layout is not None:
             from ..io.poses import PoseSink
 

@@ -172,6 +172,7 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
         groups = plan.groups(src, group_finder(src, col_groups, from_spec, candidates, tell=tell),
                              note if tell else None)
         plan.bind(src, groups, time=time_col, time_unit=time_unit or own_unit)
+        positions = plan.positions(groups, frame, relative_to, None if quiet else note)
         if not quiet:
             note_renamed(src)
         chosen: dict = {}
@@ -229,7 +230,7 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
                 end=end, time_unit=tunit, method=method, to=to_spec, extrapolate=extrapolate,
                 max_gap=max_gap, by=by_cols, sort=sort, dedupe=dedupe, converter=converter,
                 source_name=src.name, unwrap=plan.unwrap, on_warning=note, max_samples=max_samples,
-                frame=frame, relative_to=relative_to, drop_reference=drop_reference,
+                frame=frame, relative_to=relative_to, drop_reference=drop_reference, positions=positions,
             )
 
         frame_time = _frame_time(rate, step) if plan.layout == "bvh" else None

@@ -61,6 +61,7 @@ class TableConverter:
         frame=None,
         relative_to: str | None = None,
         drop_reference: bool = False,
+        positions: Sequence = (),
     ):
         """``groups``: (columns, input spec, prefix) per group, in order.  ``converter``
         may be set later (before the first batch); None then means the default device.
@@ -70,7 +71,8 @@ class TableConverter:
         row's angles the equivalent closest to the previous row's (rotcli.reference.unwrap).
         ``frame``: a :class:`rotcli.Frame`; ``relative_to``: the reference group's prefix
         or first column (:mod:`rotcli.conversion.relative`), dropped from the output with
-        ``drop_reference``.
+        ``drop_reference``.  ``positions``: (group index or None, (x, y, z)) per position triple,
+        moved with the frame as the rotations are (:mod:`rotcli.frames.positions`).
         """
         self.converter = converter
         self.frame = frame
@@ -110,6 +112,8 @@ class TableConverter:
                                         unwrap=_unwrapper(gdst) if unwrap else None))
         self.input_columns = list(input_columns)
         self.output_columns = self._layout()
+        self.positions = _position_plan(positions, frame, self.reference, [",".join(p.columns) for p in self.plans],
+                                        self.input_columns, self.numeric_columns)
 
     def _layout(self) -> list[str]:
         """Output column order: each group's outputs stand where its first input column
@@ -151,7 +155,8 @@ class TableConverter:
 
     @property
     def numeric_columns(self) -> list[str]:
-        return [c for p in self.plans for c in p.columns]
+        """The columns read as float64: rotations, and positions that the frame moves."""
+        return [c for p in self.plans for c in p.columns] + [c for _, t in getattr(self, "positions", ()) for c in t]
 
     def convert_batch(self, batch):
         """Input pyarrow Table (rotation columns float64) -> output pyarrow Table."""
@@ -190,10 +195,23 @@ class TableConverter:
                 vals = p.unwrap(vals)
             for j, name in enumerate(p.out_names):
                 produced[name] = numpy_to_arrow(vals[:, j])
+        if self.positions:  # the same frame on the positions (rotcli/frames/positions.py)
+            from ..frames.positions import move_positions
+
+            moved = move_positions(self.frame, self.positions, {c: _float_column(batch, c) for _, t in self.positions
+                                                                for c in t}, lambda gi: self._quats(batch, gi),
+                                   self.reference)
+            produced.update((c, numpy_to_arrow(v)) for c, v in moved.items())
         arrays = []
         for name in self.output_columns:
             arrays.append(produced[name] if name in produced else batch.column(name))
         return pa.table(arrays, names=self.output_columns)
+
+    def _quats(self, batch, gi: int):
+        from ..frames.positions import quats_of
+
+        p = self.plans[gi]
+        return quats_of(np.column_stack([_float_column(batch, c) for c in p.columns]), p.src)
 
     def group_input(self, batch, p: GroupPlan):
         """(the group's (n, k) float64 values, the prefix of its messages)."""
@@ -241,6 +259,25 @@ class TableConverter:
 
 def _float_column(batch, name):
     return float_column_to_numpy(batch.column(name))
+
+
+def _position_plan(positions, frame, reference, labels, names, rotation_columns) -> list:
+    """The position triples the frame moves ([] when it moves none); usage errors name --position."""
+    from ..frames.positions import check_positions, moves
+
+    out = []
+    for gi, cols in positions or ():
+        if len(cols) != 3:
+            raise RotcliUsageError(f"--position {','.join(cols)}: give three columns, x,y,z", option="--position")
+        for c in cols:
+            if c not in names or c in rotation_columns:
+                what = "is not a column" if c not in names else "is a rotation column"
+                raise RotcliUsageError(f"--position column {c!r} {what}", option="--position")
+        out.append((gi, tuple(cols)))
+    if not moves(frame, reference):
+        return []
+    check_positions(out, reference, labels)
+    return out
 
 
 def convert_table(

@@ -156,6 +156,7 @@ class Frame:
     left: tuple = (1.0, 0.0, 0.0, 0.0)
     right: tuple = (1.0, 0.0, 0.0, 0.0)
     invert: bool = False
+    handed: float = 1.0  # det(P) of --axes: positions take P itself (rotcli.frames.positions)
 
     @classmethod
     def build(cls, axes: str | None = None, pre: Sequence = (), post: Sequence = (),
@@ -166,9 +167,11 @@ class Frame:
         if axes is None and not pre and not post and not invert:
             return None
         p = _IDENTITY
+        det = 1.0
         if axes is not None:
             m = axes_matrix(axes)
-            p = _quat_of_proper(np.round(np.linalg.det(m)) * m)  # det is +-1: P' = det(P) P is proper
+            det = float(np.round(np.linalg.det(m)))
+            p = _quat_of_proper(det * m)  # det is +-1: P' = det(P) P is proper
         a = _IDENTITY
         for item in pre:
             a = quat_mul(a, _as_quat(item, "--pre"))
@@ -178,7 +181,7 @@ class Frame:
         left = quat_mul(a, p)
         right = quat_mul(quat_conj(p), b)
         return cls(tuple(float(v) for v in left / np.linalg.norm(left)),
-                   tuple(float(v) for v in right / np.linalg.norm(right)), bool(invert))
+                   tuple(float(v) for v in right / np.linalg.norm(right)), bool(invert), det)
 
     @property
     def matrix(self) -> np.ndarray:
@@ -191,6 +194,20 @@ class Frame:
         if self.invert:
             m[1:] *= -1
         return m
+
+    @property
+    def moves_positions(self) -> bool:
+        """Whether a position changes: --axes, --pre or --invert (--post alone keeps t)."""
+        return self.invert or self.handed != 1.0 or tuple(self.left) != (1.0, 0.0, 0.0, 0.0)
+
+    @cached_property
+    def position_matrix(self) -> np.ndarray:
+        """The 3x3 map of positions before --invert, PRE . P (t' = PRE P t): ``left`` is the
+        quaternion of PRE . det(P) P."""
+        from ..reference.convert import quat_to_rotmat
+
+        m = quat_to_rotmat(np.array([self.left], dtype=np.float64))[0] * self.handed
+        return np.where(np.abs(m - np.round(m)) < 1e-15, np.round(m), m)  # a permutation stays exact
 
     @cached_property
     def _kernel_args(self) -> dict:

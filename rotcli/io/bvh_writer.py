@@ -11,6 +11,7 @@ input's text; computed ones are the shortest text that reads back to the same do
 from __future__ import annotations
 
 import dataclasses
+import re
 from fractions import Fraction
 
 from ..errors import RotcliError, RotcliUsageError
@@ -47,6 +48,67 @@ def bvh_groups(source) -> list[Group]:
     return groups
 
 
+def bvh_positions(source, groups, frame, relative_to) -> list:
+    """Every joint's position channels as a triple that follows the frame (with its joint's
+    rotation group); --invert and --relative-to are usage errors: a joint's OFFSET is one
+    per file, in the HIERARCHY, and cannot follow a per-frame inverse or reference."""
+    for option, value in (("--invert", frame is not None and frame.invert), ("--relative-to", relative_to)):
+        if value:
+            raise RotcliUsageError(
+                f"{option} does not apply to BVH output: each joint's OFFSET is fixed in the HIERARCHY (one "
+                "per file), so the positions could not follow; write a table (.csv) instead", option=option)
+    index = {g.prefix: gi for gi, g in enumerate(groups)}
+    out = []
+    for j in source.joints:
+        have = [c for c in j.channels if c.endswith("position")]
+        if not have:
+            continue
+        if len(have) != 3:
+            raise RotcliUsageError(
+                f"joint {j.name} has the position channel(s) {', '.join(have)} but not all three, so "
+                "--axes/--pre cannot move its position; leave them out for this file", option="--axes")
+        out.append((index.get(f"{j.name}_"), tuple(f"{j.name}_{a}position" for a in "XYZ")))
+    return out
+
+
+_OFFSET = re.compile(r"^(\s*OFFSET\s+)(\S+)(\s+)(\S+)(\s+)(\S+)(\s*)$", re.I)
+
+
+def move_offsets(hierarchy: str, m) -> str:
+    """Every OFFSET (joints and End Sites) as m . OFFSET: a signed permutation moves the text (and
+    its sign) exactly, anything else writes the shortest text of the product."""
+    import numpy as np
+
+    m = np.asarray(m, dtype=np.float64)
+    perm = bool(np.all(np.isin(m, (-1.0, 0.0, 1.0))) and np.all(np.abs(m).sum(axis=1) == 1))
+    lines = hierarchy.split("\n")
+    for i, line in enumerate(lines):
+        hit = _OFFSET.match(line)
+        if hit is None:
+            if re.match(r"^\s*OFFSET\b", line, re.I):
+                raise RotcliError(f"HIERARCHY line {i + 1}: OFFSET {line.strip()[6:40]!r} is not three numbers; "
+                                  "--axes/--pre cannot move it")
+            continue
+        cells = [hit.group(k) for k in (2, 4, 6)]
+        try:
+            v = np.array([float(c) for c in cells])
+        except ValueError:
+            raise RotcliError(f"HIERARCHY line {i + 1}: OFFSET {' '.join(cells)[:40]!r} is not three numbers; "
+                              "--axes/--pre cannot move it") from None
+        if perm:
+            new = []
+            for r in range(3):
+                k = int(np.abs(m[r]).argmax())
+                c = cells[k]
+                if m[r, k] < 0 and v[k] != 0:  # a zero keeps its text
+                    c = c[1:] if c.startswith("-") else "-" + c.lstrip("+")
+                new.append(c)
+        else:
+            new = [repr(float(x)) for x in m @ v]
+        lines[i] = f"{hit.group(1)}{new[0]}{hit.group(3)}{new[1]}{hit.group(5)}{new[2]}{hit.group(7)}"
+    return "\n".join(lines)
+
+
 def frame_time_text(step: Fraction) -> str:
     """Seconds per frame as text: the exact decimal when it has one of 17 digits or fewer,
     else the shortest text of the nearest double (1/30 s: 0.03333333333333333)."""
@@ -74,15 +136,15 @@ def frame_time_text(step: Fraction) -> str:
 class BvhSink(TableSink):
     """Writes frames under the hierarchy of ``source`` (a rotcli.io.bvh.BvhSource).
 
-    ``frames``: the frame count for the header; None takes the row count of the one table
+    ``offsets``: a 3x3 map of every OFFSET (--axes, --pre: :func:`move_offsets`).  ``frames``: the frame count for the header; None takes the row count of the one table
     written.  ``frame_time``: the 'Frame Time:' text (default: the input's).
     """
 
     def __init__(self, path, opts, inputs, source, *, frames: int | None = None,
-                 frame_time: str | None = None):
+                 frame_time: str | None = None, offsets=None):
         require_skeleton(source, path)
         super().__init__(path, dataclasses.replace(opts, format="txt", delimiter=" "), inputs)
-        self.hierarchy = source.hierarchy_text
+        self.hierarchy = source.hierarchy_text if offsets is None else move_offsets(source.hierarchy_text, offsets)
         self.channels = list(source.channel_columns)
         self.frames = frames
         self.frame_time = frame_time or source.frame_time_text

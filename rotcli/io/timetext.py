@@ -150,8 +150,9 @@ def decimal_ns(col, unit: str, *, inexact_only: bool = False):
     """Decimal time text (``1403715524.907143168`` s) -> (int64 ns, fraction digits), exactly;
     None unless every cell is a plain decimal number and one has a fraction (integers and
     exponents keep their own paths).  Digits finer than 1 ns are rounded half to even.
-    ``inexact_only``: None too when every cell has 15 significant digits or fewer, so that a
-    double holds it exactly as written (``0.01`` stays a float column)."""
+    ``inexact_only``: None too when every cell is the shortest text of its double, so that the
+    double gives back what was written (``0.01``, ``0.30000000000000004`` stay a float column;
+    ``1403715524.907143168`` does not: its double reads back as ``1403715524.907143``)."""
     import numpy as np
     import pyarrow as pa
     import pyarrow.compute as pc
@@ -165,10 +166,12 @@ def decimal_ns(col, unit: str, *, inexact_only: bool = False):
     if not pc.all(pc.match_substring_regex(t, _PLAIN)).as_py() or \
             not pc.any(pc.match_substring_regex(t, _DECIMAL)).as_py():
         return None
-    if inexact_only:
-        sig = pc.replace_substring_regex(t, r"^[-+]?0*", "")
-        sig = pc.replace_substring_regex(pc.replace_substring_regex(sig, r"\.?0*$", ""), r"\.", "")
-        if int(pc.max(pc.utf8_length(pc.replace_substring_regex(sig, r"^0*", ""))).as_py() or 0) <= 15:
+    if inexact_only:  # the same text as the double's shortest: the float path loses nothing
+        norm = pc.replace_substring_regex(t, r"^\+", "")
+        norm = pc.replace_substring_regex(norm, r"^(-?)0+([0-9])", r"\1\2")
+        norm = pc.replace_substring_regex(norm, r"^(-?)\.", r"\10.")
+        norm = pc.replace_substring_regex(pc.replace_substring_regex(norm, r"(\.[0-9]*?)0+$", r"\1"), r"\.$", "")
+        if pc.all(pc.equal(norm, pc.cast(pc.cast(t, pa.float64()), pa.string()))).as_py():
             return None
     places = 9 - PLACES[unit]  # digits of a ns in this unit
     neg = pc.starts_with(t, "-").to_numpy(zero_copy_only=False)

@@ -17,6 +17,7 @@ from ..timebase import (
 )
 from .arrays import EXTRAPOLATE, METHODS, _converter, _from_quat, _resample_sorted_track
 from .columns import angle_unit, circular, counter, is_counter, long_gap
+from .tracks import _track_label, _tracks
 
 
 def _float_kind(arrow_type) -> bool:
@@ -88,6 +89,7 @@ def resample_table(
     frame=None,
     relative_to=None,
     drop_reference: bool = False,
+    positions=(),
 ):
     """Resample the rotation groups of a pandas DataFrame or pyarrow Table onto new times.
 
@@ -123,7 +125,8 @@ def resample_table(
     computed, default :data:`rotcli.timebase.MAX_SAMPLES` (1e9).
     ``frame`` (:class:`rotcli.Frame`), ``relative_to``, ``drop_reference``: as ``--axes``
     ``--pre`` ``--post`` ``--invert``, ``--relative-to`` and ``--drop-reference``, applied
-    to the resampled rotations (docs/frames.md).
+    to the resampled rotations (docs/frames.md); ``positions``: (group index or None, (x, y, z))
+    per position triple, moved with them (:mod:`rotcli.frames.positions`).
     """
     import pyarrow as pa
 
@@ -160,6 +163,10 @@ def resample_table(
     for c in by_cols:
         if c not in names:
             raise RotcliUsageError(f"--by column {c!r} is not in the table", option="--by")
+    from ..conversion.tables import _position_plan
+
+    plans.positions = _position_plan(positions, frame, plans.reference, [",".join(g[0]) for g in plans.groups],
+                                     [n for n in names if n not in by_cols and n != time], plans.owned)
     from ..io.timecols import output_columns, parse_time_option, resolve
 
     tv = None
@@ -273,6 +280,7 @@ class _Plans:
         self.frame = None  # rotcli.Frame
         self.reference = None  # index of the --relative-to group
         self.drop_reference = False
+        self.positions = []  # (group index or None, (x, y, z)) that follow the frame
 
 
 def _plan_groups(names, groups, dst, out_columns, time) -> _Plans:
@@ -346,53 +354,6 @@ def _output_layout(names, plans: _Plans) -> list[str]:
     return out
 
 
-def _key_codes(col) -> np.ndarray:
-    """int64 codes of a --by column: equal values share a code, every NaN one code, nulls -1."""
-    import pyarrow as pa
-    import pyarrow.compute as pc
-
-    col = col.combine_chunks() if isinstance(col, pa.ChunkedArray) else col
-    nulls = col.is_null().to_numpy(zero_copy_only=False)
-    if pa.types.is_floating(col.type):
-        v = col.cast(pa.float64()).to_numpy(zero_copy_only=False)
-        codes = np.unique(v, return_inverse=True)[1].reshape(-1).astype(np.int64)  # NaNs are one value
-    else:
-        codes = pc.dictionary_encode(col).indices.to_numpy(zero_copy_only=False)
-        codes = np.nan_to_num(codes, nan=-1).astype(np.int64) if codes.dtype.kind == "f" else codes.astype(np.int64)
-    codes[nulls] = -1
-    return codes
-
-
-def _tracks(table, by_cols) -> list[np.ndarray]:
-    """Row numbers of each track, tracks in order of first appearance, rows in file order.
-
-    One stable sort of the key codes: O(n log n) in rows, whatever the number of tracks.
-    """
-    n = table.num_rows
-    if not by_cols:
-        return [np.arange(n)]
-    codes = [_key_codes(table.column(c)) for c in by_cols]
-    if len(codes) == 1:
-        key = codes[0]
-    else:
-        key = np.unique(np.stack(codes, axis=1), axis=0, return_inverse=True)[1].reshape(-1) if n else np.empty(0, np.int64)
-    _, first, inv = np.unique(key, return_index=True, return_inverse=True)
-    inv = inv.reshape(-1)
-    order = np.argsort(first)  # groups in order of first appearance
-    rank = np.empty_like(order)
-    rank[order] = np.arange(order.shape[0])
-    g = rank[inv]
-    srt = np.argsort(g, kind="stable")
-    bounds = np.flatnonzero(np.diff(g[srt])) + 1
-    return np.split(srt, bounds)
-
-
-def _track_label(table, by_cols, row) -> str:
-    vals = [table.column(c)[int(row)].as_py() for c in by_cols]
-    shown = [repr(v) if len(repr(v)) <= 40 else repr(v)[:37] + "..." for v in vals]
-    return ", ".join(f"{c}={v}" for c, v in zip(by_cols, shown)) + ": "
-
-
 def _segments(tt, nt, kind):
     """(idx, frac, outside) of output times in the track's rows (for the other columns)."""
     rel_k = relative(tt, tt[0], kind)
@@ -416,6 +377,8 @@ def _resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, metho
     res = {time: np.asarray(nt)}
     kind = "i" if (tt.dtype.kind == "i" and nt.dtype.kind == "i") else "f"
     relative = plans.reference is not None
+    # the positions need the rotations before the frame with --invert or --relative-to
+    need_q = bool(plans.positions) and (relative or plans.frame.invert)
     outs, inputs = [], []
     for cols, src, gdst, out_names, _ in plans.groups:
         vals = np.empty((rows.shape[0], len(cols)), dtype=np.float64)
@@ -423,8 +386,11 @@ def _resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, metho
             vals[:, j] = _float_values(table.column(c), rows)
         gw = where + (f"group {','.join(cols)}: " if len(plans.groups) > 1 else "")
         outs.append(_resample_sorted_track(tt, vals, nt, src, gdst, method, extrapolate, gap, conv, gw,
-                                           what="output time", frame=plans.frame, raw=relative))
+                                           what="output time", frame=plans.frame, raw=relative or need_q))
         inputs.append(vals)
+    quats = list(outs)
+    if need_q and not relative:
+        outs = [_from_quat(q, g[2], conv, plans.frame) for q, g in zip(outs, plans.groups)]
     if relative:  # rotcli/conversion/relative.py: on the resampled rotations
         from ..conversion.relative import finish_relative
 
@@ -476,6 +442,12 @@ def _resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, metho
             res[c] = pa.chunked_array([pa.array(r, mask=bad if bad.any() else None).cast(col.type, safe=False)])
         else:
             res[c] = col.take(pa.array(rows[prev]))
+    if plans.positions:  # the frame on the resampled positions, as on the rotations
+        from ..frames.positions import move_positions
+
+        pos = {c: np.asarray(res[c], dtype=np.float64) if isinstance(res[c], np.ndarray) else
+               _float_values(res[c], None) for _, t in plans.positions for c in t}
+        res.update(move_positions(plans.frame, plans.positions, pos, quats.__getitem__, plans.reference))
     return res
 
 
