@@ -265,11 +265,12 @@ def test_compare_without_a_matching_group_is_an_error(tmp_path):
     assert len(r.error_lines) == 1 and "other.csv" in r.err and "no rotation group matches" in r.err
     assert "Traceback" not in r.err
     assert not out.exists() and os.listdir(tmp_path) == ["other.csv"]
-    # a file to compare must have INPUT's time column
+    # a file to compare needs a time of its own (INPUT's column name, else found by its rules)
     write_csv(other, ["t", "Hips_qw", "Hips_qx", "Hips_qy", "Hips_qz"], [[0, 1, 0, 0, 0]])
     r = run(["plot", SAMPLE_CSV, "--compare", other, "-o", out])
-    assert r.code == 2 and len(r.error_lines) == 1
-    assert "no time column 'time' (the time column of " in r.err and "mocap_track.csv)" in r.err
+    assert r.code == 1 and len(r.error_lines) == 1, r.err
+    assert "other.csv: --compare: no time column to put it on " in r.err
+    assert "mocap_track.csv's time axis (none found by name, or its times do not increase" in r.err
     assert not out.exists()
 
 

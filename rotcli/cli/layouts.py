@@ -133,7 +133,7 @@ class OutputPlan:
         """The position triples that follow the frame: (group index or None, (x, y, z)) each
         (rotcli/frames/positions.py); a table without --position: ``tell`` says only the
         rotations moved."""
-        from ..frames.positions import moves
+        from ..reference.positions import moves
 
         self.frame = frame
         given = self.positions_given

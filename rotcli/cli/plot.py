@@ -28,10 +28,11 @@ from .options import (CONTEXT_SETTINGS, SPEC, column_groups, debug_option, devic
 @click.option("--as", "shown", default=None, metavar="SPEC|speed",
               help="Draw the components as this representation (e.g. euler:ZYX:deg, quat, rotvec), "
               "or 'speed' for the angular speed alone (default: the file's own representation).")
-@click.option("--compare", multiple=True, metavar="OTHER",
+@click.option("--compare", multiple=True, metavar="FILE[:FORMAT]",
               help="Overlay another file (e.g. the resampled output) as dots; groups are matched by "
-              "column names, then group names. Repeat for several. Read with the default input options "
-              "(format from its extension, delimiter sniffed).")
+              "column names, then group names. Repeat for several. Read by its own layout: FORMAT as "
+              "--input-format (gt.txt:tum, data.csv:euroc; default from its extension, delimiter sniffed); "
+              "its time: INPUT's column name if it has one, else its own, in its own unit.")
 @click.option("--no-unwrap", is_flag=True, help="Draw Euler angles in their ranges (default: unwrapped).")
 @engine_options
 @input_options
@@ -53,6 +54,7 @@ def plot(input, output, overwrite, time_col, time_unit, from_spec, columns, show
       rotcli plot track.csv --as euler:ZYX:deg -o track.svg
       rotcli resample track.csv --time t --rate 30 -o t30.csv
       rotcli plot track.csv --time t --compare t30.csv -o check.png
+      rotcli plot gt.csv --input-format euroc --compare est.txt:tum -o overlay.png
       rotcli plot imu.csv --from quat:xyzw -c qx,qy,qz,qw --as speed -o speed.pdf
     """
     from ..errors import RotcliUsageError
@@ -64,8 +66,11 @@ def plot(input, output, overwrite, time_col, time_unit, from_spec, columns, show
     fmt = FORMATS.get(os.path.splitext(path)[1].lower())
     if fmt is None:
         raise RotcliUsageError(f"-o {path}: give a file name ending in .png, .svg or .pdf", option="--output")
-    _check_output(path, overwrite, [input, *compare])
-    if "-" in compare:
+    from ..plot.data import compare_source
+
+    compared = [compare_source(c)[0] for c in compare]
+    _check_output(path, overwrite, [input, *compared])
+    if "-" in compared:
         raise RotcliUsageError("--compare -: stdin can only be INPUT", option="--compare")
     view = parse_shown(shown)
     col_groups, _ = column_groups(columns, (), from_spec)

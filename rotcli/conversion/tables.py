@@ -72,7 +72,7 @@ class TableConverter:
         ``frame``: a :class:`rotcli.Frame`; ``relative_to``: the reference group's prefix
         or first column (:mod:`rotcli.conversion.relative`), dropped from the output with
         ``drop_reference``.  ``positions``: (group index or None, (x, y, z)) per position triple,
-        moved with the frame as the rotations are (:mod:`rotcli.frames.positions`).
+        moved with the frame as the rotations are (:mod:`rotcli.reference.positions`).
         """
         self.converter = converter
         self.frame = frame
@@ -196,7 +196,7 @@ class TableConverter:
             for j, name in enumerate(p.out_names):
                 produced[name] = numpy_to_arrow(vals[:, j])
         if self.positions:  # the same frame on the positions (rotcli/frames/positions.py)
-            from ..frames.positions import move_positions
+            from ..reference.positions import move_positions
 
             moved = move_positions(self.frame, self.positions, {c: _float_column(batch, c) for _, t in self.positions
                                                                 for c in t}, lambda gi: self._quats(batch, gi),
@@ -208,7 +208,7 @@ class TableConverter:
         return pa.table(arrays, names=self.output_columns)
 
     def _quats(self, batch, gi: int):
-        from ..frames.positions import quats_of
+        from ..reference.positions import quats_of
 
         p = self.plans[gi]
         return quats_of(np.column_stack([_float_column(batch, c) for c in p.columns]), p.src)
@@ -263,7 +263,7 @@ def _float_column(batch, name):
 
 def _position_plan(positions, frame, reference, labels, names, rotation_columns) -> list:
     """The position triples the frame moves ([] when it moves none); usage errors name --position."""
-    from ..frames.positions import check_positions, moves
+    from ..reference.positions import check_positions, moves
 
     out = []
     for gi, cols in positions or ():

@@ -156,7 +156,7 @@ class Frame:
     left: tuple = (1.0, 0.0, 0.0, 0.0)
     right: tuple = (1.0, 0.0, 0.0, 0.0)
     invert: bool = False
-    handed: float = 1.0  # det(P) of --axes: positions take P itself (rotcli.frames.positions)
+    handed: float = 1.0  # det(P) of --axes: positions take P itself (rotcli.reference.positions)
 
     @classmethod
     def build(cls, axes: str | None = None, pre: Sequence = (), post: Sequence = (),

@@ -76,10 +76,26 @@ class _Read:
     time: object  # rotcli.io.timecols.TimeValues, None: no time column (rows)
     notes: list
     own_unit: str | None = None  # the format's own time unit (EuRoC, TUM, KITTI, BVH)
+    by_name: bool = False  # its time column was named (--time, or INPUT's for a --compare file)
+    time_text: object = None  # the time column as read (decimal text is read exactly)
 
     @property
     def t(self):
         return None if self.time is None else self.time.values
+
+    def exact_unit(self, unit):
+        """The unit of the times drawn (``unit``, else the column's own); decimal text that a
+        double would change (TUM's 1403715524.907143168) becomes exact int64 ns."""
+        if self.time is None:
+            return unit
+        unit = unit or self.time.unit
+        if self.time.kind == "number" and self.time_text is not None:
+            from ..io.timecols import exact_decimal_time
+
+            tv = exact_decimal_time(self.time, self.time_text, unit, None, None, None)[0]
+            if tv.kind == "decimal":
+                self.time, unit = tv, "ns"
+        return unit
 
 
 def parse_shown(text: str | None):
@@ -107,15 +123,22 @@ def prepare(input, ropts, converter, *, col_groups=None, from_spec=None, shown=N
     if rows == 0:
         raise RotcliError(f"{main.name}: no data rows to plot")
     others = []
-    for path in compare or ():
-        opts = ReadOptions(chunk_rows=ropts.chunk_rows)
-        other = _read(path, opts, time=None if main.time is None else main.time.col.label, auto=False,
-                      compare_to=main.name, pick=lambda src, req: _compare_groups(src, req, main))
+    for spec in compare or ():
+        path, fmt = compare_source(spec)
+        opts = ReadOptions(format=fmt, chunk_rows=ropts.chunk_rows)
+        # its time: INPUT's column name where it has one, else found by its own rules
+        other = _read(path, opts, time=None if main.time is None else main.time.col.label,
+                      auto=main.time is not None, compare_to=main.name,
+                      pick=lambda src, req: _compare_groups(src, req, main))
+        if main.time is not None and other.time is None:
+            raise RotcliError(f"{other.name}: --compare: no time column to put it on {main.name}'s time axis "
+                              "(none found by name, or its times do not increase; KITTI poses have none); "
+                              "compare a file with times")
         notes += other.notes
         others.append((other, next(a.shape[0] for a in other.arrays if a is not None)))  # one matched
     if callable(converter) and not hasattr(converter, "convert_array"):
         converter = converter(max([rows] + [n for _, n in others]))
-    tb = TimeAxis(main.time, time_unit or main.own_unit)
+    tb = TimeAxis(main.time, main.exact_unit(time_unit or main.own_unit))
     x = tb.x(main.t, rows)
     groups = []
     for g, a in zip(main.groups, main.arrays):
@@ -130,7 +153,7 @@ def prepare(input, ropts, converter, *, col_groups=None, from_spec=None, shown=N
         gp.main.speed[marks_gaps] = np.nan  # no speed across a gap: the line breaks there
     for other, n in others:
         # each file's times in its own unit (a TUM file in seconds beside EuRoC's ns)
-        ounit = other.own_unit or time_unit or (other.time.unit if other.time is not None else None)
+        ounit = other.exact_unit(other.own_unit or (time_unit if other.by_name else None))
         ox = tb.x_in(other.t, n, ounit)
         for gp, og, oa in zip(groups, other.groups, other.arrays):
             if og is None:
@@ -151,6 +174,29 @@ def prepare(input, ropts, converter, *, col_groups=None, from_spec=None, shown=N
 
 
 # -- reading ------------------------------------------------------------------------------
+
+def compare_source(spec: str) -> tuple[str, str | None]:
+    """``--compare FILE[:FORMAT]`` -> (FILE, FORMAT or None: from its extension).  FORMAT is an
+    --input-format name (tum, euroc, kitti, bvh, csv, tsv, txt, parquet); a file whose own name
+    ends in ':NAME' is taken whole."""
+    import os
+
+    from ..io.options import normalise_format
+
+    text = str(spec)
+    if os.path.exists(text) or ":" not in text:
+        return text, None
+    path, fmt = text.rsplit(":", 1)
+    try:
+        return path, normalise_format(fmt, "--compare")
+    except RotcliUsageError:
+        if not os.path.exists(path):
+            return text, None  # neither: open_table says that the file is missing
+        from ..io.options import FORMATS
+
+        raise RotcliUsageError(f"--compare {text}: unknown format {fmt!r}; use FILE:FORMAT with one of "
+                               f"{', '.join(FORMATS)}", option="--compare") from None
+
 
 def _main_groups(src, req, col_groups, from_spec):
     from ..io import describe_groups, discover_groups, group_from_columns
@@ -233,7 +279,12 @@ def _read(path, ropts, *, time, auto, pick, compare_to=None) -> _Read:
         tv, note = resolve_time(req, src.columns, raw, rot)
         if note:
             notes.append(note)
-        return _Read(src.name, groups, arrays, tv, notes, req.own_unit)
+        text = None
+        if tv is not None and len(tv.col.parts) == 1 and raw.get(tv.col.parts[0]):
+            import pyarrow as pa
+
+            text = pa.chunked_array(raw[tv.col.parts[0]])
+        return _Read(src.name, groups, arrays, tv, notes, req.own_unit, req.explicit, text)
 
 
 # -- what is drawn ------------------------------------------------------------------------

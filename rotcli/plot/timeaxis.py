@@ -33,7 +33,8 @@ class TimeRequest:
 
 
 def time_request(src, time: str | None, auto: bool, compare_to: str | None = None) -> TimeRequest:
-    """``time``: --time's text (or INPUT's time for a --compare file); ``auto``: find one."""
+    """``time``: --time's text (or INPUT's time for a --compare file: used where the file has
+    that column, else the file's own is found by its own rules); ``auto``: find one."""
     from ..io.timecols import parse_time_option, time_candidates
 
     own = getattr(src, "time_column", None)
@@ -45,11 +46,9 @@ def time_request(src, time: str | None, auto: bool, compare_to: str | None = Non
         except RotcliUsageError:
             if not compare_to:
                 raise
-            raise RotcliUsageError(
-                f"{src.name}: no time column {time!r} (the time column of {compare_to}); the columns are: "
-                f"{', '.join(src.columns[:12])}{', ...' if len(src.columns) > 12 else ''}",
-                option="--time") from None
-        return TimeRequest(src.name, [tc], True, getattr(src, "time_unit", None) if time == own else None)
+            tc = None  # a --compare file without INPUT's time column: its own, by its own rules
+        if tc is not None:
+            return TimeRequest(src.name, [tc], True, getattr(src, "time_unit", None) if time == own else None)
     if not auto:
         return TimeRequest(src.name, [], False, None)
     if own is not None and own in src.columns:

@@ -126,7 +126,7 @@ def resample_table(
     ``frame`` (:class:`rotcli.Frame`), ``relative_to``, ``drop_reference``: as ``--axes``
     ``--pre`` ``--post`` ``--invert``, ``--relative-to`` and ``--drop-reference``, applied
     to the resampled rotations (docs/frames.md); ``positions``: (group index or None, (x, y, z))
-    per position triple, moved with them (:mod:`rotcli.frames.positions`).
+    per position triple, moved with them (:mod:`rotcli.reference.positions`).
     """
     import pyarrow as pa
 
@@ -443,7 +443,7 @@ def _resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, metho
         else:
             res[c] = col.take(pa.array(rows[prev]))
     if plans.positions:  # the frame on the resampled positions, as on the rotations
-        from ..frames.positions import move_positions
+        from ..reference.positions import move_positions
 
         pos = {c: np.asarray(res[c], dtype=np.float64) if isinstance(res[c], np.ndarray) else
                _float_values(res[c], None) for _, t in plans.positions for c in t}

@@ -12,7 +12,9 @@ both, so that the pose stays the same pose in the new description:
 
 Positions are mapped with the rotations, in NumPy double precision, from the same per-row
 input (the rotation as read, before the frame), by :func:`move_positions`; the conversion
-and resample tables call it where they apply the frame to the rotations.
+and resample tables call it where they apply the frame to the rotations.  ``frame`` is a
+:class:`rotcli.frames.Frame` (its ``left``, ``right``, ``invert`` and ``position_matrix``),
+as for :func:`rotcli.reference.convert.convert`.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..errors import RotcliUsageError
-from .constant import left_matrix, right_matrix
+from .convert import quat_multiply
 
 
 def needs_rotations(frame, reference) -> bool:
@@ -36,7 +38,7 @@ def moves(frame, reference) -> bool:
 
 def quats_of(values: np.ndarray, spec) -> np.ndarray:
     """(n, k) rotations in ``spec`` -> (n, 4) unit quaternions (wxyz), NaN where not a rotation."""
-    from ..reference.convert import to_quat
+    from .convert import to_quat
 
     q, bad = to_quat(np.ascontiguousarray(values, dtype=np.float64), spec)
     q = np.array(q, dtype=np.float64)
@@ -64,7 +66,8 @@ def map3(m: np.ndarray, t: np.ndarray) -> np.ndarray:
 def _before_invert(frame, q: np.ndarray) -> np.ndarray:
     if frame is None:
         return q
-    return q @ (left_matrix(frame.left) @ right_matrix(frame.right)).T
+    return quat_multiply(quat_multiply(np.asarray(frame.left, dtype=np.float64), q),
+                         np.asarray(frame.right, dtype=np.float64))
 
 
 def move_positions(frame, positions: Sequence, values: dict, quat: Callable | None, reference: int | None) -> dict:
@@ -88,7 +91,7 @@ def move_positions(frame, positions: Sequence, values: dict, quat: Callable | No
         if gi is not None and reference is not None and gi != reference:
             t = rotate(ref_q, t - ref_t, inverse=True)
             if invert:
-                from ..reference.convert import conj_times
+                from .convert import conj_times
 
                 q = conj_times(ref_q, _before_invert(frame, quat(gi)))
         elif invert and gi is not None:
