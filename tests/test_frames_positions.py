@@ -253,3 +253,18 @@ def test_bvh_output_refuses_invert_and_relative_to(tmp_path):
         r = run(["convert", str(BVH), "-o", str(tmp_path / "o.bvh"), *extra])
         assert r.code == 2 and len(r.error_lines) == 1 and "does not apply to BVH output" in r.err, r.err
         assert not (tmp_path / "o.bvh").exists()
+
+
+def test_bvh_to_a_table_moves_its_own_position_channels(tmp_path):
+    """A BVH input knows its positions: a table of its channels gets them moved, --invert too."""
+    _, frames = _long_bvh(tmp_path / "walk.bvh")
+    r = run(["convert", str(tmp_path / "walk.bvh"), "--to", "quat", "-o", str(tmp_path / "o.csv"), *CHUNK,
+             "--axes", "unity-to-ros", "--invert"])
+    assert r.code == 0 and "only the rotations" not in r.err, r.err
+    lines = (tmp_path / "o.csv").read_text().splitlines()
+    head = lines[0].split(",")
+    a = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
+    got_t = a[:, [head.index(f"Hips_{c}position") for c in "XYZ"]]
+    rot = Rotation.from_euler("ZXY", frames[:, 3:6], degrees=True)
+    _, want_t = oracle(rot, frames[:, :3], ["--axes", "--invert"])
+    np.testing.assert_allclose(got_t, want_t, rtol=0, atol=1e-10)  # |t| ~ 100 cm: 1e-12 relative

@@ -154,6 +154,10 @@ class OutputPlan:
             return bvh_positions(self.source, groups, frame, relative_to)
         if self.layout is not None:
             return [(0, tuple(self.pose.positions))]
+        if getattr(self.source, "hierarchy_text", None) is not None and relative_to is None:
+            from ..io.bvh_writer import bvh_positions  # a BVH's own position channels, as a table
+
+            return bvh_positions(self.source, groups, frame, None, bvh_output=False)
         if tell is not None:  # a table without --position: its positions cannot be known
             from ..io.poses import find_positions
 

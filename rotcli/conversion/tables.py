@@ -297,6 +297,7 @@ def convert_table(
     frame=None,
     relative_to: str | None = None,
     drop_reference: bool = False,
+    positions=(),
 ):
     """Convert the rotation groups of a pandas DataFrame or pyarrow Table.
 
@@ -305,7 +306,8 @@ def convert_table(
     same container type, other columns unchanged and in place.  ``unwrap``: continuous
     Euler, rotation-vector or axis-angle output (see rotcli.reference.unwrap).  ``frame``,
     ``relative_to``, ``drop_reference``: as ``--axes/--pre/--post/--invert``
-    (:class:`rotcli.Frame`), ``--relative-to`` and ``--drop-reference`` (docs/frames.md).
+    (:class:`rotcli.Frame`), ``--relative-to`` and ``--drop-reference`` (docs/frames.md);
+    ``positions``: (group index, (x, y, z)) per position triple, moved with the frame.
     """
     import pyarrow as pa
 
@@ -340,11 +342,24 @@ def convert_table(
         frame=frame,
         relative_to=relative_to,
         drop_reference=drop_reference,
+        positions=positions,
     )
+    if tc.positions:  # the positions as float64, as the CLI reads them
+        table = infer_position_floats(table, [c for _, t in tc.positions for c in t])
     out = tc.convert_batch(table)
     if is_pandas:
         return writable_pandas(out)
     return out
+
+
+def infer_position_floats(table, names):
+    import pyarrow as pa
+
+    for c in names:
+        i = table.column_names.index(c)
+        if not pa.types.is_floating(table.column(i).type):
+            table = table.set_column(i, c, table.column(i).cast(pa.float64()))
+    return table
 
 
 def writable_pandas(table):

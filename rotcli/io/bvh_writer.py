@@ -48,12 +48,13 @@ def bvh_groups(source) -> list[Group]:
     return groups
 
 
-def bvh_positions(source, groups, frame, relative_to) -> list:
+def bvh_positions(source, groups, frame, relative_to, bvh_output: bool = True) -> list:
     """Every joint's position channels as a triple that follows the frame (with its joint's
-    rotation group); --invert and --relative-to are usage errors: a joint's OFFSET is one
-    per file, in the HIERARCHY, and cannot follow a per-frame inverse or reference."""
+    rotation group).  BVH output: --invert and --relative-to are usage errors, as a joint's
+    OFFSET is one per file, in the HIERARCHY, and cannot follow a per-frame inverse or
+    reference (a table of the channels can)."""
     for option, value in (("--invert", frame is not None and frame.invert), ("--relative-to", relative_to)):
-        if value:
+        if value and bvh_output:
             raise RotcliUsageError(
                 f"{option} does not apply to BVH output: each joint's OFFSET is fixed in the HIERARCHY (one "
                 "per file), so the positions could not follow; write a table (.csv) instead", option=option)
