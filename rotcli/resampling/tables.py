@@ -116,7 +116,8 @@ def resample_table(
     (rotcli.reference.unwrap).
     ``time`` may also be ``"SECS+NSECS"`` (two integer columns, ROS stamps: exact int64 ns,
     written back as the two columns) or a column of ISO-8601 text (written back as text); both
-    are in ns for ``start``/``end``/``new_times``.  Float columns holding angles (roll, pitch,
+    are in ns for ``start``/``end``/``new_times``.  Decimal text that a double would change
+    (``1403715524.907143168``) is read as exact int64 ns and written back as decimal text.  Float columns holding angles (roll, pitch,
     yaw, heading, a deg/rad unit in the name) are interpolated on the circle, and integer
     columns that increase within a track (counters, a second timestamp) are interpolated and
     rounded.  Gaps over 10x the median step, without ``max_gap``, are filled with a warning
