@@ -268,3 +268,18 @@ def test_bvh_to_a_table_moves_its_own_position_channels(tmp_path):
     rot = Rotation.from_euler("ZXY", frames[:, 3:6], degrees=True)
     _, want_t = oracle(rot, frames[:, :3], ["--axes", "--invert"])
     np.testing.assert_allclose(got_t, want_t, rtol=0, atol=1e-10)  # |t| ~ 100 cm: 1e-12 relative
+
+
+def test_bvh_resample_moves_interpolated_root_positions_and_offsets(tmp_path):
+    head, frames = _long_bvh(tmp_path / "walk.bvh")
+    out = tmp_path / "out60.bvh"
+    r = run(["resample", str(tmp_path / "walk.bvh"), "--rate", "60", "-o", str(out), "--axes", "unity-to-ros", "-q"])
+    assert r.code == 0, r.err
+    text = out.read_text()
+    m = P_UNITY_TO_ROS
+    np.testing.assert_array_equal(_offsets(text), _offsets(head) @ m.T)  # a permutation: exact
+    got = np.array([[float(v) for v in ln.split()] for ln in text.split("Frame Time:")[1].splitlines()[1:] if ln])
+    t_in = np.arange(len(frames)) * 0.0083333
+    nt = np.arange(len(got)) / 60
+    lin = np.column_stack([np.interp(nt, t_in, frames[:, j]) for j in range(3)])
+    np.testing.assert_allclose(got[:, :3], lin @ m.T, rtol=0, atol=1e-9)
