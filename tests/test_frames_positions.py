@@ -96,9 +96,9 @@ def _layout_args(layout):
 def _check(text, layout, want_r, want_t):
     got_r, got_t = _read(text, layout)
     assert got_t.shape == want_t.shape
-    np.testing.assert_allclose(got_t, want_t, rtol=0, atol=TOL * 100)  # |t| up to ~5: 1e-12 relative
+    np.testing.assert_allclose(got_t, want_t, rtol=0, atol=1e-13)  # |t| < 3; measured 3.8e-15
     ang = (got_r * Rotation.from_matrix(want_r).inv()).magnitude()
-    assert ang.max() < 1e-9 if layout == "kitti" else ang.max() < TOL  # KITTI: 9 numbers re-orthonormalised
+    assert ang.max() < TOL  # measured 1.3e-15 rad
 
 
 @pytest.mark.parametrize("layout", ["tum", "kitti", "euroc", "csv"])
