@@ -283,3 +283,25 @@ def test_bvh_resample_moves_interpolated_root_positions_and_offsets(tmp_path):
     nt = np.arange(len(got)) / 60
     lin = np.column_stack([np.interp(nt, t_in, frames[:, j]) for j in range(3)])
     np.testing.assert_allclose(got[:, :3], lin @ m.T, rtol=0, atol=1e-9)
+
+
+def test_real_euroc_to_kitti_under_a_frame(tmp_path):
+    """The real EuRoC export (2,000 poses, w >= 0, 6-decimal quaternions) to KITTI under
+    --axes enu-to-ned --invert: every [R | t] against the oracle on the file's own numbers."""
+    import os
+
+    real = Path(os.environ.get("ROTCLI_REALDATA", Path(__file__).parents[2] / "shared" / "realdata"))
+    src = real / "euroc_V102_groundtruth_first2000.csv"
+    if not src.exists():
+        pytest.skip(f"{src} is absent")
+    r = run(["convert", str(src), "--input-format", "euroc", "--output-format", "kitti", *CHUNK,
+             "--axes", "enu-to-ned", "--invert", "-q"])
+    assert r.code == 0, r.err
+    a = np.loadtxt(src, delimiter=",", comments="#")
+    rot = Rotation.from_quat(a[:, 4:8], scalar_first=True)
+    m = np.array([[0, 1, 0], [1, 0, 0], [0, 0, -1]], dtype=float)
+    rr = m @ rot.as_matrix() @ m.T
+    want_t = -np.einsum("nji,nj->ni", rr, a[:, 1:4] @ m.T)
+    got_r, got_t = _read(r.text, "kitti")
+    np.testing.assert_allclose(got_t, want_t, rtol=0, atol=1e-13)
+    assert (got_r * Rotation.from_matrix(np.transpose(rr, (0, 2, 1))).inv()).magnitude().max() < TOL
