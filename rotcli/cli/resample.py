@@ -172,6 +172,7 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
         groups = plan.groups(src, group_finder(src, col_groups, from_spec, candidates, tell=tell),
                              note if tell else None)
         plan.bind(src, groups, time=time_col, time_unit=time_unit or own_unit)
+        positions = plan.positions(groups, frame, relative_to, None if quiet else note)
         if not quiet:
             note_renamed(src)
         chosen: dict = {}
@@ -217,15 +218,19 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
         rot_cols = [c for g in groups for c in g.columns]
 
         def resample_whole(table):
-            table = infer_types(table, [c for c in table.column_names if c not in rot_cols])
+            # the time column is chosen on its text: decimal seconds beyond a double's digits are
+            # then read exactly (resample_table), every other column as its numbers
+            texts = [c for c in tparts if c in table.column_names and c not in rot_cols]
+            table = infer_types(table, [c for c in table.column_names if c not in rot_cols and c not in texts])
             tcol, tunit = pick_time(table)
+            table = infer_types(table, [c for c in texts if c != tcol])
             converter = conv(table.num_rows) if callable(conv) and not hasattr(conv, "convert_array") else conv
             return resample_table(
                 table, tcol, new_times=new_times, groups=specs, rate=rate, step=step, start=start,
                 end=end, time_unit=tunit, method=method, to=to_spec, extrapolate=extrapolate,
                 max_gap=max_gap, by=by_cols, sort=sort, dedupe=dedupe, converter=converter,
                 source_name=src.name, unwrap=plan.unwrap, on_warning=note, max_samples=max_samples,
-                frame=frame, relative_to=relative_to, drop_reference=drop_reference,
+                frame=frame, relative_to=relative_to, drop_reference=drop_reference, positions=positions,
             )
 
         frame_time = _frame_time(rate, step) if plan.layout == "bvh" else None
