@@ -16,7 +16,7 @@ from ..timebase import (
     unit_seconds,
 )
 from .arrays import EXTRAPOLATE, METHODS, _converter, _from_quat, _resample_sorted_track
-from .columns import angle_unit, circular, counter, is_counter, long_gap
+from .columns import long_gap, plan_columns, resample_other
 
 
 def _float_kind(arrow_type) -> bool:
@@ -88,6 +88,10 @@ def resample_table(
     frame=None,
     relative_to=None,
     drop_reference: bool = False,
+    positions=(),
+    angle_units=None,
+    declared_angle_unit=None,
+    on_note=None,
 ):
     """Resample the rotation groups of a pandas DataFrame or pyarrow Table onto new times.
 
@@ -124,6 +128,10 @@ def resample_table(
     ``frame`` (:class:`rotcli.Frame`), ``relative_to``, ``drop_reference``: as ``--axes``
     ``--pre`` ``--post`` ``--invert``, ``--relative-to`` and ``--drop-reference``, applied
     to the resampled rotations (docs/frames.md).
+    ``positions``: columns interpolated linearly as floats whatever their type (BVH position
+    channels, pose positions).  ``angle_units``: {column, or None for every angle column:
+    'deg' | 'rad' | 'none'} (--angle-unit); ``declared_angle_unit``: the file's ('deg' for
+    OpenSim ``inDegrees=yes``); ``on_note(message)``: where a guessed unit is said (docs/resampling.md).
     """
     import pyarrow as pa
 
@@ -193,9 +201,11 @@ def resample_table(
                     option="--times",
                 )
     conv = _converter(device, precision, converter)
-    float_cols = [c for c in names if c not in time_parts and c not in by_cols and c not in plans.owned
-                  and _float_kind(table.column(c).type)]
-    angles = {c: angle_unit(c, _float_values(table.column(c), None)) for c in float_cols}
+    kinds = {c: "float" if _float_kind(table.column(c).type) else "int" for c in names
+             if c not in time_parts and c not in by_cols and c not in plans.owned
+             and (_float_kind(table.column(c).type) or pa.types.is_integer(table.column(c).type))}
+    rules = plan_columns(kinds, lambda c: _float_values(table.column(c), None), set(positions),
+                         declared_angle_unit, angle_units, where, on_note)
     worst = None
     if by_cols and table.column(0).num_chunks > 1:
         # one chunk per column: a take per track on a many-chunk column costs the whole
@@ -225,8 +235,8 @@ def resample_table(
                          float(ts_unit(t_type) if is_ts else unit))
             if g is not None and g[3] and (worst is None or g[0] > worst[0][0]):
                 worst = (g, track_where, int(rows[g[1]]) + 1 + row_offset, int(rows[g[1] + 1]) + 1 + row_offset)
-        pieces.append(_resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, method,
-                                      extrapolate, gap_units, conv, track_where, angles, time_parts))
+        pieces.append(_resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method,
+                                      extrapolate, gap_units, conv, track_where, time_parts))
     if worst is not None:
         (gs, _, med, n_in), tw, r1, r2 = worst
         warn(f"warning: {tw}a gap of {gs:.6g} s between keys (rows {r1} and {r2}) is {gs / med:.0f}x the median "
@@ -405,8 +415,8 @@ def _warn(msg):
     warnings.warn(msg, UserWarning, stacklevel=3)
 
 
-def _resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, method, extrapolate,
-                    gap, conv, where, angles=None, time_parts=()):
+def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, extrapolate,
+                    gap, conv, where, time_parts=()):
     """One track: {output column name: numpy array or arrow array}."""
     res = {time: np.asarray(nt)}
     kind = "i" if (tt.dtype.kind == "i" and nt.dtype.kind == "i") else "f"
@@ -443,32 +453,21 @@ def _resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, metho
         if c == time or c in plans.owned or c in time_parts:
             continue
         col = table.column(c)
-        if c in float_cols:
-            v = _float_values(col, rows)
-            period = (angles or {}).get(c)
-            if period is not None:
-                r = circular(v, idx, frac, period)
-            else:
-                a, b = v[idx], v[idx + 1]
-                with np.errstate(invalid="ignore"):
-                    r = np.where(frac == 0, a, np.where(frac == 1, b, a + frac * (b - a)))
-            bad = np.zeros(r.shape[0], dtype=bool)
-            if extrapolate == "nan":
-                bad |= outside
+        rule = rules.get(c)
+        r = None
+        if rule is not None and (rule == ("linear",) or col.null_count == 0 or _float_kind(col.type)):
+            v = _float_values(col, rows) if rule == ("linear",) or _float_kind(col.type) else \
+                col.take(pa.array(rows)).to_numpy(zero_copy_only=False).astype(np.int64)
+            r = resample_other(rule, v, idx, frac)
+        if r is not None:
+            bad = outside.copy() if extrapolate == "nan" else np.zeros(r.shape[0], dtype=bool)
             if gap is not None:
                 bad |= (np.diff(rel_k)[idx] > gap) & (frac > 0) & (frac < 1)
-            r[bad] = np.nan
-            res[c] = r
-        elif pa.types.is_integer(col.type) and col.null_count == 0 and (
-                (period := angle_unit(c, v := col.take(pa.array(rows)).to_numpy(zero_copy_only=False)
-                                      .astype(np.int64))) is not None or is_counter(v)):
-            # whole-degree angles on the circle, counters linearly; both rounded to integers
-            r = np.floor(circular(v.astype(np.float64), idx, frac, period) + 0.5).astype(np.int64) \
-                if period is not None else counter(v, idx, frac)
-            bad = (outside if extrapolate == "nan" else np.zeros(r.shape[0], dtype=bool))
-            if gap is not None:
-                bad = bad | ((np.diff(rel_k)[idx] > gap) & (frac > 0) & (frac < 1))
-            res[c] = pa.chunked_array([pa.array(r, mask=bad if bad.any() else None).cast(col.type, safe=False)])
+            if r.dtype.kind == "f":
+                r[bad] = np.nan
+                res[c] = r
+            else:  # counters and whole degrees: integers of the column's type
+                res[c] = pa.chunked_array([pa.array(r, mask=bad if bad.any() else None).cast(col.type, safe=False)])
         else:
             res[c] = col.take(pa.array(rows[prev]))
     return res
