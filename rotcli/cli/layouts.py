@@ -82,16 +82,17 @@ class OutputPlan:
         self.position = split_columns([position], "--position")[0] if position else None
         self.times_output = times_output
 
-    def groups(self, src, find, tell=None):
-        """The rotation groups: each BVH joint's rotation channels, else ``find()``."""
+    def groups(self, src, find, tell=None, hinges=False):
+        """The rotation groups: each BVH joint's rotation channels (``hinges``: joints with one
+        or two too, rotcli.io.bvh_writer.bvh_groups), else ``find()``."""
         self.source = src
         if self.layout == "bvh":
             from ..io.bvh_writer import bvh_groups, require_skeleton
 
             require_skeleton(src, self.output)
-            groups = bvh_groups(src)
+            groups = bvh_groups(src, hinges)
             if tell is not None:
-                orders = sorted({g.spec.layout for g in groups})
+                orders = sorted({g.spec.layout for g in groups if None not in g.columns})
                 tell(f"{src.name}: BVH output: the rotations of {len(groups)} joint(s) in their own channel "
                      f"order ({', '.join(orders)}), degrees{', unwrapped' if self.unwrap else ''}")
             return groups

@@ -52,6 +52,9 @@ from .progress import Progress
               help="Seconds: output samples inside a longer gap between keys are NaN, not invented.")
 @click.option("--max-samples", type=click.IntRange(min=1), default=None, metavar="N",
               help="Refuse, before computing anything, an output of more than N rows (default 1e9).")
+@click.option("--angle-unit", "angle_units", multiple=True, metavar="[COL=]deg|rad|none",
+              help="The unit of an angle column among the other columns (default: from its name, the "
+              "file's declared units, then its values); COL=none: not an angle (linear). Repeatable.")
 @click.option("--sort", is_flag=True, help="Sort rows by time first (otherwise unsorted times are an error).")
 @click.option("--dedupe", type=click.Choice(["first", "last"]), default=None,
               help="Keep the first or last of rows with the same time (otherwise an error).")
@@ -64,7 +67,7 @@ from .progress import Progress
 @click.option("-q", "--quiet", is_flag=True, help="No notes on stderr (warnings and errors still show).")
 @debug_option
 def resample(inputs, time_col, rate, step, times_file, method, from_spec, columns, to_spec, out_columns,
-             time_unit, start, end, extrapolate, by, max_gap, max_samples, sort, dedupe, device, precision,
+             time_unit, start, end, extrapolate, by, max_gap, max_samples, angle_units, sort, dedupe, device, precision,
              progress, quiet, axes, pre, post, invert, relative_to, drop_reference, unwrap, position,
              times_output, **io_kwargs):
     """Resample the rotation tracks of INPUT onto a new time base.
@@ -136,7 +139,7 @@ def resample(inputs, time_col, rate, step, times_file, method, from_spec, column
         from_spec=from_spec, rate=rate, step=step, start=start, end=end, time_unit=time_unit,
         method=method, to_spec=to_spec, extrapolate=extrapolate, max_gap=max_gap, by_cols=by_cols,
         sort=sort, dedupe=dedupe, conv=conv, quiet=quiet, plan=plan, progress=progress, frame=frame,
-        relative_to=relative_to, drop_reference=drop_reference,
+        relative_to=relative_to, drop_reference=drop_reference, angle_units=_angle_units(angle_units),
     )
     output = io_kwargs.get("output")
     inputs = [input] + ([times_file] if times_file else [])
@@ -145,7 +148,8 @@ def resample(inputs, time_col, rate, step, times_file, method, from_spec, column
 
 def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_groups, out_groups,
          from_spec, rate, step, start, end, time_unit, method, to_spec, extrapolate, max_gap, by_cols,
-         sort, dedupe, conv, quiet, plan, progress, max_samples, frame, relative_to, drop_reference):
+         sort, dedupe, conv, quiet, plan, progress, max_samples, frame, relative_to, drop_reference,
+         angle_units=None):
     """Resample INPUT into OUTPUT.
 
     The table is read whole, with --by too: a track needs all its keys, and a column's type
@@ -170,7 +174,7 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
         candidates = [c for c in src.columns if c not in tparts and c not in (by_cols or ())]
 
         groups = plan.groups(src, group_finder(src, col_groups, from_spec, candidates, tell=tell),
-                             note if tell else None)
+                             note if tell else None, hinges=True)
         plan.bind(src, groups, time=time_col, time_unit=time_unit or own_unit)
         if not quiet:
             note_renamed(src)
@@ -214,7 +218,12 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
             from ..conversion.relative import reference_index
 
             reference_index([(g.columns, g.prefix) for g in groups], relative_to)
-        rot_cols = [c for g in groups for c in g.columns]
+        rot_cols = [c for g in groups for c in g.columns if c is not None]
+        positions, units = _bvh_columns(src, rot_cols)
+        units.update(angle_units or {})
+        if plan.pose is not None:
+            positions += list(plan.pose.positions)
+        declared = getattr(getattr(src, "header", None), "angle_unit", None)
 
         def resample_whole(table):
             table = infer_types(table, [c for c in table.column_names if c not in rot_cols])
@@ -225,7 +234,8 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
                 end=end, time_unit=tunit, method=method, to=to_spec, extrapolate=extrapolate,
                 max_gap=max_gap, by=by_cols, sort=sort, dedupe=dedupe, converter=converter,
                 source_name=src.name, unwrap=plan.unwrap, on_warning=note, max_samples=max_samples,
-                frame=frame, relative_to=relative_to, drop_reference=drop_reference,
+                frame=frame, relative_to=relative_to, drop_reference=drop_reference, positions=positions,
+                angle_units=units, declared_angle_unit=declared, on_note=None if quiet else note,
             )
 
         frame_time = _frame_time(rate, step) if plan.layout == "bvh" else None
@@ -233,7 +243,9 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
             src.keep_header_text(wopts)
         bar = Progress(enabled=progress, label="resample: reading")
         with plan.open(wopts, inputs, frame_time=frame_time) as sink:
-            table = src.read_all(numeric=rot_cols, on_rows=bar.update)
+            # a BVH's channels are numbers (whole-number text too: never an integer column)
+            numeric = rot_cols + [c for c in getattr(src, "channel_columns", ()) if c not in rot_cols]
+            table = src.read_all(numeric=numeric, on_rows=bar.update)
             bar.stage(f"resample: interpolating {table.num_rows:,} rows")
             out = resample_whole(table)
             bar.stage(f"resample: writing {out.num_rows:,} rows")
@@ -241,6 +253,30 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
         bar.close()
         for line in list(src.warnings) + ([] if quiet else getattr(sink, "notes", [])):
             note(line)
+
+
+def _angle_units(given) -> dict:
+    """--angle-unit values -> {column or None (every angle column): 'deg' | 'rad' | 'none'}."""
+    from ..errors import RotcliUsageError
+
+    out = {}
+    for g in given or ():
+        col, _, unit = g.rpartition("=")
+        if unit.strip().lower() not in ("deg", "rad", "none") or (not col and unit.strip().lower() == "none"):
+            raise RotcliUsageError(f"--angle-unit {g!r}: give deg, rad, COL=deg, COL=rad or COL=none",
+                                   option="--angle-unit")
+        out[col or None] = unit.strip().lower()
+    return out
+
+
+def _bvh_columns(src, rot_cols):
+    """A BVH input's position channels (always linear) and its rotation channels outside the
+    rotation groups ({column: 'deg'}: on the circle)."""
+    if getattr(src, "hierarchy_text", None) is None:
+        return [], {}
+    chans = list(src.channel_columns)
+    return ([c for c in chans if c.endswith("position")],
+            {c: "deg" for c in chans if c.endswith("rotation") and c not in rot_cols})
 
 
 def _frame_time(rate, step) -> str:

@@ -35,12 +35,22 @@ def require_skeleton(source, output: str | None) -> None:
         )
 
 
-def bvh_groups(source) -> list[Group]:
-    """One rotation group per joint with three rotation channels, in its channel order."""
+def bvh_groups(source, hinges: bool = False) -> list[Group]:
+    """One rotation group per joint with three rotation channels, in its channel order.
+
+    ``hinges``: also joints with one or two rotation channels, as Euler groups whose absent
+    angles are None (0): the channels in their order, then the absent axes (``Zrotation``
+    alone is ``euler:ZXY:deg`` with X = Y = 0), so they are interpolated as rotations."""
     groups = []
     for j in source.joints:
         order = j.rotation_order
         if order is None:
+            axes = "".join(c[0] for c in j.channels if c.endswith("rotation"))
+            if not hinges or not axes:
+                continue
+            rest = "".join(a for a in "XYZ" if a not in axes)
+            cols = tuple(f"{j.name}_{a}rotation" for a in axes) + (None,) * len(rest)
+            groups.append(Group(cols, parse_spec(f"euler:{axes + rest}:deg"), f"{j.name}_"))
             continue
         cols = tuple(f"{j.name}_{a}rotation" for a in order)
         groups.append(Group(cols, parse_spec(f"euler:{order}:deg"), f"{j.name}_"))

@@ -300,19 +300,24 @@ def _plan_groups(names, groups, dst, out_columns, time) -> _Plans:
         prefix = g[3] if len(g) > 3 else _prefix(cols)
         if out_columns is not None:
             given = out_columns[gi]
+        if None in cols and (given is not None or (dst is not None and dst != src) or src.kind != "euler"):
+            raise RotcliUsageError("a rotation group with absent angles (None) is an Euler group resampled "
+                                   "in its own spec", option="--columns")
         if len(cols) != src.ncols:
             raise RotcliUsageError(
                 f"--columns {','.join(cols)}: {src.text} has {src.ncols} columns, got {len(cols)}",
                 option="--columns",
             )
         for c in cols:
+            if c is None:  # an angle the input does not have (a BVH joint with 1 or 2 rotation channels): 0
+                continue
             if c not in names:
                 raise RotcliUsageError(f"column {c!r} is not in the input", option="--columns")
             if c in plans.owned:
                 raise RotcliUsageError(f"column {c!r} is in two rotation groups", option="--columns")
             if c == time:
                 raise RotcliUsageError(f"column {c!r} is the time column and cannot be a rotation column", option="--columns")
-        plans.owned.update(cols)
+        plans.owned.update(c for c in cols if c is not None)
         gdst = dst or src
         if given is not None:
             out_names = tuple(given)
@@ -425,8 +430,8 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
     for cols, src, gdst, out_names, _ in plans.groups:
         vals = np.empty((rows.shape[0], len(cols)), dtype=np.float64)
         for j, c in enumerate(cols):
-            vals[:, j] = _float_values(table.column(c), rows)
-        gw = where + (f"group {','.join(cols)}: " if len(plans.groups) > 1 else "")
+            vals[:, j] = _float_values(table.column(c), rows) if c is not None else 0.0
+        gw = where + (f"group {','.join(c for c in cols if c)}: " if len(plans.groups) > 1 else "")
         outs.append(_resample_sorted_track(tt, vals, nt, src, gdst, method, extrapolate, gap, conv, gw,
                                            what="output time", frame=plans.frame, raw=relative))
         inputs.append(vals)
@@ -435,9 +440,12 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
 
         outs = finish_relative(outs, plans.reference, plans.frame, [g[2] for g in plans.groups],
                                lambda q, d, f, r: _from_quat(q, d, conv, f, r), plans.drop_reference)
+    idx, frac, prev, outside, rel_k = _segments(tt, nt, kind)
     for (cols, src, gdst, out_names, _), out, vals in zip(plans.groups, outs, inputs):
         if out is None:  # the dropped reference
             continue
+        if gdst == src and src.kind == "euler" and plans.frame is None and not relative:
+            out = _keys_as_given(out, vals, idx, frac, outside)
         if plans.unwrap:
             w = Unwrapper(gdst)
             if gdst == src and plans.frame is None and not relative:
@@ -445,8 +453,8 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
                 w(vals[np.isfinite(vals).all(axis=1)][:1])
             out = w(out)
         for j, name in enumerate(out_names):
-            res[name] = np.ascontiguousarray(out[:, j])
-    idx, frac, prev, outside, rel_k = _segments(tt, nt, kind)
+            if name is not None:
+                res[name] = np.ascontiguousarray(out[:, j])
     import pyarrow as pa
 
     for c in table.column_names:
@@ -471,6 +479,18 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
         else:
             res[c] = col.take(pa.array(rows[prev]))
     return res
+
+
+def _keys_as_given(out, vals, idx, frac, outside):
+    """Euler angles out in their own spec: an output time equal to a key's time takes the key's
+    own angles (the same rotation; its angles are not recomputed, so -7.98 stays -7.98)."""
+    key = np.where(frac >= 1.0, idx + 1, idx)
+    at = ((frac == 0) | (frac == 1)) & ~outside
+    at &= np.isfinite(vals[key]).all(axis=1) & np.isfinite(out).all(axis=1)
+    if at.any():
+        out = out.copy()
+        out[at] = vals[key[at]]
+    return out
 
 
 def _float_values(col, rows) -> np.ndarray:
