@@ -6,7 +6,9 @@ channel named ``<joint>_<channel>`` in file order (``Hips_Xposition``, ``Hips_Zr
 ``mixamorig:Hips_Zrotation``).  Channel values stay the raw text of the file, so passthrough
 is exact; rotation columns are parsed when asked for, as for CSV.  The MOTION section is read
 in chunks of ``chunk_rows`` frames.  ``hierarchy_text`` keeps the HIERARCHY section as
-written (line ends aside), for BVH output (rotcli.io.bvh_writer).
+written (line ends aside), for BVH output (rotcli.io.bvh_writer); with ``keep_text`` set, the
+channels' text of the frames read is kept too (:meth:`BvhSource.channel_text`), so that BVH
+output writes a value that did not change as the input wrote it (1.3570 stays 1.3570).
 
 Rotation convention.  A joint's three rotation channels, in the order CHANNELS lists them,
 compose as R = R_first * R_second * R_third (column vectors), each about the axis of the
@@ -30,6 +32,7 @@ sends the feet from -2.5 to 46.6 cm and jumps by 154 deg between frames.
 from __future__ import annotations
 
 import re
+import threading
 from fractions import Fraction
 
 from ..errors import RotcliError, RotcliUsageError
@@ -77,6 +80,9 @@ class BvhSource(TableSource):
         self.renamed: dict = {}
         self._closable = []
         self._started = False
+        self.keep_text = False
+        self._texts: list = []  # (first frame, rows, {channel: string array}) while keep_text
+        self._text_lock = threading.Lock()
         if opts.chunk_rows is None or int(opts.chunk_rows) < 1:
             raise RotcliUsageError("--chunk-rows must be 1 or more", option="--chunk-rows")
         for option, value in (("--delimiter", opts.delimiter), ("--skip-rows", opts.skip_rows),
@@ -378,6 +384,36 @@ class BvhSource(TableSource):
         columns = [self._times(done, rows), pa.Array.from_buffers(pa.int64(), rows, [None, pa.py_buffer(frames)])]
         columns += [c.combine_chunks() for c in t.columns]
         return pa.RecordBatch.from_arrays(columns, names=self.columns)
+
+    def _numeric(self, table, numeric, row_offset):
+        if self.keep_text and table.num_rows:
+            texts = {c: table.column(c).combine_chunks() for c in self.channel_columns}
+            with self._text_lock:
+                self._texts.append((row_offset, table.num_rows, texts))
+        return super()._numeric(table, numeric, row_offset)
+
+    def channel_text(self, name: str, frames):
+        """The input's text of channel ``name`` at the frame numbers ``frames`` (an int64 array);
+        None where a frame was not read or is not kept."""
+        import numpy as np
+        import pyarrow as pa
+
+        with self._text_lock:
+            kept = list(self._texts)
+        if not kept or frames.size == 0:
+            return None
+        lo, hi = int(frames.min()), int(frames.max())
+        parts = [k for k in kept if k[0] <= hi and k[0] + k[1] > lo]
+        if not parts or parts[0][0] > lo or parts[-1][0] + parts[-1][1] <= hi:
+            return None
+        first = parts[0][0]
+        text = pa.concat_arrays([k[2][name] for k in parts])
+        return text.take(pa.array(np.asarray(frames, dtype=np.int64) - first))
+
+    def release_text(self, before: int) -> None:
+        """Forget the kept text of frames before ``before`` (written already)."""
+        with self._text_lock:
+            self._texts = [k for k in self._texts if k[0] + k[1] > before]
 
     def _bad_line(self, lines, first_line, exc) -> RotcliError:
         n = self.nchannels

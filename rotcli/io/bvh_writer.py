@@ -5,7 +5,9 @@ needs one (:func:`require_skeleton`).  Frame lines hold the channels in the orde
 hierarchy's CHANNELS lines; a joint with three rotation channels is one rotation group
 (:func:`bvh_groups`), written back in its own channel order, in degrees (the reading of
 rotcli.io.bvh: intrinsic angles in channel order).  Values that passed through are the
-input's text; computed ones are the shortest text that reads back to the same double.
+input's text, so is a computed value that equals the input's value at that frame (the
+``frame`` column says which input frame a row is at: a key, or an unchanged angle); other
+computed ones are the shortest text that reads back to the same double.
 """
 
 from __future__ import annotations
@@ -97,6 +99,9 @@ class BvhSink(TableSink):
         self.frames = frames
         self.frame_time = frame_time or source.frame_time_text
         self._tables = 0
+        self.source = source
+        if opts.float_format is None and hasattr(source, "channel_text"):
+            source.keep_text = True  # before the frames are read
 
     def _header(self, names) -> bytes:
         return (f"{self.hierarchy}\nMOTION\nFrames: {self.frames}\nFrame Time: {self.frame_time}\n"
@@ -125,9 +130,33 @@ class BvhSink(TableSink):
                     f"{self.name}: frame {self.rows + i}: {name} is not a number; BVH frames cannot "
                     "hold missing values (a row that is not a rotation, or a --max-gap gap)"
                 )
-        super().write(t)
+        super().write(self._as_given(t, table))
         if self.rows > self.frames:
             raise RotcliError(f"{self.name}: internal error: more frames than the {self.frames} announced")
+
+    def _as_given(self, t, table):
+        """Float channels as text: the input's own where the value equals the input's at the
+        row's frame, else the shortest text of the double (what the CSV writer writes)."""
+        import numpy as np
+        import pyarrow as pa
+        import pyarrow.compute as pc
+
+        if not getattr(self.source, "keep_text", False) or "frame" not in table.column_names:
+            return t
+        fc = table.column("frame")
+        if not pa.types.is_integer(fc.type) or fc.null_count or not t.num_rows:
+            return t
+        frames = fc.to_numpy().astype(np.int64)
+        cols = []
+        for name, col in zip(t.column_names, t.columns):
+            text = self.source.channel_text(name, frames) if pa.types.is_floating(col.type) else None
+            if text is not None:
+                vals = col.combine_chunks().cast(pa.float64())
+                same = pc.fill_null(pc.equal(pc.cast(text, pa.float64()), vals), False)
+                col = pc.if_else(same, text, pc.cast(vals, pa.string()))
+            cols.append(col)
+        self.source.release_text(int(frames.min()))
+        return pa.table(cols, names=t.column_names)
 
     def _finish(self):
         if self.frames is None:  # nothing written: a BVH with no frames

@@ -8,7 +8,10 @@ angles in radians), and carries its state from one chunk to the next, so a strea
 gives the same values as a whole one.
 
 - Euler: the 2*pi shifts of each angle, and the second solution (a + pi, pi - b, c + pi) of
-  Tait-Bryan sequences, (a + pi, -b, c + pi) of proper Euler ones (first axis = third).
+  Tait-Bryan sequences, (a + pi, -b, c + pi) of proper Euler ones (first axis = third).  At
+  gimbal lock (the middle angle at its singularity, within 3e-13 rad) the rotation depends
+  on a + c or a - c only: the row becomes the member of that one-parameter family nearest to
+  the previous row (the conversion's own choice, third angle 0, jumps up to 180 degrees).
 - axis-angle: (u, angle + 2*pi*k) and (-u, -angle + 2*pi*k).
 - rotation vector: r + 2*pi*k * r/|r|, the multiples of a full turn along the axis.
 
@@ -20,6 +23,7 @@ the last finite one.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -28,6 +32,7 @@ from ..errors import RotcliUsageError
 
 KINDS = ("euler", "rotvec", "axisangle")
 _TURN = 2.0 * math.pi
+_LOCK = 3e-13  # |cos| (|sin| for proper sequences) of the middle angle at gimbal lock
 
 
 def check_unwrap_spec(spec, option: str = "--unwrap") -> None:
@@ -87,6 +92,47 @@ class Unwrapper:
         return d[:, 0] + d[:, 1] + d[:, 2]  # in the angles' unit squared: the same order as radians
 
     def _euler(self, a: np.ndarray) -> np.ndarray:
+        """``a``: finite rows; the rows at gimbal lock one by one (:meth:`_at_lock`), the rows
+        between them as blocks."""
+        mid = a[:, 1] * self.scale
+        lock = np.abs(np.sin(mid) if self.proper else np.cos(mid)) <= _LOCK
+        if not lock.any():
+            return self._euler_block(a)
+        out = np.empty_like(a)
+        lo = 0
+        for i in np.flatnonzero(lock):
+            if i > lo:
+                out[lo:i] = self._euler_block(a[lo:i])
+            prev = None if self._last is None else self._last[3] + self.period * self._last[2]
+            o = self._euler_block(a[i:i + 1])[0]
+            if prev is not None:
+                o = self._at_lock(o, prev)
+            out[i] = o
+            self._last = (o.copy(), 0, np.zeros(3, np.int64), o.copy())
+            lo = i + 1
+        if lo < a.shape[0]:
+            out[lo:] = self._euler_block(a[lo:])
+        return out
+
+    def _at_lock(self, o: np.ndarray, prev: np.ndarray) -> np.ndarray:
+        """The member (a - s t, b, c + t) of the lock family of row ``o`` nearest to ``prev``,
+        when it is the same rotation to 1e-12 rad (``s``: +1 where a + c is what counts)."""
+        from .convert import to_quat
+
+        tries = np.array([o, o + [-1.0, 0.0, 1.0], o + [1.0, 0.0, 1.0]]) * self.scale
+        spec = dataclasses.replace(self.spec, degrees=False) if self.spec.degrees else self.spec
+        q = to_quat(tries, spec)[0]
+        dots = np.abs(q[1:] @ q[0])
+        s = 1.0 if dots[0] >= dots[1] else -1.0
+        da, dc = (o[0] - prev[0]) * self.scale, (o[2] - prev[2]) * self.scale
+        t = (s * da - dc) / 2.0 / self.scale
+        new = o + np.array([-s * t, 0.0, t])
+        q2 = to_quat(np.array([o, new]) * self.scale, spec)[0]
+        err = 2 * np.arctan2(np.linalg.norm(q2[0] - np.sign(q2[0] @ q2[1]) * q2[1]),
+                             np.linalg.norm(q2[0] + np.sign(q2[0] @ q2[1]) * q2[1]))
+        return new if err <= 1e-12 else o
+
+    def _euler_block(self, a: np.ndarray) -> np.ndarray:
         """``a``: finite rows in scipy's ranges (candidate A); returns the unwrapped rows."""
         p = self.period
         b = self._second(a)
