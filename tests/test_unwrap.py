@@ -115,10 +115,12 @@ def test_tait_bryan_takes_the_second_solution_through_the_middle_singularity():
     raw = _euler(rot, "ZYX", True)
     assert raw[:, 1].max() <= 90
     got = unwrap(raw, parse_spec("euler:ZYX:deg"))
-    lock = pitch == 90  # at the singularity the third angle is 0 and the first takes their sum
-    assert lock.sum() == 1 and np.abs(got[lock] - [10 - 20, 90, 0]).max() < 1e-9
+    lock = pitch == 90  # at the singularity scipy sets the third angle to 0 and the first takes their sum
+    assert lock.sum() == 1 and np.abs(raw[lock] - [10 - 20, 90, 0]).max() < 1e-9
+    # unwrapped, the lock row is the member of its family nearest to the previous row (#32)
+    assert np.abs(got[lock] - [10, 90, 20]).max() < 1e-9
     assert np.abs(got[:, 1] - pitch).max() < 1e-6
-    assert np.abs(got[~lock, 0] - 10).max() < 1e-6 and np.abs(got[~lock, 2] - 20).max() < 1e-6
+    assert np.abs(got[:, 0] - 10).max() < 1e-6 and np.abs(got[:, 2] - 20).max() < 1e-6
     assert (Rotation.from_euler("ZYX", got, degrees=True).inv() * rot).magnitude().max() < TOL
 
 

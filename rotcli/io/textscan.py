@@ -31,11 +31,24 @@ class Header:
     data_line: int  # 1-based physical line number of the first data line
     trailing_empty: bool = False  # every line ends with a delimiter: one empty extra field
     vendor: str | None = None  # 'motive', 'qualisys', 'opensim' when recognised
+    angle_unit: str | None = None  # 'deg'/'rad' the header declares (OpenSim inDegrees=yes, Qualisys 6D)
     notes: list[str] = field(default_factory=list)
     header_from_comment: bool = False
     no_header: bool = False
     renamed: dict = field(default_factory=dict)  # de-duplicated name -> the name in the file
     raw_text: dict = field(default_factory=dict)  # name -> its header cell as written ('#timestamp', ' qx')
+
+
+def _declared_unit(lines) -> str | None:
+    """An OpenSim header's angle unit: ``inDegrees=yes|no``, or 'Angles are in degrees.'"""
+    for text in lines:
+        m = re.match(r"\s*indegrees\s*=\s*(yes|no|true|false)\b", text, re.I)
+        if m:
+            return "deg" if m.group(1).lower() in ("yes", "true") else "rad"
+        m = re.search(r"angles are in (degrees|radians)", text, re.I)
+        if m:
+            return "deg" if m.group(1).lower() == "degrees" else "rad"
+    return None
 
 
 def delimiter_name(d: str) -> str:
@@ -267,6 +280,7 @@ def scan_header(sample: bytes, at_eof: bool, fmt: str, *, delimiter: str | None 
         raise RotcliUsageError("--skip-rows must be 0 or more", option="--skip-rows")
     i = skip_rows
     vendor = None
+    angle_unit = None
     notes: list[str] = []
     motive_names = None
     if skip_rows == 0 and lines:
@@ -287,11 +301,13 @@ def scan_header(sample: bytes, at_eof: bool, fmt: str, *, delimiter: str | None 
             while i < len(lines) and _QTM_KEY.match(lines[i][0]):
                 i += 1
             vendor = "qualisys"
+            angle_unit = "deg"  # QTM writes its 6DOF Euler angles in degrees
         else:
             for k in range(min(len(lines), 200)):
                 if lines[k][0].strip().lower() == "endheader":
                     i = k + 1
                     vendor = "opensim"
+                    angle_unit = _declared_unit([ln[0] for ln in lines[:k]])
                     break
     prefixes = (comment,) if comment else DEFAULT_COMMENTS
     last_comment = None
@@ -407,6 +423,7 @@ def scan_header(sample: bytes, at_eof: bool, fmt: str, *, delimiter: str | None 
         data_line=sample.count(b"\n", 0, off) + 1,  # physical: a quoted header name may hold a newline
         trailing_empty=trailing,
         vendor=vendor,
+        angle_unit=angle_unit,
         notes=notes,
         header_from_comment=header_from_comment,
         no_header=no_header,

@@ -221,6 +221,18 @@ def resample_other(rule, v: np.ndarray, idx, frac):
         return np.where(frac == 0, a, np.where(frac == 1, b, a + frac * (b - a)))
 
 
+def keys_as_given(out, vals, idx, frac, outside):
+    """Euler angles out in their own spec: an output time equal to a key's time takes the key's
+    own angles (the same rotation; its angles are not recomputed, so -7.98 stays -7.98)."""
+    key = np.where(frac >= 1.0, idx + 1, idx)
+    at = ((frac == 0) | (frac == 1)) & ~outside
+    at &= np.isfinite(vals[key]).all(axis=1) & np.isfinite(out).all(axis=1)
+    if at.any():
+        out = out.copy()
+        out[at] = vals[key[at]]
+    return out
+
+
 def long_gap(rel_k: np.ndarray, rel_n: np.ndarray, seconds_per_unit: float, factor: float = 10.0):
     """(largest gap, its position, median step, output samples inside long gaps) or None when no
     step between keys is over ``factor`` times the median."""

@@ -16,7 +16,7 @@ from ..timebase import (
     unit_seconds,
 )
 from .arrays import EXTRAPOLATE, METHODS, _converter, _from_quat, _resample_sorted_track
-from .columns import long_gap, plan_columns, resample_other
+from .columns import keys_as_given, long_gap, plan_columns, resample_other
 
 
 def _float_kind(arrow_type) -> bool:
@@ -128,10 +128,9 @@ def resample_table(
     ``frame`` (:class:`rotcli.Frame`), ``relative_to``, ``drop_reference``: as ``--axes``
     ``--pre`` ``--post`` ``--invert``, ``--relative-to`` and ``--drop-reference``, applied
     to the resampled rotations (docs/frames.md).
-    ``positions``: columns interpolated linearly as floats whatever their type (BVH position
-    channels, pose positions).  ``angle_units``: {column, or None for every angle column:
-    'deg' | 'rad' | 'none'} (--angle-unit); ``declared_angle_unit``: the file's ('deg' for
-    OpenSim ``inDegrees=yes``); ``on_note(message)``: where a guessed unit is said (docs/resampling.md).
+    ``positions``: columns always linear, as floats; ``angle_units``: {column, or None for all:
+    'deg'|'rad'|'none'} (--angle-unit); ``declared_angle_unit``: the file's (OpenSim
+    ``inDegrees=yes``: 'deg'); ``on_note(message)``: a guessed unit (docs/resampling.md).
     """
     import pyarrow as pa
 
@@ -445,7 +444,7 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
         if out is None:  # the dropped reference
             continue
         if gdst == src and src.kind == "euler" and plans.frame is None and not relative:
-            out = _keys_as_given(out, vals, idx, frac, outside)
+            out = keys_as_given(out, vals, idx, frac, outside)
         if plans.unwrap:
             w = Unwrapper(gdst)
             if gdst == src and plans.frame is None and not relative:
@@ -479,18 +478,6 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
         else:
             res[c] = col.take(pa.array(rows[prev]))
     return res
-
-
-def _keys_as_given(out, vals, idx, frac, outside):
-    """Euler angles out in their own spec: an output time equal to a key's time takes the key's
-    own angles (the same rotation; its angles are not recomputed, so -7.98 stays -7.98)."""
-    key = np.where(frac >= 1.0, idx + 1, idx)
-    at = ((frac == 0) | (frac == 1)) & ~outside
-    at &= np.isfinite(vals[key]).all(axis=1) & np.isfinite(out).all(axis=1)
-    if at.any():
-        out = out.copy()
-        out[at] = vals[key[at]]
-    return out
 
 
 def _float_values(col, rows) -> np.ndarray:
