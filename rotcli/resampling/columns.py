@@ -182,13 +182,14 @@ def plan_columns(kinds: dict, values, positions=(), declared=None, given=None, w
     """{column: rule} for the columns that are not rotations or times: ``kinds`` maps each to
     'float' or 'int' (others are held and need no rule); ``values(c)`` gives a float column's
     values over the whole table (its unit is decided once, not per track); ``given``:
-    {column or None (all): 'deg' | 'rad' | 'none'} from --angle-unit.  Rules: ('linear',),
+    {column or None (every angle column without a unit in its name): 'deg' | 'rad' | 'none'}
+    from --angle-unit.  Rules: ('linear',),
     ('circle', period), ('degrees',) (whole degrees), ('counter',), ('steps',) (a counter where
     it rises by a constant step) or ('hold',)."""
     given = given or {}
     rules = {}
     for c, kind in kinds.items():
-        g = given.get(c, given.get(None) if is_angle_name(c) else None)
+        g = given.get(c, given.get(None) if is_angle_name(c) and name_unit(c) is None else None)
         if c in positions:
             rules[c] = ("linear",)
         elif kind == "float":
