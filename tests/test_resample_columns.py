@@ -228,7 +228,7 @@ def test_bvh_joints_with_one_or_two_rotation_channels_are_rotations(tmp_path):
     rot = Slerp(t, Rotation.from_euler("XZY", np.column_stack([ax, az, 0 * ax]), degrees=True))(tn)
     want = rot.as_euler("XZY", degrees=True)
     assert np.abs(got.values[:, 8:10] - want[:, :2]).max() <= 1e-9
-    assert np.abs(want[:, 2]).max() < 0.05  # the angle about the absent axis, dropped: second order
+    assert np.abs(want[:, 2]).max() < 0.015  # the angle about the absent axis, dropped: second order (0.012)
 
 
 def test_bvh_resample_unwraps_through_gimbal_lock(tmp_path):

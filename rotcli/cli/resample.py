@@ -74,9 +74,10 @@ def resample(inputs, time_col, rate, step, times_file, method, from_spec, column
 
     Rotations are interpolated with slerp or squad (C1 at every key, also on uneven time
     steps; keys are brought into one hemisphere first and are passed through exactly).
-    Other float columns are interpolated linearly, angles among them (roll, pitch, yaw,
-    heading, deg/rad units) on the circle; integer counters are interpolated and rounded;
-    other integer and text columns take the value of the nearest earlier key.  The time
+    Positions are interpolated linearly; other float columns too, angles among them (roll,
+    pitch, yaw, heading, deg/rad units; --angle-unit) on the circle; integer counters (seq,
+    frame, counter, index, a constant step) are interpolated and rounded; ids, codes and other
+    integer and text columns take the value of the nearest earlier key (docs/resampling.md).  The time
     column (found as `rotcli info` says when --time is omitted) keeps its name and type:
     integer nanoseconds stay integer nanoseconds, secs+nsecs and ISO text come back so.
 
