@@ -282,3 +282,10 @@ def test_bvh_resample_writes_the_keys_own_text_at_key_times(tmp_path):
     same = np.array(a, float) == np.array(b, float)
     assert (a[same] == b[same]).all() and same.mean() > 0.9  # the rest: unwrapped (test_bvh_write)
     assert "-7.98" in a[same] and "-7.9799999999999995" not in out.read_text()
+    # scipy's ranges (--no-unwrap): the keys whose angles are in them keep their text too
+    r = run(["resample", str(MOCAPBANK), "--step", "0.0166665", "-o", str(out), "-q", "--no-unwrap",
+             "--overwrite", "--chunk-rows", "64"])
+    assert r.code == 0, r.err
+    b = np.array(_tokens(out.read_bytes())[::2], dtype=object)
+    same = np.array(a, float) == np.array(b, float)
+    assert (a[same] == b[same]).all() and "-7.98" in b and "-7.9799999999999995" not in out.read_text()

@@ -175,7 +175,7 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
         candidates = [c for c in src.columns if c not in tparts and c not in (by_cols or ())]
 
         groups = plan.groups(src, group_finder(src, col_groups, from_spec, candidates, tell=tell),
-                             note if tell else None, hinges=True)
+                             note if tell else None, hinges=frame is None and relative_to is None)
         plan.bind(src, groups, time=time_col, time_unit=time_unit or own_unit)
         if not quiet:
             note_renamed(src)

@@ -222,12 +222,17 @@ def resample_other(rule, v: np.ndarray, idx, frac):
         return np.where(frac == 0, a, np.where(frac == 1, b, a + frac * (b - a)))
 
 
-def keys_as_given(out, vals, idx, frac, outside):
+def keys_as_given(out, vals, idx, frac, outside, tol=None):
     """Euler angles out in their own spec: an output time equal to a key's time takes the key's
-    own angles (the same rotation; its angles are not recomputed, so -7.98 stays -7.98)."""
+    own angles (the same rotation; its angles are not recomputed, so -7.98 stays -7.98).
+    ``tol`` (without --unwrap: scipy's ranges): only where the recomputed angles are within
+    ``tol`` of the key's, so a key outside scipy's ranges, or at gimbal lock with its own
+    split, keeps the ranges' form."""
     key = np.where(frac >= 1.0, idx + 1, idx)
     at = ((frac == 0) | (frac == 1)) & ~outside
     at &= np.isfinite(vals[key]).all(axis=1) & np.isfinite(out).all(axis=1)
+    if tol is not None:
+        at &= (np.abs(out - vals[key]) <= tol).all(axis=1)
     if at.any():
         out = out.copy()
         out[at] = vals[key[at]]

@@ -444,7 +444,8 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
         if out is None:  # the dropped reference
             continue
         if gdst == src and src.kind == "euler" and plans.frame is None and not relative:
-            out = keys_as_given(out, vals, idx, frac, outside)
+            out = keys_as_given(out, vals, idx, frac, outside,
+                                None if plans.unwrap else 1e-12 * (360.0 if src.degrees else 6.3))
         if plans.unwrap:
             w = Unwrapper(gdst)
             if gdst == src and plans.frame is None and not relative:
