@@ -247,3 +247,38 @@ def test_cli_unwrap_on_quaternion_output_is_a_usage_error(tmp_path):
     out = tmp_path / "o.csv"
     r = run(["convert", str(src), "--to", "quat", "--unwrap", "-o", str(out)])
     assert r.code == 2 and r.error_lines and "--unwrap applies to Euler" in r.err and not out.exists()
+
+
+@pytest.mark.parametrize("seq,lock", [("ZXY", 90.0), ("zxy", -90.0), ("XYZ", 90.0), ("ZXZ", 0.0), ("yzy", 180.0)])
+def test_rows_at_gimbal_lock_take_the_family_member_nearest_the_previous_row(seq, lock):
+    """Planted bug: lock rows keep scipy's third angle 0 (a jump in two channels).  A track sits
+    at lock for 2950 of its 3000 rows while its first and third angles turn slowly.  Oracle, row
+    by row in plain Python: the family of a lock row is the lines x + s*y = sigma (+ turns) at
+    the middle angle ``lock``; the output is the point of those lines nearest the previous row."""
+    n = 3000
+    k = np.arange(n)
+    a, c = 30 + 0.07 * k, 40 + 0.05 * k
+    mid = np.full(n, lock)
+    mid[:50] = lock + np.linspace(20, 0.5, 50) * (-1 if lock > 0 else 1)
+    rot = Rotation.from_euler(seq, np.column_stack([a, mid, c]), degrees=True)
+    raw = _euler(rot, seq, True)
+    assert np.abs(raw[50:, 2]).max() == 0  # scipy: the third angle 0 at lock
+    spec = parse_spec(f"euler:{seq}:deg")
+    got = unwrap(raw, spec)
+    assert (Rotation.from_euler(seq, got, degrees=True).inv() * rot).magnitude().max() < TOL
+    # s: which of x + y, x - y the rotation at lock depends on (scipy decides)
+    base = Rotation.from_euler(seq, [[10.0, lock, 20.0]], degrees=True)
+    s = 1.0 if (base.inv() * Rotation.from_euler(seq, [[9.0, lock, 21.0]], degrees=True)).magnitude()[0] < 1e-9 else -1.0
+    prev = got[49]
+    for i in range(50, n):
+        sigma = raw[i, 0] + s * raw[i, 2]
+        cands = []
+        for m in range(-3, 4):
+            t = (sigma + 360 * m - (prev[0] + s * prev[2])) / 2
+            cands.append((prev[0] + t, prev[2] + s * t))
+        best = min(cands, key=lambda q: (q[0] - prev[0]) ** 2 + (q[1] - prev[2]) ** 2)
+        assert abs(got[i, 0] - best[0]) < 1e-9 and abs(got[i, 2] - best[1]) < 1e-9, (i, got[i], best)
+        prev = got[i]
+    assert np.abs(np.diff(got[:, [0, 2]], axis=0)).max() < 1.0  # no jump
+    w = Unwrapper(spec)  # chunks change nothing, also inside a run at lock
+    assert np.array_equal(np.concatenate([w(part) for part in np.array_split(raw, 7)]), got)

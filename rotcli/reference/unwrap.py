@@ -55,10 +55,12 @@ class Unwrapper:
         self.scale = math.pi / 180.0 if spec.degrees else 1.0  # to radians, for distances
         self.proper = spec.kind == "euler" and spec.layout[0].lower() == spec.layout[2].lower()
         self._last = None  # state after the last finite row; its meaning depends on the kind
+        self._lock = None  # (s, a - s c) when the last row was at gimbal lock (Euler)
 
     def reset(self) -> None:
         """Forget the previous rows (a new track starts)."""
         self._last = None
+        self._lock = None
 
     def __call__(self, values: np.ndarray) -> np.ndarray:
         a = np.asarray(values)
@@ -92,45 +94,75 @@ class Unwrapper:
         return d[:, 0] + d[:, 1] + d[:, 2]  # in the angles' unit squared: the same order as radians
 
     def _euler(self, a: np.ndarray) -> np.ndarray:
-        """``a``: finite rows; the rows at gimbal lock one by one (:meth:`_at_lock`), the rows
+        """``a``: finite rows; the runs of rows at gimbal lock (:meth:`_at_lock`) and the rows
         between them as blocks."""
         mid = a[:, 1] * self.scale
         lock = np.abs(np.sin(mid) if self.proper else np.cos(mid)) <= _LOCK
         if not lock.any():
+            self._lock = None
             return self._euler_block(a)
         out = np.empty_like(a)
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], lock.astype(np.int8), [0]])))
         lo = 0
-        for i in np.flatnonzero(lock):
-            if i > lo:
-                out[lo:i] = self._euler_block(a[lo:i])
+        carry, self._lock = (self._lock if lock[0] else None), None
+        for s0, e0 in zip(edges[0::2], edges[1::2]):
+            if s0 > lo:
+                out[lo:s0] = self._euler_block(a[lo:s0])
             prev = None if self._last is None else self._last[3] + self.period * self._last[2]
-            o = self._euler_block(a[i:i + 1])[0]
-            if prev is not None:
-                o = self._at_lock(o, prev)
-            out[i] = o
-            self._last = (o.copy(), 0, np.zeros(3, np.int64), o.copy())
-            lo = i + 1
+            o = self._at_lock(self._euler_block(a[s0:e0]), a[s0:e0], prev, carry if s0 == 0 else None)
+            out[s0:e0] = o
+            self._last = (o[-1].copy(), 0, np.zeros(3, np.int64), o[-1].copy())
+            lo = e0
         if lo < a.shape[0]:
+            self._lock = None
             out[lo:] = self._euler_block(a[lo:])
         return out
 
-    def _at_lock(self, o: np.ndarray, prev: np.ndarray) -> np.ndarray:
-        """The member (a - s t, b, c + t) of the lock family of row ``o`` nearest to ``prev``,
-        when it is the same rotation to 1e-12 rad (``s``: +1 where a + c is what counts)."""
+    def _at_lock(self, o: np.ndarray, raw: np.ndarray, prev, carry=None) -> np.ndarray:
+        """Consecutive rows at lock: each the member (a - s t, b, c + t) of its family nearest to
+        the row before (``s`` = +1 where a + c is what the rotation depends on, else -1).  The
+        nearest member keeps the previous row's a - s c, and a + s c is the row's own (made
+        continuous by whole turns, from the conversion's ``raw`` rows); a row that would not stay
+        its rotation to 1e-12 rad keeps its own angles ``o``.  ``carry``: (s, a - s c) of the run
+        the previous chunk ended in, so that a chunk boundary changes nothing."""
         from .convert import to_quat
 
-        tries = np.array([o, o + [-1.0, 0.0, 1.0], o + [1.0, 0.0, 1.0]]) * self.scale
+        p, sc = self.period, self.scale
         spec = dataclasses.replace(self.spec, degrees=False) if self.spec.degrees else self.spec
-        q = to_quat(tries, spec)[0]
-        dots = np.abs(q[1:] @ q[0])
-        s = 1.0 if dots[0] >= dots[1] else -1.0
-        da, dc = (o[0] - prev[0]) * self.scale, (o[2] - prev[2]) * self.scale
-        t = (s * da - dc) / 2.0 / self.scale
-        new = o + np.array([-s * t, 0.0, t])
-        q2 = to_quat(np.array([o, new]) * self.scale, spec)[0]
-        err = 2 * np.arctan2(np.linalg.norm(q2[0] - np.sign(q2[0] @ q2[1]) * q2[1]),
-                             np.linalg.norm(q2[0] + np.sign(q2[0] @ q2[1]) * q2[1]))
-        return new if err <= 1e-12 else o
+
+        def quat(v):
+            return to_quat(v * sc, spec)[0]
+
+        q0 = quat(raw)
+        plus = np.abs(np.sum(quat(raw + [-1.0, 0.0, 1.0]) * q0, axis=1))
+        minus = np.abs(np.sum(quat(raw + [1.0, 0.0, 1.0]) * q0, axis=1))
+        s = np.where(plus >= minus, 1.0, -1.0)
+        out = o.copy()
+        # the middle angle: the conversion's own, in the turn the rows continue (its second
+        # solution differs from it by rounding only, and the choice would depend on the chunks)
+        out[:, 1] = raw[:, 1] + p * np.rint((o[:, 1] - raw[:, 1]) / p)
+        start = 0
+        if prev is None:  # the track starts at lock: its first row stays as it is
+            prev, start = o[0], 1
+        bounds = [start] + [int(k) + 1 for k in np.flatnonzero(np.diff(s)) if k + 1 > start] + [o.shape[0]]
+        for i, j in zip(bounds[:-1], bounds[1:]):
+            if i >= j:
+                continue
+            si = s[i]
+            d = carry[1] if carry is not None and i == 0 and carry[0] == si else prev[0] - si * prev[2]
+            self._lock = (si, d)
+            sig = np.concatenate([[prev[0] + si * prev[2]], raw[i:j, 0] + si * raw[i:j, 2]])
+            turns = np.cumsum(np.rint(-np.diff(sig) / p))
+            sig = sig[1:] + p * turns  # one rounding: the same bits whatever the chunks
+            out[i:j, 0] = (sig + d) / 2
+            out[i:j, 2] = si * (sig - d) / 2
+            prev = out[j - 1]
+        q1 = quat(out)
+        q1 *= np.where(np.sum(q0 * q1, axis=1) < 0, -1.0, 1.0)[:, None]
+        err = 2 * np.arctan2(np.linalg.norm(q0 - q1, axis=1), np.linalg.norm(q0 + q1, axis=1))
+        bad = err > 1e-12
+        out[bad] = o[bad]
+        return out
 
     def _euler_block(self, a: np.ndarray) -> np.ndarray:
         """``a``: finite rows in scipy's ranges (candidate A); returns the unwrapped rows."""
