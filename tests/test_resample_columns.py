@@ -232,10 +232,12 @@ def test_bvh_joints_with_one_or_two_rotation_channels_are_rotations(tmp_path):
 
 
 def test_bvh_resample_unwraps_through_gimbal_lock(tmp_path):
-    """Planted bug: the lock row keeps the conversion's (Z + Y, 90, 0): a 40 degree jump in Z and Y."""
+    """Planted bugs: the lock row keeps the conversion's (Z + Y, 90, 0), a 40 degree jump in Z and
+    Y; a lock row the input gives with its own split moved to the nearest member."""
     k = np.arange(N)
     x = 90 + 5.0 * np.where(k % 2 == 0, -1, 1)  # every midpoint is X = 90 exactly
-    frames = [["0", "0", "0", "30", repr(float(x[i])), "40"] for i in k]
+    x[::10] = 90  # and every tenth frame is at lock with a split of its own (Z + Y = 70): kept as given
+    frames = [["0", "0", "0"] + (["30", repr(float(x[i])), "40"] if x[i] != 90 else ["35", "90", "35"]) for i in k]
     src = _bvh(tmp_path / "g.bvh", [("Hips", ["Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation",
                                               "Yrotation"])], frames)
     out = tmp_path / "g20.bvh"
@@ -246,8 +248,15 @@ def test_bvh_resample_unwraps_through_gimbal_lock(tmp_path):
     want = Slerp(t, Rotation.from_euler("ZXY", np.column_stack([0 * x + 30, x, 0 * x + 40]), degrees=True))(tn)
     err = (Rotation.from_euler("ZXY", got.values[:, 3:6], degrees=True).inv() * want).magnitude()
     assert err.max() <= 1e-12
-    assert np.abs(got.values[1::2, 4] - 90).max() <= 1e-9  # the locked rows
-    assert np.abs(got.values[:, 3] - 30).max() <= 1e-6 and np.abs(got.values[:, 5] - 40).max() <= 1e-6
+    mid = (x[:-1] + x[1:]) / 2  # Z and Y constant: the midpoints' X is the mean, mostly 90 (lock)
+    assert np.abs(got.values[1::2, 4] - mid).max() <= 1e-9 and (mid == 90).sum() > N // 2
+    other = np.arange(got.frames) % 20 != 0
+    assert np.abs(got.values[other, 3] - 30).max() <= 1e-6 and np.abs(got.values[other, 5] - 40).max() <= 1e-6
+    keys = _tokens(out.read_bytes())[::20]  # the frames at lock in the input: their own split and text
+    assert all(row[3:] == ["35", "90", "35"] for row in keys)
+    c = run(["convert", str(src), "-o", str(tmp_path / "gc.bvh"), "-q", *CHUNK])
+    assert c.code == 0, c.err
+    assert _tokens((tmp_path / "gc.bvh").read_bytes()) == _tokens(src.read_bytes())  # nothing to unwrap
 
 
 # ---------------------------------------------------------------- BVH text

@@ -180,6 +180,7 @@ class TableConverter:
                 )
                 vals = res.values
             if p.unwrap is not None:
+                ok = None
                 if a is not None and self.frame is None and p.dst == p.src and p.src.kind == "euler":
                     # the same angles in: they stay as given (exactly) unless a turn or the
                     # second solution is needed to continue the previous row (and no third
@@ -187,7 +188,7 @@ class TableConverter:
                     ok = np.isfinite(vals).all(axis=1)
                     vals = np.where(ok[:, None], a, vals)
                     p.track.n_gimbal = gimbal
-                vals = p.unwrap(vals)
+                vals = p.unwrap(vals, ok)
             for j, name in enumerate(p.out_names):
                 produced[name] = numpy_to_arrow(vals[:, j])
         arrays = []

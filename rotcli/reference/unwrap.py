@@ -56,24 +56,30 @@ class Unwrapper:
         self.proper = spec.kind == "euler" and spec.layout[0].lower() == spec.layout[2].lower()
         self._last = None  # state after the last finite row; its meaning depends on the kind
         self._lock = None  # (s, a - s c) when the last row was at gimbal lock (Euler)
+        self._given = None  # during a call: the rows whose lock split is the input's
 
     def reset(self) -> None:
         """Forget the previous rows (a new track starts)."""
         self._last = None
         self._lock = None
 
-    def __call__(self, values: np.ndarray) -> np.ndarray:
+    def __call__(self, values: np.ndarray, given=None) -> np.ndarray:
+        """``given``: a mask of Euler rows that are the input's own angles: at gimbal lock they
+        keep their split (only whole turns or the second solution move them)."""
         a = np.asarray(values)
         out = np.array(a, dtype=np.float64, copy=True)
         if out.ndim != 2 or out.shape[0] == 0:
             return out.astype(a.dtype, copy=False)
         run = {"euler": self._euler, "axisangle": self._axisangle, "rotvec": self._rotvec}[self.kind]
         ok = np.isfinite(out).all(axis=1)
+        self._given = None if given is None else np.asarray(given, dtype=bool)
         if ok.all():
             out = run(out)
         elif ok.any():
             rows = np.flatnonzero(ok)
+            self._given = None if self._given is None else self._given[rows]
             out[rows] = run(out[rows])
+        self._given = None
         return out.astype(a.dtype, copy=False)
 
     # ------------------------------------------------------------------ Euler
@@ -98,6 +104,8 @@ class Unwrapper:
         between them as blocks."""
         mid = a[:, 1] * self.scale
         lock = np.abs(np.sin(mid) if self.proper else np.cos(mid)) <= _LOCK
+        if self._given is not None:
+            lock &= ~self._given
         if not lock.any():
             self._lock = None
             return self._euler_block(a)

@@ -227,7 +227,7 @@ def keys_as_given(out, vals, idx, frac, outside, tol=None):
     own angles (the same rotation; its angles are not recomputed, so -7.98 stays -7.98).
     ``tol`` (without --unwrap: scipy's ranges): only where the recomputed angles are within
     ``tol`` of the key's, so a key outside scipy's ranges, or at gimbal lock with its own
-    split, keeps the ranges' form."""
+    split, keeps the ranges' form.  Returns (angles, the mask of rows that are a key's)."""
     key = np.where(frac >= 1.0, idx + 1, idx)
     at = ((frac == 0) | (frac == 1)) & ~outside
     at &= np.isfinite(vals[key]).all(axis=1) & np.isfinite(out).all(axis=1)
@@ -236,7 +236,7 @@ def keys_as_given(out, vals, idx, frac, outside, tol=None):
     if at.any():
         out = out.copy()
         out[at] = vals[key[at]]
-    return out
+    return out, at
 
 
 def long_gap(rel_k: np.ndarray, rel_n: np.ndarray, seconds_per_unit: float, factor: float = 10.0):

@@ -443,15 +443,16 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
     for (cols, src, gdst, out_names, _), out, vals in zip(plans.groups, outs, inputs):
         if out is None:  # the dropped reference
             continue
+        given = None
         if gdst == src and src.kind == "euler" and plans.frame is None and not relative:
-            out = keys_as_given(out, vals, idx, frac, outside,
+            out, given = keys_as_given(out, vals, idx, frac, outside,
                                 None if plans.unwrap else 1e-12 * (360.0 if src.degrees else 6.3))
         if plans.unwrap:
             w = Unwrapper(gdst)
             if gdst == src and plans.frame is None and not relative:
                 # continue from the input's own first angles (BVH: as the file has them)
                 w(vals[np.isfinite(vals).all(axis=1)][:1])
-            out = w(out)
+            out = w(out, given)
         for j, name in enumerate(out_names):
             if name is not None:
                 res[name] = np.ascontiguousarray(out[:, j])
