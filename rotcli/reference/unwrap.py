@@ -11,7 +11,8 @@ gives the same values as a whole one.
   Tait-Bryan sequences, (a + pi, -b, c + pi) of proper Euler ones (first axis = third).  At
   gimbal lock (the middle angle at its singularity, within 3e-13 rad) the rotation depends
   on a + c or a - c only: the row becomes the member of that one-parameter family nearest to
-  the previous row (the conversion's own choice, third angle 0, jumps up to 180 degrees).
+  the previous row (the conversion's own choice, third angle 0, jumps up to 180 degrees);
+  rows marked ``given`` (the input's own angles) keep their split.
 - axis-angle: (u, angle + 2*pi*k) and (-u, -angle + 2*pi*k).
 - rotation vector: r + 2*pi*k * r/|r|, the multiples of a full turn along the axis.
 
