@@ -185,6 +185,14 @@ def test_angle_units_come_from_names_the_file_and_the_option_before_the_range(tm
     assert np.abs(got["roll"] - lin).max() <= 1e-12 and np.abs(got["knee_angle_r"] - lin).max() <= 1e-12
     assert np.abs(got["tilt"] - 3.25).max() <= 1e-12
     assert np.abs(np.abs(got["headingrad"]) - np.pi).max() <= 1e-12  # its name's unit wins over --angle-unit deg
+    _, err = halfway(sto, "-q")
+    assert "note" not in err  # -q hides the note
+    import rotcli
+    import pyarrow as pa
+
+    table = pa.table({c: np.asarray(v, float) for c, v in cols.items()})
+    with pytest.warns(UserWarning, match="--angle-unit roll=deg"):  # the API says it too
+        rotcli.resample_table(table, "time", step=0.005, device="numpy")
     bad = run(["resample", str(sto), "--time", "time", "--step", "0.005", "--angle-unit", "grad"])
     assert bad.code == 2 and "--angle-unit" in bad.err
 

@@ -236,7 +236,7 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
                 max_gap=max_gap, by=by_cols, sort=sort, dedupe=dedupe, converter=converter,
                 source_name=src.name, unwrap=plan.unwrap, on_warning=note, max_samples=max_samples,
                 frame=frame, relative_to=relative_to, drop_reference=drop_reference, positions=positions,
-                angle_units=units, declared_angle_unit=declared, on_note=None if quiet else note,
+                angle_units=units, declared_angle_unit=declared, on_note=_quiet if quiet else note,
             )
 
         frame_time = _frame_time(rate, step) if plan.layout == "bvh" else None
@@ -254,6 +254,10 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
         bar.close()
         for line in list(src.warnings) + ([] if quiet else getattr(sink, "notes", [])):
             note(line)
+
+
+def _quiet(msg) -> None:
+    """-q: notes are not shown."""
 
 
 def _angle_units(given) -> dict:

@@ -130,7 +130,7 @@ def resample_table(
     to the resampled rotations (docs/frames.md).
     ``positions``: columns always linear, as floats; ``angle_units``: {column, or None for all:
     'deg'|'rad'|'none'} (--angle-unit); ``declared_angle_unit``: the file's (OpenSim
-    ``inDegrees=yes``: 'deg'); ``on_note(message)``: a guessed unit (docs/resampling.md).
+    ``inDegrees=yes``: 'deg'); ``on_note(message)``: a guessed unit (docs/resampling.md; default: as ``on_warning``).
     """
     import pyarrow as pa
 
@@ -204,7 +204,7 @@ def resample_table(
              if c not in time_parts and c not in by_cols and c not in plans.owned
              and (_float_kind(table.column(c).type) or pa.types.is_integer(table.column(c).type))}
     rules = plan_columns(kinds, lambda c: _float_values(table.column(c), None), set(positions),
-                         declared_angle_unit, angle_units, where, on_note)
+                         declared_angle_unit, angle_units, where, on_note or warn)
     worst = None
     if by_cols and table.column(0).num_chunks > 1:
         # one chunk per column: a take per track on a many-chunk column costs the whole
