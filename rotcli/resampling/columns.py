@@ -160,14 +160,6 @@ def whole_degrees(v: np.ndarray, idx, frac) -> np.ndarray:
     return wrap_like(r, v.astype(np.float64), 360.0).astype(np.int64)
 
 
-def is_counter(v: np.ndarray) -> bool:
-    """An integer column that increases within the track and never decreases."""
-    if v.shape[0] < 2:
-        return False
-    d = np.diff(v)
-    return bool((d >= 0).all() and (d > 0).any())
-
-
 def counter(v: np.ndarray, idx, frac) -> np.ndarray:
     """Linear interpolation rounded to the nearest integer, half up, in int64 (a half that float
     rounding made 0.49999999999999994 is still a half); a segment that decreases (a counter that
