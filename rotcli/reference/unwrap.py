@@ -8,7 +8,11 @@ angles in radians), and carries its state from one chunk to the next, so a strea
 gives the same values as a whole one.
 
 - Euler: the 2*pi shifts of each angle, and the second solution (a + pi, pi - b, c + pi) of
-  Tait-Bryan sequences, (a + pi, -b, c + pi) of proper Euler ones (first axis = third).
+  Tait-Bryan sequences, (a + pi, -b, c + pi) of proper Euler ones (first axis = third).  At
+  gimbal lock (the middle angle at its singularity, within 3e-13 rad) the rotation depends
+  on a + c or a - c only: the row becomes the member of that one-parameter family nearest to
+  the previous row (the conversion's own choice, third angle 0, jumps up to 180 degrees);
+  rows marked ``given`` (the input's own angles) keep their split.
 - axis-angle: (u, angle + 2*pi*k) and (-u, -angle + 2*pi*k).
 - rotation vector: r + 2*pi*k * r/|r|, the multiples of a full turn along the axis.
 
@@ -20,6 +24,7 @@ the last finite one.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -28,6 +33,7 @@ from ..errors import RotcliUsageError
 
 KINDS = ("euler", "rotvec", "axisangle")
 _TURN = 2.0 * math.pi
+_LOCK = 3e-13  # |cos| (|sin| for proper sequences) of the middle angle at gimbal lock
 
 
 def check_unwrap_spec(spec, option: str = "--unwrap") -> None:
@@ -50,23 +56,31 @@ class Unwrapper:
         self.scale = math.pi / 180.0 if spec.degrees else 1.0  # to radians, for distances
         self.proper = spec.kind == "euler" and spec.layout[0].lower() == spec.layout[2].lower()
         self._last = None  # state after the last finite row; its meaning depends on the kind
+        self._lock = None  # (s, a - s c) when the last row was at gimbal lock (Euler)
+        self._given = None  # during a call: the rows whose lock split is the input's
 
     def reset(self) -> None:
         """Forget the previous rows (a new track starts)."""
         self._last = None
+        self._lock = None
 
-    def __call__(self, values: np.ndarray) -> np.ndarray:
+    def __call__(self, values: np.ndarray, given=None) -> np.ndarray:
+        """``given``: a mask of Euler rows that are the input's own angles: at gimbal lock they
+        keep their split (only whole turns or the second solution move them)."""
         a = np.asarray(values)
         out = np.array(a, dtype=np.float64, copy=True)
         if out.ndim != 2 or out.shape[0] == 0:
             return out.astype(a.dtype, copy=False)
         run = {"euler": self._euler, "axisangle": self._axisangle, "rotvec": self._rotvec}[self.kind]
         ok = np.isfinite(out).all(axis=1)
+        self._given = None if given is None else np.asarray(given, dtype=bool)
         if ok.all():
             out = run(out)
         elif ok.any():
             rows = np.flatnonzero(ok)
+            self._given = None if self._given is None else self._given[rows]
             out[rows] = run(out[rows])
+        self._given = None
         return out.astype(a.dtype, copy=False)
 
     # ------------------------------------------------------------------ Euler
@@ -87,6 +101,79 @@ class Unwrapper:
         return d[:, 0] + d[:, 1] + d[:, 2]  # in the angles' unit squared: the same order as radians
 
     def _euler(self, a: np.ndarray) -> np.ndarray:
+        """``a``: finite rows; the runs of rows at gimbal lock (:meth:`_at_lock`) and the rows
+        between them as blocks."""
+        mid = a[:, 1] * self.scale
+        lock = np.abs(np.sin(mid) if self.proper else np.cos(mid)) <= _LOCK
+        if self._given is not None:
+            lock &= ~self._given
+        if not lock.any():
+            self._lock = None
+            return self._euler_block(a)
+        out = np.empty_like(a)
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], lock.astype(np.int8), [0]])))
+        lo = 0
+        carry, self._lock = (self._lock if lock[0] else None), None
+        for s0, e0 in zip(edges[0::2], edges[1::2]):
+            if s0 > lo:
+                out[lo:s0] = self._euler_block(a[lo:s0])
+            prev = None if self._last is None else self._last[3] + self.period * self._last[2]
+            o = self._at_lock(self._euler_block(a[s0:e0]), a[s0:e0], prev, carry if s0 == 0 else None)
+            out[s0:e0] = o
+            self._last = (o[-1].copy(), 0, np.zeros(3, np.int64), o[-1].copy())
+            lo = e0
+        if lo < a.shape[0]:
+            self._lock = None
+            out[lo:] = self._euler_block(a[lo:])
+        return out
+
+    def _at_lock(self, o: np.ndarray, raw: np.ndarray, prev, carry=None) -> np.ndarray:
+        """Consecutive rows at lock: each the member (a - s t, b, c + t) of its family nearest to
+        the row before (``s`` = +1 where a + c is what the rotation depends on, else -1).  The
+        nearest member keeps the previous row's a - s c, and a + s c is the row's own (made
+        continuous by whole turns, from the conversion's ``raw`` rows); a row that would not stay
+        its rotation to 1e-12 rad keeps its own angles ``o``.  ``carry``: (s, a - s c) of the run
+        the previous chunk ended in, so that a chunk boundary changes nothing."""
+        from .convert import to_quat
+
+        p, sc = self.period, self.scale
+        spec = dataclasses.replace(self.spec, degrees=False) if self.spec.degrees else self.spec
+
+        def quat(v):
+            return to_quat(v * sc, spec)[0]
+
+        q0 = quat(raw)
+        plus = np.abs(np.sum(quat(raw + [-1.0, 0.0, 1.0]) * q0, axis=1))
+        minus = np.abs(np.sum(quat(raw + [1.0, 0.0, 1.0]) * q0, axis=1))
+        s = np.where(plus >= minus, 1.0, -1.0)
+        out = o.copy()
+        # the middle angle: the conversion's own, in the turn the rows continue (its second
+        # solution differs from it by rounding only, and the choice would depend on the chunks)
+        out[:, 1] = raw[:, 1] + p * np.rint((o[:, 1] - raw[:, 1]) / p)
+        start = 0
+        if prev is None:  # the track starts at lock: its first row stays as it is
+            prev, start = o[0], 1
+        bounds = [start] + [int(k) + 1 for k in np.flatnonzero(np.diff(s)) if k + 1 > start] + [o.shape[0]]
+        for i, j in zip(bounds[:-1], bounds[1:]):
+            if i >= j:
+                continue
+            si = s[i]
+            d = carry[1] if carry is not None and i == 0 and carry[0] == si else prev[0] - si * prev[2]
+            self._lock = (si, d)
+            sig = np.concatenate([[prev[0] + si * prev[2]], raw[i:j, 0] + si * raw[i:j, 2]])
+            turns = np.cumsum(np.rint(-np.diff(sig) / p))
+            sig = sig[1:] + p * turns  # one rounding: the same bits whatever the chunks
+            out[i:j, 0] = (sig + d) / 2
+            out[i:j, 2] = si * (sig - d) / 2
+            prev = out[j - 1]
+        q1 = quat(out)
+        q1 *= np.where(np.sum(q0 * q1, axis=1) < 0, -1.0, 1.0)[:, None]
+        err = 2 * np.arctan2(np.linalg.norm(q0 - q1, axis=1), np.linalg.norm(q0 + q1, axis=1))
+        bad = err > 1e-12
+        out[bad] = o[bad]
+        return out
+
+    def _euler_block(self, a: np.ndarray) -> np.ndarray:
         """``a``: finite rows in scipy's ranges (candidate A); returns the unwrapped rows."""
         p = self.period
         b = self._second(a)

@@ -16,7 +16,7 @@ from ..timebase import (
     unit_seconds,
 )
 from .arrays import EXTRAPOLATE, METHODS, _converter, _from_quat, _resample_sorted_track
-from .columns import angle_unit, circular, counter, is_counter, long_gap
+from .columns import keys_as_given, long_gap, plan_columns, resample_other
 from .tracks import _track_label, _tracks
 
 
@@ -90,6 +90,10 @@ def resample_table(
     relative_to=None,
     drop_reference: bool = False,
     positions=(),
+    linear=(),
+    angle_units=None,
+    declared_angle_unit=None,
+    on_note=None,
 ):
     """Resample the rotation groups of a pandas DataFrame or pyarrow Table onto new times.
 
@@ -128,6 +132,9 @@ def resample_table(
     ``--pre`` ``--post`` ``--invert``, ``--relative-to`` and ``--drop-reference``, applied
     to the resampled rotations (docs/frames.md); ``positions``: (group index or None, (x, y, z))
     per position triple, moved with them (:mod:`rotcli.reference.positions`).
+    ``linear``: columns always linear, as floats (positions); ``angle_units``: {column, or None
+    for all: 'deg'|'rad'|'none'} (--angle-unit); ``declared_angle_unit``: the file's (OpenSim
+    ``inDegrees=yes``: 'deg'); ``on_note(message)``: a guessed unit (docs/resampling.md; default: as ``on_warning``).
     """
     import pyarrow as pa
 
@@ -206,9 +213,12 @@ def resample_table(
                     option="--times",
                 )
     conv = _converter(device, precision, converter)
-    float_cols = [c for c in names if c not in time_parts and c not in by_cols and c not in plans.owned
-                  and _float_kind(table.column(c).type)]
-    angles = {c: angle_unit(c, _float_values(table.column(c), None)) for c in float_cols}
+    kinds = {c: "float" if _float_kind(table.column(c).type) else "int" for c in names
+             if c not in time_parts and c not in by_cols and c not in plans.owned
+             and (_float_kind(table.column(c).type) or pa.types.is_integer(table.column(c).type))}
+    always_linear = set(linear) | {c for _, triple in positions for c in triple}
+    rules = plan_columns(kinds, lambda c: _float_values(table.column(c), None), always_linear,
+                         declared_angle_unit, angle_units, where, on_note or warn)
     worst = None
     if by_cols and table.column(0).num_chunks > 1:
         # one chunk per column: a take per track on a many-chunk column costs the whole
@@ -238,8 +248,8 @@ def resample_table(
                          float(ts_unit(t_type) if is_ts else unit))
             if g is not None and g[3] and (worst is None or g[0] > worst[0][0]):
                 worst = (g, track_where, int(rows[g[1]]) + 1 + row_offset, int(rows[g[1] + 1]) + 1 + row_offset)
-        pieces.append(_resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, method,
-                                      extrapolate, gap_units, conv, track_where, angles, time_parts))
+        pieces.append(_resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method,
+                                      extrapolate, gap_units, conv, track_where, time_parts))
     if worst is not None:
         (gs, _, med, n_in), tw, r1, r2 = worst
         warn(f"warning: {tw}a gap of {gs:.6g} s between keys (rows {r1} and {r2}) is {gs / med:.0f}x the median "
@@ -304,19 +314,24 @@ def _plan_groups(names, groups, dst, out_columns, time) -> _Plans:
         prefix = g[3] if len(g) > 3 else _prefix(cols)
         if out_columns is not None:
             given = out_columns[gi]
+        if None in cols and (given is not None or (dst is not None and dst != src) or src.kind != "euler"):
+            raise RotcliUsageError("a rotation group with absent angles (None) is an Euler group resampled "
+                                   "in its own spec", option="--columns")
         if len(cols) != src.ncols:
             raise RotcliUsageError(
                 f"--columns {','.join(cols)}: {src.text} has {src.ncols} columns, got {len(cols)}",
                 option="--columns",
             )
         for c in cols:
+            if c is None:  # an angle the input does not have (a BVH joint with 1 or 2 rotation channels): 0
+                continue
             if c not in names:
                 raise RotcliUsageError(f"column {c!r} is not in the input", option="--columns")
             if c in plans.owned:
                 raise RotcliUsageError(f"column {c!r} is in two rotation groups", option="--columns")
             if c == time:
                 raise RotcliUsageError(f"column {c!r} is the time column and cannot be a rotation column", option="--columns")
-        plans.owned.update(cols)
+        plans.owned.update(c for c in cols if c is not None)
         gdst = dst or src
         if given is not None:
             out_names = tuple(given)
@@ -372,8 +387,8 @@ def _warn(msg):
     warnings.warn(msg, UserWarning, stacklevel=3)
 
 
-def _resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, method, extrapolate,
-                    gap, conv, where, angles=None, time_parts=()):
+def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, extrapolate,
+                    gap, conv, where, time_parts=()):
     """One track: {output column name: numpy array or arrow array}."""
     res = {time: np.asarray(nt)}
     kind = "i" if (tt.dtype.kind == "i" and nt.dtype.kind == "i") else "f"
@@ -384,8 +399,8 @@ def _resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, metho
     for cols, src, gdst, out_names, _ in plans.groups:
         vals = np.empty((rows.shape[0], len(cols)), dtype=np.float64)
         for j, c in enumerate(cols):
-            vals[:, j] = _float_values(table.column(c), rows)
-        gw = where + (f"group {','.join(cols)}: " if len(plans.groups) > 1 else "")
+            vals[:, j] = _float_values(table.column(c), rows) if c is not None else 0.0
+        gw = where + (f"group {','.join(c for c in cols if c)}: " if len(plans.groups) > 1 else "")
         outs.append(_resample_sorted_track(tt, vals, nt, src, gdst, method, extrapolate, gap, conv, gw,
                                            what="output time", frame=plans.frame, raw=relative or need_q))
         inputs.append(vals)
@@ -397,50 +412,44 @@ def _resample_track(table, rows, tt, nt, plans, float_cols, time, by_cols, metho
 
         outs = finish_relative(outs, plans.reference, plans.frame, [g[2] for g in plans.groups],
                                lambda q, d, f, r: _from_quat(q, d, conv, f, r), plans.drop_reference)
+    idx, frac, prev, outside, rel_k = _segments(tt, nt, kind)
     for (cols, src, gdst, out_names, _), out, vals in zip(plans.groups, outs, inputs):
         if out is None:  # the dropped reference
             continue
+        given = None
+        if gdst == src and src.kind == "euler" and plans.frame is None and not relative:
+            out, given = keys_as_given(out, vals, idx, frac, outside,
+                                None if plans.unwrap else 1e-12 * (360.0 if src.degrees else 6.3))
         if plans.unwrap:
             w = Unwrapper(gdst)
             if gdst == src and plans.frame is None and not relative:
                 # continue from the input's own first angles (BVH: as the file has them)
                 w(vals[np.isfinite(vals).all(axis=1)][:1])
-            out = w(out)
+            out = w(out, given)
         for j, name in enumerate(out_names):
-            res[name] = np.ascontiguousarray(out[:, j])
-    idx, frac, prev, outside, rel_k = _segments(tt, nt, kind)
+            if name is not None:
+                res[name] = np.ascontiguousarray(out[:, j])
     import pyarrow as pa
 
     for c in table.column_names:
         if c == time or c in plans.owned or c in time_parts:
             continue
         col = table.column(c)
-        if c in float_cols:
-            v = _float_values(col, rows)
-            period = (angles or {}).get(c)
-            if period is not None:
-                r = circular(v, idx, frac, period)
-            else:
-                a, b = v[idx], v[idx + 1]
-                with np.errstate(invalid="ignore"):
-                    r = np.where(frac == 0, a, np.where(frac == 1, b, a + frac * (b - a)))
-            bad = np.zeros(r.shape[0], dtype=bool)
-            if extrapolate == "nan":
-                bad |= outside
+        rule = rules.get(c)
+        r = None
+        if rule is not None and (rule == ("linear",) or col.null_count == 0 or _float_kind(col.type)):
+            v = _float_values(col, rows) if rule == ("linear",) or _float_kind(col.type) else \
+                col.take(pa.array(rows)).to_numpy(zero_copy_only=False).astype(np.int64)
+            r = resample_other(rule, v, idx, frac)
+        if r is not None:
+            bad = outside.copy() if extrapolate == "nan" else np.zeros(r.shape[0], dtype=bool)
             if gap is not None:
                 bad |= (np.diff(rel_k)[idx] > gap) & (frac > 0) & (frac < 1)
-            r[bad] = np.nan
-            res[c] = r
-        elif pa.types.is_integer(col.type) and col.null_count == 0 and (
-                (period := angle_unit(c, v := col.take(pa.array(rows)).to_numpy(zero_copy_only=False)
-                                      .astype(np.int64))) is not None or is_counter(v)):
-            # whole-degree angles on the circle, counters linearly; both rounded to integers
-            r = np.floor(circular(v.astype(np.float64), idx, frac, period) + 0.5).astype(np.int64) \
-                if period is not None else counter(v, idx, frac)
-            bad = (outside if extrapolate == "nan" else np.zeros(r.shape[0], dtype=bool))
-            if gap is not None:
-                bad = bad | ((np.diff(rel_k)[idx] > gap) & (frac > 0) & (frac < 1))
-            res[c] = pa.chunked_array([pa.array(r, mask=bad if bad.any() else None).cast(col.type, safe=False)])
+            if r.dtype.kind == "f":
+                r[bad] = np.nan
+                res[c] = r
+            else:  # counters and whole degrees: integers of the column's type
+                res[c] = pa.chunked_array([pa.array(r, mask=bad if bad.any() else None).cast(col.type, safe=False)])
         else:
             res[c] = col.take(pa.array(rows[prev]))
     if plans.positions:  # the frame on the resampled positions, as on the rotations
