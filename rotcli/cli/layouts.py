@@ -143,7 +143,7 @@ class OutputPlan:
 
             raise RotcliUsageError(
                 f"--position was given {len(given)} time(s) but there are {len(groups)} rotation group(s) ("
-                + "; ".join(",".join(g.columns) for g in groups[:4]) + "); give it once per group, in that "
+                + "; ".join(",".join(c for c in g.columns if c) for g in groups[:4]) + "); give it once per group, in that "
                 "order, '-' for a group without positions", option="--position")
         if self.layout is None and given:  # checked by the table, and moved when the frame moves positions
             return [(gi, cols) for gi, cols in enumerate(given) if cols is not None]
@@ -162,7 +162,7 @@ class OutputPlan:
         if tell is not None:  # a table without --position: its positions cannot be known
             from ..io.poses import find_positions
 
-            found = find_positions(self.source.columns, [c for g in groups for c in g.columns])
+            found = find_positions(self.source.columns, [c for g in groups for c in g.columns if c])
             seen = f" ({'; '.join(','.join(t) for t in found[:3])} look like positions)" if found else ""
             tell(f"note: {self.source.name}: only the rotations were transformed; positions{seen} are "
                  "written as they are: give --position X,Y,Z to move them with the frame")

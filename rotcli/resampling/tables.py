@@ -173,7 +173,7 @@ def resample_table(
             raise RotcliUsageError(f"--by column {c!r} is not in the table", option="--by")
     from ..conversion.tables import _position_plan
 
-    plans.positions = _position_plan(positions, frame, plans.reference, [",".join(g[0]) for g in plans.groups],
+    plans.positions = _position_plan(positions, frame, plans.reference, [",".join(c for c in g[0] if c) for g in plans.groups],
                                      [n for n in names if n not in by_cols and n != time], plans.owned)
     from ..io.timecols import output_columns, parse_time_option, resolve
 
