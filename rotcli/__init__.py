@@ -8,6 +8,8 @@ The Python API (nothing heavy is imported until it is used)::
     q2 = rotcli.resample(times, quats, new_times, method="squad")
     f = rotcli.Frame.build(axes="unity-to-ros", pre=["euler:XYZ:deg=90,0,0"])   # docs/frames.md
     q3 = rotcli.convert(quats, "quat", "quat", frame=f)
+    w = rotcli.angular_velocity(times, quats, frame="body")                 # docs/rates.md
+    q4 = rotcli.integrate(times, gyro, frame="body", method="midpoint")
 """
 
 __version__ = "0.1.0"
@@ -21,6 +23,10 @@ __all__ = [
     "list_devices",
     "Converter",
     "Frame",
+    "angular_velocity",
+    "angular_acceleration",
+    "integrate",
+    "RateStream",
     "RotcliError",
     "__version__",
 ]
@@ -47,6 +53,10 @@ def __getattr__(name):
         from .frames import Frame
 
         return Frame
+    if name in ("angular_velocity", "angular_acceleration", "integrate", "RateStream"):
+        from . import rates
+
+        return getattr(rates, name)
     if name == "parse_spec":
         from .specs import parse_spec
 

@@ -25,6 +25,7 @@ Times
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -186,6 +187,28 @@ def _resample_sorted_track(t, vals, nt, src, dst, method, extrapolate, max_gap, 
                            what="new_times", frame=None, raw=False):
     """The work of :func:`resample` once input times increase strictly (``raw``: return
     the (m, 4) quaternions, before ``frame`` and the conversion to ``dst``)."""
+    keys = prepare_keys(t, vals, nt, src, extrapolate, max_gap, conv, where, what)
+    quats = _evaluate(keys.rel_keys, keys.q, keys.rel_new, method, extrapolate, keys.max_gap, conv,
+                      keys.is_sorted)
+    if raw:
+        return quats
+    return _from_quat(quats, dst, conv, frame)
+
+
+@dataclass(frozen=True)
+class Keys:
+    """A track's keys as the interpolants see them (shared by resample and rotcli.rates)."""
+
+    rel_keys: np.ndarray  # float64 key times, relative to the first key
+    q: np.ndarray  # (n, 4) float64 unit quaternions, hemisphere-aligned
+    rel_new: np.ndarray  # float64 output times, same origin
+    max_gap: float | None
+    is_sorted: bool
+
+
+def prepare_keys(t, vals, nt, src, extrapolate, max_gap, conv, where="", what="new_times") -> Keys:
+    """Keys (rows with a time and a valid rotation, at least 2), output times checked
+    against ``extrapolate`` and ``max_gap``; ``t`` must increase strictly."""
     valid, q = _to_quat(vals, src, conv)
     n_keys = q.shape[0]
     if n_keys < 2:
@@ -219,8 +242,4 @@ def _resample_sorted_track(t, vals, nt, src, dst, method, extrapolate, max_gap, 
         gap = float(max_gap)
         if not gap > 0:
             raise RotcliUsageError(f"--max-gap {max_gap!r}: must be a positive time", option="--max-gap")
-    q = ref.align_keys(q)
-    quats = _evaluate(rel_keys, q, rel_new, method, extrapolate, gap, conv, is_sorted)
-    if raw:
-        return quats
-    return _from_quat(quats, dst, conv, frame)
+    return Keys(rel_keys, ref.align_keys(q), rel_new, gap, is_sorted)

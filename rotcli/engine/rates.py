@@ -1,0 +1,114 @@
+"""Dispatch of kernels/rates.cl: group differences of sampled rotations, and the prefix
+scan that integrates angular velocity.
+
+The host does the O(n) integer work (which rows are connected, each row's window) and,
+for integration, the steps' rotation vectors, in float64 NumPy
+(:mod:`rotcli.reference.rates`); the kernels do the relative rotations, logs, weights,
+exponentials and the running product.  One row per work-item (VW=1).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import RotcliError
+from .context import DeviceContext
+
+ITEMS = 8  # steps per work-item in the scan (kernels/rates.cl)
+LABEL = "angular rates"
+
+
+def _kernel(ctx: DeviceContext, name: str):
+    return ctx.kernel("rates.cl", name, vector_width=1, defines=(f"-DITEMS={ITEMS}",), label=LABEL)
+
+
+def _error(ctx, what, exc):
+    return RotcliError(f"OpenCL error on {ctx.choice.label} while {what}: {exc}; try --device numpy")
+
+
+def derive_cl(ctx: DeviceContext, q: np.ndarray, dt: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+              order: int, frame: str = "body") -> np.ndarray:
+    """(n, 3) in the context's dtype: :func:`rotcli.reference.rates.differentiate` on the device."""
+    n = q.shape[0]
+    out = np.empty((n, 3), dtype=ctx.dtype)
+    if n == 0:
+        return out
+    qk = np.ascontiguousarray(q, dtype=ctx.dtype)
+    dk = np.ascontiguousarray(dt, dtype=ctx.dtype)
+    lk = np.ascontiguousarray(lo, dtype=np.int8)
+    hk = np.ascontiguousarray(hi, dtype=np.int8)
+    kern = _kernel(ctx, "derive")
+    try:
+        b_out = ctx.out_buffer(out)
+        ctx.launch(kern, ctx.global_size(n), ctx.in_buffer(qk), ctx.in_buffer(dk), ctx.in_buffer(lk),
+                   ctx.in_buffer(hk), b_out, np.int32(n), np.int32(order), np.int32(frame == "world"))
+        ctx.read_back(b_out, out)
+    except ctx.cl.Error as exc:
+        raise _error(ctx, f"differentiating {n} rows", exc) from None
+    return out
+
+
+def _pow2_local(ctx: DeviceContext) -> int:
+    ls = 1
+    while ls * 2 <= ctx.local_size:
+        ls *= 2
+    return ls
+
+
+def _launch(ctx, kern, global_size, local_size, *args):
+    """ctx.launch with a local size of the caller's (the scan needs a power of two)."""
+    if id(kern) not in ctx._typed:
+        kern.set_scalar_arg_dtypes([a.dtype if isinstance(a, np.generic) else None for a in args])
+        ctx._typed.add(id(kern))
+    return kern(ctx.queue, (global_size,), (local_size,), *args)
+
+
+def _scan(ctx, b_in, rotvecs: bool, m: int, world: bool, ls: int):
+    """Block-scan ``m`` elements of ``b_in``: (b_out of block-inclusive products, block
+    totals array, its buffer, number of blocks)."""
+    cl = ctx.cl
+    per_block = ls * ITEMS
+    nb = -(-m // per_block)
+    out = np.empty((m, 4), dtype=ctx.dtype)
+    sums = np.empty((nb, 4), dtype=ctx.dtype)
+    b_out, b_sums = ctx.out_buffer(out), ctx.out_buffer(sums)
+    _launch(ctx, _kernel(ctx, "scan_block"), nb * ls, ls, b_in, np.int32(rotvecs), b_out, b_sums,
+            cl.LocalMemory(4 * ls * ctx.dtype.itemsize), np.int32(m), np.int32(world))
+    return out, b_out, sums, b_sums, nb
+
+
+def _scan_all(ctx, b_in, rotvecs, m, world, ls, q0=None):
+    """Inclusive products of all ``m`` elements (recursing on the block totals); with
+    ``q0`` the initial rotation goes first and each product is renormalised."""
+    out, b_out, sums, b_sums, nb = _scan(ctx, b_in, rotvecs, m, world, ls)
+    if nb > 1:
+        ctx.read_back(b_sums, sums)
+        _, b_scanned = _scan_all(ctx, ctx.in_buffer(sums), False, nb, world, ls)
+    else:
+        b_scanned = b_sums
+    final = q0 is not None
+    q0k = np.ascontiguousarray(q0 if final else np.array([1.0, 0, 0, 0]), dtype=ctx.dtype)
+    if nb > 1 or final:
+        ctx.launch(_kernel(ctx, "add_prefix"), ctx.global_size(m), b_out, b_scanned,
+                   np.int32(ls * ITEMS), np.int32(m), np.int32(world), np.int32(final), ctx.in_buffer(q0k))
+    ctx.read_back(b_out, out)
+    return out, ctx.in_buffer(out)
+
+
+def integrate_cl(ctx: DeviceContext, theta: np.ndarray, q0: np.ndarray, frame: str = "body") -> np.ndarray:
+    """(m + 1, 4): q0, then q0 followed by the running product of exp(theta_k / 2)
+    (renormalised), as :func:`rotcli.reference.rates.apply_initial` of
+    :func:`~rotcli.reference.rates.prefix_products`, in the context's dtype."""
+    m = theta.shape[0]
+    res = np.empty((m + 1, 4), dtype=ctx.dtype)
+    res[0] = q0
+    if m == 0:
+        return res
+    th = np.ascontiguousarray(theta, dtype=ctx.dtype)
+    ls = _pow2_local(ctx)
+    try:
+        out, _ = _scan_all(ctx, ctx.in_buffer(th), True, m, frame == "world", ls, q0=np.asarray(q0))
+    except ctx.cl.Error as exc:
+        raise _error(ctx, f"integrating {m} steps", exc) from None
+    res[1:] = out
+    return res
