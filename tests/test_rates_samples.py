@@ -113,18 +113,26 @@ def test_stream_byte_identical_for_every_chunk_size(conv, order):
     Planted bug caught: a carry of 2 rows instead of REACH = 3 (rows at chunk edges differ)."""
     t = uneven_times(N, 0.01, seed=11)
     q = coning(t)[0]
-    q[[100, 101, 700]] = np.nan
+    q[[100, 101, 700, 40]] = np.nan
     t[1000:] += 1.0
+    t[60:] += 1.0  # a gap inside the first 100 rows too
     kw = dict(order=order, frame="world", max_gap=0.5, converter=conv)
     whole = RateStream(**kw)
     ref = np.concatenate([whole.push(t, q), whole.finish()])
     f = rotcli.angular_velocity if order == 1 else rotcli.angular_acceleration
     assert ref.tobytes() == f(t, q, frame="world", max_gap=0.5, converter=conv).tobytes()
-    for size in (1, 2, 3, 4, 7, 100, 1024):
+    for size in (1, 2, 3, 4, 7, 50, 1024, N - 1):
+        m = N if size > 7 else 100  # chunks of 1 to 7 rows over the first 100 rows (time)
         s = RateStream(**kw)
-        parts = [s.push(t[i:i + size], q[i:i + size]) for i in range(0, N, size)] + [s.finish()]
-        got = np.concatenate(parts)
-        assert got.shape == ref.shape and got.tobytes() == ref.tobytes(), size
+        parts = [s.push(t[i:min(m, i + size)], q[i:min(m, i + size)]) for i in range(0, m, size)]
+        got = np.concatenate(parts + [s.finish()])
+        if m < N:
+            whole = RateStream(**kw)
+            ref_m = np.concatenate([whole.push(t[:m], q[:m]), whole.finish()])
+            assert ref_m[: m - 3].tobytes() == ref[: m - 3].tobytes()
+        else:
+            ref_m = ref
+        assert got.shape == ref_m.shape and got.tobytes() == ref_m.tobytes(), size
 
 
 def test_tracks_differentiated_one_at_a_time(np64):

@@ -211,8 +211,9 @@ def cubic_at(u: np.ndarray, inc: np.ndarray, x: np.ndarray) -> np.ndarray:
         for j in range(m):
             if j == k:
                 continue
-            f = (x - u[:, j]) / np.where(inc[:, j], u[:, k] - u[:, j], 1.0)
-            val = np.where(inc[:, j], val * f, val)
+            use = inc[:, j] & inc[:, k]
+            f = (x - u[:, j]) / np.where(use, u[:, k] - u[:, j], 1.0)
+            val = np.where(use, val * f, val)
         out[:, k] = np.where(inc[:, k], val, 0.0)
     return out
 
