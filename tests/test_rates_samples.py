@@ -70,7 +70,7 @@ def test_coning_second_order_on_uneven_steps(conv64, order, frame):
     """Coning with closed-form w and a, random steps in [0.3 h, 1.7 h]: halving the step
     divides the largest error (ends included) by 4.00 for the velocity (second order) and
     by ~8 for the acceleration (measured; at least second order is asserted).
-    Planted bug caught: the uneven weights replaced by (r+ - r-) / (h+ + h-) (ratio ~2)."""
+    Planted bug caught (in the kernel): the uneven weights replaced by (r+ - r-) / (h+ + h-)."""
     e = [coning_errors(h, conv64, order, frame, seed=5) for h in (0.02, 0.01, 0.005)]
     ratios = [e[0] / e[1], e[1] / e[2]]
     if order == 1:
@@ -110,7 +110,8 @@ def test_windows_beside_nan_and_gaps(conv64):
 @pytest.mark.parametrize("order", [1, 2])
 def test_stream_byte_identical_for_every_chunk_size(conv, order):
     """RateStream's joined output is byte-identical to the whole track for every chunk size.
-    Planted bug caught: a carry of 2 rows instead of REACH = 3 (rows at chunk edges differ)."""
+    Planted bug caught (acceleration case): rows emitted 2 rows before the end of a chunk
+    instead of REACH = 3 (windows at run starts near a chunk edge differ)."""
     t = uneven_times(N, 0.01, seed=11)
     q = coning(t)[0]
     q[[100, 101, 700, 40]] = np.nan
