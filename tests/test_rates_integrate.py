@@ -90,7 +90,7 @@ def test_scan_equals_sequential_product(conv, frame):
     t = np.arange(m + 1) * h
     w = np.concatenate([theta / h, np.zeros((1, 3))])  # zoh: theta_k = w_k h
     got = rotcli.integrate(t, w, frame=frame, method="zoh", initial=q0, converter=conv)
-    tol = 1e-12 if conv.precision == "double" else 2e-4  # single: 2e4 float32 products
+    tol = 1e-12 if conv.precision == "double" else 1e-5  # single: 2e4 float32 products (measured 3-8e-6)
     assert angle_between(got, seq).max() <= tol
 
 

@@ -49,6 +49,24 @@ def _initial_quat(initial, initial_spec, conv):
     return q / np.sqrt(q @ q)
 
 
+def _samples(times, omega, bias, unit, time_unit):
+    """(rad/s samples less the bias, valid rows, steps in seconds, seconds per time unit)."""
+    t, scale = time_scale(times, time_unit)
+    w = np.array(omega, dtype=np.float64)
+    if w.ndim != 2 or w.shape[1] != 3 or w.shape[0] != t.shape[0]:
+        raise RotcliUsageError(f"omega must have shape ({t.shape[0]}, 3) (one row per time), got {w.shape}")
+    if bias is not None:
+        b = np.asarray(bias, dtype=np.float64).reshape(-1)
+        if b.shape != (3,):
+            raise RotcliUsageError(f"bias must have 3 values (bx, by, bz), got {b.shape[0]}")
+        w -= b
+    w /= unit_factor(unit)
+    valid = np.all(np.isfinite(w), axis=1)
+    if t.dtype.kind == "f":
+        valid &= np.isfinite(t)
+    return w, valid, row_steps(t, scale), scale
+
+
 def _scan(theta, q0, frame, conv):
     ctx = getattr(conv, "_ctx", None)
     if ctx is not None:
@@ -115,23 +133,9 @@ def integrate(times, omega, *, frame: str = "body", unit: str = "rad", method: s
     """
     check_choice(frame, ref.FRAMES, "frame")
     check_choice(method, METHODS, "method")
-    factor = 1.0 / unit_factor(unit)
     conv = get_converter(device, precision, converter)
-    t, scale = time_scale(times, time_unit)
-    w = np.array(omega, dtype=np.float64)
-    if w.ndim != 2 or w.shape[1] != 3 or w.shape[0] != t.shape[0]:
-        raise RotcliUsageError(f"omega must have shape ({t.shape[0]}, 3) (one row per time), got {w.shape}")
-    if bias is not None:
-        b = np.asarray(bias, dtype=np.float64).reshape(-1)
-        if b.shape != (3,):
-            raise RotcliUsageError(f"bias must have 3 values (bx, by, bz), got {b.shape[0]}")
-        w -= b
-    w *= factor
-    n = t.shape[0]
-    valid = np.all(np.isfinite(w), axis=1)
-    if t.dtype.kind == "f":
-        valid &= np.isfinite(t)
-    dt = row_steps(t, scale)
+    w, valid, dt, scale = _samples(times, omega, bias, unit, time_unit)
+    n = w.shape[0]
     gap = None if max_gap is None else float(max_gap) * scale
     if gap is not None and not gap > 0:
         raise RotcliUsageError(f"--max-gap {max_gap!r}: must be a positive time", option="--max-gap")
