@@ -39,7 +39,7 @@ def test_constant_rate_exact(conv, method, frame):
 def test_coning_orders(conv64, frame, method, ratio):
     """Coning with closed-form w on random uneven steps: halving the step divides the
     largest angle error by ~2 (zoh), ~4 (midpoint), ~16 (magnus4; measured 13.5-22.7).
-    Planted bug caught: magnus4's commutator with the wrong sign (ratio ~4, not 16)."""
+    Planted bug caught: magnus4's commutator with the wrong sign (body and world)."""
     errs = []
     for h in (0.02, 0.01, 0.005):
         n = int(round(6.0 / h)) + 1

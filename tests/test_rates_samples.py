@@ -30,8 +30,8 @@ def test_constant_rate_exact_on_uneven_steps(conv, frame):
     exact to 1e-12 relative (single 1e-5) in every row that has a rate.  Steps of 9-51 ms
     at 4.3 rad/s (0.04-0.22 rad a step): float32 quaternions resolve ~6e-8 rad, so single
     precision's relative error is ~1e-7 / (angle per step) times the weights (docs/rates.md).
-    Planted bugs caught: the relative rotation taken without the short-way sign (error ~1),
-    the world rate rotated by q^-1 instead of q (error ~2)."""
+    Planted bugs caught: the relative rotation taken without the short-way sign, and
+    the world rate rotated by q^-1 instead of q."""
     t = uneven_times(N, 0.03, t0=1000.0, seed=1)
     t[900:] += 0.5  # a gap of 0.5 s between rows 899 and 900
     q, rot = constant_track(t, W_B, flip_seed=2)

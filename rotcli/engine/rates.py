@@ -112,3 +112,25 @@ def integrate_cl(ctx: DeviceContext, theta: np.ndarray, q0: np.ndarray, frame: s
         raise _error(ctx, f"integrating {m} steps", exc) from None
     res[1:] = out
     return res
+
+
+def curve_cl(ctx: DeviceContext, seg: np.ndarray, idx: np.ndarray, t: np.ndarray, span: np.ndarray,
+             method: str, frame: str = "body"):
+    """(velocity, acceleration), each (m, 3) in the context's dtype: the ``curve`` kernel,
+    :func:`rotcli.reference.interp_rates.evaluate` on the device (segments ``seg``, one
+    row per segment, indexed by ``idx``)."""
+    m = idx.shape[0]
+    vel = np.empty((m, 3), dtype=ctx.dtype)
+    acc = np.empty((m, 3), dtype=ctx.dtype)
+    if m == 0:
+        return vel, acc
+    args = [np.ascontiguousarray(seg, dtype=ctx.dtype), np.ascontiguousarray(idx, dtype=np.int32),
+            np.ascontiguousarray(t, dtype=ctx.dtype), np.ascontiguousarray(span, dtype=ctx.dtype)]
+    try:
+        b_vel, b_acc = ctx.out_buffer(vel), ctx.out_buffer(acc)
+        ctx.launch(_kernel(ctx, "curve"), ctx.global_size(m), *[ctx.in_buffer(a) for a in args], b_vel, b_acc,
+                   np.int32(m), np.int32(method == "squad"), np.int32(frame == "world"))
+        ctx.read_back(b_vel, vel, (b_acc, acc))
+    except ctx.cl.Error as exc:
+        raise _error(ctx, f"differentiating the {method} curve at {m} times", exc) from None
+    return vel, acc

@@ -6,7 +6,8 @@ Two kinds of rates:
   group with weights for uneven steps (:mod:`rotcli.reference.rates`), on the
   converter's device;
 - of rotcli's own slerp or squad curve at ``new_times``: the analytic derivative of the
-  curve ``rotcli.resample`` draws (:mod:`rotcli.reference.interp_rates`, NumPy).
+  curve ``rotcli.resample`` draws (:mod:`rotcli.reference.interp_rates`; the ``curve``
+  kernel of ``kernels/rates.cl`` on a device).
 """
 
 from __future__ import annotations
@@ -76,9 +77,25 @@ def _curve_rates(order, t, scale, rotations, src, frame, max_gap, new_times, met
         t, vals = t[order_rows], vals[order_rows]
     keys = prepare_keys(t, vals, nt, src, extrapolate, max_gap, conv, where)
     mode = "nan" if extrapolate == "nan" else "clamp"
-    vel, acc = interp_rates.interpolant_rates(keys.rel_keys, keys.q, keys.rel_new, method, mode,
-                                              keys.max_gap, frame)
+    idx, tc, span, zero, bad = interp_rates.locate(keys.rel_keys, keys.rel_new, mode, keys.max_gap)
+    seg = interp_rates.segment_rows(keys.rel_keys, keys.q, method)
+    vel, acc = _curve_eval(seg, idx, tc, span, method, frame, conv)
+    vel, acc = interp_rates.mask(vel, acc, zero, bad)
     return vel / scale if order == 1 else acc / (scale * scale)
+
+
+def _curve_eval(seg, idx, tc, span, method, frame, conv):
+    ctx = getattr(conv, "_ctx", None)
+    if ctx is not None:
+        from ..engine.program import KernelBuildError
+        from ..engine.rates import curve_cl
+
+        try:
+            return curve_cl(ctx, seg, idx, tc, span, method, frame)
+        except KernelBuildError as exc:
+            conv.fall_back(exc)
+    vel, acc = interp_rates.evaluate(seg[idx], tc, span, method, frame)
+    return vel.astype(conv.dtype, copy=False), acc.astype(conv.dtype, copy=False)
 
 
 _COMMON = """

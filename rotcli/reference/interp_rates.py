@@ -29,6 +29,8 @@ that starts a gap takes the segment before it.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .convert import quat_multiply
@@ -94,8 +96,8 @@ def _series(coef, x):
 
 
 # sin(sqrt y) / sqrt y = sum (-y)^k / (2k+1)!, cos sqrt y = sum (-y)^k / (2k)!
-_SN = [(-1.0) ** k / float(np.prod(np.arange(1, 2 * k + 2))) for k in range(14)]
-_CS = [(-1.0) ** k / float(np.prod(np.arange(1, 2 * k + 1))) for k in range(14)]
+_SN = [(-1.0) ** k / math.factorial(2 * k + 1) for k in range(14)]
+_CS = [(-1.0) ** k / math.factorial(2 * k) for k in range(14)]
 # acos(w) / sqrt(1 - w^2) = sum b_k x^k, x = 1 - w, b_0 = 1, b_k = k b_k-1 / (2k + 1)
 _B = [1.0]
 for _k in range(1, 18):
@@ -147,17 +149,80 @@ def _const(a):
     return Jet(a, z, z)
 
 
-def squad_jet(q, a, b, idx, t) -> Jet:
-    """The squad curve of segments ``idx`` at local times ``t`` as a jet in t."""
-    L = segment_logs(q)[idx]
-    M = quat_log(quat_multiply(quat_conj(a[idx]), b[idx]))
+ROW_WIDTH = 16  # per segment: q_k (4), a_k (4), L_k (3), M_k (3), 2 unused
+
+
+def segment_rows(times, q, method: str = "squad", controls=None) -> np.ndarray:
+    """(n-1, 16) float64 per-segment data of the curve (the layout of kernels/rates.cl's
+    ``curve``): the first key, squad's outgoing control a_k, L_k = log(q_k^-1 q_k+1) and
+    M_k = log(a_k^-1 b_k)."""
+    n = q.shape[0]
+    rows = np.zeros((n - 1, ROW_WIDTH), dtype=np.float64)
+    rows[:, 0:4] = q[:-1]
+    rows[:, 8:11] = segment_logs(q)
+    if method == "squad":
+        a, b = controls if controls is not None else squad_controls(times, q)
+        rows[:, 4:8] = a
+        rows[:, 11:14] = quat_log(quat_multiply(quat_conj(a), b))
+    return rows
+
+
+def squad_jet(rows: np.ndarray, t: np.ndarray) -> Jet:
+    """The squad curve of the segments ``rows`` (one per sample) at local times ``t``, as
+    a jet in t."""
     tj = Jet(t[:, None], np.ones_like(t)[:, None], np.zeros_like(t)[:, None])
-    p = jqmul(_const(q[idx]), jexp(tj * _const(L)))
-    r = jqmul(_const(a[idx]), jexp(tj * _const(M)))
+    p = jqmul(_const(rows[:, 0:4]), jexp(tj * _const(rows[:, 8:11])))
+    r = jqmul(_const(rows[:, 4:8]), jexp(tj * _const(rows[:, 11:14])))
     g = Jet(2.0 * t * (1.0 - t), 2.0 - 4.0 * t, np.full_like(t, -2.0))
     pc = Jet(quat_conj(p.a0), quat_conj(p.a1), quat_conj(p.a2))
     d = jlog(jqmul(pc, r))
     return jqmul(p, jexp(g.expand() * d))
+
+
+def locate(times, new_times, extrapolate: str = "clamp", max_gap: float | None = None):
+    """(segment, local time in [0, 1], segment duration, rows held at 0, rows NaN) of
+    each output time, as resample places them (a key that starts a gap takes the
+    segment before it)."""
+    idx, t = find_segments(times, new_times)
+    dt = np.diff(times)
+    gap = np.zeros(dt.shape, dtype=bool) if max_gap is None else dt > max_gap
+    back = gap[idx] & (t == 0) & (idx > 0)
+    idx = np.where(back, idx - 1, idx)
+    t = np.where(back, 1.0, t)
+    outside = (t < 0) | (t > 1)
+    tc = np.clip(t, 0.0, 1.0)
+    zero = outside if extrapolate != "nan" else np.zeros_like(outside)
+    bad = gap[idx] & (tc > 0) & (tc < 1)
+    if extrapolate == "nan":
+        bad |= outside
+    return idx, tc, dt[idx], zero, bad
+
+
+def evaluate(rows: np.ndarray, t: np.ndarray, span: np.ndarray, method: str, frame: str):
+    """(velocity, acceleration) of the curve on segments ``rows`` (one per sample) at
+    local times ``t``, each segment ``span`` long."""
+    if method == "slerp":
+        vel = 2.0 * rows[:, 8:11] / span[:, None]
+        acc = np.zeros_like(vel)
+        if frame == "world":  # the body rate is constant on the segment: rotate with q_k
+            vel = rotate(rows[:, 0:4], vel)
+        return vel, acc
+    jet = squad_jet(rows, t)
+    s0 = jet.a0 / np.sqrt(np.einsum("ij,ij->i", jet.a0, jet.a0))[:, None]
+    sc = quat_conj(s0)
+    vel = 2.0 * quat_multiply(sc, jet.a1)[:, 1:] / span[:, None]
+    acc = 4.0 * quat_multiply(sc, jet.a2)[:, 1:] / (span * span)[:, None]
+    if frame == "world":
+        vel, acc = rotate(s0, vel), rotate(s0, acc)
+    return vel, acc
+
+
+def mask(vel, acc, zero, bad):
+    """Rates 0 where the end rotation is held, NaN in gaps and (``nan``) outside."""
+    for a in (vel, acc):
+        a[zero] = 0.0
+        a[bad] = np.nan
+    return vel, acc
 
 
 def interpolant_rates(times, q, new_times, method: str = "squad", extrapolate: str = "clamp",
@@ -166,37 +231,7 @@ def interpolant_rates(times, q, new_times, method: str = "squad", extrapolate: s
     aligned keys ``q`` at ``times`` (relative float64), at ``new_times`` (same origin)."""
     times = np.asarray(times, dtype=np.float64)
     new_times = np.asarray(new_times, dtype=np.float64)
-    idx, t = find_segments(times, new_times)
-    dt = np.diff(times)
-    gap = np.zeros(dt.shape, dtype=bool) if max_gap is None else dt > max_gap
-    # a key that starts a gap (t == 0) takes the segment before it, at its end
-    back = gap[idx] & (t == 0) & (idx > 0)
-    idx = np.where(back, idx - 1, idx)
-    t = np.where(back, 1.0, t)
-    outside = (t < 0) | (t > 1)
-    tc = np.clip(t, 0.0, 1.0)
-    span = dt[idx]
-    if method == "slerp":
-        s = q[idx]  # the body rate is constant on the segment, so rotate with its first key
-        vel = 2.0 * segment_logs(q)[idx] / span[:, None]
-        acc = np.zeros_like(vel)
-        if frame == "world":
-            vel = rotate(s, vel)
-    else:
-        a, b = controls if controls is not None else squad_controls(times, q)
-        jet = squad_jet(q, a, b, idx, tc)
-        s0 = jet.a0 / np.sqrt(np.einsum("ij,ij->i", jet.a0, jet.a0))[:, None]
-        sc = quat_conj(s0)
-        vel = 2.0 * quat_multiply(sc, jet.a1)[:, 1:] / span[:, None]
-        acc = 4.0 * quat_multiply(sc, jet.a2)[:, 1:] / (span * span)[:, None]
-        if frame == "world":
-            vel, acc = rotate(s0, vel), rotate(s0, acc)
-    zero = outside if extrapolate != "nan" else np.zeros_like(outside)
-    vel[zero] = 0.0
-    acc[zero] = 0.0
-    bad = gap[idx] & (tc > 0) & (tc < 1)
-    if extrapolate == "nan":
-        bad |= outside
-    vel[bad] = np.nan
-    acc[bad] = np.nan
-    return vel, acc
+    idx, tc, span, zero, bad = locate(times, new_times, extrapolate, max_gap)
+    rows = segment_rows(times, q, method, controls)[idx]
+    vel, acc = evaluate(rows, tc, span, method, frame)
+    return mask(vel, acc, zero, bad)
