@@ -160,6 +160,14 @@ def test_specs_units_and_errors(np64):
     q_ns, _ = constant_track((ns - ns[0]) * 1e-9, W_B)
     w_ns = rotcli.angular_velocity(ns, q_ns, time_unit="ns", converter=np64)
     np.testing.assert_allclose(w_ns, np.tile(W_B, (50, 1)), rtol=0, atol=1e-9)
+    # datetime64 in its own unit (planted: days read as ns, the first version did)
+    days = (np.arange(50) * 2).astype("datetime64[D]")
+    w_day = W_B / 86400.0 / 100  # 0.09 rad a step of 2 days
+    q_d, _ = constant_track(np.arange(50) * 2 * 86400.0, w_day)
+    w_d = rotcli.angular_velocity(days, q_d, converter=np64)
+    np.testing.assert_allclose(w_d, np.tile(w_day, (50, 1)), rtol=0, atol=1e-18)
+    with pytest.raises(rotcli.RotcliError, match="track and new_times"):
+        rotcli.angular_velocity(t, q, new_times=t, track=np.zeros(50), converter=np64)
     bad = t.copy()
     bad[30] = bad[29]
     with pytest.raises(rotcli.RotcliError, match="row 31"):

@@ -29,6 +29,8 @@ def _rates(order, times, rotations, spec, frame, unit, max_gap, time_unit, new_t
     src = spec if isinstance(spec, Spec) else parse_spec(spec, "spec")
     conv = get_converter(device, precision, converter)
     t, scale = time_scale(times, time_unit, where)
+    if new_times is not None and track is not None:
+        raise RotcliUsageError(f"{where}track and new_times together: give the rows of one track at a time")
     if new_times is not None:
         out = _curve_rates(order, t, scale, rotations, src, frame, max_gap, new_times, method,
                            extrapolate, sort, dedupe, conv, where)

@@ -15,7 +15,7 @@ from ..conversion.arrays import Converter
 from ..errors import RotcliUsageError
 from ..reference import rates as ref
 from ..specs import Spec, parse_spec
-from ..timebase import TimeError, as_time_array, check_choice, unit_seconds
+from ..timebase import TimeError, as_time_array, check_choice, fmt_t, unit_seconds
 
 FRAMES = ref.FRAMES
 UNITS = ("rad", "deg")
@@ -42,8 +42,8 @@ def time_scale(times, time_unit: str, where: str = ""):
     """(times as int64 or float64, seconds per unit): datetime64 in its own unit."""
     t, dt_type = as_time_array(times, f"{where}times")
     if dt_type is not None:
-        unit = np.datetime_data(dt_type)[0]
-        return t, float(unit_seconds(unit if unit in ("s", "ms", "us", "ns") else "ns"))
+        unit, count = np.datetime_data(dt_type)
+        return t, float(np.timedelta64(count, unit) / np.timedelta64(1, "s"))
     return t, float(unit_seconds(time_unit))
 
 
@@ -61,8 +61,8 @@ def row_steps(t: np.ndarray, scale: float, first_row: int = 0, where: str = "") 
     if bad.any():
         j = int(np.flatnonzero(bad)[0]) + 1
         raise TimeError(
-            f"{where}times: row {first_row + j + 1} has time {t[j]!r}, not after the row before "
-            f"({t[j - 1]!r}); rates need strictly increasing times (sort the track first)", j)
+            f"{where}times: row {first_row + j + 1} has time {fmt_t(t[j])}, not after the row before "
+            f"({fmt_t(t[j - 1])}); rates need strictly increasing times (sort the track first)", j)
     dt = np.zeros(n, dtype=np.float64)
     dt[: n - 1] = d * scale
     return dt
