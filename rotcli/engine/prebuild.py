@@ -11,16 +11,18 @@ import time
 from ..specs import KIND_CODES, parse_spec
 from .context import DeviceContext
 from .convert import _plan
+from .rates import kernel as rates_kernel
 
 # One spec per kind: layouts, Euler axes and units are kernel arguments, not programs.
 _ONE_SPEC = {"euler": "euler:ZYX"}
 
 
 def program_jobs(ctx: DeviceContext) -> list:
-    """Callables, each building one program of ``ctx`` (conversions, then resampling)."""
+    """Callables, each building one program of ``ctx`` (conversions, resampling, rates)."""
     specs = [parse_spec(_ONE_SPEC.get(k, k)) for k in KIND_CODES]
     jobs = [lambda s=s, d=d: _plan(ctx, s, d, False) for s in specs for d in specs]
     jobs.append(lambda: ctx.kernel("resample.cl", "segments", label="resampling"))
+    jobs.append(lambda: rates_kernel(ctx, "derive"))  # one program: all of kernels/rates.cl
     return jobs
 
 

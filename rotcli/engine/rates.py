@@ -18,7 +18,8 @@ ITEMS = 8  # steps per work-item in the scan (kernels/rates.cl)
 LABEL = "angular rates"
 
 
-def _kernel(ctx: DeviceContext, name: str):
+def kernel(ctx: DeviceContext, name: str):
+    """A kernel of kernels/rates.cl (one row per work-item)."""
     return ctx.kernel("rates.cl", name, vector_width=1, defines=(f"-DITEMS={ITEMS}",), label=LABEL)
 
 
@@ -37,7 +38,7 @@ def derive_cl(ctx: DeviceContext, q: np.ndarray, dt: np.ndarray, lo: np.ndarray,
     dk = np.ascontiguousarray(dt, dtype=ctx.dtype)
     lk = np.ascontiguousarray(lo, dtype=np.int8)
     hk = np.ascontiguousarray(hi, dtype=np.int8)
-    kern = _kernel(ctx, "derive")
+    kern = kernel(ctx, "derive")
     try:
         b_out = ctx.out_buffer(out)
         ctx.launch(kern, ctx.global_size(n), ctx.in_buffer(qk), ctx.in_buffer(dk), ctx.in_buffer(lk),
@@ -72,7 +73,7 @@ def _scan(ctx, b_in, rotvecs: bool, m: int, world: bool, ls: int):
     out = np.empty((m, 4), dtype=ctx.dtype)
     sums = np.empty((nb, 4), dtype=ctx.dtype)
     b_out, b_sums = ctx.out_buffer(out), ctx.out_buffer(sums)
-    _launch(ctx, _kernel(ctx, "scan_block"), nb * ls, ls, b_in, np.int32(rotvecs), b_out, b_sums,
+    _launch(ctx, kernel(ctx, "scan_block"), nb * ls, ls, b_in, np.int32(rotvecs), b_out, b_sums,
             cl.LocalMemory(4 * ls * ctx.dtype.itemsize), np.int32(m), np.int32(world))
     return out, b_out, sums, b_sums, nb
 
@@ -89,7 +90,7 @@ def _scan_all(ctx, b_in, rotvecs, m, world, ls, q0=None):
     final = q0 is not None
     q0k = np.ascontiguousarray(q0 if final else np.array([1.0, 0, 0, 0]), dtype=ctx.dtype)
     if nb > 1 or final:
-        ctx.launch(_kernel(ctx, "add_prefix"), ctx.global_size(m), b_out, b_scanned,
+        ctx.launch(kernel(ctx, "add_prefix"), ctx.global_size(m), b_out, b_scanned,
                    np.int32(ls * ITEMS), np.int32(m), np.int32(world), np.int32(final), ctx.in_buffer(q0k))
     ctx.read_back(b_out, out)
     return out, ctx.in_buffer(out)
@@ -128,7 +129,7 @@ def curve_cl(ctx: DeviceContext, seg: np.ndarray, idx: np.ndarray, t: np.ndarray
             np.ascontiguousarray(t, dtype=ctx.dtype), np.ascontiguousarray(span, dtype=ctx.dtype)]
     try:
         b_vel, b_acc = ctx.out_buffer(vel), ctx.out_buffer(acc)
-        ctx.launch(_kernel(ctx, "curve"), ctx.global_size(m), *[ctx.in_buffer(a) for a in args], b_vel, b_acc,
+        ctx.launch(kernel(ctx, "curve"), ctx.global_size(m), *[ctx.in_buffer(a) for a in args], b_vel, b_acc,
                    np.int32(m), np.int32(method == "squad"), np.int32(frame == "world"))
         ctx.read_back(b_vel, vel, (b_acc, acc))
     except ctx.cl.Error as exc:
