@@ -5,11 +5,8 @@ product of the same increments (rotcli.reference.rates.integrate_sequential, a p
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import pytest
-from conftest import get_converter
 from rates_oracle import angle_between, coning, constant_track, uneven_times
 
 import rotcli
@@ -121,9 +118,14 @@ def test_nan_samples_and_gaps_held_and_counted(np64):
     # midpoint: steps 99, 100, 101 | 699, 700 | the gap 1499: 6 steps held
     assert info.held_steps == 6 and info.nan_rows == 3
     assert set(np.flatnonzero(np.isnan(got[:, 0]))) == {100, 101, 700}
-    # the rotation missing from the held steps: the angle turned over them, nothing else
-    want = constant_track(t, W_B)[0]
-    np.testing.assert_allclose(angle_between(got[:99], want[:99]).max(), 0, atol=1e-12)
+    # exact before the first held step; after it, the truth less exactly the rotation of
+    # the held steps 99..101 (t[99] -> t[102]): nothing else is lost or invented
+    assert angle_between(got[:100], q[:100]).max() <= 1e-12
+    from scipy.spatial.transform import Rotation
+
+    missing = Rotation.from_rotvec(W_B * (t[102] - t[99]))
+    want = (rot[102:699] * missing.inv()).as_quat(scalar_first=True)
+    assert angle_between(got[102:699], want).max() <= 1e-12
 
 
 def test_bias_units_and_spec(np64):
