@@ -12,6 +12,7 @@ import time
 from ..specs import KIND_CODES, parse_spec
 from .context import DeviceContext, ProgramRef
 from .convert import conversion_program, relative_program
+from .rates import RATES
 from .resample import RESAMPLING
 
 # One spec per kind: layouts, Euler axes and units are kernel arguments, not programs.
@@ -20,11 +21,11 @@ _ONE_SPEC = {"euler": "euler:ZYX"}
 
 def programs(ctx: DeviceContext) -> list[ProgramRef]:
     """Every program a job may build on ``ctx``: the conversions, the --relative-to
-    passes, then resampling."""
+    passes, resampling, then the angular rates."""
     specs = [parse_spec(_ONE_SPEC.get(k, k)) for k in KIND_CODES]
     refs = [conversion_program(ctx, s, d) for s in specs for d in specs]
     refs += [relative_program(ctx, d) for d in specs]
-    refs.append(RESAMPLING)
+    refs += [RESAMPLING, RATES]
     return refs
 
 
