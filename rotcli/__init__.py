@@ -8,6 +8,8 @@ The Python API (nothing heavy is imported until it is used)::
     q2 = rotcli.resample(times, quats, new_times, method="squad")
     f = rotcli.Frame.build(axes="unity-to-ros", pre=["euler:XYZ:deg=90,0,0"])   # docs/frames.md
     q3 = rotcli.convert(quats, "quat", "quat", frame=f)
+    res = rotcli.compare(t_ref, q_ref, t_est, q_est, align="world", delta="1s")  # docs/compare.md
+    res.stats["angle"]["rmse"], res.alignment.options
 """
 
 __version__ = "0.1.0"
@@ -21,6 +23,11 @@ __all__ = [
     "list_devices",
     "Converter",
     "Frame",
+    "compare",
+    "estimate_time_offset",
+    "align_rotations",
+    "align_positions",
+    "error_statistics",
     "RotcliError",
     "__version__",
 ]
@@ -47,6 +54,22 @@ def __getattr__(name):
         from .frames import Frame
 
         return Frame
+    if name in ("compare", "estimate_time_offset"):
+        from .comparison import api
+
+        return getattr(api, name)
+    if name == "align_rotations":
+        from .comparison.align import align_rotations
+
+        return align_rotations
+    if name == "align_positions":
+        from .comparison.align import umeyama
+
+        return umeyama
+    if name == "error_statistics":
+        from .comparison.metrics import statistics
+
+        return statistics
     if name == "parse_spec":
         from .specs import parse_spec
 

@@ -20,6 +20,7 @@ ALLOWED = {
     "specs": {"errors"},
     "errors": set(),
     "io": {"errors", "specs", "timebase"},
+    "comparison": {"reference", "specs", "errors", "timebase"},
     "plot": {"conversion", "reference", "specs", "errors", "io", "timebase"},
     "datasets": {"errors", "io"},  # runs the cli's commands, handed over by reference
 }
