@@ -20,9 +20,10 @@ Interpolation
     after :func:`align_keys`): a REF time on an EST key gets that key bit for bit.
 
 Angular speed and the time offset
-    The angular speed of a track is the rotation angle between consecutive keys over their
-    time step, at the step's midpoint (a finite difference; to be replaced by the rates work
-    of issue #24 when it lands).  :func:`estimate_offset` finds the shift d (added to EST's
+    The angular speed of a track is the rotation angle between keys k steps apart over their
+    time step, at the step's midpoint, averaged over k such values (:func:`smoothed_speed`,
+    k ~ 0.1 s / median step: a finite difference, to be replaced by the rates work of issue
+    #24 when it lands).  :func:`estimate_offset` finds the shift d (added to EST's
     times) that maximises the Pearson correlation of REF's speed with EST's speed linearly
     interpolated at REF's midpoints minus d: on a grid of one sample step over
     ``[-offset_range, +offset_range]``, then refined below one sample by a golden-section
@@ -163,13 +164,36 @@ def sync(ref: Track, est: Track, max_dt=None) -> Synced:
     return Synced(rows, est_q, left_out, max_dt)
 
 
-def angular_speed(seconds: np.ndarray, quats: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(step midpoints, rad/s) between consecutive valid rows: angle over time step.
+def angular_speed(seconds: np.ndarray, quats: np.ndarray, span: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """(midpoints, rad/s): the angle between valid rows ``span`` apart over their time step.
 
     A finite difference, to be replaced by the rates package (issue #24) when it lands."""
     ok = np.all(np.isfinite(quats), axis=1)
     t, q = seconds[ok], quats[ok]
-    return 0.5 * (t[:-1] + t[1:]), rotation_angle(q[:-1], q[1:]) / np.diff(t)
+    k = int(span)
+    return 0.5 * (t[:-k] + t[k:]), rotation_angle(q[:-k], q[k:]) / (t[k:] - t[:-k])
+
+
+def _moving_mean(x: np.ndarray, k: int) -> np.ndarray:
+    c = np.concatenate([[0.0], np.cumsum(x)])
+    return (c[k:] - c[:-k]) / k
+
+
+def smoothed_speed(seconds: np.ndarray, quats: np.ndarray, window: float) -> tuple[np.ndarray, np.ndarray]:
+    """The speed over a baseline of k steps (k ~ ``window`` s / median step), then its moving
+    mean over k values (with their times): a triangle-weighted speed over about 2 windows.
+
+    The baseline divides the noise of a quantised track by k; the second average removes
+    the side lobes of the first, so that the linear interpolation of the correlation has no
+    bias that depends on where one track's samples fall between the other's (measured on
+    TUM freiburg1_xyz resampled at twelve sub-sample phases: below 0.005 of a sample, where
+    one-step speeds gave up to 0.29)."""
+    ok = np.all(np.isfinite(quats), axis=1)
+    k = max(1, int(round(window / median_step(seconds[ok]))))
+    if np.count_nonzero(ok) < 2 * k + 1:
+        k = 1
+    m, v = angular_speed(seconds, quats, k)
+    return _moving_mean(m, k), _moving_mean(v, k)
 
 
 def _correlation(mr, sr, me, se, d: float, min_rows: int) -> float:
@@ -195,15 +219,16 @@ class OffsetEstimate:
     step: float
 
 
-def estimate_offset(ref: Track, est: Track, offset_range: float = 1.0) -> OffsetEstimate:
+def estimate_offset(ref: Track, est: Track, offset_range: float = 1.0, window: float = 0.1) -> OffsetEstimate:
     """The shift of EST's times (seconds) in ``[-offset_range, offset_range]`` that best
-    aligns the two angular-speed signals (module notes); relative to the tracks' own shift."""
+    aligns the two angular-speed signals (module notes); relative to the tracks' own shift.
+    ``window``: the smoothing of :func:`smoothed_speed`, in seconds."""
     rng = float(exact(offset_range, "offset_range"))
     if not rng > 0:
         raise RotcliUsageError(f"offset_range {offset_range!r}: must be a positive number of seconds",
                                option="--offset-range")
-    mr, sr = angular_speed(ref.seconds, ref.quats)
-    me, se = angular_speed(est.seconds, est.quats)
+    mr, sr = smoothed_speed(ref.seconds, ref.quats, window)
+    me, se = smoothed_speed(est.seconds, est.quats, window)
     fin_r, fin_e = np.isfinite(sr), np.isfinite(se)
     mr, sr, me, se = mr[fin_r], sr[fin_r], me[fin_e], se[fin_e]
     step = min(median_step(mr), median_step(me))
