@@ -84,7 +84,7 @@ def _same(ours: dict, theirs: dict):
 
 
 def test_ape_angle_matches_evo_api(pair):
-    """Planted: error angle as 2*arccos(|w|) (inexact for small angles) -> min off by 1e-8 rel, caught."""
+    """Planted: degrees as 57.2958 * rad (1e-7 relative) -> caught."""
     t, p, q, pe, qe = pair
     res = rotcli.compare(t, q, t, qe)
     theirs, err = _evo_ape(pair, evo_metrics.PoseRelation.rotation_angle_deg)
@@ -95,8 +95,8 @@ def test_ape_angle_matches_evo_api(pair):
 
 @pytest.mark.parametrize("method,scale", [("se3", False), ("sim3", True)])
 def test_ape_translation_after_alignment_matches_evo(pair, method, scale):
-    """Planted: Umeyama's scale from the REF variance instead of EST's -> sim3 rmse off, caught;
-    reflection guard dropped (s[2] always 1) is not reachable on this data (det > 0)."""
+    """The errors, and the solution itself against evo's umeyama_alignment.
+    Planted: Umeyama's scale from the REF variance instead of EST's -> sim3 rmse off, caught."""
     t, p, q, pe, qe = pair
     res = rotcli.compare(t, q, t, qe, ref_positions=p, est_positions=pe, align_positions=method)
     theirs, err = _evo_ape(pair, evo_metrics.PoseRelation.translation_part, align=True, scale=scale)
@@ -166,8 +166,7 @@ def files(pair, tmp_path):
 
 
 def test_evo_ape_command_angle_deg(pair, files, tmp_path):
-    """The real evo_ape process, --pose_relation angle_deg.  Planted: error_frame world used for
-    the Euler-free angle is the same angle (not a bug); planted std with ddof=1 -> caught."""
+    """The real evo_ape process, --pose_relation angle_deg.  Planted: std with ddof=1 -> caught."""
     t, p, q, pe, qe = pair
     stats, err = _run_evo("evo_ape", tmp_path, *files, "--pose_relation", "angle_deg")
     res = rotcli.compare(t, q, t, qe)
