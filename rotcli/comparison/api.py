@@ -129,27 +129,23 @@ def compare(ref_times, ref_rotations, est_times, est_rotations, *, ref_from="qua
     Parameters
     ----------
     ref_times, est_times : array_like
-        Strictly increasing times of each track, in ``ref_time_unit`` / ``est_time_unit``
-        (``"s"``, ``"ms"``, ``"us"``, ``"ns"``); int64 nanoseconds are handled exactly.
+        Increasing times in ``ref_time_unit`` / ``est_time_unit`` (s, ms, us, ns; int64 exact).
     ref_rotations, est_rotations : array_like, shape (n, k)
-        Rotations in the specs ``ref_from`` / ``est_from`` (any rotcli spec, default
-        ``"quat"``, w first).  Rows that are not rotations are left out and counted.
+        In the specs ``ref_from`` / ``est_from`` (default ``"quat"``, w first); non-rotations are counted.
     ref_positions, est_positions : array_like, shape (n, 3), optional
-        Positions; with both, translation errors are computed (EST's interpolated linearly).
+        Positions (EST's interpolated linearly): translation errors.
     time_offset : float or str
         Seconds added to EST's times.
     estimate_offset : bool
-        Find the shift (within ``time_offset`` +- ``offset_range`` s) that best aligns the
-        angular-speed signals, and use it (``result.offset``, ``result.time_offset``).
+        Find and use the shift within ``time_offset`` +- ``offset_range`` s (``result.offset``).
     max_dt : float, optional
-        A REF time is used only when EST's bracketing keys are at most this many seconds
-        apart (default 1.5x EST's median step).
+        REF times between EST keys further apart (s) are left out (default 1.5x EST's median step).
     error_frame : {"body", "world"}
         The error rotation REF^-1 . EST (body) or EST . REF^-1 (world).
     axes_error : str, optional
         An Euler sequence (``"ZYX"``, ``"xyz"``, ...): the error rotation's angles in it.
     unit : {"deg", "rad"}
-        Unit of every angle in the result.
+        Of every angle in the result.
     delta : str or float, optional
         Relative errors over ``"1s"`` (seconds; a number means seconds) or ``"10f"`` samples.
     pairs : {"all", "consecutive"}
@@ -162,7 +158,7 @@ def compare(ref_times, ref_rotations, est_times, est_rotations, *, ref_from="qua
     align_window : (start, end), optional
         Solve the alignments on the rows with REF times (REF's unit) in [start, end] only.
     align_positions : {"none", "se3", "sim3"}
-        Umeyama alignment of EST's positions before the translation errors.
+        Umeyama alignment of EST's positions (``result.position_alignment``).
 
     Returns
     -------
@@ -193,12 +189,7 @@ def compare(ref_times, ref_rotations, est_times, est_rotations, *, ref_from="qua
     synced = sy.sync(ref, est, max_dt)
     rows = synced.rows
     rq, eq_raw = ref.quats[rows], synced.est_quats
-    win = _window(ref.times[rows], align_window)
-    if align != "none" and np.count_nonzero(win) < 3:
-        raise RotcliError(f"alignment needs at least 3 matched rows, got {np.count_nonzero(win)}"
-                          + (" in the align window" if align_window is not None else ""))
-    rot = al.align_rotations(rq[win], eq_raw[win], align, up)
-    eq = rot.apply(eq_raw) if align != "none" else eq_raw
+    win, rot, eq = _align(ref.times[rows], rq, eq_raw, align, up, align_window)
     scale = 180.0 / math.pi if unit == "deg" else 1.0
     errors = _rotation_errors(rq, eq, error_frame, axes_error, scale)
     pos = _positions(ref, est, rows, win, ref_positions, est_positions, align_positions)
@@ -250,6 +241,16 @@ def estimate_time_offset(ref_times, ref_rotations, est_times, est_rotations, *, 
                               time_offset=shift)
     found = sy.estimate_offset(ref, est, offset_range)
     return sy.OffsetEstimate(float(shift + Fraction(found.offset)), found.correlation, found.step)
+
+
+def _align(times, rq, eq_raw, align, up, align_window):
+    """(window mask, RotationAlignment, EST aligned) on the matched rows."""
+    win = _window(times, align_window)
+    if align != "none" and np.count_nonzero(win) < 3:
+        raise RotcliError(f"alignment needs at least 3 matched rows, got {np.count_nonzero(win)}"
+                          + (" in the align window" if align_window is not None else ""))
+    rot = al.align_rotations(rq[win], eq_raw[win], align, up)
+    return win, rot, (rot.apply(eq_raw) if align != "none" else eq_raw)
 
 
 def _check_choices(**given):
