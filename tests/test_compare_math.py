@@ -329,7 +329,8 @@ def test_statistics_by_hand():
 
 
 def test_bad_input_messages():
-    """Each bad input is one clear RotcliError (usage errors for bad choices)."""
+    """Each bad input is one clear RotcliError (usage errors for bad choices).
+    Planted: the no-overlap check removed -> an empty comparison, no error, caught."""
     t, q = track()
     with pytest.raises(RotcliError, match="no overlap in time"):
         rotcli.compare(t, q, t + 1000.0, q)
