@@ -334,6 +334,8 @@ def test_bad_input_messages():
     t, q = track()
     with pytest.raises(RotcliError, match="no overlap in time"):
         rotcli.compare(t, q, t + 1000.0, q)
+    with pytest.raises(RotcliError, match="more than max_dt 0.001 s apart; give a larger max_dt"):
+        rotcli.compare(t, q, t[::2] + 0.005, q[::2], max_dt=0.001)
     with pytest.raises(RotcliError, match="at least 2 rows"):
         rotcli.compare(t[:1], q[:1], t, q)
     one = q.copy()

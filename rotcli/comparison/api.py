@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
@@ -47,7 +47,6 @@ class CompareResult:
     alignment: al.RotationAlignment
     position_alignment: al.PositionAlignment | None = None
     offset: sy.OffsetEstimate | None = None
-    extra: dict = field(default_factory=dict)
 
 
 def parse_delta(delta):

@@ -148,6 +148,9 @@ def sync(ref: Track, est: Track, max_dt=None) -> Synced:
     short = inside & (te[k + 1] - te[k] <= max_dt)
     used = (on_key | short) & ref.valid
     rows = np.flatnonzero(used)
+    if rows.shape[0] == 0 and np.any(inside & ref.valid):
+        raise RotcliError(f"every REF time within EST's span falls between EST keys more than max_dt "
+                          f"{max_dt:.6g} s apart; give a larger max_dt")
     if rows.shape[0] == 0:
         raise RotcliError(
             f"no overlap in time: REF spans {ref.seconds[0]:.6g} to {ref.seconds[-1]:.6g} s, EST "
