@@ -10,6 +10,8 @@ The Python API (nothing heavy is imported until it is used)::
     q3 = rotcli.convert(quats, "quat", "quat", frame=f)
     w = rotcli.angular_velocity(times, quats, frame="body")                 # docs/rates.md
     q4 = rotcli.integrate(times, gyro, frame="body", method="midpoint")
+    res = rotcli.compare(t_ref, q_ref, t_est, q_est, align="world", delta="1s")  # docs/compare.md
+    res.stats["angle"]["rmse"], res.alignment.options
 """
 
 __version__ = "0.1.0"
@@ -27,6 +29,11 @@ __all__ = [
     "angular_acceleration",
     "integrate",
     "RateStream",
+    "compare",
+    "estimate_time_offset",
+    "align_rotations",
+    "align_positions",
+    "error_statistics",
     "RotcliError",
     "__version__",
 ]
@@ -57,6 +64,22 @@ def __getattr__(name):
         from . import rates
 
         return getattr(rates, name)
+    if name in ("compare", "estimate_time_offset"):
+        from .comparison import api
+
+        return getattr(api, name)
+    if name == "align_rotations":
+        from .comparison.align import align_rotations
+
+        return align_rotations
+    if name == "align_positions":
+        from .comparison.align import umeyama
+
+        return umeyama
+    if name == "error_statistics":
+        from .comparison.metrics import statistics
+
+        return statistics
     if name == "parse_spec":
         from .specs import parse_spec
 
