@@ -23,7 +23,6 @@ class DeviceContext:
         self.choice = choice
         self.precision = precision
         self.dtype = np.dtype(np.float64 if precision == "double" else np.float32)
-        self.vector_width = DEFAULT_VECTOR_WIDTH[precision]
         try:
             self.context = cl.Context([choice.device])
             self.queue = cl.CommandQueue(self.context)
@@ -42,8 +41,19 @@ class DeviceContext:
         # Rows per work-item of the conversion kernels: one native SIMD register of
         # lanes (PoCL on AVX2: 4 doubles, 8 floats), measured fastest there; wider
         # vectors spill.  GPUs report 1.
-        native = dev.native_vector_width_double if precision == "double" else dev.native_vector_width_float
+        native = _query(dev, "native_vector_width_double" if precision == "double" else "native_vector_width_float", 1)
         self.convert_vector_width = _pow2_width(native)
+        # Rows per work-item of the resampling kernels: 8 doubles / 16 floats on PoCL's
+        # CPU device (measured there: PoCL vectorises sin/atan2 only inside vector
+        # types); elsewhere the device's native width, as for conversions (GPUs: 1 row
+        # per work-item, SIMT vectorises across work-items; wide private vectors only
+        # cost registers there).  Oclgrind 21.10 also computes vector masks wrongly (the
+        # `!` of a vector comparison, tests/test_oclgrind.py), which gave issue 34's
+        # garbage with 8 rows per work-item.
+        self.vector_width = DEFAULT_VECTOR_WIDTH[precision] if self.nontemporal else self.convert_vector_width
+        # Memory shared with the host (PoCL on the CPU): zero-copy USE_HOST_PTR buffers.
+        # A discrete GPU (and Oclgrind) reports False: device buffers and explicit copies.
+        self.unified = bool(_query(dev, "host_unified_memory", False))
         self.on_build = None  # called with a note before a program is compiled from source
         self._kernels: dict = {}
         self._typed: set = set()
@@ -123,10 +133,20 @@ class DeviceContext:
 
 
 def _is_cpu(dev, cl) -> bool:
+    """A CPU device: the CPU type bit without the GPU one (Oclgrind reports every type)."""
     try:
-        return bool(int(dev.type) & int(cl.device_type.CPU))
+        t = int(dev.type)
+        return bool(t & int(cl.device_type.CPU)) and not t & int(cl.device_type.GPU)
     except (cl.Error, TypeError, ValueError, AttributeError):
         return False
+
+
+def _query(dev, name: str, absent):
+    """``dev.<name>``, or ``absent`` where the device answers the query with an error."""
+    try:
+        return getattr(dev, name)
+    except Exception:  # pyopencl.Error (CL_INVALID_VALUE on an older device), AttributeError
+        return absent
 
 
 def _pow2_width(native) -> int:
