@@ -157,11 +157,11 @@ def test_device_out_of_memory_halves_the_piece_and_carries_on(monkeypatch, openc
     sizes = []
     real = ctx.in_buffer
 
-    def small_memory(arr):
+    def small_memory(arr, *queue):
         sizes.append(len(arr))
         if len(arr) > 3000:
             raise cl.MemoryError("clCreateBuffer failed: MEM_OBJECT_ALLOCATION_FAILURE")
-        return real(arr)
+        return real(arr, *queue)
 
     monkeypatch.setattr(ctx, "in_buffer", small_memory)
     rng = np.random.default_rng(1)
@@ -170,7 +170,7 @@ def test_device_out_of_memory_halves_the_piece_and_carries_on(monkeypatch, openc
     assert oracle.angular_error("rotvec", got, Rotation.from_quat(q, scalar_first=True)).max() <= 1e-12
     assert sizes[0] == 20000 and max(s for s in sizes if s <= 3000) <= 3000 and sizes[-1] <= 3000
     # memory that never suffices: a clear error, not a loop
-    monkeypatch.setattr(ctx, "in_buffer", lambda arr: (_ for _ in ()).throw(
+    monkeypatch.setattr(ctx, "in_buffer", lambda arr, *queue: (_ for _ in ()).throw(
         cl.MemoryError("clCreateBuffer failed: MEM_OBJECT_ALLOCATION_FAILURE")))
     with pytest.raises(RotcliError, match="OpenCL error.*--device numpy or a smaller --chunk-rows"):
         conv.convert_array(q, parse_spec("quat"), parse_spec("rotvec"))

@@ -58,6 +58,14 @@ class DeviceContext:
         self._kernels: dict = {}
         self._typed: set = set()
         self.plans: dict = {}  # per conversion: see engine/convert.py, _plan
+        self._by_program: dict = {}  # id(program) -> {kernel name: kernel}
+        self._programs_held: list = []
+        self._pending: dict = {}  # id(queue) -> events of copies not yet waited for
+        self._second_queue = None  # the other queue of double buffering (Pipeline)
+        # Rows per piece of a call on a device with its own memory: pieces are copied
+        # and computed on two queues in turn (Pipeline); 2**18 rows, 8 MiB of double
+        # quaternions, a piece (not measured: no GPU was available)
+        self.transfer_rows = 1 << 18
 
     def kernel(self, program_name: str, kernel_name: str, vector_width: int | None = None,
                defines: tuple = (), label: str | None = None):
@@ -72,8 +80,8 @@ class DeviceContext:
                                tuple(defines) + self.defines, notify=self.on_build,
                                label=label or program_name, device_label=self.choice.label)
             try:
-                k = getattr(prog, kernel_name)
-            except (AttributeError, self.cl.Error) as exc:
+                k = self._kernels_of(prog)[kernel_name]
+            except (KeyError, self.cl.Error) as exc:
                 # a program without its kernels: a damaged driver cache (PoCL: a cut-short
                 # program.bc in a POCL_CACHE_DIR rotcli does not check)
                 from .program import KernelBuildError
@@ -84,8 +92,19 @@ class DeviceContext:
             self._kernels[key] = k
         return k
 
-    def launch(self, kern, global_size: int, *args):
-        """Enqueue ``kern`` over ``global_size`` work-items with ``args``.
+    def _kernels_of(self, prog) -> dict:
+        """{name: kernel} of ``prog``, from the program's list of kernels (once per
+        program): pyopencl's ``prog.name`` first asks a program loaded from a binary for
+        a kernel called '_source' (CL_INVALID_KERNEL_NAME under OCLGRIND_CHECK_API=1)."""
+        found = self._by_program.get(id(prog))
+        if found is None:
+            found = self._by_program[id(prog)] = {k.function_name: k for k in prog.all_kernels()}
+            self._programs_held.append(prog)  # ids stay unique while the program lives
+        return found
+
+    def launch(self, kern, global_size: int, *args, queue=None):
+        """Enqueue ``kern`` over ``global_size`` work-items with ``args`` (on ``queue``,
+        default this context's queue).
 
         NumPy scalars are packed by their dtype, declared once per kernel: pyopencl's
         untyped path took 12 us an argument on PoCL (a quarter of a 1e6-row conversion's
@@ -93,43 +112,111 @@ class DeviceContext:
         if id(kern) not in self._typed:
             kern.set_scalar_arg_dtypes([a.dtype if isinstance(a, np.generic) else None for a in args])
             self._typed.add(id(kern))  # kernels stay in self._kernels: ids are not reused
-        return kern(self.queue, (global_size,), (self.local_size,), *args)
+        return kern(queue or self.queue, (global_size,), (self.local_size,), *args)
 
     def global_size(self, items: int) -> int:
         ls = self.local_size
         return max(ls, -(-items // ls) * ls)
 
-    # Zero-copy buffers: the device reads and writes host memory directly where it can
-    # (PoCL on the CPU); a discrete GPU copies, and map/unmap brings results back.
-    def in_buffer(self, arr: np.ndarray):
+    # Buffers.  Where the device shares memory with the host (PoCL on the CPU), zero-copy
+    # USE_HOST_PTR buffers: the device reads and writes the arrays themselves, and a map
+    # makes the results visible (measured fastest there).  Elsewhere (a discrete GPU,
+    # Oclgrind) device buffers with explicit copies: a host-pointer buffer there is a
+    # driver-made copy of unknown cost, and Oclgrind 21.10 treats its contents as
+    # uninitialised.  The copies are queued without waiting; the events (which keep the
+    # host arrays alive) are held until the queue is finished.
+    def in_buffer(self, arr: np.ndarray, queue=None):
         cl = self.cl
         mf = cl.mem_flags
         if arr.nbytes == 0:
             arr = np.zeros(1, dtype=arr.dtype)
-        return cl.Buffer(self.context, mf.READ_ONLY | mf.USE_HOST_PTR, hostbuf=arr)
+        if self.unified:
+            return cl.Buffer(self.context, mf.READ_ONLY | mf.USE_HOST_PTR, hostbuf=arr)
+        queue = queue or self.queue
+        buf = cl.Buffer(self.context, mf.READ_ONLY, arr.nbytes)
+        self._hold(queue, cl.enqueue_copy(queue, buf, np.ascontiguousarray(arr), is_blocking=False))
+        return buf
 
     def out_buffer(self, arr: np.ndarray):
         cl = self.cl
         mf = cl.mem_flags
         if arr.nbytes == 0:
             arr = np.zeros(1, dtype=arr.dtype)
-        return cl.Buffer(self.context, mf.READ_WRITE | mf.USE_HOST_PTR, hostbuf=arr)
+        if self.unified:
+            return cl.Buffer(self.context, mf.READ_WRITE | mf.USE_HOST_PTR, hostbuf=arr)
+        return cl.Buffer(self.context, mf.READ_WRITE, arr.nbytes)
 
-    def read_back(self, buf, arr: np.ndarray, *more):
-        """Make ``arr`` (the host pointer of ``buf``) hold the device's results; ``more``:
-        further (buffer, array) pairs.  The maps are queued together and waited for once:
-        each blocking map was a round trip to PoCL's threads of ~30 us."""
+    def read_back(self, buf, arr: np.ndarray, *more, queue=None, wait: bool = True):
+        """Make ``arr`` hold the device's results in ``buf``; ``more``: further (buffer,
+        array) pairs.  Zero-copy buffers: the maps are queued together and waited for
+        once (each blocking map was a round trip to PoCL's threads of ~30 us).  Device
+        buffers: copies into the arrays, waited for unless ``wait`` is False (then
+        :meth:`finish` on ``queue`` before the arrays are read)."""
         cl = self.cl
+        queue = queue or self.queue
+        pairs = [(b, a) for b, a in ((buf, arr),) + more if a.nbytes]
+        if not self.unified:
+            for b, a in pairs:
+                self._hold(queue, cl.enqueue_copy(queue, a, b, is_blocking=False))
+            if wait:
+                self.finish(queue)
+            return
         maps = []
-        for b, a in ((buf, arr),) + more:
-            if a.nbytes:
-                mapped, _ev = cl.enqueue_map_buffer(
-                    self.queue, b, cl.map_flags.READ, 0, a.shape, a.dtype, is_blocking=False
-                )
-                maps.append(mapped)
-        self.queue.finish()
+        for b, a in pairs:
+            mapped, _ev = cl.enqueue_map_buffer(
+                queue, b, cl.map_flags.READ, 0, a.shape, a.dtype, is_blocking=False
+            )
+            maps.append(mapped)
+        queue.finish()
         for mapped in maps:
             mapped.base.release()
+
+    def _hold(self, queue, event) -> None:
+        self._pending.setdefault(id(queue), []).append(event)
+
+    def finish(self, queue=None) -> None:
+        queue = queue or self.queue
+        queue.finish()
+        self._pending.pop(id(queue), None)
+
+    def pipeline(self) -> "Pipeline":
+        """Queues for a loop over pieces (see :class:`Pipeline`)."""
+        if not self.unified and self._second_queue is None:
+            self._second_queue = self.cl.CommandQueue(self.context)
+        return Pipeline(self)
+
+
+class Pipeline:
+    """Double buffering over the pieces of a large call on a device with its own memory:
+    piece i's copies in, kernel and copies out go on queue i % 2 without waiting, and
+    the host waits for a queue only before reusing it, so one piece's transfers overlap
+    the other's kernel (on a GPU with a copy engine).  With host-shared memory there is
+    one queue and every piece is waited for, as before.  Results are in the host arrays
+    after :meth:`drain`."""
+
+    def __init__(self, ctx: DeviceContext):
+        self.ctx = ctx
+        self.queues = [ctx.queue] if ctx.unified else [ctx.queue, ctx._second_queue]
+        self.i = 0
+        self.used: set = set()
+
+    def next(self):
+        """The queue for the next piece (its previous piece waited for first)."""
+        q = self.queues[self.i % len(self.queues)]
+        self.i += 1
+        if id(q) in self.used:
+            self.ctx.finish(q)
+        self.used.add(id(q))
+        return q
+
+    @property
+    def wait(self) -> bool:
+        """Whether read_back waits for each piece (only where there is one queue)."""
+        return len(self.queues) == 1
+
+    def drain(self) -> None:
+        for q in self.queues:
+            self.ctx.finish(q)
 
 
 def _is_cpu(dev, cl) -> bool:

@@ -185,24 +185,33 @@ def convert_cl(
     fargs = frame.kernel_args(ctx.dtype) if frame is not None else _no_frame_args(ctx.dtype)
     row_bytes = (src.ncols + k_out) * ctx.dtype.itemsize + 1
     piece = max(1, min(n, ctx.max_alloc // (max(src.ncols, k_out) * ctx.dtype.itemsize)))
+    if not ctx.unified:
+        piece = min(piece, max(1, ctx.transfer_rows))  # double-buffered pieces (Pipeline)
+    pipe = ctx.pipeline()
     start = 0
-    while start < n:
-        stop = min(n, start + piece)
-        ai, oi, si = a[start:stop], out[start:stop], status[start:stop]
-        m = stop - start
-        try:
-            bi, bo, bs = ctx.in_buffer(ai), ctx.out_buffer(oi), ctx.out_buffer(si)
-            ins = (bi,) if ref is None else (bi, ctx.in_buffer(ref[start:stop]))
-            ctx.launch(kern, ctx.global_size(-(-m // vw)), *ins, bo, bs, np.int32(m), *consts,
-                       np.int32(use_nontemporal(ctx, ai, oi)), *fargs)
-            ctx.read_back(bo, oi, (bs, si))
-        except cl.Error as exc:
-            if _is_oom(exc) and piece > 1024:
-                piece //= 2
-                continue
-            raise RotcliError(
-                f"OpenCL error on {ctx.choice.label} while converting {m} rows "
-                f"({m * row_bytes / 1e6:.0f} MB): {exc}; try --device numpy or a smaller --chunk-rows"
-            ) from None
-        start = stop
+    try:
+        while start < n:
+            stop = min(n, start + piece)
+            ai, oi, si = a[start:stop], out[start:stop], status[start:stop]
+            m = stop - start
+            try:
+                q = pipe.next()
+                bi, bo, bs = ctx.in_buffer(ai, q), ctx.out_buffer(oi), ctx.out_buffer(si)
+                ins = (bi,) if ref is None else (bi, ctx.in_buffer(ref[start:stop], q))
+                ctx.launch(kern, ctx.global_size(-(-m // vw)), *ins, bo, bs, np.int32(m), *consts,
+                           np.int32(use_nontemporal(ctx, ai, oi)), *fargs, queue=q)
+                ctx.read_back(bo, oi, (bs, si), queue=q, wait=pipe.wait)
+            except cl.Error as exc:
+                if _is_oom(exc) and piece > 1024:
+                    pipe.drain()
+                    piece //= 2
+                    continue
+                raise
+            start = stop
+        pipe.drain()
+    except cl.Error as exc:
+        raise RotcliError(
+            f"OpenCL error on {ctx.choice.label} while converting {n} rows "
+            f"({n * row_bytes / 1e6:.0f} MB): {exc}; try --device numpy or a smaller --chunk-rows"
+        ) from None
     return out, status

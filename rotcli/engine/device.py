@@ -80,7 +80,36 @@ def _cl():
         import pyopencl as cl  # noqa: F401
     except Exception:  # ImportError, or a loader failing inside the import
         return None
+    _guard_vendor_queries()
     return cl
+
+
+def _guard_vendor_queries() -> None:
+    """Ask NVIDIA's compute-capability query only of devices that list its extension.
+
+    pyopencl asks every device for it (characterize.nv_compute_capability) when it builds
+    a program and when it makes a kernel's argument setter, and treats an error as "not
+    NVIDIA".  A device without cl_nv_device_attribute_query (Oclgrind, any OpenCL 1.2
+    device) answers CL_INVALID_VALUE, which OCLGRIND_CHECK_API=1 reported on every run
+    (issue 34).  The answer is the same; the failing query is not made."""
+    try:
+        from pyopencl import characterize
+    except Exception:
+        return
+    asked = characterize.nv_compute_capability
+    if getattr(asked, "rotcli_guarded", False):
+        return
+
+    def nv_compute_capability(dev):
+        try:
+            if "cl_nv_device_attribute_query" not in dev.extensions:
+                return None
+        except Exception:
+            return None
+        return asked(dev)
+
+    nv_compute_capability.rotcli_guarded = True
+    characterize.nv_compute_capability = nv_compute_capability
 
 
 def _platforms(cl):

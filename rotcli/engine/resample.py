@@ -154,40 +154,51 @@ def resample_cl(ctx: DeviceContext, track: PreparedTrack, new_times: np.ndarray,
     kern = ctx.kernel("resample.cl", "resample", label="resampling")
     vw = ctx.vector_width
     per_group = ctx.local_size * vw
-    # pieces: bounded by the largest allocation and a whole number of work-groups
+    # pieces: bounded by the largest allocation and a whole number of work-groups (and
+    # on a device with its own memory, double-buffered pieces: Pipeline)
     limit = ctx.max_alloc // (4 * ctx.dtype.itemsize)
+    if not ctx.unified:
+        limit = min(limit, max(1, ctx.transfer_rows))
     piece = m if m <= limit else max(per_group, limit // per_group * per_group)
     b_kt, b_lo, b_seg = ctx.in_buffer(track.kt), ctx.in_buffer(track.kt_lo), ctx.in_buffer(track.seg)
+    ctx.finish()  # the keys are on the device before either queue's kernels read them
+    pipe = ctx.pipeline()
     start = 0
-    while start < m:
-        stop = min(m, start + piece)
-        nt = new_times[start:stop]
-        k = stop - start
-        hi, lo = split_times(nt, ctx.dtype)
-        if lo is None:
-            lo = np.zeros(1, dtype=ctx.dtype)
-        if is_sorted:
-            bounds = _bounds(track.times, nt, per_group)
-        else:
-            bounds = np.zeros(2, dtype=np.int32)
-        oi = out[start:stop]
-        try:
-            b_out = ctx.out_buffer(oi)
-            ctx.launch(
-                kern, ctx.global_size(-(-k // vw)),
-                b_kt, b_lo, b_seg, np.int32(track.seg.shape[1]), np.int32(track.method == "squad"),
-                ctx.in_buffer(hi), ctx.in_buffer(lo), np.int32(track.split),
-                ctx.in_buffer(bounds), np.int32(bool(is_sorted)),
-                b_out, np.int32(track.n), np.int32(k), np.int32(MODES[extrapolate]),
-            )
-            ctx.read_back(b_out, oi)
-        except cl.Error as exc:
-            if _is_oom(exc) and piece > 4 * per_group:
-                piece = max(per_group, piece // 2 // per_group * per_group)
-                continue
-            raise RotcliError(
-                f"OpenCL error on {ctx.choice.label} while resampling {k} samples: {exc}; "
-                "try --device numpy"
-            ) from None
-        start = stop
+    try:
+        while start < m:
+            stop = min(m, start + piece)
+            nt = new_times[start:stop]
+            k = stop - start
+            hi, lo = split_times(nt, ctx.dtype)
+            if lo is None:
+                lo = np.zeros(1, dtype=ctx.dtype)
+            if is_sorted:
+                bounds = _bounds(track.times, nt, per_group)
+            else:
+                bounds = np.zeros(2, dtype=np.int32)
+            oi = out[start:stop]
+            try:
+                q = pipe.next()
+                b_out = ctx.out_buffer(oi)
+                ctx.launch(
+                    kern, ctx.global_size(-(-k // vw)),
+                    b_kt, b_lo, b_seg, np.int32(track.seg.shape[1]), np.int32(track.method == "squad"),
+                    ctx.in_buffer(hi, q), ctx.in_buffer(lo, q), np.int32(track.split),
+                    ctx.in_buffer(bounds, q), np.int32(bool(is_sorted)),
+                    b_out, np.int32(track.n), np.int32(k), np.int32(MODES[extrapolate]), queue=q,
+                )
+                ctx.read_back(b_out, oi, queue=q, wait=pipe.wait)
+            except cl.Error as exc:
+                if _is_oom(exc) and piece > 4 * per_group:
+                    pipe.drain()
+                    piece = max(per_group, piece // 2 // per_group * per_group)
+                    continue
+                raise
+            start = stop
+        pipe.drain()
+    except cl.Error as exc:
+        raise RotcliError(
+            f"OpenCL error on {ctx.choice.label} while resampling {m} samples: {exc}; "
+            "try --device numpy"
+        ) from None
     return out
