@@ -239,3 +239,93 @@ def test_engine_pins_only_an_unconfined_process_and_converts_either_way(devices,
     # 120 degrees about (1, 1, 1): x -> y -> z -> x
     want = [[0, 0, 1, 1, 0, 0, 0, 1, 0], [1, 0, 0, 0, 1, 0, 0, 0, 1]]
     assert np.allclose(values, want, rtol=0, atol=1e-12)
+
+
+# The default device and simulators (issue 34): fake platforms, so that these rules are
+# tested on any machine.
+
+class _FakeDevice:
+    """A device with the given answers; any other query (or every query, when ``broken``)
+    fails as a device answering CL_INVALID_VALUE does."""
+
+    def __init__(self, name, type_bits, fp64=True, broken=()):
+        self._answers = {"name": name, "type": type_bits, "max_compute_units": 4,
+                         "global_mem_size": 1 << 30, "max_work_group_size": 256,
+                         "double_fp_config": 63 if fp64 else 0,
+                         "extensions": "cl_khr_fp64" if fp64 else "",
+                         "opencl_c_version": "OpenCL C 1.2", "version": "OpenCL 1.2"}
+        self._broken = set(broken)
+
+    def __getattr__(self, attr):
+        if attr.startswith("_"):
+            raise AttributeError(attr)
+        if attr in self._broken or "*" in self._broken or attr not in self._answers:
+            raise RuntimeError(f"clGetDeviceInfo failed: INVALID_VALUE ({attr})")
+        return self._answers[attr]
+
+
+class _FakePlatform:
+    def __init__(self, name, devices):
+        self.name, self._devices = name, devices
+
+    def get_devices(self):
+        return self._devices
+
+
+GPU, CPU, ACC = 1 << 2, 1 << 1, 1 << 3
+
+
+def _with_platforms(monkeypatch, *platforms):
+    import rotcli.engine.device as device
+
+    monkeypatch.setattr(device, "_cl", lambda: object())
+    monkeypatch.setattr(device, "_platforms", lambda cl: list(platforms))
+
+
+def _default(monkeypatch, *platforms):
+    _with_platforms(monkeypatch, *platforms)
+    return next((d.index for d in list_devices() if d.default), None)
+
+
+OCLGRIND = _FakePlatform("Oclgrind", [_FakeDevice("Oclgrind Simulator", GPU | CPU | ACC)])
+POCL = _FakePlatform("Portable Computing Language", [_FakeDevice("pthread-AMD EPYC", CPU)])
+
+
+def test_a_simulator_is_never_the_default_device(monkeypatch):
+    """Planted bug: the old rule (first device whose type lists GPU) made Oclgrind the default."""
+    assert _default(monkeypatch, OCLGRIND, POCL) == "1:0"
+    fpga = _FakePlatform("Intel(R) FPGA Emulation Platform for OpenCL(TM)",
+                         [_FakeDevice("Intel(R) FPGA Emulation Device", ACC | CPU)])
+    gpu_sim = _FakePlatform("Some SDK", [_FakeDevice("GPU simulator", GPU)])
+    assert _default(monkeypatch, fpga, gpu_sim, POCL) == "2:0"
+    # only simulators: the NumPy reference, with a note naming them; asked for, they are used
+    _with_platforms(monkeypatch, OCLGRIND)
+    c = choose_device(None)
+    assert c.is_numpy and "0:0 Oclgrind Simulator" in c.note and "--device" in c.note
+    assert choose_device("0:0").info.simulator and choose_device("oclgrind").info.index == "0:0"
+    # a type is not a name: --device gpu does not pick a simulator
+    with pytest.raises(RotcliUsageError, match=r"\[GPU/CPU/ACCELERATOR, simulator\]"):
+        choose_device("gpu")
+
+
+def test_default_order_gpu_with_fp64_then_gpu_then_cpu(monkeypatch):
+    """Planted bug: the default taken as the first GPU, fp64 or not."""
+    gpu32 = _FakePlatform("Vendor A", [_FakeDevice("GPU without fp64", GPU, fp64=False)])
+    gpu64 = _FakePlatform("Vendor B", [_FakeDevice("GPU with fp64", GPU)])
+    assert _default(monkeypatch, POCL, gpu32, gpu64) == "2:0"
+    assert _default(monkeypatch, POCL, gpu32) == "1:0"
+    assert _default(monkeypatch, OCLGRIND, POCL, gpu32) == "2:0"
+    assert _default(monkeypatch, POCL) == "0:0"
+
+
+def test_a_device_that_answers_queries_with_errors_lacks_those_properties(monkeypatch, capsys):
+    """Planted bug: a query that raises (fp64, type, name) ended the listing with a traceback."""
+    odd = _FakePlatform("Odd", [_FakeDevice("odd", GPU, broken={"double_fp_config", "extensions",
+                                                                 "opencl_c_version"}),
+                                _FakeDevice("mute", GPU, broken={"*"})])
+    _with_platforms(monkeypatch, odd, POCL)
+    found = list_devices()
+    assert [d.fp64 for d in found] == [False, False, True]
+    assert found[0].opencl_c_version == "OpenCL 1.2" and found[1].type == "DEFAULT"
+    assert found[0].default  # a GPU without (a known) fp64 still comes before the CPU
+    assert capsys.readouterr().err == ""

@@ -61,7 +61,7 @@ def devices(as_json, build, device, precision):
             d.index,
             d.platform,
             d.name,
-            d.type,
+            d.type + (" simulator" if d.simulator else ""),
             str(d.compute_units),
             _mem(d.global_mem_bytes),
             str(d.max_work_group_size),

@@ -28,6 +28,7 @@ class DeviceInfo:
     fp64: bool
     opencl_c_version: str
     default: bool = False
+    simulator: bool = False  # Oclgrind, or a platform/device that calls itself a simulator/emulator
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -135,17 +136,40 @@ def _type_name(t: int) -> str:
 def _has_fp64(dev) -> bool:
     if os.environ.get("ROTCLI_FORCE_NO_FP64"):
         return False
-    try:
-        return bool(dev.double_fp_config) or "cl_khr_fp64" in dev.extensions
-    except Exception:
-        return False
+    if _ask(dev, "double_fp_config", 0):
+        return True
+    return "cl_khr_fp64" in str(_ask(dev, "extensions", ""))
 
 
 def _opencl_c_version(dev) -> str:
+    return str(_ask(dev, "opencl_c_version", None) or _ask(dev, "version", "")).strip()
+
+
+def _ask(obj, name: str, absent):
+    """``obj.<name>``, or ``absent`` where the device answers the query with an error: a
+    device that cannot say is taken not to have the property (no error is shown)."""
     try:
-        return dev.opencl_c_version.strip()
+        return getattr(obj, name)
     except Exception:
-        return dev.version.strip()
+        return absent
+
+
+def _as_int(value) -> int:
+    try:
+        return int(value)
+    except (TypeError, ValueError):
+        return 0
+
+
+_SIMULATOR_WORDS = ("oclgrind", "simulat", "emulat")  # simulator, emulation, ...
+
+
+def _is_simulator(platform: str, name: str) -> bool:
+    """Oclgrind, or any device whose platform or name says simulator/emulator (an FPGA
+    emulator, a vendor's CPU emulation of a GPU): correct but very slow, never chosen by
+    default."""
+    text = f"{platform} {name}".lower()
+    return any(word in text for word in _SIMULATOR_WORDS)
 
 
 def opencl_devices():
@@ -159,17 +183,20 @@ def opencl_devices():
             devs = plat.get_devices()
         except Exception:
             continue
+        platform = str(_ask(plat, "name", "")).strip()
         for d_i, dev in enumerate(devs):
+            name = str(_ask(dev, "name", "")).strip()
             info = DeviceInfo(
                 index=f"{p_i}:{d_i}",
-                platform=plat.name.strip(),
-                name=dev.name.strip(),
-                type=_type_name(dev.type),
-                compute_units=int(dev.max_compute_units),
-                global_mem_bytes=int(dev.global_mem_size),
-                max_work_group_size=int(dev.max_work_group_size),
+                platform=platform,
+                name=name,
+                type=_type_name(_as_int(_ask(dev, "type", 0))),
+                compute_units=_as_int(_ask(dev, "max_compute_units", 0)),
+                global_mem_bytes=_as_int(_ask(dev, "global_mem_size", 0)),
+                max_work_group_size=_as_int(_ask(dev, "max_work_group_size", 0)),
                 fp64=_has_fp64(dev),
                 opencl_c_version=_opencl_c_version(dev),
+                simulator=_is_simulator(platform, name),
             )
             found.append((info, dev))
     default = _default_index(found)
@@ -179,11 +206,19 @@ def opencl_devices():
 
 
 def _default_index(found) -> int | None:
-    for want in ("GPU", "CPU"):
-        for i, (info, _) in enumerate(found):
-            if want in info.type.split("/"):
-                return i
-    return 0 if found else None
+    """The default device: a GPU with fp64, else a GPU, else a CPU device (the first of
+    each, in platform order), never a simulator or emulator; None (the NumPy reference)
+    when there is none of those."""
+    ranks = []
+    for i, (info, _) in enumerate(found):
+        types = info.type.split("/")
+        if info.simulator:
+            continue
+        if "GPU" in types:
+            ranks.append((0 if info.fp64 else 1, i))
+        elif "CPU" in types:
+            ranks.append((2, i))
+    return min(ranks)[1] if ranks else None
 
 
 def list_devices() -> list[DeviceInfo]:
@@ -212,8 +247,9 @@ class Choice:
 def choose_device(wanted: str | None = None) -> Choice:
     """Pick a device from ``--device`` / ``ROTCLI_DEVICE`` (SPEC section 3).
 
-    ``wanted`` may be ``P:D``, ``cpu``, ``gpu``, a substring of a device name, or
-    ``numpy``.  With nothing asked for: a GPU, else a CPU device, else NumPy with a note.
+    ``wanted`` may be ``P:D``, ``cpu``, ``gpu``, a substring of a device or platform
+    name, or ``numpy``.  With nothing asked for: the default device (_default_index: a
+    GPU with fp64, a GPU, a CPU device; never a simulator), else NumPy with a note.
     Asking for a device that does not exist is a usage error.
     """
     source = "--device"
@@ -229,6 +265,10 @@ def choose_device(wanted: str | None = None) -> Choice:
         for info, dev in found:
             if info.default:
                 return Choice(info, dev)
+        if found:  # only simulators (or devices of no usable type)
+            names = ", ".join(f"{i.index} {i.name}" for i, _ in found)
+            return Choice(None, None, note=f"note: no GPU or CPU OpenCL device ({names}: name one "
+                          "with --device to use it); using the NumPy reference path")
         return Choice(
             None,
             None,
@@ -247,14 +287,15 @@ def choose_device(wanted: str | None = None) -> Choice:
             if info.index == wanted:
                 return Choice(info, dev)
     elif low in ("cpu", "gpu", "accelerator"):
-        for info, dev in found:
-            if low.upper() in info.type.split("/"):
+        for info, dev in found:  # a type is not a name: simulators only by index or name
+            if low.upper() in info.type.split("/") and not info.simulator:
                 return Choice(info, dev)
     else:
         for info, dev in found:
             if low in info.name.lower() or low in info.platform.lower():
                 return Choice(info, dev)
-    listing = "; ".join(f"{i.index} {i.name} [{i.type}]" for i, _ in found)
+    listing = "; ".join(f"{i.index} {i.name} [{i.type}{', simulator' if i.simulator else ''}]"
+                        for i, _ in found)
     raise RotcliUsageError(
         f"{source} {wanted!r} matches no OpenCL device; available: {listing}; "
         "or use 'numpy' (see 'rotcli devices')",
