@@ -334,9 +334,11 @@ INLINE rv rsincos(rv x, rv *cos_out)
     cs = SEL(cs, -cs, ((q + 1) & 2) != 0);
     iv far = !(vabs(x) <= K(1.5e9)); /* also NaN */
     if (ANY(far)) {
-        rv c2, s2 = sincos(x, &c2);
-        sn = SEL(sn, s2, far);
-        cs = SEL(cs, c2, far);
+        /* sin and cos, not sincos: a built-in writing through a private pointer stops
+         * Oclgrind's uninitialised-value check ("Work item needed to access private
+         * memory!", tests/test_oclgrind.py); this path is rare */
+        sn = SEL(sn, sin(x), far);
+        cs = SEL(cs, cos(x), far);
     }
     *cos_out = cs;
     return sn;
