@@ -61,7 +61,7 @@ def _opencl_device_wanted():
     env = os.environ.get("ROTCLI_DEVICE", "").strip()
     if env and env.lower() != "numpy":
         return env
-    return next(d.index for d in devices if d.default)
+    return next((d.index for d in devices if d.default), None)  # None: only simulators
 
 
 def get_converter(backend: str, precision: str):
@@ -106,9 +106,10 @@ def opencl():
     from rotcli.engine.device import list_devices
 
     devs = list_devices()
-    if not devs:
+    default = next((d for d in devs if d.default), None)
+    if default is None:  # none, or only simulators
         pytest.skip("no OpenCL device on this machine")
-    return next(d for d in devs if d.default)
+    return default
 
 
 @pytest.fixture

@@ -114,8 +114,10 @@ def test_the_simulator_is_listed_marked_and_not_the_default(env):
 
 @pytest.mark.parametrize("ls", [ls for ls, _ in WORK_GROUPS])
 def test_oclgrind_reports_nothing(runs, ls):
-    """Planted bug: no `if (base >= m) return;` in the resample kernel (work-items past the
-    last sample read and write): Oclgrind's "Invalid read/write" reports."""
+    """Planted bugs caught: no `if (base >= m) return;` in the resample kernel ("Invalid read");
+    USE_HOST_PTR buffers on Oclgrind ("uninitialized value"); sincos in rsincos ("FATAL");
+    no guard of pyopencl's NVIDIA query, `getattr(prog, name)` ("CL_INVALID_VALUE",
+    "'_source' not found"); 8 rows per work-item (SIGSEGV in Oclgrind)."""
     saved, err = runs[ls]
     assert err.strip() == "", err[:3000]
     unified, vw, cvw, used_ls = saved["(device)"]
