@@ -213,7 +213,16 @@ print(" ".join(str(v) for v in o), flush=True)
 '''
 
 
-def test_oclgrind_computes_the_not_of_a_vector_mask_wrongly(env):
+@pytest.fixture
+def oclgrind_21_10(env):
+    version = next(d["opencl_c_version"] for d in env[1] if d["platform"] == "Oclgrind")
+    if "21.10" not in version:
+        pytest.skip(f"these document Oclgrind 21.10's faults; this is {version!r}: check whether they remain")
+    return env
+
+
+def test_oclgrind_computes_the_not_of_a_vector_mask_wrongly(oclgrind_21_10):
+    env = oclgrind_21_10
     p = _run(env, ["-c", _MINIMAL, "vector_not"], checks=False)
     assert p.returncode == 0, p.stderr.decode()[-1000:]
     got = [float(v) for v in p.stdout.split()]
@@ -221,11 +230,13 @@ def test_oclgrind_computes_the_not_of_a_vector_mask_wrongly(env):
     assert got[4:] == [1.0, 1.0, -2.0, -2.0]  # !(v > 2): right is [-1, -1, 0, 0] (PoCL gives it)
 
 
-def test_oclgrind_uninitialised_check_crashes_on_the_not_of_a_vector_mask(env):
+def test_oclgrind_uninitialised_check_crashes_on_the_not_of_a_vector_mask(oclgrind_21_10):
+    env = oclgrind_21_10
     p = _run(env, ["-c", _MINIMAL, "vector_not_branch"], checks=True)
     assert p.returncode == -11  # SIGSEGV inside Oclgrind's Uninitialized plugin
 
 
-def test_oclgrind_uninitialised_check_stops_at_sincos(env):
+def test_oclgrind_uninitialised_check_stops_at_sincos(oclgrind_21_10):
+    env = oclgrind_21_10
     p = _run(env, ["-c", _MINIMAL, "private_pointer"], checks=True)
     assert "Work item needed to access private memory" in p.stderr.decode()
