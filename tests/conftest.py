@@ -135,6 +135,27 @@ def tol(conv) -> float:
     return TOL[conv.precision]
 
 
+# The test extra (pyproject.toml [project.optional-dependencies] test): the suite needs every one
+# of them; a missing one stops the run here rather than quietly skipping the real-cluster tests,
+# the mpmath oracle or the plot tests (issue 31).  Skipped by design: real data, a GPU, Oclgrind.
+TEST_EXTRA = {"scipy": "scipy", "hypothesis": "hypothesis", "quaternion": "numpy-quaternion",
+              "mpmath": "mpmath", "matplotlib": "matplotlib", "dask": "dask[dataframe]",
+              "distributed": "distributed"}
+
+
+def missing_test_extra() -> list[str]:
+    import importlib.util
+
+    return [pkg for mod, pkg in TEST_EXTRA.items() if importlib.util.find_spec(mod) is None]
+
+
+def pytest_sessionstart(session):
+    missing = missing_test_extra()
+    if missing:
+        raise pytest.UsageError(f"the test extra is not fully installed (missing: {', '.join(missing)}): "
+                                'pip install -e ".[test]"')
+
+
 def pytest_addoption(parser):
     parser.addoption("--runslow", action="store_true", default=False,
                      help="also run the tests marked slow (or set ROTCLI_SLOW=1)")

@@ -4,9 +4,8 @@ family and peer, and writes a report with a row per family; no timing assertions
 import os
 import sys
 
-import pytest
+import scipy  # noqa: F401  (the test extra: a missing one is an error, not a skip)
 
-pytest.importorskip("scipy")
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the repo root
 
 from benchmarks import run

@@ -118,11 +118,18 @@ def test_convert_without_unwrap_writes_scipy_ranges(tmp_path, inputs):
         assert (_rot(got, j).inv() * _rot(src, j)).magnitude().max() < TOL
 
 
-def test_streaming_in_small_chunks_gives_the_same_file(tmp_path):
+def test_streaming_in_small_chunks_gives_the_same_file(tmp_path, inputs, monkeypatch):
+    """Planted bug caught: p.unwrap.reset() before each chunk in rotcli/conversion/tables.py."""
+    monkeypatch.setattr("rotcli.cli.io_options.MIN_CHUNK_ROWS", 1)  # chunks of 40 frames, as asked
     a, b = tmp_path / "a.bvh", tmp_path / "b.bvh"
     assert run(["convert", str(MOCAPBANK), "-o", str(a), "-q"]).code == 0
     r = run(["convert", str(MOCAPBANK), "-o", str(b), "-q", "--chunk-rows", "40"])
     assert r.code == 0, r.err
+    src, got = inputs[MOCAPBANK], Bvh(b.read_bytes())
+    assert src.frames > 40 * 10  # many chunks
+    assert _jumps(got).max() < 180  # unwrapped across every chunk boundary
+    for j in src.rotations():
+        assert (_rot(got, j).inv() * _rot(src, j)).magnitude().max() < TOL
     assert a.read_bytes() == b.read_bytes()
 
 

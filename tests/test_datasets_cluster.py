@@ -13,11 +13,11 @@ import time
 
 import pytest
 
-pytest.importorskip("distributed")
+import distributed  # noqa: F401  (the test extra: a missing one is an error, not a skip)
 
-from clirun import run, run_process  # noqa: E402
+from clirun import ROOT, run, run_process  # noqa: E402
 from datasets_util import archive, split_tracks  # noqa: E402
-from test_datasets_local import RESAMPLE, check_by_output, files_below, single  # noqa: E402
+from test_datasets_local import CRASH_EXTRA, CRASH_ROWS, RESAMPLE, check_by_output, files_below, single  # noqa: E402
 
 DASK = os.path.join(os.path.dirname(sys.executable), "dask")
 START_TIMEOUT_S = 90
@@ -53,6 +53,8 @@ def cluster(tmp_path_factory):
     env = dict(os.environ, DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="1",
                DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION="1.0")
     env.pop("ROTCLI_SCHEDULER", None)
+    # the scheduler and workers run in another folder: they import rotcli from this tree
+    env["PYTHONPATH"] = os.pathsep.join([ROOT] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
     wenv = dict(env, ROTCLI_TEST_CRASH=f"dies_always,dies_once@{marks}")
     procs = []
     log = open(base / "cluster.log", "wb")
@@ -82,11 +84,11 @@ def cluster(tmp_path_factory):
 
 def test_convert_on_a_cluster_is_byte_identical_and_survives_dying_workers(tmp_path, cluster):
     address, marks = cluster
-    srcs = archive(tmp_path / "in", n_files=4, rows=300)
+    srcs = archive(tmp_path / "in", n_files=4, rows=CRASH_ROWS)  # a worker dies with 1,024 of 2,500 rows written
     os.rename(srcs[1], tmp_path / "in" / "sub" / "dies_once.csv")
     os.rename(srcs[2], tmp_path / "in" / "dies_always.csv")
     (tmp_path / "in" / "bad.csv").write_text("a,b\n1,2\n")
-    extra = ["--to", "euler:ZYX:deg", "--chunk-rows", "100", "-q"]
+    extra = CRASH_EXTRA
     r = run(["convert", tmp_path / "in", "-o", tmp_path / "out", "--scheduler", address, *extra])
     assert r.code == 1, r.err
     bad, dies = tmp_path / "in" / "bad.csv", tmp_path / "in" / "dies_always.csv"

@@ -207,15 +207,56 @@ def test_unreachable_scheduler_is_one_line_and_quick(tmp_path):
     assert not os.path.exists(tmp_path / "out")
 
 
+# The crash tests: files of CRASH_ROWS rows in chunks of CRASH_CHUNK (the CLI's floor), so that a
+# worker dies with 1,024 of 2,500 rows written (test_the_crash_hook_dies_half_way_through_a_file).
+CRASH_ROWS, CRASH_CHUNK = 2500, 1024
+CRASH_EXTRA = ["--to", "euler:ZYX:deg", "--chunk-rows", str(CRASH_CHUNK), "-q"]
+
+
+def test_the_crash_hook_dies_half_way_through_a_file(tmp_path, monkeypatch):
+    """The worker the crash tests kill dies with the first 1,024 of 2,500 rows in its temporary
+    file (half-written, not whole and not yet renamed), and that file is removed.
+    Planted bug caught: the crash tests' 300-row files in chunks raised to 1,024 (one chunk)."""
+    from rotcli.datasets import jobs
+    from rotcli.io import writer
+
+    write_csv(tmp_path / "in" / "dies_always.csv", HEADER, track_rows(CRASH_ROWS, 1))
+    out = tmp_path / "out"
+    seen = {}
+
+    class Died(BaseException):
+        pass
+
+    def exit_here(code):  # instead of os._exit: what the dying worker leaves at that moment
+        seen.update(code=code, files={e: (out / e).read_bytes() for e in os.listdir(out)})
+        raise Died("worker died")
+
+    monkeypatch.setattr(writer.TableSink, "write", writer.TableSink.write)  # the hook replaces it
+    monkeypatch.setattr(jobs, "_in_worker", True)
+    monkeypatch.setattr(jobs.os, "_exit", exit_here)
+    monkeypatch.setenv("ROTCLI_TEST_CRASH", "dies_always")
+    r = run(["convert", tmp_path / "in", "-o", out, *CRASH_EXTRA])
+    assert r.code == 1 and "worker died" in r.err, r.err
+    assert seen["code"] == 70 and len(seen["files"]) == 1, seen.get("files", {}).keys()
+    (name, part), = seen["files"].items()
+    assert name.startswith(".dies_always.csv.") and name.endswith(".tmp")
+    monkeypatch.undo()
+    whole = single(tmp_path, "convert", tmp_path / "in" / "dies_always.csv", "x.csv", CRASH_EXTRA)
+    lines = whole.splitlines(keepends=True)
+    assert len(lines) == 1 + CRASH_ROWS
+    assert part == b"".join(lines[:1 + CRASH_CHUNK])  # the header and the first chunk, no more
+    assert files_below(out) == []
+
+
 @pytest.mark.parametrize("workers", ["processes"])
 def test_spawned_workers_same_bytes_and_a_dying_worker_leaves_nothing_half_written(tmp_path, workers):
-    srcs = archive(tmp_path / "in", n_files=4, rows=300)
+    srcs = archive(tmp_path / "in", n_files=4, rows=CRASH_ROWS)
     os.rename(srcs[1], tmp_path / "in" / "sub" / "dies_once.csv")
     os.rename(srcs[2], tmp_path / "in" / "dies_always.csv")
     (tmp_path / "marks").mkdir()
     env = {"ROTCLI_LOCAL_WORKERS": workers,
            "ROTCLI_TEST_CRASH": f"dies_always,dies_once@{tmp_path / 'marks'}"}
-    extra = ["--to", "euler:ZYX:deg", "--chunk-rows", "100", "-q"]
+    extra = CRASH_EXTRA
     r = run_process(["convert", tmp_path / "in", "-o", tmp_path / "out", "--jobs", "2", *extra], env=env)
     assert r.code == 1, r.err
     assert r.error_lines[0].startswith(f"Error: {tmp_path / 'in' / 'dies_always.csv'}: a worker process died")

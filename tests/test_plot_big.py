@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-pytest.importorskip("matplotlib")
+import matplotlib  # noqa: F401,E402  (the test extra: a missing one is an error, not a skip)
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the repo root
 
 from benchmarks import bench_plot  # noqa: E402

@@ -13,7 +13,7 @@ import zlib
 import numpy as np
 import pytest
 
-pytest.importorskip("matplotlib")
+import matplotlib  # noqa: F401  (the test extra: a missing one is an error, not a skip)
 from PIL import Image  # noqa: E402 - matplotlib depends on Pillow
 
 from clirun import SAMPLE_CSV, run, run_process  # noqa: E402

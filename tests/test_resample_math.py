@@ -16,7 +16,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from rotcli.reference import resample as R
 
-quaternion = pytest.importorskip("quaternion")
+import quaternion  # noqa: E402  (the test extra: a missing one is an error, not a skip)
 
 
 def random_track(rng, n, step_sigma=0.3, flip=True):

@@ -26,7 +26,8 @@ from scipy.spatial.transform import Rotation
 import oracle
 from rotcli import resample
 
-mpmath = pytest.importorskip("mpmath")
+import mpmath  # noqa: E402  (the test extra: a missing one is an error, not a skip)
+
 mp = mpmath.mp.clone()
 mp.dps = 40
 
@@ -172,7 +173,8 @@ def test_squad_between_uneven_keys_matches_the_high_precision_formula(backend, n
 def test_the_oracle_is_shoemakes_squad_on_uniform_steps():
     """The oracle checked against an independent implementation where the curves coincide
     (interior segments of uniform steps, numpy-quaternion)."""
-    quaternion = pytest.importorskip("quaternion")
+    import quaternion
+
     rng = np.random.default_rng(7)
     t = 0.5 + 0.01 * np.arange(8)
     q = _walk(rng, 8, 0.4).as_quat(scalar_first=True)

@@ -198,7 +198,9 @@ def _read(out: bytes):
 
 
 @pytest.mark.parametrize("verb", ["convert", "resample"])
-def test_cli_unwrap_on_and_off(tmp_path, verb):
+def test_cli_unwrap_on_and_off(tmp_path, verb, monkeypatch):
+    """Planted bug caught: p.unwrap.reset() before each chunk in rotcli/conversion/tables.py."""
+    monkeypatch.setattr("rotcli.cli.io_options.MIN_CHUNK_ROWS", 1)  # chunks of 7 rows, as asked
     src = tmp_path / "track.csv"
     t, rot = _track_csv(src)
     args = [verb, str(src), "--to", "euler:ZYX:deg", "-q"]
@@ -214,10 +216,12 @@ def test_cli_unwrap_on_and_off(tmp_path, verb):
     assert np.abs(a[:, cols[0]]).max() <= 180 and np.abs(np.diff(a[:, cols[0]])).max() > 300
     assert np.abs(b[:, cols[0]] - np.linspace(0, 1080, len(t))).max() < 1e-9
     assert np.abs(np.diff(b[:, cols], axis=0)).max() < 180
-    for vals in (a, b):
+    _, c = _read(small.out)  # streamed in chunks of 7 rows (52 chunks): the same angles
+    assert np.abs(c[:, cols[0]] - np.linspace(0, 1080, len(t))).max() < 1e-9
+    for vals in (a, b, c):
         back = Rotation.from_euler("ZYX", vals[:, cols], degrees=True)
         assert (back.inv() * rot).magnitude().max() < TOL
-    assert small.out == on.out  # streamed in chunks of 7 rows: the same file
+    assert small.out == on.out
 
 
 def test_cli_unwrap_restarts_with_each_by_track(tmp_path):
