@@ -22,6 +22,16 @@ def files_below(root):
     return sorted(os.path.relpath(os.path.join(d, f), root) for d, _, fs in os.walk(root) for f in fs)
 
 
+def same_as_single(tmp_path, src_root, out_root, extra, n, verb="convert"):
+    """The ``n`` files below ``out_root`` each byte for byte the single-file command's output
+    of the input at the same path below ``src_root``."""
+    names = files_below(out_root)
+    assert len(names) == n, names
+    for rel in names:
+        want = single(tmp_path, verb, src_root / rel, "x" + os.path.splitext(rel)[1], extra)
+        assert (out_root / rel).read_bytes() == want, rel
+
+
 def single(tmp_path, verb, src, name, extra):
     out = tmp_path / "single" / name
     out.parent.mkdir(exist_ok=True)
@@ -95,6 +105,7 @@ def test_a_bad_file_is_one_line_and_the_others_are_written(tmp_path):
     assert lines[0].startswith(f"Error: {bad}:") and lines[1].startswith(f"Error: {trunc}")
     assert lines[-1] == f"Error: 2 of 5 files failed: {bad}, {trunc}"
     assert files_below(tmp_path / "out") == ["sub/take_01.csv", "take_00.csv", "take_02.csv"]
+    same_as_single(tmp_path, tmp_path / "in", tmp_path / "out", CONVERT, 3)  # the good files, whole
     # --fail-fast: stops at the first failure (in input order, in-process)
     r = run(["convert", tmp_path / "in", "-o", tmp_path / "ff", "--fail-fast", *CONVERT])
     assert r.code == 1 and "--fail-fast" in r.error_lines[-1]
@@ -139,8 +150,29 @@ def check_by_output(tmp_path, out, all_rows, extra):
         mask = [a == s and b == t for a, b in zip(ref.column("subject").to_pylist(), ref.column("trial").to_pylist())]
         want = ref.filter(pa.array(mask)).drop_columns(["subject", "trial"])
         assert got.equals(want), p
+        check_slerp(got, [r for r in all_rows if r[-1] == s and r[1] == str(t)], extra)
         total += got.num_rows
     assert total == ref.num_rows
+
+
+def check_slerp(got, rows, extra):
+    """One track's output against scipy's Slerp of its rows (t, trial, frame, qw..qz, ...) on the
+    grid from its first time every 1/rate (--rate R --method slerp in ``extra``)."""
+    import numpy as np
+    from scipy.spatial.transform import Rotation, Slerp
+
+    assert extra[extra.index("--method") + 1] == "slerp"
+    step = 1 / float(extra[extra.index("--rate") + 1])
+    rows = sorted(rows, key=lambda r: float(r[0]))
+    tk = np.array([float(r[0]) for r in rows])
+    keys = Rotation.from_quat(np.array([[float(v) for v in r[3:7]] for r in rows]), scalar_first=True)
+    n = int(np.floor((tk[-1] - tk[0]) / step + 1e-9)) + 1
+    tt = tk[0] + np.arange(n) * step
+    assert got.num_rows == n
+    assert np.abs(got.column("t").to_numpy() - tt).max() < 1e-12
+    q = np.column_stack([got.column(c).to_numpy() for c in ("qw", "qx", "qy", "qz")])
+    err = (Rotation.from_quat(q, scalar_first=True).inv() * Slerp(tk, keys)(tt)).magnitude()
+    assert err.max() < 1e-12
 
 
 def test_resample_by_gathers_tracks_split_across_files_and_partitions(tmp_path):
@@ -159,6 +191,10 @@ def test_resample_by_gathers_tracks_split_across_files_and_partitions(tmp_path):
     assert r.error_lines[1].startswith("Error: 1 of 4 tracks failed: ")
     assert files_below(tmp_path / "o2") == [f"subject={s}/trial={t}/part-0.parquet"
                                             for s, t in (("S1", 1), ("S1", 2), ("S2", 1))]
+    for s, t in (("S1", 1), ("S1", 2), ("S2", 1)):  # the good tracks: whole and right
+        got = pq.read_table(tmp_path / "o2" / f"subject={s}" / f"trial={t}" / "part-0.parquet")
+        assert got.equals(pq.read_table(out / f"subject={s}" / f"trial={t}" / "part-0.parquet"))
+        check_slerp(got, [r for r in all_rows if r[-1] == s and r[1] == str(t)], RESAMPLE)
 
 
 def test_dask_is_not_imported_with_one_job(tmp_path):
@@ -175,7 +211,7 @@ def test_dask_is_not_imported_with_one_job(tmp_path):
     )
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert p.stdout.strip() == "ok", p.stderr
-    assert len(files_below(tmp_path / "out")) == 2
+    same_as_single(tmp_path, tmp_path / "in", tmp_path / "out", ["--to", "rotvec", "-q"], 2)
 
 
 def test_without_dask_scheduler_says_what_to_install(tmp_path):
@@ -192,6 +228,7 @@ def test_without_dask_scheduler_says_what_to_install(tmp_path):
     # --jobs without Dask: spawned processes
     r = run_process(["convert", tmp_path / "in", "-o", tmp_path / "out", "--to", "rotvec", "--jobs", "2"], env=env)
     assert r.code == 0 and "(spawned processes)" in r.err, r.err
+    same_as_single(tmp_path, tmp_path / "in", tmp_path / "out", ["--to", "rotvec", "-q"], 2)
 
 
 def test_unreachable_scheduler_is_one_line_and_quick(tmp_path):
@@ -306,6 +343,7 @@ def test_a_worker_keeps_one_opencl_context_for_all_its_files(tmp_path):
     assert before
     assert run(["convert", tmp_path / "b", "-o", tmp_path / "ob", *CONVERT]).code == 0
     assert {k: id(v) for k, v in context._contexts.items()} == before
+    same_as_single(tmp_path, tmp_path / "b", tmp_path / "ob", CONVERT, 3)
 
 
 def test_bvh_files_stay_bvh_or_follow_output_format(tmp_path):
@@ -319,3 +357,31 @@ def test_bvh_files_stay_bvh_or_follow_output_format(tmp_path):
     r = run(["convert", pattern, "-o", tmp_path / "csv", "--output-format", "csv", "--to", "quat", "-q"])
     assert r.code == 0, r.err
     assert files_below(tmp_path / "csv") == [n[:-4] + ".csv" for n in names]
+    for n in names:
+        want = single(tmp_path, "convert", os.path.join(ROOT, "tests", "data", n), "x.csv", ["--to", "quat", "-q"])
+        assert (tmp_path / "csv" / (n[:-4] + ".csv")).read_bytes() == want, n
+
+
+def test_output_format_keeps_a_gz_and_the_files_are_gzip(tmp_path):
+    """a.tsv.gz with --output-format csv is a.csv.gz (gzip), b.csv is b.tsv, parquet has no .gz.
+    Planted bug caught: the '.gz' dropped in rotcli/datasets/inputs.output_name (a.tsv.gz -> a.csv)."""
+    import gzip
+
+    rows = track_rows(1200, 3)
+    a = tmp_path / "in" / "a.tsv.gz"
+    a.parent.mkdir()
+    a.write_bytes(gzip.compress(("\t".join(HEADER) + "\n" + "".join("\t".join(r) + "\n" for r in rows)).encode()))
+    b = write_csv(tmp_path / "in" / "sub" / "b.csv", HEADER, rows)
+    for fmt, names in (("csv", ["a.csv.gz", "sub/b.csv"]), ("tsv", ["a.tsv.gz", "sub/b.tsv"]),
+                       ("parquet", ["a.parquet", "sub/b.parquet"])):
+        out = tmp_path / fmt
+        r = run(["convert", tmp_path / "in", "-o", out, "--output-format", fmt, *CONVERT])
+        assert r.code == 0, r.err
+        assert files_below(out) == names, fmt
+        ext = names[0].split(".", 1)[1].removesuffix(".gz")
+        data = (out / names[0]).read_bytes()
+        if names[0].endswith(".gz"):
+            assert data[:2] == b"\x1f\x8b", fmt  # gzip, as its name says
+            data = gzip.decompress(data)
+        assert data == single(tmp_path, "convert", a, "x." + ext, CONVERT), fmt
+        assert (out / names[1]).read_bytes() == single(tmp_path, "convert", b, "x." + ext, CONVERT), fmt

@@ -353,3 +353,77 @@ def test_quiet_pose_output_prints_no_notes(tmp_path, verb):
     assert r.err == ""
     r = _ok(run([verb[0], src, *verb[1:], "--output-format", "tum", "-o", tmp_path / "o2.txt"]))
     assert "stamp" in r.err  # without -q the notes say which time column and unit
+
+
+def _seconds_csv(path, n, step):
+    """A CSV with float seconds t = i*step (read as doubles), x = 10 t, y = 20 t, a yaw of 90 deg/s."""
+    t = np.arange(n) * step
+    q = Rotation.from_euler("z", 90 * t[:, None], degrees=True).as_quat(scalar_first=True)
+    lines = ["t,x,y,z,qw,qx,qy,qz"] + [
+        ",".join(repr(float(v)) for v in (t[i], 10 * t[i], 20 * t[i], 0.5, *q[i])) for i in range(n)]
+    Path(path).write_text("\n".join(lines) + "\n")
+    return t
+
+
+def _shortest(v: float) -> str:
+    """A double's shortest text, whole numbers without '.0' (as rotcli writes them)."""
+    s = repr(float(v))
+    return s[:-2] if s.endswith(".0") else s
+
+
+@pytest.mark.parametrize("layout", ["tum", "kitti"])
+def test_float_seconds_resampled_at_30_hz_keep_every_digit(tmp_path, monkeypatch, layout):
+    """A 30 Hz resample of float seconds to TUM and to KITTI's times file: each time is the
+    double nearest i/30 in its shortest text (0.03333333333333333, not 0.0333), in chunks too.
+    Planted bug caught: float seconds rounded to 4 decimals in rotcli/io/timetext.seconds_text."""
+    monkeypatch.setattr("rotcli.cli.io_options.MIN_CHUNK_ROWS", 1)  # chunks of 64 rows, as asked
+    src = tmp_path / "s.csv"
+    _seconds_csv(src, 1501, 0.01)  # 15 s: 451 output times
+    out, times = tmp_path / "o.txt", tmp_path / "times.txt"
+    extra = ["--times-output", times] if layout == "kitti" else []
+    _ok(run(["resample", src, "--time", "t", "--rate", "30", "--method", "slerp", "--output-format", layout,
+             "-o", out, "--chunk-rows", "64", "-q", *extra]))
+    lines = out.read_text().splitlines()
+    if layout == "tum":
+        assert lines[0] == "# timestamp tx ty tz qx qy qz qw"
+        rows = [ln.split(" ") for ln in lines[1:]]
+        got = [r[0] for r in rows]
+        assert rows[1][:4] == ["0.03333333333333333", "0.3333333333333333", "0.6666666666666666", "0.5"]
+        quat = quats(rows, [4, 5, 6, 7], False)
+    else:
+        rows = [ln.split(" ") for ln in lines]
+        got = times.read_text().splitlines()
+        quat = Rotation.from_matrix(np.array([[float(r[k]) for k in (0, 1, 2, 4, 5, 6, 8, 9, 10)] for r in rows])
+                                    .reshape(-1, 3, 3))
+    n = 451
+    assert got[:5] == ["0", "0.03333333333333333", "0.06666666666666667", "0.1", "0.13333333333333333"]
+    assert got[-2:] == ["14.966666666666667", "15"]
+    assert got == [_shortest(i / 30) for i in range(n)]
+    tt = np.arange(n) / 30
+    assert angle(quat, Rotation.from_euler("z", 90 * tt[:, None], degrees=True)).max() < TOL
+
+
+@pytest.mark.parametrize("layout", ["tum", "kitti"])
+def test_float_seconds_of_a_parquet_file_converted_keep_every_digit(tmp_path, monkeypatch, layout):
+    """convert of float64 seconds (a Parquet column; a CSV's time text stays its text) to TUM /
+    KITTI's times file: the same doubles, in their shortest text, in chunks too.
+    Planted bug caught: float seconds rounded to 4 decimals in rotcli/io/timetext.seconds_text."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    monkeypatch.setattr("rotcli.cli.io_options.MIN_CHUNK_ROWS", 1)
+    n = 300
+    t = np.arange(n) / 7
+    t[1::3] += 1305031098  # large values too: 17 significant digits
+    q = Rotation.from_euler("z", 90 * np.arange(n)[:, None] / 7, degrees=True).as_quat(scalar_first=True)
+    src = tmp_path / "s.parquet"
+    pq.write_table(pa.table({"t": t, "x": np.arange(n) / 3, "y": np.zeros(n), "z": np.ones(n),
+                             **{c: q[:, k] for k, c in enumerate(("qw", "qx", "qy", "qz"))}}), src)
+    out, times = tmp_path / "o.txt", tmp_path / "times.txt"
+    extra = ["--times-output", times] if layout == "kitti" else []
+    _ok(run(["convert", src, "--time", "t", "--output-format", layout, "-o", out, "--chunk-rows", "64", "-q",
+             *extra]))
+    got = ([ln.split(" ")[0] for ln in out.read_text().splitlines()[1:]] if layout == "tum"
+           else times.read_text().splitlines())
+    assert got[:4] == ["0", "1305031098.142857", "0.2857142857142857", "0.42857142857142855"]
+    assert got == [_shortest(v) for v in t]
