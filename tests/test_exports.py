@@ -417,16 +417,23 @@ def test_ios_coremotion_angles_are_zxy_yaw_pitch_roll_checked_against_the_files_
     p = real / "sensorlogger_ios_fall_Orientation_first3000.csv"
     if not p.exists():
         pytest.skip(f"{p} is absent")
-    r = run(["convert", str(p), *NP, "--from", "euler:ZXY", "-c", "roll,pitch,yaw", "--to", "rotvec", "-q"])
-    assert r.code == 0
+    src_head, src_rows = rows_of(p.read_bytes())
+
+    def rotvecs(r):
+        assert r.code == 0, r.err
+        head, rows = rows_of(r.out)
+        return Rotation.from_rotvec(np.column_stack([col(head, rows, c) for c in ("rvx", "rvy", "rvz")]))
+
+    # the columns in the order given, as asked (the wrong order for this file: the check below)
+    got = rotvecs(run(["convert", str(p), *NP, "--from", "euler:ZXY", "-c", "roll,pitch,yaw", "--to", "rotvec",
+                       "-q"]))
+    asked = np.column_stack([col(src_head, src_rows, c) for c in ("roll", "pitch", "yaw")])
+    assert (got.inv() * Rotation.from_euler("ZXY", asked)).magnitude().max() < 1e-12
     r = run(["convert", str(p), *NP, "--from", "euler:XYZ", "--to", "quat"])
     assert r.code == 1 and "--from euler:ZXY -c yaw,pitch,roll" in r.err
-    r = run(["convert", str(p), *NP, "--from", "euler:ZXY", "-c", "yaw,pitch,roll", "--to", "rotvec", "-q"])
-    assert r.code == 0, r.err
-    head, rows = rows_of(r.out)
-    src_head, src_rows = rows_of(p.read_bytes())
+    got = rotvecs(run(["convert", str(p), *NP, "--from", "euler:ZXY", "-c", "yaw,pitch,roll", "--to", "rotvec",
+                       "-q"]))
     q = np.column_stack([col(src_head, src_rows, c) for c in ("qx", "qy", "qz", "qw")])
-    got = Rotation.from_rotvec(np.column_stack([col(head, rows, c) for c in ("rvx", "rvy", "rvz")]))
     err = (got.inv() * Rotation.from_quat(q)).magnitude()
     # the file's own rounding (median 1.5e-7 rad); the largest, 1.3e-5 rad, is at pitch -88.4 deg,
     # near gimbal lock, where the angles' rounding is amplified

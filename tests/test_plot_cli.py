@@ -17,6 +17,7 @@ import matplotlib  # noqa: F401  (the test extra: a missing one is an error, not
 from PIL import Image  # noqa: E402 - matplotlib depends on Pillow
 
 from clirun import SAMPLE_CSV, run, run_process  # noqa: E402
+from svgread import check_curve, pdf_panels, svg_panels  # noqa: E402
 
 SVG = "{http://www.w3.org/2000/svg}"
 BODIES = ("Hips", "Chest", "Head", "RightHand")
@@ -44,6 +45,28 @@ def turning_track(path, n=500, seconds=10.0):
     return t, q
 
 
+def sample_columns():
+    """The sample file's time and its groups' quaternions (x, y, z, w), read with numpy."""
+    head = open(SAMPLE_CSV).readline().strip().split(",")
+    d = np.loadtxt(SAMPLE_CSV, delimiter=",", skiprows=1)
+    return d[:, head.index("time")], {b: d[:, [head.index(f"{b}_q{c}") for c in "xyzw"]] for b in BODIES}
+
+
+def scipy_euler(quat_xyzw, seq="ZYX"):
+    """scipy's Euler angles in degrees, each column unwrapped by whole turns (np.unwrap)."""
+    from scipy.spatial.transform import Rotation
+
+    return np.unwrap(Rotation.from_quat(quat_xyzw).as_euler(seq, degrees=True), period=360, axis=0)
+
+
+def scipy_speed(t, quat_xyzw):
+    """(midpoints, deg/s): the angle between consecutive rows (scipy) over their time step."""
+    from scipy.spatial.transform import Rotation
+
+    r = Rotation.from_quat(quat_xyzw)
+    return 0.5 * (t[1:] + t[:-1]), np.degrees((r[:-1].inv() * r[1:]).magnitude() / np.diff(t))
+
+
 def marked_track(path):
     """1000 rows at 100 Hz with three NaN rows, a zero quaternion and a 2 s gap."""
     n = 1000
@@ -57,19 +80,35 @@ def marked_track(path):
     return t
 
 
-def figure_for(path, **kw):
-    """The figure rotcli draws for ``path``, saved to PNG, with its pixels (row 0 = top)."""
+def figure_for(path, raster=True, **kw):
+    """The figure rotcli draws for ``path`` and the PNG it renders (rotcli.plot.figure.render,
+    as `rotcli plot` does), with its pixels (row 0 = top); ``raster=False``: the figure laid
+    out as for the PNG but not rasterised (its axes' transforms only), and no pixels."""
+    import io
+
     from rotcli import Converter
     from rotcli.io import ReadOptions
+    from rotcli.plot import figure as F
     from rotcli.plot.data import prepare
-    from rotcli.plot.figure import DPI, build_figure
 
     data = prepare(str(path), ReadOptions(), Converter("numpy"), **kw)
-    fig = build_figure(data)
-    png = str(path) + ".png"
-    fig.savefig(png, dpi=DPI)
-    img = np.asarray(Image.open(png).convert("RGB")).astype(int)
-    return data, fig, img
+    made, build = [], F.build_figure
+
+    def keep(*a, **k):  # the figure render() draws
+        fig = build(*a, **k)
+        if not raster:
+            fig.savefig = lambda *a, **k: fig.draw_without_rendering()
+        made.append(fig)
+        return fig
+
+    F.build_figure = keep
+    try:
+        buf = io.BytesIO()
+        F.render(data, buf, "png")
+    finally:
+        F.build_figure = build
+    img = np.asarray(Image.open(io.BytesIO(buf.getvalue())).convert("RGB")).astype(int) if raster else None
+    return data, made[0], img
 
 
 def pixel(fig, ax, x, y):
@@ -82,6 +121,16 @@ def pixel(fig, ax, x, y):
 def near_colour(img, row, col, rgb, radius=3, tol=40):
     patch = img[max(0, row - radius):row + radius + 1, max(0, col - radius):col + radius + 1]
     return bool((np.abs(patch - np.array(rgb)).sum(axis=2) < tol).any())
+
+
+def near_tint(img, row, col, rgb, radius=2, least=0.4):
+    """A pixel near (row, col) is ``rgb`` blended over white with at least ``least`` of it
+    (an anti-aliased line's edge or the top of a bend)."""
+    patch = img[max(0, row - radius):row + radius + 1, max(0, col - radius):col + radius + 1].reshape(-1, 3)
+    c = 255.0 - np.array(rgb, float)
+    a = (255.0 - patch) @ c / (c @ c)  # the blend's share of rgb, least squares
+    off = np.abs(255.0 - a[:, None] * c - patch).max(axis=1)
+    return bool(((a >= least) & (off < 16)).any())
 
 
 # ------------------------------------------------------------------------------ formats
@@ -101,6 +150,25 @@ def test_png_from_a_real_process_has_content(tmp_path):
     assert len(colours) > 200  # lines in several colours, anti-aliased; not a blank page
     ink = (arr.sum(axis=2) < 700).mean()
     assert 0.01 < ink < 0.5
+    # where: each group's Euler angles (scipy) at the pixels of the figure's own axes
+    from rotcli.plot.data import parse_shown
+    from rotcli.plot.figure import COLOURS
+
+    t, quats = sample_columns()
+    _, fig, _ = figure_for(SAMPLE_CSV, raster=False, shown=parse_shown("euler:ZYX:deg"))
+    assert (round(fig.bbox.height), round(fig.bbox.width)) == arr.shape[:2]
+    arr = arr.astype(int)
+    ks = np.arange(7, 600, 53)
+    for g, body in enumerate(BODIES):
+        ax, e = fig.axes[2 * g], scipy_euler(quats[body])
+        px = [ax.transData.transform(np.column_stack([t[ks] - t[0], e[ks, j]])) for j in range(3)]
+        rows = [np.rint(fig.bbox.height - p[:, 1]).astype(int) for p in px]
+        cols = np.rint(px[0][:, 0]).astype(int)
+        for j in range(3):
+            rgb = tuple(int(COLOURS[j][i:i + 2], 16) for i in (1, 3, 5))
+            for n, k in enumerate(ks):
+                later = any(abs(rows[i][n] - rows[j][n]) <= 2 for i in range(j + 1, 3))
+                assert near_tint(arr, rows[j][n], cols[n], rgb) or later, (body, j, k)  # or drawn over
 
 
 def test_png_lines_are_where_the_data_is(tmp_path):
@@ -128,7 +196,7 @@ def test_png_lines_are_where_the_data_is(tmp_path):
     for k in (50, 250, 450):
         row, col = pixel(fig, sp, t[k], 18.0)
         assert near_colour(img, row, col, (0x33, 0x33, 0x33)), k
-    assert np.allclose(data.groups[0].main.speed, 18.0, rtol=1e-9)
+    assert np.allclose(data.groups[0].main.speed, 18.0, rtol=0, atol=1e-9)
 
 
 def test_svg_holds_group_and_axis_names_as_text(tmp_path):
@@ -143,6 +211,16 @@ def test_svg_holds_group_and_axis_names_as_text(tmp_path):
                   "mocap_track.csv: 600 rows"):
         assert label in texts or label in joined, label
     assert out.stat().st_size < 2_000_000
+    # where: every group's qw..qz curves are the file's columns, its speed scipy's, to the pixel
+    t, quats = sample_columns()
+    panels = svg_panels(out)
+    assert len(panels) == 2 * len(BODIES)
+    for g, body in enumerate(BODIES):
+        comp, speed = panels[2 * g], panels[2 * g + 1]
+        for label, col in zip(("qw", "qx", "qy", "qz"), (3, 0, 1, 2)):
+            check_curve(comp, comp.lines[comp.colour(label)], t - t[0], quats[body][:, col])
+        (runs,) = speed.lines.values()
+        check_curve(speed, runs, *scipy_speed(t - t[0], quats[body]))
 
 
 def test_pdf_is_a_pdf_with_drawn_paths(tmp_path):
@@ -161,6 +239,21 @@ def test_pdf_is_a_pdf_with_drawn_paths(tmp_path):
             continue
         ops += len(re.findall(rb" l\b", body))
     assert ops > 4 * 600  # lineto operators: 4 groups x 3 components + speed, 600 rows each
+    # where: each line of the PDF, mapped through its panel's grid lines (at the tick values that
+    # the SVG of the same figure labels), is scipy's rotation vector and angular speed
+    from scipy.spatial.transform import Rotation
+
+    svg = tmp_path / "sample.svg"
+    assert run(["plot", SAMPLE_CSV, "-o", svg, "--as", "rotvec:deg", "-q"]).code == 0
+    svgp = svg_panels(svg)
+    panels = pdf_panels(out, svgp)
+    t, quats = sample_columns()
+    for g, body in enumerate(BODIES):
+        comp, speed = panels[2 * g], panels[2 * g + 1]
+        rv = Rotation.from_quat(quats[body]).as_rotvec(degrees=True)
+        for j, label in enumerate(("rvx_deg", "rvy_deg", "rvz_deg")):
+            check_curve(comp, comp.lines[svgp[2 * g].colour(label)], t - t[0], rv[:, j])
+        check_curve(speed, speed.lines["#333333"], *scipy_speed(t - t[0], quats[body]))
 
 
 # ------------------------------------------------------------------------------ marks
@@ -194,6 +287,25 @@ def test_marks_for_nan_rows_and_a_gap(tmp_path):
     r_, g_, b_ = column(t[100])  # elsewhere: white background
     assert np.mean((r_ > 250) & (g_ > 250) & (b_ > 250)) > 0.8
     assert np.isnan(data.groups[0].main.speed[499])
+    # in the SVG: the bands' x spans map back to the rows' times, the line breaks at each
+    comp = svg_panels(out)[0]
+    px = comp.x_data(0.72) - comp.x_data(0)  # one pixel in seconds
+    (gap,) = comp.band_spans("#7f7f7f")
+    assert abs(gap[0] - t[499]) < px and abs(gap[1] - t[500]) < px
+    red = comp.band_spans("#d62728")
+    nan_t = t[[250, 251, 252, 333]]
+    assert all(any(a <= x <= b for a, b in red) for x in nan_t)  # every NaN row inside a band
+    assert all(any(a <= x <= b for x in nan_t) and b - a < 6 * px for a, b in red)  # and each band at one
+    from scipy.spatial.transform import Rotation
+
+    q = np.column_stack([0 * t, 0 * t, np.sin(0.3 * t * np.pi), np.cos(0.3 * t * np.pi)])  # x, y, z, w
+    yaw = np.unwrap(Rotation.from_quat(q).as_euler("ZYX", degrees=True)[:, 0], period=360)
+    yaw[[250, 251, 252, 333]] = np.nan
+    runs = comp.lines[comp.colour("Z1_deg")]
+    for run_ in runs:  # no segment across a NaN row or the gap
+        tv = comp.x_data(run_[:, 0])
+        assert not ((tv[0] < nan_t) & (nan_t < tv[-1])).any() and not (tv[0] < 5.5 < tv[-1])
+    check_curve(comp, runs, t, yaw)
 
 
 def test_gimbal_lock_rows_are_marked(tmp_path):
@@ -211,6 +323,12 @@ def test_gimbal_lock_rows_are_marked(tmp_path):
     assert "gimbal lock rows (3)" in texts
     assert any("Euler ZYX intrinsic" in s for s in texts) and "unwrapped (deg)" in texts
     assert "yaw" in texts and "pitch" in texts and "roll" in texts
+    comp = svg_panels(out)[0]
+    px = comp.x_data(0.72) - comp.x_data(0)
+    bands = comp.band_spans("#ffbf00")
+    lock_t = np.array([40, 41, 120]) / 50.0
+    assert all(any(a <= x <= b for a, b in bands) for x in lock_t)
+    assert all(any(a <= x <= b for x in lock_t) and b - a < 6 * px for a, b in bands)
 
 
 # ------------------------------------------------------------------------------ --compare
@@ -237,6 +355,21 @@ def test_compare_overlays_a_resampled_file(tmp_path):
         assert other is not None and other.values.shape == (151, 3)
         # on the input's time axis: 0 to 5 s at 30 Hz
         assert other.x[0] == gp.main.x[0] and 0 <= gp.main.x[-1] - other.x[-1] < 1 / 30
+    # where: each dot is a row of t30.csv, at its time and its Euler angle (scipy), to the pixel
+    head = open(resampled).readline().strip().split(",")
+    d = np.loadtxt(resampled, delimiter=",", skiprows=1)
+    t = d[:, head.index("time")]
+    panels = svg_panels(out)
+    for g, body in enumerate(BODIES):
+        comp = panels[2 * g]
+        e = scipy_euler(d[:, [head.index(f"{body}_q{c}") for c in "xyzw"]])
+        for j, label in enumerate(("Z1_deg", "Y2_deg", "X3_deg")):
+            (dots,) = comp.markers[comp.colour(label)]
+            assert len(dots) == len(t) == 151
+            tv = comp.x_data(dots[:, 0])
+            k = np.abs(tv[:, None] - t[None, :]).argmin(axis=1)
+            assert np.abs(tv - t[k]).max() < 1e-6 and len(set(k)) == len(t)
+            assert np.abs(comp.y_svg(e[k, j]) - dots[:, 1]).max() < 0.72 / 100, (body, label)
 
 
 def test_compare_matches_groups_by_name_across_representations(tmp_path):
@@ -250,10 +383,17 @@ def test_compare_matches_groups_by_name_across_representations(tmp_path):
     data = prepare(SAMPLE_CSV, ReadOptions(), Converter("numpy"), shown=parse_shown("euler:ZYX:deg"),
                    compare=[str(euler)])
     assert [gp.name for gp in data.groups] == list(BODIES)
+    t, quats = sample_columns()
     for gp in data.groups:
         other = gp.others[0]
-        assert np.allclose(other.values, gp.main.values, atol=1e-9), gp.name
-        assert np.allclose(other.speed, gp.main.speed, rtol=1e-7)
+        # both files drawn as scipy's Euler angles (unwrapped) and angular speed
+        want = scipy_euler(quats[gp.name])
+        assert np.allclose(gp.main.values, want, rtol=0, atol=1e-9), gp.name
+        assert np.allclose(other.values, want, rtol=0, atol=1e-9), gp.name
+        sx, sv = scipy_speed(t - t[0], quats[gp.name])
+        for tr in (gp.main, other):
+            assert np.allclose(tr.speed_x, sx, rtol=0, atol=1e-12)
+            assert np.allclose(tr.speed, sv, rtol=0, atol=1e-9), gp.name
 
 
 def test_compare_without_a_matching_group_is_an_error(tmp_path):
@@ -311,9 +451,14 @@ def test_long_file_is_drawn_at_screen_resolution(tmp_path):
     assert out.stat().st_size < 1_500_000
 
 
-def test_m4_line_covers_the_pixels_of_the_full_line():
+@pytest.mark.parametrize("per_column", [166, 6])
+def test_m4_line_covers_the_pixels_of_the_full_line(per_column):
     """A line through the M4 rows covers the same pixels as one through every row (within a
-    pixel: Agg places the ends of the vertical strokes a little differently)."""
+    pixel: Agg places the ends of the vertical strokes a little differently), and they are the
+    rows of a plain per-column search.  166 rows a pixel column of a random walk; or 6 rows a
+    column, level for 3 columns then a jump, each column's last row neither its first, lowest
+    nor highest (without it the jumps are drawn a column off: 5% of the pixels, not 0.02%).
+    Planted bug caught: the last row of each column dropped in rotcli/plot/decimate.M4.indices."""
     import io
 
     from matplotlib.figure import Figure
@@ -322,10 +467,16 @@ def test_m4_line_covers_the_pixels_of_the_full_line():
     from rotcli.plot.decimate import Bins, m4_indices
 
     rng = np.random.default_rng(0)
-    n = 100_000
-    x = np.sort(rng.uniform(0, 10, n))
-    y = np.cumsum(rng.standard_normal(n))
-    y[5000:5100] = np.nan
+    n = 600 * per_column
+    if per_column == 6:
+        col, i = np.repeat(np.arange(600), 6), np.tile(np.arange(6), 600)
+        x = (col + (i + 0.5) / 6) * (10 / 600)
+        y = np.where((col // 3) % 2 == 0, 1.0, -1.0) + np.select([i == 1, i == 2], [0.3, -0.3], 0.0)
+        y += 0.05 * rng.standard_normal(n)
+    else:
+        x = np.sort(rng.uniform(0, 10, n))
+        y = np.cumsum(rng.standard_normal(n))
+    y[n // 20:n // 20 + 3 * per_column] = np.nan
 
     def ink(xs, ys):
         fig = Figure(figsize=(6, 2), dpi=100)
@@ -339,7 +490,18 @@ def test_m4_line_covers_the_pixels_of_the_full_line():
         return np.asarray(Image.open(buf).convert("L")) < 128
 
     keep = m4_indices(x, y, Bins(0, 10, 600))  # 600 pixel columns
-    assert keep.size < 5 * 600
+    assert keep.size < 5 * 600 and keep.size < 0.7 * n
+    cols = np.minimum(np.floor(x / (10 / 600)).astype(int), 599)
+    bounds = np.searchsorted(cols, np.arange(601))
+    want = set()
+    for a, b in zip(bounds[:-1], bounds[1:]):  # per column: first, last, lowest, highest, first NaN
+        v = y[a:b]
+        want |= {a, b - 1}
+        if np.isfinite(v).any():
+            want |= {a + int(np.nanargmin(v)), a + int(np.nanargmax(v))}
+        if np.isnan(v).any():
+            want.add(a + int(np.flatnonzero(np.isnan(v))[0]))
+    assert keep.tolist() == sorted(want)
     full, reduced = ink(x, y), ink(x[keep], y[keep])
     assert full.sum() > 5000
     assert not (full & ~binary_dilation(reduced)).any()
@@ -364,6 +526,12 @@ def test_default_output_name_and_overwrite(tmp_path, monkeypatch):
     r = run(["plot", SAMPLE_CSV, *one, "--overwrite"])
     assert r.code == 0 and out.read_bytes() != first
     assert sorted(os.listdir(tmp_path)) == ["mocap_track.png"]  # no temporary file left
+    # each file is the whole plot asked for: the bytes of the same plot written afresh elsewhere
+    (tmp_path / "fresh").mkdir()
+    for extra, want in ((["--as", "speed"], first), ([], out.read_bytes())):
+        fresh = tmp_path / "fresh" / f"p{len(extra)}.png"
+        assert run(["plot", SAMPLE_CSV, *one, *extra, "-o", fresh]).code == 0
+        assert fresh.read_bytes() == want
 
 
 @pytest.mark.parametrize("args, code, words", [
@@ -429,15 +597,15 @@ def test_iso_and_two_part_times_are_seconds_from_the_start(tmp_path):
     from rotcli.plot.data import prepare
 
     data = prepare(str(iso), ReadOptions(), Converter("numpy"))
-    assert np.allclose(data.groups[0].main.x, np.arange(0, 10, 0.5))
-    assert np.allclose(data.groups[0].main.speed, np.degrees(0.5))  # 0.5 rad/s
+    assert np.allclose(data.groups[0].main.x, np.arange(0, 10, 0.5), rtol=0, atol=1e-12)
+    assert np.allclose(data.groups[0].main.speed, np.degrees(0.5), rtol=0, atol=1e-9)  # 0.5 rad/s
     ros = tmp_path / "ros.csv"
     ros.write_text("secs,nsecs,qw,qx,qy,qz\n" + "".join(
         f"{1700000000 + k // 4},{(k % 4) * 250_000_000},{np.cos(k / 8)},0,0,{np.sin(k / 8)}\n" for k in range(20)))
     data = prepare(str(ros), ReadOptions(), Converter("numpy"))
     assert data.xlabel == "secs+nsecs (s after 1700000000000000000 ns)"
-    assert np.allclose(data.groups[0].main.x, np.arange(20) * 0.25)
-    assert np.allclose(data.groups[0].main.speed, np.degrees(0.25 / 0.25))
+    assert np.allclose(data.groups[0].main.x, np.arange(20) * 0.25, rtol=0, atol=1e-12)
+    assert np.allclose(data.groups[0].main.speed, np.degrees(0.25 / 0.25), rtol=0, atol=1e-9)
 
 
 def test_too_many_groups_is_a_usage_error(tmp_path):
@@ -508,7 +676,7 @@ def test_compare_file_with_its_time_in_another_unit(tmp_path):
     (gp,) = data.groups
     (other,) = gp.others
     assert other is not None
-    assert np.allclose(gp.main.x, (ns - ns[0]) * 1e-9, atol=1e-12)
-    assert np.allclose(other.x, gp.main.x, atol=1e-6)  # seconds vs ns: the same instants
+    assert np.allclose(gp.main.x, (ns - ns[0]) * 1e-9, rtol=0, atol=1e-12)
+    assert np.allclose(other.x, gp.main.x, rtol=0, atol=1e-6)  # seconds vs ns: the same instants
     # (a float of epoch seconds holds them to 2.4e-7 s)
     assert abs(data.x_range[0]) < 1e-6 and abs(data.x_range[1] - (n - 1) * 0.005) < 1e-6
