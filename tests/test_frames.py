@@ -34,10 +34,22 @@ def _compose(rots):
     return out
 
 
+# The --axes maps the tests use, written out (docs/frames.md: new axis i is the old axis at
+# position i, so row i of P holds that axis' sign; v_new = P v_old); presets' inverses derived.
+P_AXES = {
+    "-y,x,z": np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1]], float),
+    "x,z,y": np.array([[1, 0, 0], [0, 0, 1], [0, 1, 0]], float),
+    "unity-to-ros": np.array([[0, 0, 1], [-1, 0, 0], [0, 1, 0]], float),  # z,-x,y
+    "enu-to-ned": np.array([[0, 1, 0], [1, 0, 0], [0, 0, -1]], float),  # y,x,-z
+}
+P_AXES["ros-to-unity"] = P_AXES["unity-to-ros"].T
+P_AXES["ned-to-enu"] = P_AXES["enu-to-ned"].T
+
+
 def expected(r: Rotation, axes=None, pre=(), post=(), invert=False) -> Rotation:
     """scipy: (PRE . (P R P^T) . POST)^(-1 if invert), P as a plain matrix (det -1 too)."""
     if axes is not None:
-        p = axes_matrix(axes)
+        p = P_AXES[axes]
         r = Rotation.from_matrix(p @ r.as_matrix() @ p.T)
     r = _compose([_rot(t) for t in pre]) * r * _compose([_rot(t) for t in post])
     return r.inv() if invert else r
@@ -86,7 +98,7 @@ def test_handedness_change_twice_is_identity(conv64):
         back = rotcli.convert(rotcli.convert(a, "quat", "quat", converter=conv64, frame=f), "quat", "quat",
                               converter=conv64, frame=f)
         assert angle_between(from_values("quat", back), r).max() <= 1e-12
-        assert np.allclose(f.matrix @ f.matrix, np.eye(4), atol=1e-15)
+        assert np.allclose(f.matrix @ f.matrix, np.eye(4), rtol=0, atol=1e-15)
     # a preset and its inverse
     there = rotcli.convert(a, "quat", "matrix", converter=conv64, frame=Frame.build(axes="unity-to-ros"))
     back = rotcli.convert(there, "matrix", "quat", converter=conv64, frame=Frame.build(axes="ros-to-unity"))
@@ -156,7 +168,7 @@ def test_constant_rotation_any_spec():
     q = parse_rotation("euler:XYZ:deg=90,0,30", "--pre")
     want = Rotation.from_euler("XYZ", [90, 0, 30], degrees=True)
     assert angle_between(Rotation.from_quat(q, scalar_first=True), want) <= 1e-15
-    assert np.allclose(parse_rotation("quat=2,0,0,0", "--pre"), [1, 0, 0, 0])
+    assert np.allclose(parse_rotation("quat=2,0,0,0", "--pre"), [1, 0, 0, 0], rtol=0, atol=1e-15)
     assert Frame.build() is None
 
 
@@ -164,6 +176,8 @@ def test_presets_are_documented_matrices():
     assert axes_matrix("unity-to-ros").tolist() == [[0, 0, 1], [-1, 0, 0], [0, 1, 0]]
     assert np.array_equal(axes_matrix("ros-to-unity"), axes_matrix("unity-to-ros").T)
     assert np.array_equal(axes_matrix("enu-to-ned") @ axes_matrix("ned-to-enu"), np.eye(3))
+    for name, p in P_AXES.items():  # rotcli's matrices are the ones written out above
+        assert np.array_equal(axes_matrix(name), p), name
 
 
 # ------------------------------------------------------------------ tables and --relative-to

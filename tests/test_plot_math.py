@@ -103,9 +103,9 @@ def test_unwrap_skips_nan_rows():
     deg = np.array([170.0, 179.0, np.nan, -175.0, -165.0, 170.0])[:, None]
     out = unwrap_angles(deg, degrees=True)
     assert np.isnan(out[2, 0])
-    assert np.allclose(out[[0, 1, 3, 4, 5], 0], [170, 179, 185, 195, 170])
+    assert np.allclose(out[[0, 1, 3, 4, 5], 0], [170, 179, 185, 195, 170], rtol=0, atol=1e-12)
     rad = unwrap_angles(np.radians(deg), degrees=False)
-    assert np.allclose(np.degrees(rad[[0, 1, 3, 4], 0]), [170, 179, 185, 195])
+    assert np.allclose(np.degrees(rad[[0, 1, 3, 4], 0]), [170, 179, 185, 195], rtol=0, atol=1e-12)
 
 
 def test_angular_speed_matches_scipy_with_flips_and_tiny_steps():
@@ -117,7 +117,7 @@ def test_angular_speed_matches_scipy_with_flips_and_tiny_steps():
     t = np.cumsum(rng.uniform(0.001, 0.02, n))
     mid, speed = angular_speed(q, t)
     ref = np.degrees((rots[1:] * rots[:-1].inv()).magnitude()) / np.diff(t)
-    assert np.allclose(mid, 0.5 * (t[1:] + t[:-1]))
+    assert np.allclose(mid, 0.5 * (t[1:] + t[:-1]), rtol=0, atol=1e-15)
     assert np.allclose(speed, ref, rtol=1e-10, atol=0)
     # steps of 1e-10 rad: arccos(dot) would give 0, the atan2 form gives the angle
     tiny = R.from_rotvec(np.outer(np.arange(5) * 1e-10, [0, 0, 1])).as_quat(scalar_first=True)
