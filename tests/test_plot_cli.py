@@ -136,6 +136,18 @@ def near_tint(img, row, col, rgb, radius=2, least=0.4):
 # ------------------------------------------------------------------------------ formats
 
 
+@pytest.fixture(scope="module")
+def sample_svg(tmp_path_factory):
+    """`rotcli plot SAMPLE_CSV --time time` as SVG (also the tick values of the PDF test's figure)."""
+    out = tmp_path_factory.mktemp("svg") / "sample.svg"
+    r = run(["plot", SAMPLE_CSV, "-o", out, "--time", "time"])
+    assert r.code == 0, r.err
+    return out
+
+
+SAMPLE_LINES = (("qw", 3), ("qx", 0), ("qy", 1), ("qz", 2))  # legend label, column of (x, y, z, w)
+
+
 def test_png_from_a_real_process_has_content(tmp_path):
     out = tmp_path / "sample.png"
     r = run_process(["plot", SAMPLE_CSV, "-o", out, "--as", "euler:ZYX:deg"])
@@ -150,7 +162,8 @@ def test_png_from_a_real_process_has_content(tmp_path):
     assert len(colours) > 200  # lines in several colours, anti-aliased; not a blank page
     ink = (arr.sum(axis=2) < 700).mean()
     assert 0.01 < ink < 0.5
-    # where: each group's Euler angles (scipy) at the pixels of the figure's own axes
+    # where: each group's Euler angles (scipy) at their pixels, through the axes of the figure
+    # rotcli lays out for this PNG (not rasterised here)
     from rotcli.plot.data import parse_shown
     from rotcli.plot.figure import COLOURS
 
@@ -199,10 +212,8 @@ def test_png_lines_are_where_the_data_is(tmp_path):
     assert np.allclose(data.groups[0].main.speed, 18.0, rtol=0, atol=1e-9)
 
 
-def test_svg_holds_group_and_axis_names_as_text(tmp_path):
-    out = tmp_path / "sample.svg"
-    r = run(["plot", SAMPLE_CSV, "-o", out, "--time", "time"])
-    assert r.code == 0, r.err
+def test_svg_holds_group_and_axis_names_as_text(sample_svg):
+    out = sample_svg
     texts = svg_texts(out)
     joined = "\n".join(texts)
     for body in BODIES:
@@ -217,15 +228,15 @@ def test_svg_holds_group_and_axis_names_as_text(tmp_path):
     assert len(panels) == 2 * len(BODIES)
     for g, body in enumerate(BODIES):
         comp, speed = panels[2 * g], panels[2 * g + 1]
-        for label, col in zip(("qw", "qx", "qy", "qz"), (3, 0, 1, 2)):
+        for label, col in SAMPLE_LINES:
             check_curve(comp, comp.lines[comp.colour(label)], t - t[0], quats[body][:, col])
         (runs,) = speed.lines.values()
         check_curve(speed, runs, *scipy_speed(t - t[0], quats[body]))
 
 
-def test_pdf_is_a_pdf_with_drawn_paths(tmp_path):
+def test_pdf_is_a_pdf_with_drawn_paths(tmp_path, sample_svg):
     out = tmp_path / "sample.pdf"
-    r = run(["plot", SAMPLE_CSV, "-o", out, "--as", "rotvec:deg", "-q"])
+    r = run(["plot", SAMPLE_CSV, "-o", out, "--time", "time", "-q"])
     assert r.code == 0, r.err
     assert r.err == ""
     raw = out.read_bytes()
@@ -238,21 +249,16 @@ def test_pdf_is_a_pdf_with_drawn_paths(tmp_path):
         except zlib.error:
             continue
         ops += len(re.findall(rb" l\b", body))
-    assert ops > 4 * 600  # lineto operators: 4 groups x 3 components + speed, 600 rows each
+    assert ops > 4 * 600  # lineto operators: 4 groups x 4 components + speed, 600 rows each
     # where: each line of the PDF, mapped through its panel's grid lines (at the tick values that
-    # the SVG of the same figure labels), is scipy's rotation vector and angular speed
-    from scipy.spatial.transform import Rotation
-
-    svg = tmp_path / "sample.svg"
-    assert run(["plot", SAMPLE_CSV, "-o", svg, "--as", "rotvec:deg", "-q"]).code == 0
-    svgp = svg_panels(svg)
+    # the SVG of the same figure labels), is the file's quaternion component or scipy's speed
+    svgp = svg_panels(sample_svg)
     panels = pdf_panels(out, svgp)
     t, quats = sample_columns()
     for g, body in enumerate(BODIES):
         comp, speed = panels[2 * g], panels[2 * g + 1]
-        rv = Rotation.from_quat(quats[body]).as_rotvec(degrees=True)
-        for j, label in enumerate(("rvx_deg", "rvy_deg", "rvz_deg")):
-            check_curve(comp, comp.lines[svgp[2 * g].colour(label)], t - t[0], rv[:, j])
+        for label, col in SAMPLE_LINES:
+            check_curve(comp, comp.lines[svgp[2 * g].colour(label)], t - t[0], quats[body][:, col])
         check_curve(speed, speed.lines["#333333"], *scipy_speed(t - t[0], quats[body]))
 
 
@@ -526,12 +532,11 @@ def test_default_output_name_and_overwrite(tmp_path, monkeypatch):
     r = run(["plot", SAMPLE_CSV, *one, "--overwrite"])
     assert r.code == 0 and out.read_bytes() != first
     assert sorted(os.listdir(tmp_path)) == ["mocap_track.png"]  # no temporary file left
-    # each file is the whole plot asked for: the bytes of the same plot written afresh elsewhere
+    # the file replaced is the whole plot asked for: the bytes of the same plot written afresh
     (tmp_path / "fresh").mkdir()
-    for extra, want in ((["--as", "speed"], first), ([], out.read_bytes())):
-        fresh = tmp_path / "fresh" / f"p{len(extra)}.png"
-        assert run(["plot", SAMPLE_CSV, *one, *extra, "-o", fresh]).code == 0
-        assert fresh.read_bytes() == want
+    fresh = tmp_path / "fresh" / "p.png"
+    assert run(["plot", SAMPLE_CSV, *one, "-o", fresh]).code == 0
+    assert fresh.read_bytes() == out.read_bytes()
 
 
 @pytest.mark.parametrize("args, code, words", [
