@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
-
 import click
 
 from .frame_options import check_relative, frame_options, make_frame
@@ -11,8 +9,8 @@ from .datasets import dataset_options, run_if_dataset
 from .io_options import input_options, output_options, read_options_from, write_options_from
 from .layouts import OutputPlan, layout_options, time_options
 from .options import (
-    CONTEXT_SETTINGS, SPEC, column_groups, debug_option, device_named, engine_options, group_finder, make_converter,
-    note, note_renamed,
+    CONTEXT_SETTINGS, SPEC, column_groups, debug_option, device_named, engine_options, group_finder, job_rows,
+    make_converter, note, note_renamed,
 )
 from .progress import Progress
 
@@ -91,8 +89,8 @@ def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device
                                option="--to")
     check_relative(relative_to, drop_reference)
     frame = make_frame(axes, pre, post, invert)
-    # A named device is set up (and checked) first; the default waits for the first
-    # chunks, so that a small input never starts OpenCL (see make_converter)
+    # A named device is set up (and checked) first; the default waits for the row count
+    # (job_rows), so that a small input never starts OpenCL (see make_converter)
     conv = make_converter(device, precision, quiet) if device_named(device) else None
     with open_table(input, ropts) as src:
 
@@ -123,10 +121,8 @@ def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device
             wrote = False
             batches = read_ahead(src.batches(numeric=tc.numeric_columns))
             if conv is None:
-                head = list(itertools.islice(batches, 2))
-                rows = sum(b.num_rows for b in head) if len(head) < 2 else None
+                rows, batches = job_rows(src, batches)
                 tc.converter = make_converter(device, precision, quiet, rows=rows)
-                batches = itertools.chain(head, batches)
             for batch in batches:
                 sink.write(tc.convert_batch(batch))
                 wrote = True

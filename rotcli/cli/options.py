@@ -76,6 +76,30 @@ def make_converter(device, precision, quiet: bool, rows: int | None = None):
     return conv
 
 
+def job_rows(src, batches):
+    """(rows, batches): the whole input's row count where it is below small_job_rows()
+    (else None), decided from the input alone, never from how it is chunked (issue 30:
+    the first chunk of ``--chunk-rows 7`` looked like a big job, so the output's last
+    digits depended on the chunk size).  Parquet: the row count in its metadata; text:
+    chunks are read ahead until the threshold is reached or the input ends (at most
+    small_job_rows() rows wait).  ``batches``: what to iterate instead of the ones given."""
+    import itertools
+
+    from ..conversion.arrays import small_job_rows
+
+    limit = small_job_rows()
+    known = getattr(src, "num_rows", None)
+    if known is not None:
+        return (known if known < limit else None), batches
+    head, rows = [], 0
+    for batch in batches:
+        head.append(batch)
+        rows += batch.num_rows
+        if rows >= limit:
+            return None, itertools.chain(head, batches)
+    return rows, iter(head)
+
+
 def engine_options(f):
     """--device, --precision."""
     f = click.option(
