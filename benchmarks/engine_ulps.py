@@ -71,6 +71,7 @@ def measure(n: int, seed: int, tiny: float):
                              identical=int(np.sum(x[ok].view(np.int64) == y[ok].view(np.int64))),
                              max_ulps=float(u.max()) if u.size else 0.0,
                              p99_ulps=float(np.percentile(u, 99)) if u.size else 0.0,
+                             max_abs_eps=float(np.max(np.abs(x[ok] - y[ok]), initial=0.0) / np.finfo(float).eps),
                              tiny_abs=float(np.max(np.abs(x[ok & ~big] - y[ok & ~big]), initial=0.0))))
     return cl.device_label, rows
 
@@ -79,7 +80,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("-n", type=int, default=2000)
     p.add_argument("--seed", type=int, default=30)
-    p.add_argument("--tiny", type=float, default=1e-6, help="values below this are compared as an absolute difference")
+    p.add_argument("--tiny", type=float, default=1e-3, help="values below this are compared as an absolute difference")
     p.add_argument("--csv", default=None)
     args = p.parse_args(argv)
     label, rows = measure(args.n, args.seed, args.tiny)
@@ -90,15 +91,21 @@ def main(argv=None) -> int:
             w.writerows(rows)
     fams = list(dict.fromkeys(r["sf"] for r in rows))
     print(f"OpenCL {label} (double) against the NumPy reference, {args.n} random rotations a pair\n")
-    print("| from \\ to | " + " | ".join(fams) + " |")
-    print("|---" * (len(fams) + 1) + "|")
-    for sf in fams:
-        cells = []
-        for df in fams:
-            sel = [r for r in rows if r["sf"] == sf and r["df"] == df]
-            same = sum(r["identical"] for r in sel) / max(1, sum(r["values"] for r in sel))
-            cells.append(f"{max(r['max_ulps'] for r in sel):.0f} ({100 * same:.0f}%)")
-        print(f"| {sf} | " + " | ".join(cells) + " |")
+    for title, key in ((f"largest difference in ulps of the value itself (values of magnitude >= {args.tiny:g}), "
+                        "and the share of values that are bit-identical", "max_ulps"),
+                       ("largest absolute difference in units of 2.2e-16 (the ulp of 1.0)", "max_abs_eps")):
+        print(title + ":\n")
+        print("| from \\ to | " + " | ".join(fams) + " |")
+        print("|---" * (len(fams) + 1) + "|")
+        for sf in fams:
+            cells = []
+            for df in fams:
+                sel = [r for r in rows if r["sf"] == sf and r["df"] == df]
+                same = sum(r["identical"] for r in sel) / max(1, sum(r["values"] for r in sel))
+                cell = f"{max(r[key] for r in sel):.0f}"
+                cells.append(cell + (f" ({100 * same:.0f}%)" if key == "max_ulps" else ""))
+            print(f"| {sf} | " + " | ".join(cells) + " |")
+        print()
     worst = max(rows, key=lambda r: r["max_ulps"])
     print(f"\nworst pair: {worst['src']} -> {worst['dst']}: {worst['max_ulps']:.0f} ulps "
           f"(99th percentile {worst['p99_ulps']:.0f}); identical values overall "

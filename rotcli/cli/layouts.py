@@ -40,11 +40,12 @@ class OutputPlan:
     def __init__(self, output, output_format, *, unwrap, position, times_output, to_spec=None, from_spec=None,
                  col_groups=(), out_groups=(), keep_input=False, by=None, times_file=None):
         from ..errors import RotcliUsageError
-        from ..io.options import output_layout
+        from ..io.options import output_layout, unknown_extension_note
         from .options import split_columns
 
         self.output = output
         self.layout = layout = output_layout(output, output_format)
+        self.format_note = unknown_extension_note(output, output_format)
         self.source = None
         self.pose = None
         if layout == "bvh":
@@ -85,6 +86,8 @@ class OutputPlan:
     def groups(self, src, find, tell=None):
         """The rotation groups: each BVH joint's rotation channels, else ``find()``."""
         self.source = src
+        if tell is not None and self.format_note:
+            tell(self.format_note)
         if self.layout == "bvh":
             from ..io.bvh_writer import bvh_groups, require_skeleton
 
@@ -117,10 +120,13 @@ class OutputPlan:
     def bind(self, src, groups, *, time=None, time_unit=None):
         """Poses: which columns hold the time and the position (usage errors before any output)."""
         if self.layout not in (None, "bvh"):
+            from ..io import resolve_names, resolve_time
             from ..io.poses import plan_pose_output
 
-            self.pose = plan_pose_output(src, self.layout, groups, time=time, time_unit=time_unit,
-                                         position=self.position, times_output=self.times_output)
+            position = resolve_names(src, self.position, "--position") if self.position else None
+            self.pose = plan_pose_output(src, self.layout, groups, time=resolve_time(src, time),
+                                         time_unit=time_unit, position=position,
+                                         times_output=self.times_output)
 
     def open(self, wopts, inputs, *, frames=None, frame_time=None):
         if self.layout == "bvh":

@@ -131,11 +131,12 @@ def group_finder(src, col_groups, from_spec, candidates, tell: bool):
     """What finds the rotation groups of an open input: the groups of -c (with a warning
     where their names contradict --from), or discovery among ``candidates`` (said on
     stderr when ``tell``)."""
-    from ..io import describe_groups, discover_groups, group_from_columns, name_conflict
+    from ..io import describe_groups, discover_groups, group_from_columns, name_conflict, resolve_names
 
     def find():
         if col_groups:
-            given = [group_from_columns(g, from_spec, src.columns, src.name) for g in col_groups]
+            given = [group_from_columns(resolve_names(src, g, "-c/--columns"), from_spec, src.columns, src.name)
+                     for g in col_groups]
             for g in given:
                 warn = name_conflict(g.columns, g.spec)
                 if warn:

@@ -157,8 +157,11 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
     from ..io.timecols import choose, describe, parse_time_option, resolve, time_candidates
     from ..resampling.tables import resample_table
 
+    from ..io import resolve_names, resolve_time
+
     with open_table(input, ropts) as src:
-        time_col = default_time_column(src, time_col)
+        time_col = resolve_time(src, default_time_column(src, time_col))
+        by_cols = resolve_names(src, by_cols, "--by") if by_cols else by_cols
         own_unit = getattr(src, "time_unit", None)  # a format's own (EuRoC: ns)
         if time_col is not None:
             tparts = parse_time_option(time_col, src.columns, src.name).parts

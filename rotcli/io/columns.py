@@ -71,3 +71,45 @@ def name_conflict(columns: Sequence[str], spec: Spec) -> str | None:
     col, taken, named = wrong[0]
     return (f"warning: -c {','.join(cols)} with --from {spec.text} ({','.join(spec.layout)}) takes {col!r} "
             f"as {taken}, but its name says {named}{fit}")
+
+
+def resolve_names(src, names: Sequence[str], option: str) -> list[str]:
+    """The columns the user named with ``option`` (-c, --time, --position, --by), checked for
+    names the header holds more than once (issue 30: ``-c x,y,z,w`` on a ROS bag2csv export,
+    position x,y,z then orientation x,y,z,w, took the position's x,y,z with no error).
+
+    Such a name is an error listing each occurrence's unique name and its neighbours; the
+    reader names later ones ``x.1``, ``x.2``, and ``x.0`` names the first (where no column is
+    really called that).  Other names are returned as given."""
+    renamed = getattr(src, "renamed", None) or {}
+    if not renamed:
+        return [str(n) for n in names]
+    cols = [str(c) for c in src.columns]
+    file_name = {c: renamed.get(c, c) for c in cols}
+    twice = set(renamed.values())
+    out = []
+    for n in (str(x).strip() for x in names):
+        base, _, k = n.rpartition(".")
+        if n not in cols and k == "0" and base in twice and base in cols:
+            out.append(base)  # x.0: the first of the repeated x
+            continue
+        if n in twice and n in cols:
+            where = [i for i, c in enumerate(cols) if file_name[c] == n]
+            shown = []
+            for i in where:
+                alias = cols[i] if cols[i] != n or f"{n}.0" in cols else f"{n}.0"
+                near = [repr(cols[j]) for j in (i - 1, i + 1) if 0 <= j < len(cols)]
+                shown.append(f"{alias} (column {i + 1}, next to {' and '.join(near) or 'nothing'})")
+            raise RotcliUsageError(
+                f"{src.name}: {option} {n!r}: the header holds {n!r} {len(where)} times, so it is not clear "
+                f"which is meant; name one of: {'; '.join(shown)}", option=option.split("/")[-1])
+        out.append(n)
+    return out
+
+
+def resolve_time(src, time: str | None, option: str = "--time") -> str | None:
+    """``--time COL`` or ``SECS+NSECS`` through :func:`resolve_names`, part by part."""
+    if time is None or not getattr(src, "renamed", None):
+        return time
+    parts = [time] if time in src.columns or "+" not in time else time.split("+")
+    return "+".join(resolve_names(src, parts, option))

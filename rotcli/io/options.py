@@ -25,6 +25,9 @@ _EXTENSIONS = {
     ".parquet": "parquet",
     ".pq": "parquet",
     ".bvh": "bvh",
+    ".tum": "tum",  # trajectory layouts by their own names (issue 30: -o out.kitti wrote CSV)
+    ".kitti": "kitti",
+    ".euroc": "euroc",
 }
 
 _ALIASES = {"text": "txt", "whitespace": "txt", "ws": "txt", "tab": "tsv", "pq": "parquet"}
@@ -118,3 +121,15 @@ def output_layout(path: str | None, fmt: str | None) -> str | None:
     """'bvh', 'tum', 'kitti' or 'euroc' when the output has a layout of its own, else None."""
     f = normalise_format(fmt, "--output-format") or format_from_path(None if path == "-" else path)
     return f if f in LAYOUT_FORMATS else None
+
+
+def unknown_extension_note(path: str | None, fmt: str | None) -> str | None:
+    """One note where ``-o PATH``'s extension names no format and --output-format is not
+    given: what is written instead (CSV), and how to choose (issue 30)."""
+    if fmt is not None or path in (None, "-") or format_from_path(path) is not None:
+        return None
+    base, gz = split_gz(path)
+    ext = os.path.splitext(base)[1]
+    what = f"extension {ext!r} names no format" if ext else "no extension names the format"
+    return (f"note: {path}: {what}; writing CSV{' (gzip)' if gz else ''} (choose with --output-format "
+            f"{'|'.join(f for f in FORMATS if f != 'bvh')})")

@@ -153,11 +153,12 @@ def prepare(input, ropts, converter, *, col_groups=None, from_spec=None, shown=N
 # -- reading ------------------------------------------------------------------------------
 
 def _main_groups(src, req, col_groups, from_spec):
-    from ..io import describe_groups, discover_groups, group_from_columns
+    from ..io import describe_groups, discover_groups, group_from_columns, resolve_names
 
     notes = []
     if col_groups:
-        groups = [group_from_columns(g, from_spec, src.columns, src.name) for g in col_groups]
+        groups = [group_from_columns(resolve_names(src, g, "-c/--columns"), from_spec, src.columns, src.name)
+                  for g in col_groups]
     else:
         cands = [c for c in src.columns if c not in req.parts]
         groups = discover_groups(cands, from_spec, source_name=src.name)
@@ -213,8 +214,10 @@ def _read(path, ropts, *, time, auto, pick, compare_to=None) -> _Read:
     from ..io.arrays import float_column_to_numpy
     from ..io.readahead import read_ahead
 
+    from ..io.columns import resolve_time as named_time
+
     with open_table(path, ropts) as src:
-        req = time_request(src, time, auto, compare_to)
+        req = time_request(src, named_time(src, time), auto, compare_to)
         groups, notes = pick(src, req)
         rot = list(dict.fromkeys(c for g in groups if g is not None for c in g.columns))
         raw = {p: [] for p in req.parts if p not in rot}
