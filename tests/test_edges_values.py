@@ -63,13 +63,14 @@ def test_start_and_end_messages_show_numbers_not_reprs(tmp_path):
 
 @pytest.mark.parametrize("frame_time", ["1e400", "1e-400", "1e16", "1e-16", "1e999999999"])
 def test_bvh_frame_time_out_of_range_names_the_line(tmp_path, frame_time):
+    """A value in the file is a data error, exit 1 (planted bug: the old usage=True, exit 2)."""
     from test_io_bvh import MOCAPBANK
 
     lines = open(MOCAPBANK, "rb").read().split(b"\n")
     k = next(i for i, ln in enumerate(lines) if ln.startswith(b"Frame Time"))
     lines[k] = b"Frame Time: " + frame_time.encode()
     f = write(tmp_path, "ft.bvh", b"\n".join(lines))
-    res = check_failure(tmp_path, ["convert", f, "--to", "quat", "-q"], 2, f"line {k + 1}:", "Frame Time", frame_time)
+    res = check_failure(tmp_path, ["convert", f, "--to", "quat", "-q"], 1, f"line {k + 1}:", "Frame Time", frame_time)
     assert "out of range" in res.err
 
 

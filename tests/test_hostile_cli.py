@@ -362,21 +362,27 @@ def test_mixed_line_ends(tmp_path):
     assert res.out.decode().splitlines() == ["t,qx,qy,qz,qw", "0,0,0,0,1", "1,1,0,0,0", "2,0,1,0,0", "3,0,0,1,0"]
 
 
-def test_old_mac_line_ends_are_a_clear_error(tmp_path):
-    body = "t,qw,qx,qy,qz\n0,1,0,0,0\n1,0,1,0,0\n"
+def test_old_mac_line_ends_are_read(tmp_path):
+    """CR-only line ends (old Mac exporters) are read as line ends, above the chunk floor too.
+
+    Planted bug: without streams.cr_only_lines the file was one header line (exit 1), and this
+    test's exit-0 branch (the only one now) never ran."""
+    rng = np.random.default_rng(365)
+    q = rng.normal(size=(3000, 4))
+    body = "t,qw,qx,qy,qz\n" + "".join(f"{i},{a!r},{b!r},{c!r},{d!r}\n" for i, (a, b, c, d) in enumerate(q.tolist()))
     f = write(tmp_path, "in.csv", body.replace("\n", "\r"))
-    res = run_cli("convert", f, "--to", "matrix", "-o", tmp_path / "o.csv")
-    # CR-only files are one long line to a CSV reader: either read right or refused, never garbage
-    assert "Traceback" not in res.err, res.err
-    if res.code == 0:
-        lines = (tmp_path / "o.csv").read_text().splitlines()
-        assert lines[0] == "t,r11,r12,r13,r21,r22,r23,r31,r32,r33", lines
+    for extra in ([], ["--chunk-rows", "1024"]):
+        out = tmp_path / f"o{len(extra)}.csv"
+        res = run_cli("convert", f, "--to", "matrix", "-o", out, "-q", *extra)
+        assert res.code == 0 and res.err == "", res.err
+        lines = out.read_text().splitlines()
+        assert lines[0] == "t,r11,r12,r13,r21,r22,r23,r31,r32,r33", lines[0]
         got = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]])
-        want = Rotation.from_quat([[1, 0, 0, 0], [0, 1, 0, 0]], scalar_first=True).as_matrix().reshape(2, 9)
-        assert np.array_equal(got[:, 0], [0, 1]) and np.allclose(got[:, 1:], want, rtol=0, atol=1e-15), got
-    else:
-        assert_clean_error(res, 1, f)
-        assert not (tmp_path / "o.csv").exists()
+        want = Rotation.from_quat(q, scalar_first=True).as_matrix().reshape(-1, 9)
+        assert np.array_equal(got[:, 0], np.arange(3000))
+        np.testing.assert_allclose(got[:, 1:], want, rtol=0, atol=1e-15)
+    res = run_cli("info", f)
+    assert res.code == 0 and "rows: 3000" in res.out.decode() and "CR only" in res.out.decode()
 
 
 def test_ten_megabyte_single_line(tmp_path):

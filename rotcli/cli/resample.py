@@ -155,7 +155,7 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
     from ..errors import RotcliUsageError
     from ..io import infer_types, open_table
     from ..io.timecols import choose, describe, parse_time_option, resolve, time_candidates
-    from ..resampling.tables import resample_table
+    from ..resampling.tables import require_rows, resample_table
 
     from ..io import resolve_names, resolve_time
 
@@ -220,6 +220,7 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
         rot_cols = [c for g in groups for c in g.columns]
 
         def resample_whole(table):
+            require_rows(table, f"{src.name}: ")
             table = infer_types(table, [c for c in table.column_names if c not in rot_cols])
             tcol, tunit = pick_time(table)
             converter = conv(table.num_rows) if callable(conv) and not hasattr(conv, "convert_array") else conv

@@ -128,9 +128,10 @@ class BvhSource(TableSource):
             self._keep.append(text.rstrip("\r\n"))
         return text.strip()
 
-    def _fail(self, what: str, usage: bool = False) -> RotcliError:
-        """The error naming this line; ``usage``: an absurd value, exit 2 as for an option (issue 12)."""
-        return (RotcliUsageError if usage else RotcliError)(f"{self.name}: line {self._line}: {what}")
+    def _fail(self, what: str) -> RotcliError:
+        """The error naming this line: a value in the file, so a data error, exit 1, however
+        absurd (issue 30: an out-of-range Frame Time was exit 2, as for an option)."""
+        return RotcliError(f"{self.name}: line {self._line}: {what}")
 
     def _read_hierarchy(self) -> None:
         self._keep = []
@@ -268,7 +269,7 @@ class BvhSource(TableSource):
         e = re.search(r"[eE]([+-]?\d+)$", m.group(1)) if m else None
         if e and abs(int(e.group(1))) > 1000:  # Fraction('1e999999999') would compute 10**(huge)
             raise self._fail(f"Frame Time {_clip(m.group(1))} s is out of range: give a number of seconds "
-                             "between 1e-15 and 1e15 (0.0083333 for 120 fps)", usage=True)
+                             "between 1e-15 and 1e15 (0.0083333 for 120 fps)")
         try:
             ft = Fraction(m.group(1)) if m else None
         except (ValueError, ZeroDivisionError):
@@ -277,7 +278,7 @@ class BvhSource(TableSource):
             raise self._fail(f"expected 'Frame Time: SECONDS' (a positive number), found {_clip(line)!r}")
         if not SECONDS_MIN <= ft <= SECONDS_MAX:
             raise self._fail(f"Frame Time {_clip(m.group(1))} s is out of range: give a number of seconds "
-                             "between 1e-15 and 1e15 (0.0083333 for 120 fps)", usage=True)
+                             "between 1e-15 and 1e15 (0.0083333 for 120 fps)")
         self.frame_time = ft
         self.frame_time_text = m.group(1)
 

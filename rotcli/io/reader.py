@@ -8,7 +8,7 @@ from typing import Iterator, Sequence
 from ..errors import RotcliError, RotcliUsageError
 from .numeric import parse_float_column
 from .options import ReadOptions, format_from_path, normalise_format
-from .streams import LineStream, make_transform, open_binary, refuse_binary, short
+from .streams import LineStream, cr_only_lines, make_transform, open_binary, refuse_binary, short
 from .packed import INNER, Packed, Splitter, detect, header_datatype
 from .textscan import WHITESPACE, Header, delimiter_name, parse_delimiter, scan_header, split_line
 
@@ -145,7 +145,7 @@ class TableSource:
             if not more:
                 at_eof = True
             sample += more
-            if at_eof or sample.count(b"\n") > 80 + int(opts.skip_rows or 0):
+            if at_eof or (sample.count(b"\n") or sample.count(b"\r")) > 80 + int(opts.skip_rows or 0):
                 break
             if want >= _SAMPLE_MAX:
                 try:  # one more byte tells a file that ends here from a longer one
@@ -158,6 +158,7 @@ class TableSource:
             want *= 4
         if sample.startswith(b"\xef\xbb\xbf"):
             sample = sample[3:]
+        sample, raw, cr_notes = cr_only_lines(sample, raw, self.name)
         refuse_binary(sample, self.name)
         if opts.comment is not None and opts.comment == "":
             raise RotcliUsageError("--comment needs at least one character", option="--comment")
@@ -167,7 +168,7 @@ class TableSource:
         self.columns = list(h.names)
         self.renamed = dict(h.renamed)
         self.delimiter = h.delimiter
-        self.notes = list(h.notes)
+        self.notes = cr_notes + list(h.notes)
         self.packed = _find_packed(sample, at_eof, h)
         if self.packed:
             self._splitter = Splitter(h.names, self.packed, self.name)
@@ -359,6 +360,7 @@ class TableSource:
                 raise self._parse_error(exc) from None
             b = self._utf8(b, rows)
             rows += b.num_rows
+            self._rows_done = rows
             yield b if self._splitter is None else self._splitter(b)
 
     def where(self, row: int, line: int | None = None) -> str:
@@ -396,6 +398,11 @@ class TableSource:
         if getattr(self, "_bad_message", None):
             return RotcliError(self._bad_message)
         msg = short(exc)
+        if "straddl" in msg:  # pyarrow's hint (a block size) is not the user's to change
+            return RotcliError(
+                f"{self.name}: a row from {self.where(getattr(self, '_rows_done', 0) + 1)} on is longer than "
+                f"rotcli's read block of {self._block_size:,} bytes (a quoted cell holding line breaks?); "
+                "split that cell, or keep such rows shorter than the block")
         m = re.search(r"Expected (\d+) columns, got (\d+)", msg)
         if m:
             return RotcliError(

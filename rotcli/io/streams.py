@@ -24,6 +24,24 @@ def read_raw(read, size: int, name: str) -> bytes:
         raise RotcliError(f"{name}: {exc}") from None
 
 
+class _CrAsLf:
+    """A stream whose CR bytes read as LF: a file of CR-only line ends (old Mac exporters)."""
+
+    def __init__(self, raw):
+        self._raw = raw
+
+    def read(self, size: int = -1) -> bytes:
+        return self._raw.read(size).replace(b"\r", b"\n")
+
+
+def cr_only_lines(sample: bytes, raw, name: str):
+    """(sample, raw, notes): where the first read holds CR line ends and no LF, both read
+    with CR as LF (issue 30: the whole file was one header line), with a note saying so."""
+    if b"\n" in sample or b"\r" not in sample:
+        return sample, raw, []
+    return sample.replace(b"\r", b"\n"), _CrAsLf(raw), [f"{name}: the line ends are CR only (old Mac); read as line ends"]
+
+
 def open_binary(path: str):
     """A binary stream for path ('-' = stdin), gunzipped for .gz."""
     if path == "-":

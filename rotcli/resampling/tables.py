@@ -7,7 +7,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..errors import RotcliUsageError
+from ..errors import RotcliError, RotcliUsageError
 from ..reference import resample as ref
 from ..reference.unwrap import Unwrapper, check_unwrap_spec
 from ..specs import parse_spec
@@ -56,6 +56,12 @@ def _time_column(table, name):
         f"time column {name!r} is not numeric (type {typ}); give a column of numbers "
         "(seconds, nanoseconds, ...) with --time"
     )
+
+
+def require_rows(table, where: str) -> None:
+    """A table without rows cannot be resampled (was an IndexError, issue 30)."""
+    if table.num_rows == 0:
+        raise RotcliError(f"{where}no data rows to resample (the input holds a header only)")
 
 
 def resample_table(
@@ -140,6 +146,7 @@ def resample_table(
         raise RotcliUsageError("give the output times: --rate, --step or --times", option="--rate")
     if new_times is not None and (rate is not None or step is not None):
         raise RotcliUsageError("give only one of --rate, --step or --times", option="--times")
+    require_rows(table, where)
     dst = parse_spec(to, "--to") if to is not None else None
     plans = _plan_groups(names, groups, dst, out_columns, time)
     if unwrap:

@@ -1,0 +1,48 @@
+"""The last internal errors of issue 30: a header-only file to resample, a quoted cell longer
+than a read block.  (CR-only line ends: tests/test_hostile_cli.py; BVH Frame Time:
+tests/test_edges_values.py.)"""
+
+from __future__ import annotations
+
+import pytest
+
+from clirun import run
+
+
+@pytest.mark.parametrize("extra", [["--time", "t"], [], ["--time", "t", "--by", "s"]])
+def test_resample_of_a_header_only_file_says_no_rows(tmp_path, extra):
+    """Planted bug: without require_rows, IndexError at the first track's first time (internal error)."""
+    f = tmp_path / "h.csv"
+    f.write_text("t,s,qw,qx,qy,qz\n")
+    out = tmp_path / "o.csv"
+    r = run(["resample", f, *extra, "--rate", "10", "-o", out, "-q"])
+    assert r.code == 1, r.err
+    assert r.error_lines == [f"Error: {f}: no data rows to resample (the input holds a header only)"], r.err
+    assert not out.exists()
+
+
+def test_api_resample_table_of_no_rows_is_the_same_error():
+    import pyarrow as pa
+
+    from rotcli import resample_table
+    from rotcli.errors import RotcliError
+
+    t = pa.table({"t": pa.array([], pa.float64()), **{c: pa.array([], pa.float64()) for c in ("qw", "qx", "qy", "qz")}})
+    with pytest.raises(RotcliError, match="no data rows to resample"):
+        resample_table(t, "t", rate=10, groups=[(["qw", "qx", "qy", "qz"], "quat")])
+
+
+@pytest.mark.parametrize("verb", [["convert", "--to", "matrix"], ["resample", "--time", "t", "--rate", "1"], ["info"]])
+def test_a_quoted_cell_longer_than_a_read_block_names_the_row_and_the_limit(tmp_path, verb):
+    """Planted bug: without the 'straddl' case of _parse_error, pyarrow's hint 'try to increase
+    block size?' was the message."""
+    rows = "".join(f"{i},n,1,0,0,0\n" for i in range(5000))
+    big = "line\n" * 300_000  # 1.5 MB with line breaks, in quotes, after 5,000 short rows
+    f = tmp_path / "q.csv"
+    f.write_text("t,note,qw,qx,qy,qz\n" + rows + f'5000,"{big}",1,0,0,0\n5001,short,0,1,0,0\n')
+    out = tmp_path / "o.csv"
+    r = run([verb[0], f, *verb[1:], *([] if verb[0] == "info" else ["-o", out, "-q"])])
+    assert r.code == 1, r.err
+    assert len(r.error_lines) == 1 and "data row 5001" in r.err and "bytes" in r.err, r.err
+    assert "block size?" not in r.err and "straddl" not in r.err
+    assert not out.exists()
