@@ -154,7 +154,7 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
     """
     from ..errors import RotcliUsageError
     from ..io import infer_types, open_table
-    from ..io.timecols import choose, describe, parse_time_option, resolve, time_candidates
+    from ..io.timecols import choose, describe, parse_time_option, resolve, time_candidates, times_in
     from ..resampling.tables import require_rows, resample_table
 
     from ..io import resolve_names, resolve_time
@@ -195,13 +195,16 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
                     tv = resolve(parse_time_option(time_col, table.column_names, src.name), table.column)
                 chosen["label"] = tv.col.label if tv is not None else time_col
                 found = tv.unit if tv is not None and tv.kind == "number" else None
-                chosen["unit"] = time_unit or own_unit or found or "s"
+                # secs+nsecs and ISO text are int64 ns whatever --time-unit (as resample_table)
+                chosen["unit"] = "ns" if tv is not None and tv.kind != "number" else (time_unit or own_unit
+                                                                                      or found or "s")
+                chosen["integer"] = tv is not None and tv.values.dtype.kind == "i"
                 pose = getattr(plan, "pose", None)
                 if pose is not None and time_col is None and tv is not None:
                     pose.time = tv.col.label  # TUM/KITTI/EuRoC lines: the time the grid is made of
                     if tv.kind == "number" and pose.time_unit is None:
                         pose.time_unit = chosen["unit"]
-            return chosen["label"], chosen["unit"]
+            return chosen["label"], chosen["unit"], chosen["integer"]
         to_spec, out_groups = plan.dst(to_spec), plan.out_columns(out_groups)
         if out_groups and len(out_groups) != len(groups):
             raise RotcliUsageError(
@@ -222,10 +225,11 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
         def resample_whole(table):
             require_rows(table, f"{src.name}: ")
             table = infer_types(table, [c for c in table.column_names if c not in rot_cols])
-            tcol, tunit = pick_time(table)
+            tcol, tunit, integer = pick_time(table)
             converter = conv(table.num_rows) if callable(conv) and not hasattr(conv, "convert_array") else conv
+            nt = times_in(new_times, tunit, integer) if new_times is not None else None
             return resample_table(
-                table, tcol, new_times=new_times, groups=specs, rate=rate, step=step, start=start,
+                table, tcol, new_times=nt, groups=specs, rate=rate, step=step, start=start,
                 end=end, time_unit=tunit, method=method, to=to_spec, extrapolate=extrapolate,
                 max_gap=max_gap, by=by_cols, sort=sort, dedupe=dedupe, converter=converter,
                 source_name=src.name, unwrap=plan.unwrap, on_warning=note, max_samples=max_samples,
@@ -263,7 +267,7 @@ def _read_times(spec: str, time_col, ropts):
 
     from ..errors import RotcliUsageError
     from ..io import open_table
-    from ..io.timecols import choose, parse_time_option, resolve
+    from ..io.timecols import OwnTimes, choose, own_unit, parse_time_option, resolve
 
     path, col = spec, None
     if not os.path.exists(spec) and ":" in spec:
@@ -276,6 +280,8 @@ def _read_times(spec: str, time_col, ropts):
         if col is None:
             if time_col is not None and time_col in src.columns:
                 col = time_col
+            elif getattr(src, "time_column", None) in src.columns:  # a layout's own (TUM, EuRoC)
+                col = src.time_column
             else:
                 found = choose(src.columns, table.column)
                 col = found.col.label if found is not None else src.columns[0]
@@ -291,4 +297,6 @@ def _read_times(spec: str, time_col, ropts):
         raise RotcliUsageError(
             f"--times {spec}: column {col!r} of {path} is not numeric", option="--times"
         )
-    return tv.values
+    # FILE's own unit (its layout's, its name's, an epoch magnitude), converted to the input's
+    # once that is known (times_in); None: the input's unit, as before
+    return OwnTimes(tv, table.column(tc.parts[0]), own_unit(tv, getattr(src, "time_unit", None)), src.name)

@@ -310,3 +310,57 @@ def output_columns(tv: TimeValues, nt: np.ndarray, types: dict) -> dict:
     if sep != "T":
         txt = np.char.replace(txt, "T", sep)
     return {tv.col.parts[0]: pa.array([s + zone for s in txt.tolist()], pa.string())}
+
+
+@dataclass
+class OwnTimes:
+    """``resample --times FILE``: FILE's times and the unit FILE's own rules give (None: not
+    known from FILE alone, so the input's)."""
+
+    tv: TimeValues
+    col: object  # the Arrow column(s) as read (exact text for decimal seconds)
+    unit: str | None
+    name: str
+
+
+def own_unit(tv: TimeValues, fmt_unit: str | None) -> str | None:
+    """FILE's unit by its own rules: secs+nsecs and ISO text are ns; a layout's own (EuRoC ns,
+    TUM s); else a unit in the name ([ns], _ms); else an epoch magnitude; else None."""
+    if tv.kind != "number":
+        return "ns"
+    if fmt_unit is not None:
+        return fmt_unit
+    if tv.why == "unit from the name" or tv.why.startswith("epoch"):
+        return tv.unit
+    return None
+
+
+def times_in(own: OwnTimes, unit: str, integer: bool) -> np.ndarray:
+    """FILE's times in the input's ``unit``, converted exactly: whole numbers as int64 where the
+    input's times are integers (a value that is not whole stays a float, which resample
+    refuses by name), else the double nearest the exact value (issue 30: a EuRoC ns file onto
+    a TUM file's seconds was read as seconds)."""
+    from decimal import Decimal
+
+    from .timetext import PLACES, _decimals
+
+    v = own.tv.values
+    src = own.unit or unit
+    if src == unit:
+        return v
+    shift = PLACES[unit] - PLACES[src]  # the value in `unit` is value * 10**shift
+    if v.dtype.kind == "i" and integer and len(v) and np.abs(v).max() < 2**62 // 10**max(shift, 0):
+        if shift >= 0:  # whole numbers of a coarser unit: exact in int64
+            return v * np.int64(10**shift)
+        if not np.any(v % np.int64(10**-shift)):
+            return v // np.int64(10**-shift)
+    if v.dtype.kind == "i" or own.tv.kind != "number":
+        exact = [Decimal(int(x)) for x in v.tolist()]
+    else:
+        exact = _decimals(own.col, own.tv.col.label, own.name, 0)
+        if any(d is None for d in exact):
+            return v  # a missing time: refused downstream with its row, as before
+    scaled = [d.scaleb(shift) for d in exact]
+    if integer and all(d == d.to_integral_value() for d in scaled):
+        return np.array([int(d) for d in scaled], dtype=np.int64)
+    return np.array([float(d) for d in scaled], dtype=np.float64)
