@@ -175,6 +175,8 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
         groups = plan.groups(src, group_finder(src, col_groups, from_spec, candidates, tell=tell),
                              note if tell else None)
         plan.bind(src, groups, time=time_col, time_unit=time_unit or own_unit)
+        if plan.pose is not None and max_gap is not None:
+            plan.pose.drop_gaps = True  # no 'nan' lines in TUM/KITTI/EuRoC
         if not quiet:
             note_renamed(src)
         chosen: dict = {}

@@ -162,10 +162,17 @@ _AXIS = re.compile(r"^(?P<pre>.*?)(?P<c>[xyz])$", re.I)
 
 def find_positions(columns: Sequence[str], exclude: Sequence[str] = ()) -> list[tuple[str, str, str]]:
     """Triples of position columns found by name: x,y,z; tx..; p_*_x (EuRoC); pos_x;
-    'Position X'; units in brackets ignored."""
+    'Position X'; 'BODY X', Y, Z side by side (Qualisys names the body once, issue 30);
+    units in brackets ignored."""
     from .discover import _strip_unit
 
     found: dict = {}
+    cols = [str(c) for c in columns]
+    for i in range(len(cols) - 2):
+        a, b, c = (_strip_unit(n)[0].strip() for n in cols[i:i + 3])
+        if (a[-2:].lower() == " x" and b.lower() == "y" and c.lower() == "z"
+                and not set(cols[i:i + 3]) & set(exclude)):
+            found[a[:-1].lower()] = dict(zip("xyz", cols[i:i + 3]))
     for c in columns:
         if c in exclude:
             continue
@@ -191,6 +198,7 @@ class PosePlan:
     rotation: tuple[str, ...]  # the rotation output columns, in the layout's order
     times_output: str | None = None  # KITTI: where the times go
     source_name: str = "input"
+    drop_gaps: bool = False  # resample --max-gap: rows without a rotation are left out (issue 30)
 
 
 def plan_pose_output(source, layout: str, groups, *, time: str | None = None, time_unit: str | None = None,
@@ -370,6 +378,8 @@ class PoseSink(TableSink):
 
         p = self.plan
         where = self.name
+        if p.drop_gaps:
+            table = self._without_gaps(table)
         cols, names = [], []
         if p.time is not None and p.layout != "kitti":
             col, unit = self._time(table)
@@ -391,6 +401,22 @@ class PoseSink(TableSink):
             row0 = self.rows - table.num_rows
             t = self._every_line(seconds_text(col, unit, p.time, where, row0), row0)
             self._times_sink.write(pa.table([t], names=["t"]))
+
+    def _without_gaps(self, table):
+        """The rows whose rotation is not NaN (samples inside a --max-gap gap): evo and most
+        readers of these layouts cannot use 'nan' lines; KITTI's times file follows."""
+        import pyarrow.compute as pc
+
+        gap = pc.is_nan(pc.cast(table.column(self.plan.rotation[0]), "float64"))
+        n = int(pc.sum(gap).as_py() or 0)
+        if not n:
+            return table
+        self._gaps = getattr(self, "_gaps", 0) + n
+        what = "EuRoC" if self.plan.layout == "euroc" else self.plan.layout.upper()
+        self.notes[:] = [x for x in self.notes if "inside --max-gap gaps" not in x] + [
+            f"note: {self.name}: {self._gaps} sample(s) inside --max-gap gaps left out ({what} lines "
+            "hold a pose each; a plain table keeps them as NaN)"]
+        return table.filter(pc.invert(gap))
 
     def _every_line(self, t, row0: int):
         """``t`` (the times of rows from ``row0``) with no missing or NaN time: a TUM line or a
