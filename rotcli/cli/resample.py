@@ -242,6 +242,10 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
         if plan.layout is None:
             src.keep_header_text(wopts)
         bar = Progress(enabled=progress, label="resample: reading")
+        from ..io.budget import WholeFile
+
+        src.guard = WholeFile(src, "resample", "rotcli convert streams a file of any size (without "
+                              "resampling); or resample parts of it (split by --by values or time)")
         with plan.open(wopts, inputs, frame_time=frame_time) as sink:
             table = src.read_all(numeric=rot_cols, on_rows=bar.update)
             bar.stage(f"resample: interpolating {table.num_rows:,} rows")

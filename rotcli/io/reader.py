@@ -269,6 +269,8 @@ class TableSource:
         parts = []
         for batch in self.batches(numeric):
             parts.append(batch)
+            if getattr(self, "guard", None) is not None:  # rotcli.io.budget.WholeFile
+                self.guard(batch)
             if on_rows is not None:
                 on_rows(batch.num_rows)
         if not parts:

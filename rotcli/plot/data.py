@@ -222,7 +222,11 @@ def _read(path, ropts, *, time, auto, pick, compare_to=None) -> _Read:
         rot = list(dict.fromkeys(c for g in groups if g is not None for c in g.columns))
         raw = {p: [] for p in req.parts if p not in rot}
         parts = [[] for _ in groups]
+        from ..io.budget import WholeFile
+
+        guard = WholeFile(src, "plot", "plot a part of it (head -n 1000000 FILE | rotcli plot - -o OUT)")
         for batch in read_ahead(src.batches(numeric=rot)):
+            guard(batch.select(rot + list(raw)))
             for i, g in enumerate(groups):
                 if g is not None:
                     a = np.empty((batch.num_rows, len(g.columns)))
