@@ -1,15 +1,21 @@
-"""Fuzzing the CLI with mutated real and generated files (issue 6).
+"""Fuzzing the CLI with mutated real and generated files (issues 6 and 30).
 
-Each input is a seed file (tests/data, the sample track, small generated CSV/TSV/Parquet)
-with a few random mutations: byte flips, truncation, inserted delimiters, quotes, NUL,
-BOM and CRLF, deleted or duplicated columns, huge and tiny numbers, text in numeric
-columns.  ``rotcli convert``, ``info`` and ``resample`` run on it in-process, and the
-contract must hold: exit 0, 1 or 2; no traceback and no "internal error"; on 0 a valid
-output file; otherwise no output file and no temporary file.
+Each input is a seed file (tests/data with its BVH files and exports, the sample track, small
+generated CSV/TSV/Parquet, TUM/KITTI/EuRoC poses, a Qualisys-like TSV, a ROS bag2csv header
+with x,y,z twice) with a few random mutations: byte flips, truncation, inserted delimiters,
+quotes, NUL, BOM, CRLF and CR-only line ends, deleted or duplicated columns, huge and tiny
+numbers, text in numeric columns.  Every verb runs on it in-process with random options,
+hostile values among them: convert (specs, -c, --sign, --strict, --keep-input, --unwrap, the
+frames options, pose and BVH output, --chunk-rows), resample (--rate/--step/--times, methods,
+--by, --max-gap, --sort/--dedupe, --start/--end, --extrapolate, --max-samples), info, plot,
+devices, datasets folder mode (convert and resample of a folder to a folder).  The contract:
+exit 0, 1 or 2; no traceback and no "internal error"; one Error line on failure; on 0 a
+valid output file; otherwise no output file and no temporary file.
 
-Bounded for CI (fixed seed, ROTCLI_FUZZ_N inputs, default 250).  A longer run:
+Bounded for CI (fixed seed, ROTCLI_FUZZ_N inputs, default 150).  The 10,000-case run is
+opt-in (marked slow; docs/bad_input.md has its figures):
 
-    ROTCLI_FUZZ_N=5000 ROTCLI_FUZZ_SEED=1 /tmp/venv/bin/pytest -q tests/test_fuzz_cli.py
+    ROTCLI_SLOW=1 /work/venv/bin/python -m pytest -q -s tests/test_fuzz_cli.py -k 10000
 
 Failing inputs are kept under the test's tmp_path and listed in the failure message.
 """
@@ -19,6 +25,7 @@ from __future__ import annotations
 import io
 import os
 import random
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +37,7 @@ import pytest
 from test_hostile_cli import leftovers, run_cli
 
 ROOT = Path(__file__).resolve().parents[1]
-N = int(os.environ.get("ROTCLI_FUZZ_N", "250"))
+N = int(os.environ.get("ROTCLI_FUZZ_N", "150"))
 SEED = int(os.environ.get("ROTCLI_FUZZ_SEED", "6"))
 
 
@@ -75,7 +82,44 @@ def _seeds():
     sample = ROOT / "sample_data" / "mocap_track.csv"
     if sample.exists():
         seeds.append(("mocap_track.csv", b"".join(sample.read_bytes().splitlines(keepends=True)[:40])))
+    for p in sorted((ROOT / "tests" / "data").glob("*.bvh")):  # the hierarchy and a few frames
+        text = p.read_bytes()
+        head, _, frames = text.partition(b"Frame Time:")
+        rest = frames.splitlines(keepends=True)
+        seeds.append((p.name, head + b"Frame Time:" + b"".join(rest[:25])))
+    for p in sorted((ROOT / "tests" / "data" / "exports").glob("*.csv")):
+        seeds.append((p.name, b"".join(p.read_bytes().splitlines(keepends=True)[:50])))
+    seeds += _pose_seeds()
     return seeds
+
+
+def _pose_seeds():
+    rng = np.random.default_rng(SEED + 1)
+    n = 40
+    q = rng.standard_normal((n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    p = rng.normal(size=(n, 3))
+    t = 1403715524907143168 + np.arange(n, dtype=np.int64) * 5_000_000
+    tum = "# timestamp tx ty tz qx qy qz qw\n" + "".join(
+        f"{ti // 10**9}.{ti % 10**9:09d} {a!r} {b!r} {c!r} {x!r} {y!r} {z!r} {w!r}\n"
+        for ti, (a, b, c), (w, x, y, z) in zip(t.tolist(), p.tolist(), q.tolist()))
+    euroc = "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z []\n"
+    euroc += "".join(f"{ti},{a!r},{b!r},{c!r},{w!r},{x!r},{y!r},{z!r}\n"
+                     for ti, (a, b, c), (w, x, y, z) in zip(t.tolist(), p.tolist(), q.tolist()))
+    from scipy.spatial.transform import Rotation
+
+    m = Rotation.from_quat(q, scalar_first=True).as_matrix()
+    kitti = "".join(" ".join(repr(float(v)) for v in np.c_[m[i], p[i]].reshape(12)) + "\n" for i in range(n))
+    bag = "t,x,y,z,x,y,z,w\n" + "".join(f"{i * 0.01!r},{a!r},{b!r},{c!r},{x!r},{y!r},{z!r},{w!r}\n"
+                                         for i, ((a, b, c), (w, x, y, z)) in enumerate(zip(p.tolist(), q.tolist())))
+    qualisys = ("NO_OF_FRAMES\t40\nNO_OF_CAMERAS\t4\nNO_OF_BODIES\t1\nFREQUENCY\t100\nNO_OF_ANALOG\t0\n"
+                "ANALOG_FREQUENCY\t0\nDESCRIPTION\t--\nTIME_STAMP\t2020-01-22, 17:47:17\t22107.9\n"
+                "DATA_INCLUDED\t6D\nBODY_NAMES\tB\nFrame\tTime\tB X\tY\tZ\tRoll\tPitch\tYaw\tResidual\t"
+                + "".join(f"Rot[{k}]\t" for k in range(9)) + "\n")
+    qualisys += "".join("\t".join([str(i + 1), f"{i / 100:.5f}", *(repr(float(v)) for v in p[i]), "0", "0", "0", "1",
+                                  *(repr(float(v)) for v in m[i].T.reshape(9))]) + "\t\n" for i in range(n))
+    return [("poses.tum", tum.encode()), ("gt_euroc.csv", euroc.encode()), ("poses.kitti", kitti.encode()),
+            ("bag2csv.csv", bag.encode()), ("qualisys_6d.tsv", qualisys.encode())]
 
 
 TIME_NAMES = ("t", "time", "timestamp", "Time")
@@ -162,6 +206,10 @@ def m_crlf(rng, data):
     return data.replace(b"\n", b"\r\n") if rng.random() < 0.5 else data.replace(b"\n", b"\r\n", rng.randint(1, 5))
 
 
+def m_cr_only(rng, data):
+    return data.replace(b"\r\n", b"\n").replace(b"\n", b"\r")
+
+
 def m_bom(rng, data):
     return b"\xef\xbb\xbf" + data
 
@@ -180,7 +228,7 @@ def m_repeat_line(rng, data):
 
 
 TEXT_MUTATIONS = [m_flip, m_truncate, m_insert, m_delete_bytes, m_drop_column, m_dup_column, m_cell, m_cell,
-                  m_crlf, m_bom, m_shuffle_lines, m_repeat_line]
+                  m_crlf, m_cr_only, m_bom, m_shuffle_lines, m_repeat_line]
 
 
 def m_parquet_table(rng, data):
@@ -230,30 +278,160 @@ def mutate(rng, name, data):
 
 # ----------------------------------------------------------------- the contract
 def _valid_output(path: Path) -> bool:
-    if path.suffix == ".parquet":
+    if path.is_dir():  # datasets folder mode: every file written is valid
+        for f in path.rglob("*"):
+            if f.is_file():
+                _valid_output(f)
+        return True
+    suffix = path.suffix.lower()
+    data = path.read_bytes()
+    if suffix == ".parquet":
         pq.read_table(path)
-    else:
-        data = path.read_bytes()
-        if data:
-            pcsv.read_csv(io.BytesIO(data), parse_options=pcsv.ParseOptions(
-                delimiter="\t" if path.suffix == ".tsv" else ","))
+    elif suffix == ".png":
+        assert data.startswith(b"\x89PNG"), "not a PNG"
+    elif suffix in (".tum", ".kitti", ".bvh"):
+        text = data.decode("utf-8")
+        if suffix != ".bvh":
+            rows = [ln.split() for ln in text.splitlines() if not ln.startswith("#")]
+            assert all(len(r) == (8 if suffix == ".tum" else 12) for r in rows), "a short pose line"
+            [float(v) for r in rows for v in r]
+        else:
+            assert text.startswith("HIERARCHY") and "Frame Time:" in text, "not a BVH file"
+    elif data:
+        pcsv.read_csv(io.BytesIO(data), parse_options=pcsv.ParseOptions(
+            delimiter="\t" if suffix == ".tsv" else ","))
     return True
 
 
+SPECS = ["matrix", "quat:xyzw", "euler:ZYX:deg", "euler:xyz", "rotvec", "rotvec:deg", "6d", "mrp", "gibbs",
+         "axisangle:deg", "matrix:col", "quat"]
+HOSTILE = ["0", "-1", "nan", "inf", "1e400", "1e-400", "abc", "", "1e18", "0x10", "1,5", "9" * 40]
+FRAMES = [["--axes", "unity-to-ros"], ["--axes", "x,-z,y"], ["--axes", "bogus"], ["--pre", "euler:XYZ:deg=90,0,30"],
+          ["--post", "rotvec=0.1,-0.2,0.3"], ["--pre", "quat=0,0,0,0"], ["--post", "euler:ZYX=nan,0,0"],
+          ["--invert"], ["--relative-to", "Hips"], ["--relative-to", "nosuch", "--drop-reference"],
+          ["--drop-reference"], ["--pre", "matrix=1,2"]]
+
+
+def _pick(rng, good, p_hostile=0.15):
+    return rng.choice(HOSTILE) if rng.random() < p_hostile else rng.choice(good)
+
+
+def _time_name(text: bytes):
+    import re
+
+    names = set(re.split(rb"[,\t; ]+", text[:4000].replace(b"\r", b"\n")))
+    names |= {n for ln in text[:4000].splitlines() for n in re.split(rb"[,\t;]+", ln.strip())}
+    for tname in TIME_NAMES + ("%time", "#timestamp", "SampleTimeFine", "Frame", "loggingTime"):
+        if tname.encode() in names:
+            return tname
+    return None
+
+
 def _commands(rng, inp: Path, out: Path, text: bytes):
-    head = text[:400]
-    cmds = [["convert", inp, "--to", rng.choice(["matrix", "quat:xyzw", "euler:ZYX:deg", "rotvec", "6d"]),
-             "-o", out]]
+    """(verb, args, output path or None) for a random mix of every verb and option."""
+    cmds = []
+    bvh = inp.suffix == ".bvh"
+    layout_in = {".tum": "tum", ".kitti": "kitti"}.get(inp.suffix)
+    io_opts = []
+    if rng.random() < 0.15:
+        io_opts += ["--chunk-rows", _pick(rng, ["1", "7", "1024", "100000"])]
+    if layout_in == "kitti" and rng.random() < 0.5:
+        io_opts += ["--input-format", "kitti"]
+    if rng.random() < 0.05:
+        io_opts += ["--delimiter", rng.choice(["tab", ";", "whitespace", ",", "xx"])]
+    if rng.random() < 0.05:
+        io_opts += ["--skip-rows", _pick(rng, ["1", "3", "100"]), "--comment", rng.choice(["#", "//", "%"])]
+    # convert
+    conv = ["convert", inp, *io_opts]
+    r = rng.random()
+    if bvh and r < 0.5:
+        o = out.with_suffix(".bvh")
+        conv += ["-o", o] + (["--no-unwrap"] if rng.random() < 0.3 else [])
+    elif r < 0.2 and not bvh:
+        fmt = rng.choice(["tum", "kitti", "euroc"])
+        o = out.with_name(f"out_poses.{fmt if fmt != 'euroc' else 'csv'}")  # not the input's name
+        conv += ["--output-format", fmt, "-o", o]
+        if fmt == "kitti":
+            conv += ["--times-output", out.with_name("times.txt")]
+        if rng.random() < 0.3:
+            conv += ["--position", rng.choice(["x,y,z", "x.0,y.0,z.0", "tx,ty,tz", "a,b", "t,t,t"])]
+        if rng.random() < 0.3:
+            conv += ["--time", rng.choice(["t", "timestamp", "x", "nosuch", "secs+nsecs"])]
+    else:
+        o = out
+        conv += ["--to", _pick(rng, SPECS, 0.05), "-o", o]
+        if rng.random() < 0.2:
+            conv += ["--sign", rng.choice(["keep", "positive", "continuous"])]
+        if rng.random() < 0.1:
+            conv += ["--strict"]
+        if rng.random() < 0.1:
+            conv += ["--keep-input"]
+        if rng.random() < 0.1:
+            conv += ["--unwrap"]
+        if rng.random() < 0.15:
+            conv += ["--from", rng.choice(["quat", "quat:xyzw", "matrix"]),
+                     "-c", rng.choice(["qw,qx,qy,qz", "x,y,z,w", "x.1,y.1,z.1,w", "a,b,c", "qw,qw,qx,qy"])]
     if rng.random() < 0.3:
-        cmds.append(["convert", inp, "--from", "quat", "-c", "qw,qx,qy,qz", "--to", "mrp", "--strict",
-                     "-o", out.with_name("strict" + out.suffix)])
+        conv += rng.choice(FRAMES)
+    cmds.append((conv, o))
+    # resample
+    tname = "time" if bvh else _time_name(text)
+    if rng.random() < 0.6:
+        rs = ["resample", inp, *io_opts]
+        if tname and not bvh and rng.random() < 0.8:
+            rs += ["--time", tname]
+        k = rng.random()
+        if k < 0.5:
+            rs += ["--rate", _pick(rng, ["50", "10", "1", "200"])]
+        elif k < 0.8:
+            rs += ["--step", _pick(rng, ["0.02", "0.5", "1e-3"])]
+        else:
+            tf = inp.with_name("times.csv")
+            tf.write_text(rng.choice(["t\n0.01\n0.02\n0.5\n", "t\n", "t\nabc\n", "#timestamp [ns]\n1403715524917143168\n",
+                                      "t_ns\n10000000\n20000000\n", "0.1\n0.2\n"]))
+            rs += ["--times", tf]
+        if rng.random() < 0.3:
+            rs += ["--method", rng.choice(["slerp", "squad"])]
+        if rng.random() < 0.2:
+            rs += ["--max-gap", _pick(rng, ["0.05", "1", "1e-9"])]
+        if rng.random() < 0.15:
+            rs += ["--by", rng.choice(["label", "nosuch", "t", "x"])]
+        if rng.random() < 0.15:
+            rs += rng.choice([["--sort"], ["--dedupe", "first"], ["--dedupe", "last"], ["--sort", "--dedupe", "x"]])
+        if rng.random() < 0.15:
+            rs += ["--start", _pick(rng, ["0", "0.1", "-5"]), "--end", _pick(rng, ["0.3", "100", "1e9"])]
+        if rng.random() < 0.2:
+            rs += ["--extrapolate", rng.choice(["clamp", "nan", "error"])]
+        if rng.random() < 0.1:
+            rs += ["--max-samples", _pick(rng, ["10", "1000"])]
+        if rng.random() < 0.1:
+            rs += ["--time-unit", rng.choice(["s", "ms", "us", "ns"])]
+        if rng.random() < 0.2:
+            rs += ["--to", _pick(rng, SPECS, 0.05)]
+        ro = out.with_name("resampled" + out.suffix)
+        if bvh and rng.random() < 0.5:
+            ro = out.with_name("resampled.bvh")
+        elif rng.random() < 0.1:
+            ro = out.with_name("resampled.tum")
+        if rng.random() < 0.1:
+            rs += rng.choice(FRAMES)
+        cmds.append((rs + ["-o", ro], ro))
     if rng.random() < 0.4:
-        cmds.append(["info", inp])
-    for tname in TIME_NAMES:
-        if tname.encode() in head and rng.random() < 0.5:
-            cmds.append(["resample", inp, "--time", tname, "--rate", "50", "--extrapolate", "clamp",
-                         "-o", out.with_name("resampled" + out.suffix)])
-            break
+        cmds.append((["info", inp, *io_opts] + (["--json"] if rng.random() < 0.5 else []), None))
+    if rng.random() < 0.03:  # matplotlib: a few only
+        po = out.with_name("plot.png")
+        cmds.append((["plot", inp, *io_opts, "-o", po] + (["--time", tname] if tname and rng.random() < 0.5 else []),
+                     po))
+    if rng.random() < 0.02:
+        cmds.append((["devices"] + (["--json"] if rng.random() < 0.5 else []), None))
+    if rng.random() < 0.05:  # datasets folder mode: the input and a clean copy in a folder
+        folder = inp.parent / "folder"
+        folder.mkdir(exist_ok=True)
+        (folder / inp.name).write_bytes(inp.read_bytes())
+        verb = rng.choice(["convert", "resample"])
+        extra = ["--to", rng.choice(SPECS)] if verb == "convert" else ["--rate", "20"] + (
+            ["--time", tname] if tname else [])
+        cmds.append(([verb, folder, "-o", inp.parent / "outdir", *extra, "-q"], inp.parent / "outdir"))
     return cmds
 
 
@@ -265,47 +443,69 @@ def check_contract(cmd, res, out: Path | None):
         problems.append("traceback/internal error")
     if "Warning:" in res.err:
         problems.append("a Python warning on stderr")
-    if res.code != 0 and res.code in (1, 2) and len(res.error_lines) != 1:
+    folder = out is not None and out.name == "outdir"
+    if res.code != 0 and res.code in (1, 2) and len(res.error_lines) != 1 and not folder:
         problems.append(f"{len(res.error_lines)} Error lines")
     if out is not None:
-        if res.code == 0:
+        if res.code == 0 or folder:  # a folder run keeps the files that worked
             try:
-                _valid_output(out)
+                if out.exists():
+                    _valid_output(out)
+                elif res.code == 0 and not folder:
+                    problems.append("exit 0 and no output")
             except Exception as exc:  # noqa: BLE001
                 problems.append(f"invalid output ({type(exc).__name__}: {exc})")
         elif out.exists():
             problems.append("output left behind after a failure")
-        if leftovers(out.parent):
-            problems.append(f"temporary files left: {leftovers(out.parent)}")
+        for d in {out.parent, *(p.parent for p in out.rglob("*"))} if out.is_dir() else {out.parent}:
+            if leftovers(d):
+                problems.append(f"temporary files left: {leftovers(d)}")
     return problems
 
 
-def test_fuzz_cli_contract(tmp_path):
-    rng = random.Random(SEED)
+def fuzz(tmp_path, n: int, seed: int):
+    """Run ``n`` mutated inputs; returns (failures, exit counts, per-verb exit counts)."""
+    rng = random.Random(seed)
     seeds = _seeds()
     failures = []
     counts = {0: 0, 1: 0, 2: 0}
-    for k in range(N):
+    verbs: dict = {}
+    for k in range(n):
         name, data = rng.choice(seeds)
         mutated, how = mutate(rng, name, data)
         case = tmp_path / f"case{k}"
         case.mkdir()
         inp = case / name
         inp.write_bytes(mutated)
-        ext = ".parquet" if rng.random() < 0.25 else ".csv"
-        for cmd in _commands(rng, inp, case / f"out{ext}", mutated):
-            out = Path(cmd[cmd.index("-o") + 1]) if "-o" in cmd else None
+        ext = ".parquet" if rng.random() < 0.25 else rng.choice([".csv", ".csv", ".tsv"])
+        for cmd, out in _commands(rng, inp, case / f"out{ext}", mutated):
             res = run_cli(*cmd)
             counts[res.code] = counts.get(res.code, 0) + 1
+            v = verbs.setdefault(cmd[0] + (" folder" if out is not None and out.name == "outdir" else ""), {})
+            v[res.code] = v.get(res.code, 0) + 1
             problems = check_contract(cmd, res, out)
             if problems:
                 failures.append(f"{inp} ({'+'.join(how)}): rotcli {' '.join(map(str, cmd[:1] + cmd[2:]))}: "
                                 f"{'; '.join(problems)}; stderr: {res.err[-300:]!r}")
         if not failures:
-            for p in case.iterdir():
-                p.unlink()
-            case.rmdir()
-    print(f"fuzz: {N} inputs, seed {SEED}, exit codes {counts}")
+            shutil.rmtree(case)
+    return failures, counts, verbs
+
+
+def test_fuzz_cli_contract(tmp_path):
+    failures, counts, verbs = fuzz(tmp_path, N, SEED)
+    print(f"fuzz: {N} inputs, seed {SEED}, exit codes {counts}, per verb {verbs}")
     assert not failures, f"{len(failures)} contract failures:\n" + "\n".join(failures[:20])
     # the fuzzer must reach both outcomes, or it tests nothing
     assert counts.get(0, 0) > N // 20 and counts.get(1, 0) > N // 20, counts
+    assert {"convert", "resample", "info"} <= set(verbs), verbs
+
+
+@pytest.mark.slow
+def test_fuzz_cli_10000(tmp_path):
+    """The opt-in long run (docs/bad_input.md has its figures)."""
+    n = int(os.environ.get("ROTCLI_FUZZ_LONG_N", "10000"))
+    failures, counts, verbs = fuzz(tmp_path, n, int(os.environ.get("ROTCLI_FUZZ_SEED", "30")))
+    print(f"fuzz: {n} inputs, exit codes {counts}, commands {sum(counts.values())}, per verb {verbs}, "
+          f"failures {len(failures)}")
+    assert not failures, f"{len(failures)} contract failures:\n" + "\n".join(failures[:40])

@@ -69,6 +69,13 @@ class PoseSource(TableSource):
             inner = dataclasses.replace(opts, format="txt", comment="#" if layout == "tum" else None,
                                         no_header=True)
         super().__init__(path, inner)
+        try:
+            self._layout_columns(opts, layout)
+        except BaseException:
+            self.close()  # a file that is not in the layout: no open file left (a ResourceWarning)
+            raise
+
+    def _layout_columns(self, opts, layout: str) -> None:
         self.opts = opts
         self.layout = layout
         self.format = layout

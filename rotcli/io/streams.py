@@ -42,6 +42,21 @@ def cr_only_lines(sample: bytes, raw, name: str):
     return sample.replace(b"\r", b"\n"), _CrAsLf(raw), [f"{name}: the line ends are CR only (old Mac); read as line ends"]
 
 
+def _bad_row_not_utf8(unraisable, _previous=sys.unraisablehook) -> None:
+    """pyarrow decodes a bad row's text before it calls reader._BadLines, and prints the
+    UnicodeDecodeError as 'Exception ignored in ...' (a traceback on stderr) when it fails:
+    keep the one-line error instead, naming the file (the row then fails to parse)."""
+    obj = unraisable.object
+    if type(obj).__name__ == "_BadLines" and isinstance(unraisable.exc_value, UnicodeDecodeError):
+        obj.src._bad_message = (f"{obj.src.name}: a line has the wrong number of fields and is not UTF-8 "
+                                "text; check the file's encoding and --delimiter")
+        return
+    _previous(unraisable)
+
+
+sys.unraisablehook = _bad_row_not_utf8
+
+
 def open_binary(path: str):
     """A binary stream for path ('-' = stdin), gunzipped for .gz."""
     if path == "-":
