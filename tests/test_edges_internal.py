@@ -46,3 +46,32 @@ def test_a_quoted_cell_longer_than_a_read_block_names_the_row_and_the_limit(tmp_
     assert len(r.error_lines) == 1 and "data row 5001" in r.err and "bytes" in r.err, r.err
     assert "block size?" not in r.err and "straddl" not in r.err
     assert not out.exists()
+
+
+def test_a_bad_row_that_is_not_utf8_is_one_error_line(tmp_path):
+    """Found by the fuzz: pyarrow decodes a bad row's text before calling rotcli's handler and
+    printed 'Exception ignored in ... UnicodeDecodeError' (planted bug: no streams unraisablehook)."""
+    rows = "".join(f"{i},1,0,0,0\n" for i in range(1500))
+    f = tmp_path / "u.csv"
+    f.write_bytes(b"t,qw,qx,qy,qz\n" + rows.encode() + b"1500,\xc3(,0,0,0,9\n")
+    import subprocess
+    import sys
+
+    from clirun import ROOT
+
+    p = subprocess.run([sys.executable, "-m", "rotcli", "convert", str(f), "--to", "matrix", "-q",
+                        "-o", str(tmp_path / "o.csv")], capture_output=True, cwd=ROOT, timeout=120)
+    err = p.stderr.decode()
+    assert p.returncode == 1 and err.count("\n") == 1 and err.startswith(f"Error: {f}:"), err
+    assert "not UTF-8" in err and "Exception ignored" not in err
+    assert not (tmp_path / "o.csv").exists()
+
+
+def test_a_pose_file_not_in_its_layout_leaves_no_file_open(tmp_path):
+    """Found by the fuzz: a TUM file of 2 fields a line was refused with a ResourceWarning on
+    stderr (planted bug: PoseSource without its close on failure)."""
+    f = tmp_path / "p.tum"
+    f.write_text("# timestamp tx ty tz qx qy qz qw\n" + "".join(f"{i} 1\n" for i in range(1500)))
+    r = run(["convert", f, "--to", "matrix", "-q"])
+    assert r.code == 1 and "a TUM file has 8 numbers a line" in r.err, r.err
+    assert "ResourceWarning" not in r.err and len(r.err.strip().splitlines()) == 1, r.err
