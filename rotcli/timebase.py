@@ -118,6 +118,9 @@ def check_samples(count: int, what, max_samples=None, option: str = "--rate") ->
     bound = MAX_SAMPLES if max_samples is None else int(max_samples)
     if count > bound:
         what = what() if callable(what) else what
+        if getattr(max_samples, "why", None):  # a bound from the memory available (io.budget)
+            raise RotcliUsageError(f"{what} would give {count_text(count)} output samples; {max_samples.why}",
+                                   option=option)
         raise RotcliUsageError(
             f"{what} would give {count_text(count)} output samples, more than the bound of "
             f"{count_text(bound)}; use a coarser --rate/--step, a shorter --start/--end, or "

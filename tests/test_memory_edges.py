@@ -87,3 +87,36 @@ def test_a_file_that_fits_is_read(tmp_path):
     code, out, err = _limited(["resample", f, "--time", "t", "--rate", "0.5", "-q"])
     assert code == 0, err
     assert len(out.decode().splitlines()) == 1 + 1500
+
+
+def test_an_output_grid_that_would_not_fit_is_refused_before_it_is_made(tmp_path):
+    """1e9 output rows of a small file passed the default --max-samples bound (1e9) and the
+    fuzz's run was OOM-killed at 22 GB.  Planted bug: without io.budget.output_bound, under
+    RLIMIT_AS: 'out of memory; try a smaller --chunk-rows' after allocating."""
+    f = tmp_path / "small.csv"
+    f.write_text("t,qw,qx,qy,qz\n" + "".join(f"{i * 0.5!r},1,0,0,0\n" for i in range(1500)))
+    out = tmp_path / "o.csv"
+    code, _, err = _limited(["resample", f, "--time", "t", "--rate", "1000", "--end", "1e5", "-q", "-o", out])
+    assert code == 2, err
+    assert err.startswith("Error: --rate 1000 Hz from 0.0 to 1e5 s would give 100,000,001 output samples; at about ") \
+        and "of memory available (at most " in err and len(err.strip().splitlines()) == 1, err
+    assert not out.exists()
+    # --max-samples given: the user's bound, as before (here a clear refusal at 1000)
+    code, _, err = _limited(["resample", f, "--time", "t", "--rate", "1000", "--end", "1e5", "-q",
+                             "--max-samples", "1000", "-o", out])
+    assert code == 2 and "more than the bound of 1,000" in err, err
+
+
+def test_plot_of_values_near_floats_limit_prints_no_warning(tmp_path):
+    """Found by the fuzz: a quaternion component of 1e308 made matplotlib's tick locator print
+    'RuntimeWarning: overflow encountered in multiply' (planted bug: render without errstate)."""
+    from clirun import run
+
+    rows = [f"{i * 0.01!r},0.9,0.1,0.2,0.3" for i in range(1500)]
+    rows[700] = "7.0,0.9,1e308,0.2,0.3"
+    f = tmp_path / "q.csv"
+    f.write_text("t,qw,qx,qy,qz\n" + "\n".join(rows) + "\n")
+    r = run(["plot", f, "-o", tmp_path / "p.png", "-q"])
+    assert r.code == 0, r.err
+    assert "Warning" not in r.err and r.err == "", r.err
+    assert (tmp_path / "p.png").read_bytes().startswith(b"\x89PNG")

@@ -230,11 +230,17 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
             tcol, tunit, integer = pick_time(table)
             converter = conv(table.num_rows) if callable(conv) and not hasattr(conv, "convert_array") else conv
             nt = times_in(new_times, tunit, integer) if new_times is not None else None
+            bound = max_samples
+            if bound is None:  # not given: the default bound, or fewer rows where memory is short
+                from ..io.budget import output_bound
+                from ..timebase import MAX_SAMPLES
+
+                bound = output_bound(MAX_SAMPLES, table.num_columns)
             return resample_table(
                 table, tcol, new_times=nt, groups=specs, rate=rate, step=step, start=start,
                 end=end, time_unit=tunit, method=method, to=to_spec, extrapolate=extrapolate,
                 max_gap=max_gap, by=by_cols, sort=sort, dedupe=dedupe, converter=converter,
-                source_name=src.name, unwrap=plan.unwrap, on_warning=note, max_samples=max_samples,
+                source_name=src.name, unwrap=plan.unwrap, on_warning=note, max_samples=bound,
                 frame=frame, relative_to=relative_to, drop_reference=drop_reference,
             )
 

@@ -103,3 +103,23 @@ class WholeFile:
     def __call__(self, batch) -> None:
         self.read += batch.nbytes
         self._check(self.read, f"over {_mb(self.read)} read so far")
+
+
+class MemoryBound(int):
+    """An output-row bound (``--max-samples``'s default) from the memory available, with the
+    sentence that says so (rotcli.timebase.check_samples shows it)."""
+
+    why: str = ""
+
+
+def output_bound(default: int, columns: int):
+    """``default`` (MAX_SAMPLES), or fewer where the output rows of ``columns`` columns would
+    not fit in memory: 1e9 rows of a small file's columns were an OOM kill (issue 30)."""
+    avail = available()
+    per_row = 8 * (columns + 8) * NEED  # the output columns, times, indices, fractions
+    if avail is None or avail // per_row >= default:
+        return default
+    bound = MemoryBound(max(1, avail // per_row))
+    bound.why = (f"at about {per_row} bytes a row that is more than the {_mb(avail)} of memory available "
+                 f"(at most {int(bound):,} rows); use a coarser --rate/--step or a shorter --start/--end")
+    return bound

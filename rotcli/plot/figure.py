@@ -56,7 +56,14 @@ def render(data, out, fmt: str) -> None:
 
     rc = {"svg.fonttype": "none", "pdf.fonttype": 42, "svg.hashsalt": "rotcli", "font.size": 9,
           "axes.titlesize": 10, "legend.fontsize": 8, "path.simplify": True}
-    with matplotlib.rc_context(rc):
+    import warnings
+
+    import numpy as np
+
+    # values near float's limits (1e308 in a time or a component) overflow inside matplotlib's
+    # tick locator: its RuntimeWarnings are not the user's (issue 30: found by the fuzz)
+    with matplotlib.rc_context(rc), np.errstate(over="ignore", invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
         fig = build_figure(data, Figure)
         meta = {"png": {"Software": None}, "svg": {"Date": None}, "pdf": {"CreationDate": None}}[fmt]
         fig.savefig(out, format=fmt, dpi=DPI, metadata=meta)
