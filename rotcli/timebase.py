@@ -115,10 +115,13 @@ def check_samples(count: int, what, max_samples=None, option: str = "--rate") ->
     """Refuse, before anything is allocated, a grid of more than ``max_samples`` samples.
 
     ``what``: the text (or a function giving it, called only on failure) naming the grid."""
+    why = getattr(max_samples, "why", None)  # a bound from the memory available (io.budget)
+    if why and count > MAX_SAMPLES:
+        max_samples, why = None, None  # past the default bound too: say that one (--max-samples)
     bound = MAX_SAMPLES if max_samples is None else int(max_samples)
     if count > bound:
         what = what() if callable(what) else what
-        if getattr(max_samples, "why", None):  # a bound from the memory available (io.budget)
+        if why:
             raise RotcliUsageError(f"{what} would give {count_text(count)} output samples; {max_samples.why}",
                                    option=option)
         raise RotcliUsageError(

@@ -75,3 +75,31 @@ def test_a_pose_file_not_in_its_layout_leaves_no_file_open(tmp_path):
     r = run(["convert", f, "--to", "matrix", "-q"])
     assert r.code == 1 and "a TUM file has 8 numbers a line" in r.err, r.err
     assert "ResourceWarning" not in r.err and len(r.err.strip().splitlines()) == 1, r.err
+
+
+def test_an_empty_times_file_is_a_clear_error(tmp_path):
+    """Found by the fuzz: --times FILE with a header and no rows onto ISO-8601 times was an
+    internal error (numpy's 'zero-size array to reduction'); planted bug: no check in _read_times."""
+    f = tmp_path / "in.csv"
+    f.write_text("stamp,qw,qx,qy,qz\n" + "".join(f"2019-02-13T15:43:{i // 100:02d}.{i % 100:02d}0,1,0,0,0\n"
+                                                 for i in range(1500)))
+    times = tmp_path / "times.csv"
+    times.write_text("t\n")
+    r = run(["resample", f, "--times", times, "-q", "-o", tmp_path / "o.csv"])
+    assert r.code == 1 and r.error_lines == [f"Error: --times {times}: {times} holds no times (a header and no rows)"], r.err
+    assert not (tmp_path / "o.csv").exists()
+
+
+def test_a_text_time_that_is_no_number_is_not_written_to_tum(tmp_path):
+    """Found by the fuzz: a TUM time cell '1403715##524.93' passed through as text into the TUM
+    output at exit 0; planted bug: seconds_text without _numbers_only."""
+    lines = [f"{1403715524 + i // 100}.{i % 100:02d}0000000 1 2 3 0 0 0 1" for i in range(1500)]
+    lines[1200] = "1403715##524.932143168 1 2 3 0 0 0 1"
+    f = tmp_path / "in.tum"
+    f.write_text("# timestamp tx ty tz qx qy qz qw\n" + "\n".join(lines) + "\n")
+    out = tmp_path / "o.tum"
+    r = run(["convert", f, "-o", out, "-q"])
+    assert r.code == 1 and "row 1201: time '1403715##524.932143168'" in r.err and "not a number" in r.err, r.err
+    assert not out.exists()
+    r = run(["convert", f, "-o", tmp_path / "o.kitti", "--times-output", tmp_path / "t.txt", "-q"])
+    assert r.code == 1 and "not a number" in r.err, r.err

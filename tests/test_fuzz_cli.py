@@ -299,7 +299,7 @@ def _valid_output(path: Path) -> bool:
             assert text.startswith("HIERARCHY") and "Frame Time:" in text, "not a BVH file"
     elif data:
         pcsv.read_csv(io.BytesIO(data), parse_options=pcsv.ParseOptions(
-            delimiter="\t" if suffix == ".tsv" else ","))
+            delimiter="\t" if suffix in (".tsv", ".sto", ".mot") else ","))
     return True
 
 
@@ -463,8 +463,19 @@ def check_contract(cmd, res, out: Path | None):
     return problems
 
 
+def _report(path, k, counts, verbs, failures):
+    """The figures so far, as JSON (ROTCLI_FUZZ_REPORT): a long run cut short still tells."""
+    import json
+
+    if path:
+        with open(path, "w") as f:
+            json.dump({"inputs": k, "commands": sum(counts.values()), "exit codes": counts, "per verb": verbs,
+                       "failures": len(failures), "first failures": failures[:10]}, f, indent=1)
+
+
 def fuzz(tmp_path, n: int, seed: int):
     """Run ``n`` mutated inputs; returns (failures, exit counts, per-verb exit counts)."""
+    report = os.environ.get("ROTCLI_FUZZ_REPORT")
     rng = random.Random(seed)
     seeds = _seeds()
     failures = []
@@ -489,6 +500,9 @@ def fuzz(tmp_path, n: int, seed: int):
                                 f"{'; '.join(problems)}; stderr: {res.err[-300:]!r}")
         if not failures:
             shutil.rmtree(case)
+        if k % 50 == 49:
+            _report(report, k + 1, counts, verbs, failures)
+    _report(report, n, counts, verbs, failures)
     return failures, counts, verbs
 
 

@@ -217,8 +217,9 @@ def test_no_rotation_columns_found(tmp_path):
 def test_duplicate_rotation_column_name_is_an_error(tmp_path):
     f = write(tmp_path, "in.csv", "t,qw,qx,qy,qz,qw\n0,1,0,0,0,0.5\n")
     check_failure(tmp_path, ["convert", f, "--to", "matrix"], 1, f, "'qw' appears 2 times", "columns 2, 6")
-    # -c names the columns as announced: 'qw' is the first one, 'qw.1' the second
-    res = run_cli("convert", f, *QARGS, "--to", "quat:xyzw")
+    # -c with the repeated name itself is ambiguous (issue 30); 'qw.0' names the first, 'qw.1' the second
+    check_failure(tmp_path, ["convert", f, *QARGS, "--to", "quat:xyzw"], 2, "-c/--columns 'qw'", "qw.0", "qw.1")
+    res = run_cli("convert", f, "--from", "quat", "-c", "qw.0,qx,qy,qz", "--to", "quat:xyzw")
     assert res.code == 0, res.err
     assert res.out.decode().splitlines() == ["t,qx,qy,qz,qw,qw.1", "0,0,0,0,1,0.5"]
 

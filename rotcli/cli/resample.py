@@ -309,6 +309,10 @@ def _read_times(spec: str, time_col, ropts):
         raise RotcliUsageError(
             f"--times {spec}: column {col!r} of {path} is not numeric", option="--times"
         )
+    if len(tv.values) == 0:  # was an internal error writing ISO-8601 times (found by the fuzz)
+        from ..errors import RotcliError
+
+        raise RotcliError(f"--times {spec}: {src.name} holds no times (a header and no rows)")
     # FILE's own unit (its layout's, its name's, an epoch magnitude), converted to the input's
     # once that is known (times_in); None: the input's unit, as before
     return OwnTimes(tv, table.column(tc.parts[0]), own_unit(tv, getattr(src, "time_unit", None)), src.name)

@@ -42,6 +42,24 @@ def _decimals(col, name: str, where: str, row0: int) -> list:
     return out
 
 
+_NUMBER = r"^[-+]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][-+]?[0-9]+)?$"
+
+
+def _numbers_only(col, name: str, where: str, row0: int) -> None:
+    """Text seconds pass through as written, so each must read as a number (a TUM file's
+    '1403715##524.93' was written at exit 0; found by the fuzz).  Missing times are refused
+    by the writer, naming their row."""
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    blank = pc.is_in(pc.utf8_lower(col), value_set=pa.array(["", "nan", "-nan", "+nan"]))
+    ok = pc.fill_null(pc.or_(pc.match_substring_regex(col, _NUMBER), blank), True)
+    if not pc.all(ok).as_py():
+        i = int(np.flatnonzero(~ok.to_numpy(zero_copy_only=False))[0])
+        raise RotcliError(f"{where}: row {row0 + i + 1}: time {col[i].as_py()!r} in column {name!r} is not a number")
+
+
 def _plain(col):
     """``col`` as a string array without surrounding blanks (for text passed through as it is)."""
     import pyarrow as pa
@@ -76,7 +94,9 @@ def seconds_text(col, unit: str, name: str, where: str, row0: int = 0):
     unit = unit_of(col, unit)
     col = _plain(col)
     if unit == "s" and not pa.types.is_floating(col.type):
-        return col.cast(pa.string()) if not pa.types.is_string(col.type) else col
+        col = col.cast(pa.string()) if not pa.types.is_string(col.type) else col
+        _numbers_only(col, name, where, row0)
+        return col
     if unit == "s":
         return col  # written in its shortest form, which reads back to the same double
     places = PLACES[unit]
