@@ -159,11 +159,14 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
     """
     from ..errors import RotcliUsageError
     from ..io import infer_types, open_table
-    from ..io.timecols import choose, describe, parse_time_option, resolve, time_candidates
-    from ..resampling.tables import resample_table
+    from ..io.timecols import choose, describe, parse_time_option, resolve, time_candidates, times_in
+    from ..resampling.tables import require_rows, resample_table
+
+    from ..io import resolve_names, resolve_time
 
     with open_table(input, ropts) as src:
-        time_col = default_time_column(src, time_col)
+        time_col = resolve_time(src, default_time_column(src, time_col))
+        by_cols = resolve_names(src, by_cols, "--by") if by_cols else by_cols
         own_unit = getattr(src, "time_unit", None)  # a format's own (EuRoC: ns)
         if time_col is not None:
             tparts = parse_time_option(time_col, src.columns, src.name).parts
@@ -178,6 +181,8 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
                              note if tell else None, hinges=frame is None and relative_to is None)
         plan.bind(src, groups, time=time_col, time_unit=time_unit or own_unit)
         positions = plan.positions(groups, frame, relative_to, None if quiet else note)
+        if plan.pose is not None and max_gap is not None:
+            plan.pose.drop_gaps = True  # no 'nan' lines in TUM/KITTI/EuRoC
         if not quiet:
             note_renamed(src)
         chosen: dict = {}
@@ -198,13 +203,16 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
                     tv = resolve(parse_time_option(time_col, table.column_names, src.name), table.column)
                 chosen["label"] = tv.col.label if tv is not None else time_col
                 found = tv.unit if tv is not None and tv.kind == "number" else None
-                chosen["unit"] = time_unit or own_unit or found or "s"
+                # secs+nsecs and ISO text are int64 ns whatever --time-unit (as resample_table)
+                chosen["unit"] = "ns" if tv is not None and tv.kind != "number" else (time_unit or own_unit
+                                                                                      or found or "s")
+                chosen["integer"] = tv is not None and tv.values.dtype.kind == "i"
                 pose = getattr(plan, "pose", None)
                 if pose is not None and time_col is None and tv is not None:
                     pose.time = tv.col.label  # TUM/KITTI/EuRoC lines: the time the grid is made of
                     if tv.kind == "number" and pose.time_unit is None:
                         pose.time_unit = chosen["unit"]
-            return chosen["label"], chosen["unit"]
+            return chosen["label"], chosen["unit"], chosen["integer"]
         to_spec, out_groups = plan.dst(to_spec), plan.out_columns(out_groups)
         if out_groups and len(out_groups) != len(groups):
             raise RotcliUsageError(
@@ -229,18 +237,26 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
         declared = getattr(getattr(src, "header", None), "angle_unit", None)
 
         def resample_whole(table):
+            require_rows(table, f"{src.name}: ")
             # the time column is chosen on its text: decimal seconds beyond a double's digits are
             # then read exactly (resample_table), every other column as its numbers
             texts = [c for c in tparts if c in table.column_names and c not in rot_cols]
             table = infer_types(table, [c for c in table.column_names if c not in rot_cols and c not in texts])
-            tcol, tunit = pick_time(table)
+            tcol, tunit, integer = pick_time(table)
             table = infer_types(table, [c for c in texts if c != tcol])
             converter = conv(table.num_rows) if callable(conv) and not hasattr(conv, "convert_array") else conv
+            nt = times_in(new_times, tunit, integer) if new_times is not None else None
+            bound = max_samples
+            if bound is None:  # not given: the default bound, or fewer rows where memory is short
+                from ..io.budget import output_bound
+                from ..timebase import MAX_SAMPLES
+
+                bound = output_bound(MAX_SAMPLES, table.num_columns)
             return resample_table(
-                table, tcol, new_times=new_times, groups=specs, rate=rate, step=step, start=start,
+                table, tcol, new_times=nt, groups=specs, rate=rate, step=step, start=start,
                 end=end, time_unit=tunit, method=method, to=to_spec, extrapolate=extrapolate,
                 max_gap=max_gap, by=by_cols, sort=sort, dedupe=dedupe, converter=converter,
-                source_name=src.name, unwrap=plan.unwrap, on_warning=note, max_samples=max_samples,
+                source_name=src.name, unwrap=plan.unwrap, on_warning=note, max_samples=bound,
                 frame=frame, relative_to=relative_to, drop_reference=drop_reference, positions=positions,
                 linear=linear, angle_units=units, declared_angle_unit=declared,
                 on_note=_quiet if quiet else note,
@@ -250,6 +266,10 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
         if plan.layout is None:
             src.keep_header_text(wopts)
         bar = Progress(enabled=progress, label="resample: reading")
+        from ..io.budget import WholeFile
+
+        src.guard = WholeFile(src, "resample", "rotcli convert streams a file of any size (without "
+                              "resampling); or resample parts of it (split by --by values or time)")
         with plan.open(wopts, inputs, frame_time=frame_time) as sink:
             # a BVH's channels are numbers (whole-number text too: never an integer column)
             numeric = rot_cols + [c for c in getattr(src, "channel_columns", ()) if c not in rot_cols]
@@ -307,7 +327,7 @@ def _read_times(spec: str, time_col, ropts):
 
     from ..errors import RotcliUsageError
     from ..io import open_table
-    from ..io.timecols import choose, parse_time_option, resolve
+    from ..io.timecols import OwnTimes, choose, own_unit, parse_time_option, resolve
 
     path, col = spec, None
     if not os.path.exists(spec) and ":" in spec:
@@ -320,6 +340,8 @@ def _read_times(spec: str, time_col, ropts):
         if col is None:
             if time_col is not None and time_col in src.columns:
                 col = time_col
+            elif getattr(src, "time_column", None) in src.columns:  # a layout's own (TUM, EuRoC)
+                col = src.time_column
             else:
                 found = choose(src.columns, table.column)
                 col = found.col.label if found is not None else src.columns[0]
@@ -335,4 +357,10 @@ def _read_times(spec: str, time_col, ropts):
         raise RotcliUsageError(
             f"--times {spec}: column {col!r} of {path} is not numeric", option="--times"
         )
-    return tv.values
+    if len(tv.values) == 0:  # was an internal error writing ISO-8601 times (found by the fuzz)
+        from ..errors import RotcliError
+
+        raise RotcliError(f"--times {spec}: {src.name} holds no times (a header and no rows)")
+    # FILE's own unit (its layout's, its name's, an epoch magnitude), converted to the input's
+    # once that is known (times_in); None: the input's unit, as before
+    return OwnTimes(tv, table.column(tc.parts[0]), own_unit(tv, getattr(src, "time_unit", None)), src.name)
