@@ -8,6 +8,8 @@ The Python API (nothing heavy is imported until it is used)::
     q2 = rotcli.resample(times, quats, new_times, method="squad")
     f = rotcli.Frame.build(axes="unity-to-ros", pre=["euler:XYZ:deg=90,0,0"])   # docs/frames.md
     q3 = rotcli.convert(quats, "quat", "quat", frame=f)
+    b = rotcli.read_bvh("walk.bvh")                          # docs/skeleton.md
+    w = rotcli.forward_kinematics(b, end_sites=True)        # world rotations and positions
 """
 
 __version__ = "0.1.0"
@@ -22,8 +24,30 @@ __all__ = [
     "Converter",
     "Frame",
     "RotcliError",
+    "Skeleton",
+    "Bvh",
+    "read_bvh",
+    "forward_kinematics",
+    "inverse_kinematics",
+    "rewrite_bvh_orders",
+    "scale_bvh_positions",
+    "bvh_to_table",
+    "table_to_bvh",
     "__version__",
 ]
+
+# rotcli name -> (module under rotcli.skeleton, its name): docs/skeleton.md
+_SKELETON = {
+    "Skeleton": ("hierarchy", "Skeleton"),
+    "Bvh": ("hierarchy", "Bvh"),
+    "read_bvh": ("hierarchy", "read_bvh"),
+    "forward_kinematics": ("kinematics", "forward"),
+    "inverse_kinematics": ("kinematics", "inverse"),
+    "rewrite_bvh_orders": ("channels", "rewrite_orders"),
+    "scale_bvh_positions": ("channels", "scale_positions"),
+    "bvh_to_table": ("tables", "to_table"),
+    "table_to_bvh": ("tables", "from_table"),
+}
 
 
 def __getattr__(name):
@@ -55,6 +79,11 @@ def __getattr__(name):
         from .engine.device import list_devices
 
         return list_devices
+    if name in _SKELETON:
+        import importlib
+
+        mod, attr = _SKELETON[name]
+        return getattr(importlib.import_module(f"rotcli.skeleton.{mod}"), attr)
     if name == "RotcliError":
         from .errors import RotcliError
 
