@@ -134,7 +134,7 @@ def scale_positions(bvh: Bvh, factor=None, *, unit: str | None = None, from_unit
     >>> b = rotcli.read_bvh("tests/data/bvh_mocapbank_20tab_test.bvh")
     >>> m = rotcli.scale_bvh_positions(b, unit="m", from_unit="cm")
     >>> m.skeleton.nodes[1].offset, b.skeleton.nodes[1].offset
-    ((0.0, 0.058867, 0.0), (0.0, 5.8867, 0.0))
+    ((-0.001728, 0.10287, 0.001254), (-0.1728, 10.287, 0.1254))
     """
     f = scale_factor(factor, unit, from_unit)
     skel = bvh.skeleton

@@ -267,7 +267,7 @@ def read_bvh(path: str, chunk_rows: int = 262144) -> Bvh:
     >>> import rotcli
     >>> b = rotcli.read_bvh("tests/data/bvh_mocapbank_20tab_test.bvh")
     >>> b.values.shape, b.skeleton.joint_names[:3], b.frame_time_text
-    ((455, 72), ['Hips', 'LeftUpLeg', 'LeftLeg'], '0.033333')
+    ((455, 60), ['Hips', 'Chest', 'Chest2'], '0.033333')
     """
     from ..io import ReadOptions, open_table
 

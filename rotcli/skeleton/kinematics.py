@@ -179,7 +179,7 @@ def forward(motion, values=None, *, joints=None, end_sites: bool = False, positi
     --------
     >>> import rotcli
     >>> b = rotcli.read_bvh("tests/data/bvh_mocapbank_20tab_test.bvh")
-    >>> w = rotcli.forward_kinematics(b, joints=["Hips", "LeftFoot"])
+    >>> w = rotcli.forward_kinematics(b, joints=["Hips", "LeftAnkle"])
     >>> w.rotations.shape, w.positions.shape
     ((455, 2, 4), (455, 2, 3))
     >>> bool(abs(w.positions[0, 0] - b.values[0, :3]).max() == 0)   # the root at its position channels
@@ -277,10 +277,11 @@ def inverse(motion, rotations, positions=None, *, fill=None, unwrap: bool = True
     Examples
     --------
     >>> import numpy as np, rotcli
-    >>> b = rotcli.read_bvh("tests/data/bvh_mocapbank_20tab_test.bvh")
+    >>> b = rotcli.read_bvh("tests/data/bvh_mixamo_20tab_test_freebvh.bvh")
     >>> w = rotcli.forward_kinematics(b)
     >>> v = rotcli.inverse_kinematics(b, w.rotations, w.positions)
-    >>> bool(np.abs(v - b.values).max() < 1e-9)
+    >>> d = v - b.values                      # the same angles, up to whole turns
+    >>> bool(np.abs(d - 360 * np.round(d / 360)).max() < 1e-9)
     True
     """
     skel = motion.skeleton if isinstance(motion, Bvh) else motion
