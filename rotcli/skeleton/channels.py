@@ -40,7 +40,7 @@ def parse_orders(orders, skel: Skeleton) -> dict:
     return out
 
 
-def rewrite_orders(bvh: Bvh, orders, unwrap: bool = True) -> Bvh:
+def rewrite_orders(bvh: Bvh, orders, unwrap: bool = True, near=None) -> Bvh:
     """The same motion with rotation channels in other orders (the rotations unchanged).
 
     Parameters
@@ -50,8 +50,11 @@ def rewrite_orders(bvh: Bvh, orders, unwrap: bool = True) -> Bvh:
         ``'ZXY'`` for every joint with three rotation channels (hinges keep theirs), or
         ``['JOINT=SEQ', ...]`` per joint (a hinge named so gets three channels in SEQ).
     unwrap : bool
-        Each joint's new angles continuous over the frames (rotcli.reference.unwrap), the first
-        frame nearest to the input's first frame.
+        Each joint's new angles continuous over the frames (rotcli.reference.unwrap).
+    near : array (channels,), optional
+        A frame in the output's channel layout that the first frame's angles stay nearest to
+        (the original's first frame when rewriting back: whole turns and the Euler branch
+        come back as written); default: the conversion's own angles at the first frame.
 
     Examples
     --------
@@ -70,18 +73,22 @@ def rewrite_orders(bvh: Bvh, orders, unwrap: bool = True) -> Bvh:
     lines = skel.hierarchy_text.split("\n")
     cols: list = []  # per node, the new channel list and its values
     notes = []
+    at_out = 0
     for i, node in enumerate(skel.nodes):
         vals = bvh.values[:, node.first:node.first + len(node.channels)]
         seq = want.get(i)
         if seq is None or node.rotation_axes == seq:
             cols.append(vals)
+            at_out += len(node.channels)
             continue
         chans = [c for c in node.channels if not c.endswith("rotation")]
         at = next(k for k, c in enumerate(node.channels) if c.endswith("rotation"))
         at -= sum(1 for c in node.channels[:at] if c.endswith("rotation"))
         new = chans[:at] + [f"{a}rotation" for a in seq] + chans[at:]
-        probe = Node(node.name, node.parent, node.offset, tuple(new), 0, False, 0, 0)
-        ang = angles_of(probe, lq[:, i], unwrap)
+        probe = Node(node.name, node.parent, node.offset, tuple(new), at_out, False, 0, 0)
+        seed = None if near is None else np.asarray(near, dtype=np.float64)[probe.channels_of_rotation()]
+        ang = angles_of(probe, lq[:, i], unwrap, near=seed)
+        at_out += len(new)
         out = np.empty((bvh.frames, len(new)))
         r = 0
         for k, c in enumerate(new):

@@ -233,25 +233,42 @@ def angles_of(node, q: np.ndarray, unwrap: bool = True, name: str = "", near=Non
     given.  A hinge whose rotation turns about an axis it has no channel for is an error."""
     spec, k = euler_spec_of(node)
     ang, _ = from_quat(np.ascontiguousarray(q, dtype=np.float64), spec)
+    if k < 3:
+        return _hinge_angles(node, ang, k, unwrap, name, near)
     if unwrap:
         from ..reference.unwrap import Unwrapper
 
         unw = Unwrapper(spec)
         if near is not None:
-            seed = np.zeros((1, 3))
-            seed[0, :k] = near
-            unw(seed)  # the state after a row at ``near``: the first frame follows it
+            unw(np.asarray(near, dtype=np.float64).reshape(1, 3))  # the first frame follows a row at ``near``
         ang = unw(ang)
-    if k < 3:
-        rest = ang[:, k:]
-        off = np.abs(rest - 360.0 * np.round(rest / 360.0))
-        if off.size and float(off.max()) > 1e-6:
-            f = int(np.argmax(off.max(axis=1)))
-            raise RotcliUsageError(
-                f"joint {name or node.name} has only the rotation channel(s) {', '.join(node.rotation_axes)}, but "
-                f"its rotation at frame {f} also turns {float(off[f].max()):.6g} degrees about another axis; "
-                "it cannot be written in these channels", option="--skeleton")
     return ang[:, :k]
+
+
+def _wrap(a):
+    return a - 360.0 * np.round(a / 360.0)
+
+
+def _hinge_angles(node, ang, k, unwrap, name, near):
+    """A hinge's angles from the padded Euler triple: of the two Tait-Bryan solutions
+    (a, b, c) and (a + 180, 180 - b, c + 180) the one whose absent angles are 0; then each
+    angle continuous by whole turns only (the other solution would bring the absent axes in)."""
+    flip = np.abs(_wrap(ang[:, 2])) > 90.0
+    ang = ang.copy()
+    ang[flip] = np.column_stack([ang[flip, 0] + 180.0, 180.0 - ang[flip, 1], ang[flip, 2] + 180.0])
+    ang = _wrap(ang)
+    off = np.abs(ang[:, k:])
+    if off.size and float(off.max()) > 1e-6:
+        f = int(np.argmax(off.max(axis=1)))
+        raise RotcliUsageError(
+            f"joint {name or node.name} has only the rotation channel(s) {', '.join(node.rotation_axes)}, but "
+            f"its rotation at frame {f} also turns {float(off[f].max()):.6g} degrees about another axis; "
+            "it cannot be written in these channels", option="--skeleton")
+    ang = ang[:, :k]
+    if unwrap and ang.shape[0]:
+        start = ang[:1] if near is None else np.asarray(near, dtype=np.float64).reshape(1, k)
+        ang = np.unwrap(np.concatenate([start, ang]), period=360.0, axis=0)[1:]
+    return ang
 
 
 def inverse(motion, rotations, positions=None, *, fill=None, unwrap: bool = True, near=None) -> np.ndarray:

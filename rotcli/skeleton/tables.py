@@ -4,8 +4,9 @@ template skeleton (docs/skeleton.md).
 Table columns, per joint J: rotations as ``J_<suffix>`` in an output spec's names
 (``J_qw, J_qx, J_qy, J_qz`` for quat, rotcli's default names) or, for ``'bvh'``, the joint's
 own channels (``J_Zrotation, J_Xrotation, J_Yrotation``; bvh2csv's ``J.z, J.x, J.y`` are read
-too); world positions as ``J_px, J_py, J_pz``; End Sites as ``J_End_px..`` (read back:
-ignored, they follow from the rest).
+too); world positions as ``J_px, J_py, J_pz`` (read back as world positions in either space) or
+position channels by their BVH names (``J_Xposition``: the channel values); End Sites as
+``J_End_px..`` (read back: ignored, they follow from the rest).
 """
 
 from __future__ import annotations
@@ -105,10 +106,13 @@ def _match(skel, cols: dict, from_: str, time: str | None, label: str) -> tuple:
         j = node.name
         for sep in ("_", "."):
             p = [c for c in (f"{j}{sep}p{a}" for a in "xyz") if c in cols and c not in used]
-            p = p or [c for c in (f"{j}{sep}{a}position" for a in "XYZ") if c in cols and c not in used]
-            if len(p) == 3:
-                pos[i] = p
+            if len(p) == 3:  # world positions, as to_table writes them
+                pos[i] = ("world", p)
                 used.update(p)
+            p = [c if c in cols and c not in used else None for c in (f"{j}{sep}{a}position" for a in "XYZ")]
+            if any(p) and i not in pos:  # position channels by their BVH names: the channel values
+                pos[i] = ("channel", p)
+                used.update(c for c in p if c)
             if node.end:
                 continue
             if spec is not None:
@@ -170,7 +174,7 @@ def _frame_time(cols: dict, time: str | None, template: Bvh, n: int, label: str)
         return template.frame_time_text
     from ..io.bvh_writer import frame_time_text
 
-    return frame_time_text(Fraction(repr(step)))
+    return frame_time_text(Fraction(repr(float(step))))
 
 
 def from_table(table, template: Bvh, *, from_: str = "bvh", space: str = "local", time: str | None = "time",
@@ -187,8 +191,7 @@ def from_table(table, template: Bvh, *, from_: str = "bvh", space: str = "local"
         The rotations' spec (``'quat'``, ``'euler:ZXY:deg'``, ...: rotcli's default column names),
         or ``'bvh'``: axis columns per joint, in the table's order (``Hips_Zrotation``, ``Hips.z``).
     space : 'local' or 'global'
-        Rotations relative to the parent (as BVH holds them) or in the world (``positions``
-        then are world positions too).
+        Rotations relative to the parent (as BVH holds them) or in the world.
     time : str or None
         The time column giving Frame Time (None or absent: the template's).
     unwrap : bool
@@ -250,14 +253,21 @@ def _place(i, node, lq, pos, cols, space, values, wq, wp, lt0):
     p = node.parent
     wq[:, i] = lq if p < 0 else quat_multiply(wq[:, p], lq)
     pcols = [node.channel_index(f"{a}position") for a in "XYZ"]
-    given = pos.get(i)
-    if given is not None and any(c >= 0 for c in pcols):
+    kind, given = pos.get(i, (None, None))
+    if kind == "world" and any(c >= 0 for c in pcols):
         v = np.column_stack([np.asarray(cols[c], dtype=np.float64) for c in given])
-        if space == "global" and p >= 0:
+        if p >= 0:
             v = rotate(wq[:, p] * _CONJ, v - wp[:, p])
         for a, c in enumerate(pcols):
             if c >= 0:
                 values[:, c] = v[:, a]
+    elif kind == "channel":
+        for a, (c, name) in enumerate(zip(pcols, given)):
+            if name is not None and c < 0:
+                raise RotcliUsageError(f"column {name!r}: joint {node.name} has no {'XYZ'[a]}position channel in "
+                                       "the template", option="--skeleton")
+            if name is not None:
+                values[:, c] = np.asarray(cols[name], dtype=np.float64)
     t = np.broadcast_to(lt0[i], (lq.shape[0], 3)).copy()
     for a, c in enumerate(pcols):
         if c >= 0:
