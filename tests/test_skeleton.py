@@ -158,8 +158,8 @@ def files(synth):
 
 
 def test_fk_against_matrix_chains_numpy(synth):
-    """Planted: R_3 R_2 R_1 (extrinsic) in kinematics.local_rotations -> 2.9 rad off; and
-    p_parent + t (no parent rotation) in forward_numpy -> positions off by tens of cm."""
+    """Planted (both caught): R_3 R_2 R_1 (extrinsic) in kinematics.local_rotations; and
+    p_parent + t (no parent rotation) in forward_numpy."""
     for path in files(synth):
         o, m = oracle_world(path)
         b = rotcli.read_bvh(path)
@@ -173,8 +173,8 @@ def test_fk_against_matrix_chains_numpy(synth):
 
 def test_fk_kernel_double_against_oracle_and_chunks(synth, cl64):
     """The kernel (kernels/fk.cl) on 2,500 frames in chunks of 1,000 (above the 1,024 floor too).
-    Planted: the kernel's rotate() with -2 w (u x v) -> positions off; a chunk offset of
-    start + 1 in engine/fk.py -> frames shifted."""
+    Planted (both caught): the kernel's x position with -2 w (u x v); engine/fk.py reading
+    values[0:m] for every chunk (each chunk the first frames again)."""
     from rotcli.engine.fk import forward_cl
 
     for path in (synth, MOCAPBANK):
@@ -193,7 +193,7 @@ def test_fk_kernel_double_against_oracle_and_chunks(synth, cl64):
 
 def test_fk_kernel_single(synth, cl32):
     """Single precision: angles through float32 (1e-4 deg of a 200 deg value), chains of four.
-    Planted: the kernel's sign of the x term of the quaternion product flipped -> 1+ rad."""
+    Planted (caught): the sign of y*lz in the x term of the kernel's quaternion product."""
     from rotcli.engine.fk import forward_cl
 
     o, m = oracle_world(synth)
@@ -205,7 +205,7 @@ def test_fk_kernel_single(synth, cl32):
 
 
 def test_numpy_chunks_are_the_whole(synth):
-    """Planted: the NumPy chunk loop stepping by chunk - 1 -> a frame twice, shapes differ."""
+    """Planted (caught): the NumPy chunk loop stepping by chunk - 1 (frames twice)."""
     b = rotcli.read_bvh(synth)
     whole = rotcli.forward_kinematics(b, end_sites=True)
     parts = kinematics._forward_any(b.skeleton, b.values, "numpy", "double", 999)
@@ -230,7 +230,7 @@ def test_joint_subset_and_representations(synth):
 
 @pytest.mark.parametrize("which", ["mixamo", "mocapbank", "synth"])
 def test_local_global_local(which, synth):
-    """Planted: the inverse using W_j W_parent^-1 (wrong side) -> 3 rad off."""
+    """Planted (caught): the inverse using W_j W_parent^-1 (the wrong side)."""
     path = {"mixamo": MIXAMO, "mocapbank": MOCAPBANK, "synth": synth}[which]
     b = rotcli.read_bvh(path)
     w = rotcli.forward_kinematics(b)
@@ -249,8 +249,8 @@ def test_local_global_local(which, synth):
                                       ("matrix", "global"), ("euler:XYZ:rad", "global"), ("bvh", "global")])
 def test_bvh_table_bvh(to, space, synth, tmp_path):
     """BVH -> table -> BVH file: the same HIERARCHY text token for token, the angles to 1e-9 deg
-    after unwrapping, the positions to 1e-9.  Planted: from_table reading the world position of a
-    child as p - p_parent without the parent's inverse rotation -> Spine's channels off by cm."""
+    after unwrapping, the positions to 1e-9.  Planted (caught): from_table reading the world
+    position of a child as p - p_parent without the parent's inverse rotation."""
     for path in (synth, MIXAMO, MOCAPBANK):
         b = rotcli.read_bvh(path)
         t = rotcli.bvh_to_table(b, to=to, space=space, positions=True, end_sites=True)
@@ -274,7 +274,7 @@ def test_bvh_table_bvh(to, space, synth, tmp_path):
 
 def test_table_missing_joints_keep_the_first_frame(synth):
     """Joints absent from the table keep the template's first frame, and a note names them.
-    Planted: missing joints filled with zeros -> Knee's channel not the template's."""
+    Planted (caught): the frames filled with zeros instead of the template's first frame."""
     b = rotcli.read_bvh(synth)
     t = rotcli.bvh_to_table(b, to="quat", space="global", positions=True)
     keep = [c for c in t.column_names if not c.startswith(("Knee_", "Ankle_"))]
@@ -309,8 +309,8 @@ def test_bvh2csv_style_columns(synth):
 def test_order_rewrite_and_back(synth):
     """Every joint to XYZ, then back: rotations unchanged to 1e-12 rad, the hierarchy text back
     token for token and the angles to 1e-9 deg after unwrapping (near=: the first frame follows the
-    original's, so a file that starts at 183 deg or on the other Euler branch comes back so).  Planted: the new angles
-    computed in the old order's spec -> 2+ rad off."""
+    original's, so a file that starts at 183 deg or on the other Euler branch comes back so).
+    Planted (caught): rewrite_orders computing the angles in the old order's spec."""
     for path in (synth, MOCAPBANK, MIXAMO):
         b = rotcli.read_bvh(path)
         z = rotcli.rewrite_bvh_orders(b, "XYZ")
@@ -346,7 +346,7 @@ def test_order_rewrite_per_joint_and_hinge(synth):
                                   ({"unit": "in", "from_unit": "mm"}, 0.001 / 0.0254)])
 def test_position_scaling(kw, f, synth):
     """OFFSETs and position channels scale, so every world position scales by f and no rotation
-    changes.  Planted: End Site OFFSETs left unscaled -> the End Site positions off."""
+    changes.  Planted (caught): End Site OFFSETs left unscaled."""
     b = rotcli.read_bvh(synth)
     s = rotcli.scale_bvh_positions(b, **kw)
     w0 = rotcli.forward_kinematics(b, end_sites=True)
