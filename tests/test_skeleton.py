@@ -424,3 +424,31 @@ def test_import_rotcli_stays_cheap():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=Path(__file__).resolve().parents[1])
     assert out.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize("path", [MOCAPBANK, MIXAMO] + [str(p) for p in REAL_BVH], ids=os.path.basename)
+def test_world_positions_against_bvhtoolbox(path, tmp_path):
+    """bvhtoolbox's bvh2csv (OlafHaag/bvh-toolbox, MIT; optional: skipped unless installed)
+    writes world positions with '%10.5f', so it agrees to half a unit of the fifth decimal.  It
+    places non-root joints at their OFFSETs (their position channels unused): both files have
+    position channels on the root only, where the two rules agree.  Run with
+    PYTHONPATH=<pip install --target DIR bvhtoolbox> (about 20 s a file, its own pace)."""
+    pytest.importorskip("bvhtoolbox")
+    import csv
+
+    from bvhtoolbox.convert.bvh2csv import bvh2csv
+
+    assert bvh2csv(path, dst_dirpath=str(tmp_path), export_rotation=False, export_hierarchy=False, end_sites=True)
+    out = tmp_path / (os.path.basename(path)[:-4] + "_pos.csv")
+    with open(out, newline="") as f:
+        rows = list(csv.reader(f))
+    head, data = [h.strip() for h in rows[0]], np.array(rows[1:], dtype=float)
+    b = rotcli.read_bvh(path)
+    w = rotcli.forward_kinematics(b, end_sites=True)
+    names = [h[:-2] for h in head[1::3]]
+    assert sorted(names) == sorted(w.names)  # End Sites are '<joint>_End' there too
+    worst = 0.0
+    for name in names:
+        got = data[:, [head.index(f"{name}.{a}") for a in "xyz"]]
+        worst = max(worst, float(np.abs(got - w.positions[:, w.names.index(name)]).max()))
+    assert worst <= 0.5e-5 + 1e-9
