@@ -25,7 +25,7 @@ from rotcli.specs import parse_spec
 from test_io_bvh import MIXAMO, MOCAPBANK, Oracle
 
 REAL = Path(os.environ.get("ROTCLI_REALDATA", Path(__file__).resolve().parents[2] / "shared" / "realdata"))
-REAL_BVH = sorted(REAL.glob("*.bvh")) if REAL.is_dir() else []
+REAL_BVH = sorted(REAL.glob("*.bvh")) if REAL.is_dir() else []  # bvhtoolbox's comparison
 POS_TOL = 1e-9
 ROT_TOL = 1e-12  # rad
 DEG_TOL = 1e-9
@@ -153,14 +153,21 @@ def unwrapped(bvh):
     return out
 
 
-def files(synth):
-    return [MOCAPBANK, MIXAMO, synth] + [str(p) for p in REAL_BVH]
+REAL_NAMES = ["bvh_mocapbank_20tab_test.bvh", "bvh_mixamo_20tab_test_freebvh.bvh"]
 
 
-def test_fk_against_matrix_chains_numpy(synth):
-    """Planted (both caught): R_3 R_2 R_1 (extrinsic) in kinematics.local_rotations; and
-    p_parent + t (no parent rotation) in forward_numpy."""
-    for path in files(synth):
+@pytest.mark.parametrize("which", ["mocapbank", "mixamo", "synth"] + [f"real:{n}" for n in REAL_NAMES])
+def test_fk_against_matrix_chains_numpy(which, synth):
+    """The sample files, the synthetic hinge skeleton and ../shared/realdata's BVH files
+    (skipped when absent).  Planted (both caught): R_3 R_2 R_1 (extrinsic) in
+    kinematics.local_rotations; and p_parent + t (no parent rotation) in forward_numpy."""
+    if which.startswith("real:"):
+        if not (REAL / which[5:]).is_file():
+            pytest.skip("../shared/realdata is absent")
+        paths = [str(REAL / which[5:])]
+    else:
+        paths = [{"mocapbank": MOCAPBANK, "mixamo": MIXAMO, "synth": synth}[which]]
+    for path in paths:
         o, m = oracle_world(path)
         b = rotcli.read_bvh(path)
         w = rotcli.forward_kinematics(b, end_sites=True)
@@ -192,7 +199,7 @@ def test_fk_kernel_double_against_oracle_and_chunks(synth, cl64):
 
 
 def test_fk_kernel_single(synth, cl32):
-    """Single precision: angles through float32 (1e-4 deg of a 200 deg value), chains of four.
+    """Single precision: angles through float32 (about 1e-5 deg of a 200 deg value), chains of four.
     Planted (caught): the sign of y*lz in the x term of the kernel's quaternion product."""
     from rotcli.engine.fk import forward_cl
 
@@ -200,8 +207,8 @@ def test_fk_kernel_single(synth, cl32):
     b = rotcli.read_bvh(synth)
     itab, offs = kinematics.node_table(b.skeleton)
     wq, wp = forward_cl(cl32._ctx, b.values, itab, offs, chunk_frames=1000)
-    assert rot_err(wq, m) <= 2e-5
-    assert np.abs(wp - m[..., :3, 3]).max() <= 2e-4 * max(1.0, np.abs(m[..., :3, 3]).max())
+    assert rot_err(wq, m) <= 5e-6  # measured 1.0e-6
+    assert np.abs(wp - m[..., :3, 3]).max() <= 1e-6 * np.abs(m[..., :3, 3]).max()  # measured 5.5e-5 of ~200
 
 
 def test_numpy_chunks_are_the_whole(synth):

@@ -132,9 +132,6 @@ class Skeleton:
             raise RotcliError(f"{source.name}: internal error: the skeleton's joints differ from the reader's")
         return skel
 
-    def with_text(self, text: str) -> "Skeleton":
-        return Skeleton.from_text(text)
-
 
 def _parse(lines: list) -> list:
     """Nodes of HIERARCHY lines (ROOT/JOINT/End Site, braces, OFFSET, CHANNELS)."""
