@@ -459,3 +459,15 @@ def test_world_positions_against_bvhtoolbox(path, tmp_path):
         got = data[:, [head.index(f"{name}.{a}") for a in "xyz"]]
         worst = max(worst, float(np.abs(got - w.positions[:, w.names.index(name)]).max()))
     assert worst <= 0.5e-5 + 1e-9
+
+
+@pytest.mark.parametrize("module", ["hierarchy", "kinematics", "channels", "tables"])
+def test_docstring_examples_run(module, monkeypatch):
+    """The Examples sections of rotcli/skeleton (numpydoc) run as written from the repository root."""
+    import doctest
+    import importlib
+
+    monkeypatch.chdir(Path(__file__).resolve().parents[1])
+    mod = importlib.import_module(f"rotcli.skeleton.{module}")
+    res = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert res.attempted > 0 and res.failed == 0
