@@ -23,6 +23,7 @@ ALLOWED = {
     "rates": {"conversion", "resampling", "engine", "reference", "specs", "errors", "timebase"},
     "comparison": {"reference", "specs", "errors", "timebase"},
     "plot": {"conversion", "reference", "specs", "errors", "io", "timebase"},
+    "skeleton": {"conversion", "engine", "reference", "specs", "errors", "io", "timebase"},
     "datasets": {"errors", "io"},  # runs the cli's commands, handed over by reference
 }
 
