@@ -12,6 +12,7 @@ import time
 from ..specs import KIND_CODES, parse_spec
 from .context import DeviceContext, ProgramRef
 from .convert import conversion_program, relative_program
+from .fk import FK
 from .rates import RATES
 from .resample import RESAMPLING
 
@@ -21,11 +22,11 @@ _ONE_SPEC = {"euler": "euler:ZYX"}
 
 def programs(ctx: DeviceContext) -> list[ProgramRef]:
     """Every program a job may build on ``ctx``: the conversions, the --relative-to
-    passes, resampling, then the angular rates."""
+    passes, resampling, the angular rates, then forward kinematics."""
     specs = [parse_spec(_ONE_SPEC.get(k, k)) for k in KIND_CODES]
     refs = [conversion_program(ctx, s, d) for s in specs for d in specs]
     refs += [relative_program(ctx, d) for d in specs]
-    refs += [RESAMPLING, RATES]
+    refs += [RESAMPLING, RATES, FK]
     return refs
 
 
