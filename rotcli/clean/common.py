@@ -1,0 +1,126 @@
+"""Shared pieces of the clean operations (docs/clean.md): input checks, the optional
+scipy import, uniform steps, time windows, and the chordal mean of one set of rows."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import RotcliError, RotcliUsageError
+from ..reference.resample import rotation_angle
+
+# Relative tolerance of "uniform" steps: |dt - mean dt| <= UNIFORM_RTOL * mean dt.  A grid
+# written by `resample` (exact decimal times, or integer nanoseconds) is far inside it;
+# a recording's jitter (EuRoC: 5e-5 of the step) is not.
+UNIFORM_RTOL = 1e-6
+
+
+def scipy_signal():
+    """scipy.signal, imported on first use; its absence is one clear error."""
+    try:
+        import scipy.signal as signal
+    except ImportError:
+        raise RotcliError(
+            "--smooth lowpass needs scipy (filter design and zero-phase filtering): "
+            "pip install rotcli[clean]"
+        ) from None
+    return signal
+
+
+def as_quats(q, where: str = "quats") -> tuple[np.ndarray, np.ndarray]:
+    """(float64 (n, 4) unit quaternions wxyz with invalid rows NaN, valid mask).
+
+    A row is invalid when it is not finite or has zero norm; valid rows are normalised.
+    """
+    a = np.array(q, dtype=np.float64, copy=True)
+    if a.ndim != 2 or a.shape[1] != 4:
+        raise RotcliUsageError(f"{where}: expected quaternions of shape (n, 4) (w, x, y, z), got {a.shape}")
+    with np.errstate(invalid="ignore", over="ignore"):
+        nrm = np.sqrt(np.einsum("ij,ij->i", a, a))
+        valid = np.isfinite(nrm) & (nrm > 0)
+    a[valid] /= nrm[valid, None]
+    a[~valid] = np.nan
+    return a, valid
+
+
+def as_times(t, n: int, where: str = "times") -> np.ndarray:
+    """Float64 times of n rows, finite and strictly increasing."""
+    a = np.asarray(t)
+    if a.dtype.kind == "M":
+        a = a.view(np.int64)
+    a = np.asarray(a, dtype=np.float64).reshape(-1)
+    if a.shape[0] != n:
+        raise RotcliUsageError(f"{where} has {a.shape[0]} values but the rotations have {n} rows")
+    bad = ~np.isfinite(a)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise RotcliError(f"{where}: row {i + 1} has no finite time")
+    if n > 1:
+        d = np.diff(a)
+        if not np.all(d > 0):
+            i = int(np.flatnonzero(~(d > 0))[0]) + 1
+            raise RotcliError(f"{where}: row {i + 1} ({a[i]!r}) does not come after row {i} ({a[i - 1]!r}); "
+                              "times must increase (sort or dedupe the track first)")
+    return a
+
+
+def uniform_rate(t: np.ndarray, option: str) -> float:
+    """The sampling rate of uniform steps; uneven steps are a usage error suggesting resample."""
+    if t.shape[0] < 2:
+        raise RotcliError(f"{option}: needs at least 2 rows, got {t.shape[0]}")
+    d = np.diff(t)
+    step = (t[-1] - t[0]) / (t.shape[0] - 1)
+    dev = np.abs(d - step)
+    i = int(np.argmax(dev))
+    if dev[i] > UNIFORM_RTOL * step:
+        raise RotcliUsageError(
+            f"{option} needs uniform time steps: the step after row {i + 1} is {d[i]!r}, the mean step "
+            f"{step!r}; resample the track onto a uniform grid first (rotcli resample --rate HZ)",
+            option=option,
+        )
+    return 1.0 / step
+
+
+def window_rows(t: np.ndarray, window, option: str) -> np.ndarray:
+    """Indices of the rows with START <= t <= END; a window outside the track or with no
+    rows is an error naming the track's span."""
+    try:
+        start, end = (float(v) for v in window)
+    except (TypeError, ValueError):
+        raise RotcliUsageError(f"{option} {window!r}: give START:END (two times)", option=option) from None
+    if not start <= end:
+        raise RotcliUsageError(f"{option} {start!r}:{end!r}: START must not be after END", option=option)
+    span = f"the track spans [{t[0]!r}, {t[-1]!r}]" if t.shape[0] else "the track has no rows"
+    if not t.shape[0] or end < t[0] or start > t[-1]:
+        raise RotcliError(f"{option} {start!r}:{end!r} is outside the track: {span}")
+    rows = np.flatnonzero((t >= start) & (t <= end))
+    if rows.size == 0:
+        raise RotcliError(f"{option} {start!r}:{end!r} has no rows ({span}, with no sample inside the window)")
+    return rows
+
+
+def chordal_mean(q: np.ndarray, w: np.ndarray | None = None) -> np.ndarray:
+    """Weighted chordal L2 mean of unit quaternions (n, 4): the eigenvector of the largest
+    eigenvalue of sum_j w_j q_j q_j^T (Markley et al. 2007; scipy's Rotation.mean), with
+    the sign that makes its dot product with the first row >= 0."""
+    w = np.ones(q.shape[0]) if w is None else np.asarray(w, dtype=np.float64)
+    k = np.einsum("j,ji,jk->ik", w, q, q)
+    return _top_eigvec(k[None], q[:1])[0]
+
+
+def _top_eigvec(k: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """(m, 4) eigenvectors of the largest eigenvalue of symmetric (m, 4, 4) matrices, each
+    signed so that its dot product with ``ref`` (m, 4) is >= 0."""
+    _, vec = np.linalg.eigh(k)
+    v = np.ascontiguousarray(vec[:, :, -1])
+    neg = np.einsum("ij,ij->i", v, ref) < 0
+    v[neg] *= -1
+    return v
+
+
+def spread(mean: np.ndarray, q: np.ndarray, w: np.ndarray | None = None) -> tuple[float, float]:
+    """(rms, max) rotation angle in radians of the rows of q from ``mean`` (rms weighted by w)."""
+    ang = rotation_angle(mean[None, :], q)
+    if w is None:
+        return float(np.sqrt(np.mean(ang * ang))), float(ang.max())
+    w = np.asarray(w, dtype=np.float64)
+    return float(np.sqrt(np.sum(w * ang * ang) / np.sum(w))), float(ang.max())

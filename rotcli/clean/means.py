@@ -1,0 +1,271 @@
+"""Chordal means of rotations (docs/clean.md): of a track, of each track of a split, and
+moving (``--smooth mean:N`` / ``gaussian:SECONDS``), whole or streamed in chunks.
+
+The chordal L2 mean of unit quaternions q_j with weights w_j is the rotation whose
+quaternion m maximises sum_j w_j (m . q_j)^2: the eigenvector of the largest eigenvalue of
+K = sum_j w_j q_j q_j^T (Markley, Cheng, Crassidis, Oshman 2007), which is what
+``scipy.spatial.transform.Rotation.mean`` computes.  q and -q give the same K, so sign
+flips of the input change nothing.
+
+Moving means
+    ``mean:N``: the N rows i - (N-1)//2 .. i + N//2 around row i, weight 1 each.
+    ``gaussian:SECONDS``: the rows with |t_j - t_i| <= 4 SECONDS, weight
+    exp(-(t_j - t_i)^2 / (2 SECONDS^2)) (SECONDS is the standard deviation; 4 is
+    scipy.ndimage's default truncation).  Windows are cut at the ends of the track; rows
+    that are NaN have weight 0; a window with no valid row gives NaN.
+    Every row's K is summed over its window in the same order (offsets from -K to +K of the
+    row, zero terms adding exactly nothing), so the result does not depend on how the rows
+    were split: :class:`MovingMean` streams chunks that overlap by the window and gives
+    the same bytes for every chunk size.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import RotcliError, RotcliUsageError
+from .common import _top_eigvec, as_quats, as_times, chordal_mean, spread, window_rows
+
+GAUSS_TRUNCATE = 4.0
+ROWS_PER_PASS = 65536  # rows of K built at once (memory: 16 doubles a row)
+
+
+def parse_smooth_mean(kind: str, size) -> tuple[str, float]:
+    """Check ``mean:N`` (an integer N >= 1) or ``gaussian:SECONDS`` (> 0)."""
+    if kind == "mean":
+        try:
+            n = int(size)
+        except (TypeError, ValueError):
+            raise RotcliUsageError(f"--smooth mean:{size}: N must be a whole number of rows >= 1",
+                                   option="--smooth") from None
+        if n != float(size) or n < 1:
+            raise RotcliUsageError(f"--smooth mean:{size}: N must be a whole number of rows >= 1",
+                                   option="--smooth")
+        return kind, n
+    if kind == "gaussian":
+        s = float(size)
+        if not (np.isfinite(s) and s > 0):
+            raise RotcliUsageError(f"--smooth gaussian:{size}: SECONDS must be a positive time", option="--smooth")
+        return kind, s
+    raise RotcliUsageError(f"--smooth {kind}: expected mean:N, gaussian:SECONDS or lowpass:HZ[:ORDER]",
+                           option="--smooth")
+
+
+def rotation_mean(quats, weights=None, times=None, window=None) -> tuple[np.ndarray, float, float, int]:
+    """Chordal mean of a track, and its spread.
+
+    Parameters
+    ----------
+    quats : array_like, shape (n, 4)
+        Unit quaternions (w, x, y, z); NaN rows are left out.
+    weights : array_like, shape (n,), optional
+        Non-negative weights (``--weights COL``); NaN weights leave their row out.
+    times, window : optional
+        With ``window=(START, END)``, only the rows with START <= time <= END count.
+
+    Returns
+    -------
+    mean : ndarray, shape (4,)
+        The mean quaternion, signed like the first row that counts.
+    rms, max : float
+        Root mean square (weighted) and largest rotation angle of the rows from the mean, radians.
+    count : int
+        Rows that counted.
+
+    Examples
+    --------
+    >>> import numpy as np, rotcli
+    >>> q = np.array([[1, 0, 0, 0], [np.cos(0.05), 0, 0, np.sin(0.05)]])
+    >>> m, rms, mx, n = rotcli.rotation_mean(q)
+    >>> np.round(m, 6).tolist(), round(mx, 6), n
+    ([0.999688, 0.0, 0.0, 0.024997], 0.05, 2)
+    """
+    q, valid = as_quats(quats)
+    keep = valid.copy()
+    w = None
+    if weights is not None:
+        w = np.asarray(weights, dtype=np.float64).reshape(-1)
+        if w.shape[0] != q.shape[0]:
+            raise RotcliUsageError(f"weights has {w.shape[0]} values but the rotations have {q.shape[0]} rows",
+                                   option="--weights")
+        if np.any(w[np.isfinite(w)] < 0):
+            i = int(np.flatnonzero(w < 0)[0])
+            raise RotcliError(f"--weights: row {i + 1} has a negative weight ({w[i]!r})")
+        keep &= np.isfinite(w)
+    if window is not None:
+        if times is None:
+            raise RotcliUsageError("--window needs the track's times", option="--window")
+        t = as_times(times, q.shape[0])
+        inside = np.zeros(q.shape[0], dtype=bool)
+        inside[window_rows(t, window, "--window")] = True
+        keep &= inside
+    if not keep.any():
+        raise RotcliError("mean: no row with a valid rotation" + (" and a weight" if w is not None else "")
+                          + (" inside --window" if window is not None else ""))
+    qk = q[keep]
+    wk = None if w is None else w[keep]
+    if wk is not None and not np.sum(wk) > 0:
+        raise RotcliError("mean: the weights of the rows that count sum to 0")
+    m = chordal_mean(qk, wk)
+    rms, mx = spread(m, qk, wk)
+    return m, rms, mx, int(keep.sum())
+
+
+def track_means(labels, quats, weights=None, times=None, window=None) -> list:
+    """:func:`rotation_mean` of each track of a split (``--by``): a list of (label, mean,
+    rms, max, count), tracks in the order of their first row.  ``labels``: (n,) the
+    track of each row (tuples of several columns work when given as an object array)."""
+    lab = np.asarray(labels)
+    q = np.asarray(quats, dtype=np.float64)
+    if lab.shape[0] != q.shape[0]:
+        raise RotcliUsageError(f"labels has {lab.shape[0]} values but the rotations have {q.shape[0]} rows")
+    uniq, first, inv = np.unique(lab, return_index=True, return_inverse=True)
+    out = []
+    for u in np.argsort(first, kind="stable"):
+        rows = np.flatnonzero(inv.reshape(-1) == u)
+        w = None if weights is None else np.asarray(weights, dtype=np.float64)[rows]
+        t = None if times is None else np.asarray(times)[rows]
+        try:
+            res = rotation_mean(q[rows], w, t, window)
+        except RotcliError as exc:
+            raise type(exc)(f"track {uniq[u]!r}: {exc}") from None
+        out.append((uniq[u].item() if hasattr(uniq[u], "item") else uniq[u],) + res)
+    return out
+
+
+# --------------------------------------------------------------------------- moving means
+
+
+def _windows(t: np.ndarray, kind: str, size) -> tuple[np.ndarray, np.ndarray]:
+    """[lo_i, hi_i) of each row's window, in rows of this array."""
+    n = t.shape[0]
+    i = np.arange(n)
+    if kind == "mean":
+        return np.maximum(i - (size - 1) // 2, 0), np.minimum(i + size // 2 + 1, n)
+    r = GAUSS_TRUNCATE * size
+    return np.searchsorted(t, t - r, side="left"), np.searchsorted(t, t + r, side="right")
+
+
+def _window_means(t, q, ok, rows, lo, hi, kind, size) -> np.ndarray:
+    """Means of the windows [lo, hi) of the given rows (all arrays of this buffer)."""
+    out = np.empty((rows.shape[0], 4))
+    for s in range(0, rows.shape[0], ROWS_PER_PASS):
+        r = rows[s:s + ROWS_PER_PASS]
+        a, b = lo[s:s + ROWS_PER_PASS], hi[s:s + ROWS_PER_PASS]
+        k = np.zeros((r.shape[0], 4, 4))
+        for off in range(int((a - r).min()), int((b - r).max())):
+            j = r + off
+            inside = (j >= a) & (j < b)
+            jc = np.where(inside, j, r)
+            if kind == "mean":
+                w = np.where(inside & ok[jc], 1.0, 0.0)
+            else:
+                d = (t[jc] - t[r]) / size
+                w = np.where(inside & ok[jc], np.exp(-0.5 * d * d), 0.0)
+            qj = q[jc] * w[:, None]  # zero (not NaN) where w is 0: NaN rows were zeroed
+            k += qj[:, :, None] * q[jc][:, None, :]
+        ref = q[r].copy()
+        has = ok[r]
+        if not has.all():  # a NaN centre row: sign like the window's first valid row
+            for m in np.flatnonzero(~has):
+                v = np.flatnonzero(ok[a[m]:b[m]])
+                ref[m] = q[a[m] + v[0]] if v.size else 0.0
+        nothing = np.einsum("ijj->i", k) == 0
+        k[nothing] = np.eye(4)
+        res = _top_eigvec(k, ref)
+        res[nothing] = np.nan
+        out[s:s + ROWS_PER_PASS] = res
+    return out
+
+
+def moving_mean(times, quats, kind: str = "mean", size=3) -> np.ndarray:
+    """Moving chordal mean of a track (``--smooth mean:N`` / ``gaussian:SECONDS``).
+
+    Parameters
+    ----------
+    times : array_like, shape (n,)
+        Increasing times (any unit; SECONDS of ``gaussian`` is in the same unit).
+    quats : array_like, shape (n, 4)
+        Unit quaternions (w, x, y, z); NaN rows get no weight.
+    kind : {"mean", "gaussian"}
+        A box of N rows, or a Gaussian of standard deviation ``size`` truncated at 4 sigma.
+    size : int or float
+        N (>= 1) or SECONDS (> 0).
+
+    Returns
+    -------
+    ndarray, shape (n, 4)
+        Each row's window mean, signed like the row (unit quaternions; NaN where the
+        window has no valid row).
+
+    Examples
+    --------
+    >>> import numpy as np, rotcli
+    >>> a = np.array([0.0, 0.1, 0.0, 0.1])
+    >>> q = np.column_stack([np.cos(a), np.zeros(4), np.zeros(4), np.sin(a)])
+    >>> m = rotcli.moving_mean(np.arange(4.0), q, "mean", 2)
+    >>> np.round(2 * np.arctan2(m[:, 3], m[:, 0]), 6).tolist()
+    [0.1, 0.1, 0.1, 0.2]
+    """
+    kind, size = parse_smooth_mean(kind, size)
+    q, ok = as_quats(quats)
+    t = as_times(times, q.shape[0])
+    q[~ok] = 0.0
+    lo, hi = _windows(t, kind, size)
+    return _window_means(t, q, ok, np.arange(q.shape[0]), lo, hi, kind, size)
+
+
+class MovingMean:
+    """:func:`moving_mean` in chunks: :meth:`push` each chunk's (times, quats) and get the
+    rows whose window is complete; :meth:`finish` gives the rest.  The concatenated output
+    is byte-identical to :func:`moving_mean` of the whole track, for any chunk sizes.
+
+    Examples
+    --------
+    >>> import numpy as np, rotcli
+    >>> t = np.arange(10.0); q = np.tile([1.0, 0, 0, 0], (10, 1))
+    >>> mm = rotcli.MovingMean("gaussian", 1.0)
+    >>> parts = [mm.push(t[:6], q[:6]), mm.push(t[6:], q[6:]), mm.finish()]
+    >>> [p.shape[0] for p in parts]
+    [1, 5, 4]
+    """
+
+    def __init__(self, kind: str = "mean", size=3):
+        self.kind, self.size = parse_smooth_mean(kind, size)
+        self._t = np.empty(0)
+        self._q = np.empty((0, 4))
+        self._ok = np.empty(0, dtype=bool)
+        self._done = 0  # rows of the buffer already written
+
+    def push(self, times, quats) -> np.ndarray:
+        q, ok = as_quats(quats)
+        t = np.asarray(times, dtype=np.float64).reshape(-1)
+        q[~ok] = 0.0
+        self._t = np.concatenate([self._t, t])
+        as_times(self._t, self._t.shape[0])
+        self._q = np.concatenate([self._q, q])
+        self._ok = np.concatenate([self._ok, ok])
+        return self._emit(final=False)
+
+    def finish(self) -> np.ndarray:
+        return self._emit(final=True)
+
+    def _emit(self, final: bool) -> np.ndarray:
+        t, n = self._t, self._t.shape[0]
+        lo, hi = _windows(t, self.kind, self.size)
+        rows = np.arange(self._done, n)
+        if not final:
+            if self.kind == "mean":
+                complete = rows + self.size // 2 + 1 <= n
+            else:
+                complete = t[rows] + GAUSS_TRUNCATE * self.size < t[-1]
+            rows = rows[complete]
+        out = _window_means(t, self._q, self._ok, rows, lo[rows], hi[rows], self.kind, self.size)
+        self._done += rows.shape[0]
+        # keep only what the next rows' windows can reach
+        keep = int(lo[self._done]) if self._done < n else n
+        if self.kind == "mean":
+            keep = min(keep, max(self._done - (self.size - 1) // 2, 0))
+        self._t, self._q, self._ok = self._t[keep:], self._q[keep:], self._ok[keep:]
+        self._done -= keep
+        return out
