@@ -8,6 +8,7 @@ The Python API (nothing heavy is imported until it is used)::
     q2 = rotcli.resample(times, quats, new_times, method="squad")
     f = rotcli.Frame.build(axes="unity-to-ros", pre=["euler:XYZ:deg=90,0,0"])   # docs/frames.md
     q3 = rotcli.convert(quats, "quat", "quat", frame=f)
+    q4 = rotcli.lowpass(times, quats, cutoff=5.0, order=2)  # clean tracks: docs/clean.md
 """
 
 __version__ = "0.1.0"
@@ -22,8 +23,18 @@ __all__ = [
     "Converter",
     "Frame",
     "RotcliError",
+    "lowpass",
+    "moving_mean",
+    "MovingMean",
+    "despike",
+    "fill",
+    "rotation_mean",
+    "track_means",
+    "tare",
     "__version__",
 ]
+
+_CLEAN = ("lowpass", "moving_mean", "MovingMean", "despike", "fill", "rotation_mean", "track_means", "tare")
 
 
 def __getattr__(name):
@@ -55,6 +66,10 @@ def __getattr__(name):
         from .engine.device import list_devices
 
         return list_devices
+    if name in _CLEAN:
+        from . import clean
+
+        return getattr(clean, name)
     if name == "RotcliError":
         from .errors import RotcliError
 

@@ -21,6 +21,7 @@ ALLOWED = {
     "errors": set(),
     "io": {"errors", "specs", "timebase"},
     "plot": {"conversion", "reference", "specs", "errors", "io", "timebase"},
+    "clean": {"resampling", "conversion", "engine", "reference", "specs", "errors", "io", "timebase"},
     "datasets": {"errors", "io"},  # runs the cli's commands, handed over by reference
 }
 

@@ -77,7 +77,7 @@ def rotation_mean(quats, weights=None, times=None, window=None) -> tuple[np.ndar
     >>> import numpy as np, rotcli
     >>> q = np.array([[1, 0, 0, 0], [np.cos(0.05), 0, 0, np.sin(0.05)]])
     >>> m, rms, mx, n = rotcli.rotation_mean(q)
-    >>> np.round(m, 6).tolist(), round(mx, 6), n
+    >>> (np.round(m, 6) + 0.0).tolist(), round(mx, 6), n
     ([0.999688, 0.0, 0.0, 0.024997], 0.05, 2)
     """
     q, valid = as_quats(quats)
@@ -227,7 +227,7 @@ class MovingMean:
     >>> mm = rotcli.MovingMean("gaussian", 1.0)
     >>> parts = [mm.push(t[:6], q[:6]), mm.push(t[6:], q[6:]), mm.finish()]
     >>> [p.shape[0] for p in parts]
-    [1, 5, 4]
+    [1, 4, 5]
     """
 
     def __init__(self, kind: str = "mean", size=3):

@@ -1,0 +1,173 @@
+"""Zero-phase Butterworth low-pass on SO(3) (``--smooth lowpass:HZ[:ORDER]``, docs/clean.md).
+
+Method: filter the log map in charts that move with the track.
+    The track is cut into blocks of B rows.  Block b takes a centre c_b (the chordal mean
+    of its rows) and a window reaching M rows beyond the block on both sides (M: the rows
+    over which the filter's transient decays below 1e-20, from its largest pole).  Each row
+    j of the window becomes a tangent vector U_j = log(c_b^-1 q_j) (half the rotation
+    vector, in c_b's body frame), *lifted* so that it is continuous: where c_b^-1 q_j
+    passes the antipode, U_j continues past |U| = pi along the same axis (u + 2 pi m u/|u|)
+    instead of jumping.  The three components of U are filtered with
+    ``scipy.signal.sosfiltfilt`` (the design of ``scipy.signal.butter(ORDER, HZ, fs=rate,
+    output="sos")``), and the block's rows are mapped back, q'_j = c_b exp(F(U)_j).
+    A window that reaches a track end is the track end, so sosfiltfilt's own padding
+    applies there; inside the track the margin of M rows makes the block's rows the same
+    as one chart over the whole track would give, to 1e-20 of the tangent's size.
+
+Properties
+    * For a rotation about a fixed axis a, q_j = exp(alpha_j a) and every chart centre
+      is about a as well, so U_j = (alpha_j - alpha_c) a: the filter acts on the
+      unwrapped angle, and the output's angle is sosfiltfilt of the input's angle (the
+      DC gain of the design is 1 to rounding).  Tested to 1e-12 rad.
+    * Every output row is c_b exp(.) normalised: a unit quaternion, whatever the input.
+    * Within a window the chart must stay regular: a step whose lifted length is more than
+      twice its rotation angle (the log map's distortion 2, reached about 217 degrees from
+      the chart's centre about a changing axis) is an error rather than a silent
+      distortion; a higher cutoff, a lower order (a shorter M) or a faster rate avoids it.
+    * Steps must be uniform (a usage error suggests ``resample`` first); rows must be
+      valid rotations (``--fill`` first); 0 < HZ < rate / 2; ORDER >= 1.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import RotcliError, RotcliUsageError
+from ..reference.convert import quat_multiply
+from ..reference.resample import align_keys, quat_conj, quat_exp, quat_log, rotation_angle
+from .common import as_quats, as_times, chordal_mean, scipy_signal, uniform_rate
+
+OPTION = "--smooth lowpass"
+DECAY = 1e-20  # the transient left at a block's edge, relative to the tangent's size
+MIN_BLOCK = 2048
+DISTORTION = 2.0
+
+
+def design(cutoff, order, rate):
+    """(sos, padlen, memory M in rows) of the Butterworth low-pass; checks HZ and ORDER."""
+    try:
+        order_i = int(order)
+        ok = order_i == float(order) and order_i >= 1
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise RotcliUsageError(f"{OPTION}:{cutoff}:{order}: ORDER must be a whole number >= 1", option="--smooth")
+    fc = float(cutoff)
+    nyq = rate / 2.0
+    if not (math.isfinite(fc) and fc > 0):
+        raise RotcliUsageError(f"{OPTION}:{cutoff}: HZ must be a positive frequency", option="--smooth")
+    if fc >= nyq:
+        raise RotcliUsageError(
+            f"{OPTION}:{cutoff}: the cutoff is at or above the Nyquist frequency {nyq!r} Hz of this track "
+            f"(rate {rate!r} Hz); give HZ below {nyq!r} or resample to a higher rate",
+            option="--smooth",
+        )
+    signal = scipy_signal()
+    sos = signal.butter(order_i, fc, fs=rate, output="sos")
+    # sosfiltfilt's default padlen (scipy.signal._sosfiltfilt)
+    padlen = 3 * (2 * len(sos) + 1 - min(int((sos[:, 2] == 0).sum()), int((sos[:, 5] == 0).sum())))
+    _, poles, _ = signal.sos2zpk(sos)
+    r = float(np.max(np.abs(poles)))
+    memory = int(math.ceil(1.5 * math.log(DECAY) / math.log(r))) + padlen + 4 * order_i
+    return sos, padlen, memory
+
+
+def lift(u: np.ndarray) -> np.ndarray:
+    """Continuous tangent vectors from half-angle vectors u (n, 3), |u| <= pi, of a path
+    that is continuous on the unit sphere: past |u| = pi the lift goes on along the same
+    axis, (|u| + 2 pi m) u/|u|, with m chosen afresh, to stay closest to the previous row,
+    wherever u jumps (at the antipode) or its direction reverses (through |u| = 0)."""
+    n = u.shape[0]
+    if n < 2:
+        return u.copy()
+    norm = np.sqrt(np.einsum("ij,ij->i", u, u))
+    du = np.diff(u, axis=0)
+    jumps = np.sqrt(np.einsum("ij,ij->i", du, du)) > math.pi
+    if not jumps.any():
+        return u.copy()
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = np.where(norm[:, None] > 0, u / np.where(norm > 0, norm, 1.0)[:, None], 0.0)
+    breaks = np.flatnonzero(jumps | (np.einsum("ij,ij->i", unit[1:], unit[:-1]) < 0)) + 1
+    m = np.zeros(n)
+    bounds = list(breaks) + [n]
+    prev = u[bounds[0] - 1]
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        k = round((float(prev @ unit[a]) - norm[a]) / (2 * math.pi))
+        m[a:b] = k
+        prev = (norm[b - 1] + 2 * math.pi * k) * unit[b - 1]
+    return np.where((m != 0)[:, None], (norm + 2 * math.pi * m)[:, None] * unit, u)
+
+
+def _chart_filter(sos, padlen, q, lo, hi, centre, first_row):
+    """Filtered rotations of rows lo..hi-1 of aligned q in the chart at ``centre``."""
+    signal = scipy_signal()
+    u = lift(quat_log(quat_multiply(quat_conj(np.broadcast_to(centre, (hi - lo, 4))), q[lo:hi])))
+    step = 2.0 * np.sqrt(np.einsum("ij,ij->i", np.diff(u, axis=0), np.diff(u, axis=0)))
+    geo = rotation_angle(q[lo:hi - 1], q[lo + 1:hi])
+    bad = np.flatnonzero(step > DISTORTION * geo + 1e-9)
+    if bad.size:
+        j = first_row + lo + int(bad[0]) + 1
+        raise RotcliError(
+            f"{OPTION}: row {j + 1} is too far from its chart's centre ({math.degrees(2 * np.linalg.norm(u[bad[0] + 1])):.0f}"
+            " degrees about a changing axis) within the filter's memory; raise the cutoff, lower the order, "
+            "or filter shorter pieces of the track"
+        )
+    f = signal.sosfiltfilt(sos, u, axis=0, padlen=min(padlen, hi - lo - 1))
+    return f
+
+
+def lowpass(times, quats, cutoff, order: int = 2) -> np.ndarray:
+    """Zero-phase Butterworth low-pass of a rotation track, on the rotation group.
+
+    Parameters
+    ----------
+    times : array_like, shape (n,)
+        Uniformly spaced times in seconds (the rate is 1 / step).
+    quats : array_like, shape (n, 4)
+        Unit quaternions (w, x, y, z), every row a valid rotation (any signs).
+    cutoff : float
+        The -3 dB frequency in Hz, below the Nyquist frequency rate / 2.
+    order : int
+        The Butterworth order (>= 1); forward and backward, the response is its square.
+
+    Returns
+    -------
+    ndarray, shape (n, 4)
+        Unit quaternions, each signed like its input row.
+
+    Examples
+    --------
+    >>> import numpy as np, rotcli
+    >>> t = np.arange(200) / 100.0
+    >>> a = 0.5 * t + 0.01 * np.sin(2 * np.pi * 30 * t)        # angle about z: drift + 30 Hz
+    >>> q = np.column_stack([np.cos(a / 2), 0 * t, 0 * t, np.sin(a / 2)])
+    >>> out = rotcli.lowpass(t, q, cutoff=5.0, order=4)
+    >>> bool(np.abs(2 * np.arctan2(out[100:110, 3], out[100:110, 0]) - 0.5 * t[100:110]).max() < 1e-3)
+    True
+    """
+    q_in, ok = as_quats(quats)
+    if not ok.all():
+        i = int(np.flatnonzero(~ok)[0])
+        raise RotcliError(f"{OPTION}: row {i + 1} is not a valid rotation; fill or drop such rows first (--fill)")
+    t = as_times(times, q_in.shape[0])
+    sos, padlen, memory = design(cutoff, order, uniform_rate(t, OPTION))
+    n = q_in.shape[0]
+    if n <= padlen:
+        raise RotcliError(f"{OPTION}:{cutoff}:{order}: the track has {n} rows; this filter needs more than {padlen}")
+    q = align_keys(q_in)
+    out = np.empty_like(q)
+    block = max(MIN_BLOCK, memory)
+    for s in range(0, n, block):
+        e = min(n, s + block)
+        lo, hi = max(0, s - memory), min(n, e + memory)
+        if lo == 0 and hi == n:
+            centre = chordal_mean(q)
+        else:
+            centre = chordal_mean(q[s:e])
+        f = _chart_filter(sos, padlen, q, lo, hi, centre, 0)
+        out[s:e] = quat_multiply(np.broadcast_to(centre, (e - s, 4)), quat_exp(f[s - lo:e - lo]))
+    out /= np.sqrt(np.einsum("ij,ij->i", out, out))[:, None]
+    out[np.einsum("ij,ij->i", out, q_in) < 0] *= -1
+    return out
