@@ -89,7 +89,7 @@ def window_rows(t: np.ndarray, window, option: str) -> np.ndarray:
         raise RotcliUsageError(f"{option} {window!r}: give START:END (two times)", option=option) from None
     if not start <= end:
         raise RotcliUsageError(f"{option} {start!r}:{end!r}: START must not be after END", option=option)
-    span = f"the track spans [{t[0]!r}, {t[-1]!r}]" if t.shape[0] else "the track has no rows"
+    span = f"the track spans [{float(t[0])!r}, {float(t[-1])!r}]" if t.shape[0] else "the track has no rows"
     if not t.shape[0] or end < t[0] or start > t[-1]:
         raise RotcliError(f"{option} {start!r}:{end!r} is outside the track: {span}")
     rows = np.flatnonzero((t >= start) & (t <= end))

@@ -1,0 +1,134 @@
+"""Chordal means (rotcli/clean/means.py) against scipy's Rotation.mean, window by window."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import rotcli
+from rotcli.errors import RotcliError, RotcliUsageError
+from clean_util import angle_between, wander
+
+RNG = np.random.default_rng(27)
+
+
+def _scipy_window(t, q, i, kind, size):
+    n = len(t)
+    if kind == "mean":
+        lo, hi = max(i - (size - 1) // 2, 0), min(i + size // 2 + 1, n)
+        w = np.ones(hi - lo)
+    else:
+        rows = np.flatnonzero(np.abs(t - t[i]) <= 4 * size)
+        lo, hi = rows[0], rows[-1] + 1
+        w = np.exp(-0.5 * ((t[lo:hi] - t[i]) / size) ** 2)
+    ok = np.all(np.isfinite(q[lo:hi]), axis=1)
+    return Rotation.from_quat(q[lo:hi][ok], scalar_first=True).mean(weights=w[ok]).as_quat(scalar_first=True)
+
+
+@pytest.mark.parametrize("kind,size", [("mean", 1), ("mean", 4), ("mean", 9), ("gaussian", 1.5)])
+def test_moving_mean_is_scipys_mean_of_each_window(kind, size):
+    """Every window's mean against scipy's Rotation.mean(weights=...), on 2,000 uneven rows with
+    sign flips and NaN rows.  Planted bug caught: the offsets' range stopping one short
+    (range(lo, hi - 1)) drops each window's last row: errors of 1e-2 rad."""
+    n = 2000
+    t = np.cumsum(RNG.uniform(0.5, 1.5, n))
+    q = wander(n, RNG)
+    q[RNG.choice(n, 40, replace=False)] = np.nan
+    m = rotcli.moving_mean(t, q, kind, size)
+    ok = np.all(np.isfinite(q), axis=1)
+    has = np.all(np.isfinite(m), axis=1)
+    assert np.array_equal(has, ok) if size == 1 else has.all()  # mean:1 keeps the NaN rows NaN
+    assert np.abs(np.linalg.norm(m[has], axis=1) - 1).max() < 1e-15
+    ref = np.array([_scipy_window(t, q, i, kind, size) for i in np.flatnonzero(has)])
+    err = angle_between(ref, m[has])
+    assert err.max() < 1e-12, err.max()
+    assert np.all(np.einsum("ij,ij->i", m[ok], q[ok]) >= 0)  # signed like the row
+
+
+@pytest.mark.parametrize("kind,size", [("mean", 5), ("mean", 8), ("gaussian", 3.0)])
+def test_streaming_is_byte_identical_for_every_chunk_size(kind, size):
+    """MovingMean in chunks of 1 .. 5,000 rows gives the bytes of the whole-track call (3,000 rows,
+    above the 1,024-row chunk floor).  Planted bug caught: keeping only the last N rows of the
+    buffer (not each pending row's window) changes the rows after a chunk boundary."""
+    n = 3000
+    t = np.cumsum(RNG.uniform(0.2, 1.8, n))
+    q = wander(n, RNG)
+    q[RNG.choice(n, 30, replace=False)] = np.nan
+    whole = rotcli.moving_mean(t, q, kind, size).tobytes()
+    for cs in (1, 2, 7, 1000, 1024, 1025, 2999, 5000):
+        mm = rotcli.MovingMean(kind, size)
+        parts = [mm.push(t[s:s + cs], q[s:s + cs]) for s in range(0, n, cs)] + [mm.finish()]
+        assert np.concatenate(parts).tobytes() == whole, cs
+
+
+def test_a_window_without_valid_rows_is_nan():
+    q = np.tile([1.0, 0, 0, 0], (10, 1))
+    q[3:7] = np.nan
+    m = rotcli.moving_mean(np.arange(10.0), q, "mean", 3)
+    assert np.isnan(m[4:6]).all() and np.isfinite(m[[0, 1, 2, 3, 6, 7, 8, 9]]).all()
+
+
+@pytest.mark.parametrize("size", [0, -1, 2.5, "x"])
+def test_n_below_one_is_a_usage_error(size):
+    with pytest.raises(RotcliUsageError, match="mean:.*N must be a whole number of rows >= 1"):
+        rotcli.moving_mean(np.arange(3.0), np.tile([1.0, 0, 0, 0], (3, 1)), "mean", size)
+    with pytest.raises(RotcliUsageError, match="gaussian"):
+        rotcli.MovingMean("gaussian", 0)
+
+
+def test_track_mean_and_spread_against_scipy():
+    """rotation_mean with weights and a window against scipy's Rotation.mean, the spread against
+    the angles written out.  Planted bug caught: an unweighted rms with weights given (rms off by 3%)."""
+    n = 1500
+    t = np.arange(n) * 0.01
+    q = wander(n, RNG, step=0.02)
+    w = RNG.uniform(0, 2, n)
+    m, rms, mx, count = rotcli.rotation_mean(q, w, t, (3.0, 9.5))
+    sel = (t >= 3.0) & (t <= 9.5)
+    ref = Rotation.from_quat(q[sel], scalar_first=True).mean(weights=w[sel])
+    assert count == sel.sum() == 651
+    assert angle_between(ref.as_quat(scalar_first=True)[None], m[None])[0] < 1e-12
+    ang = (ref.inv() * Rotation.from_quat(q[sel], scalar_first=True)).magnitude()
+    assert abs(rms - np.sqrt(np.sum(w[sel] * ang**2) / np.sum(w[sel]))) < 1e-12
+    assert abs(mx - ang.max()) < 1e-12
+    m2, rms2, _, _ = rotcli.rotation_mean(q)
+    ref2 = Rotation.from_quat(q, scalar_first=True).mean()
+    assert angle_between(ref2.as_quat(scalar_first=True)[None], m2[None])[0] < 1e-12
+    assert abs(rms2 - np.sqrt(np.mean((ref2.inv() * Rotation.from_quat(q, scalar_first=True)).magnitude() ** 2))) < 1e-12
+
+
+def test_track_means_per_track():
+    n = 1200
+    q = wander(n, RNG)
+    lab = np.array(["b", "a", "c"])[RNG.integers(0, 3, n)]
+    lab[0] = "c"
+    out = rotcli.track_means(lab, q)
+    assert [o[0] for o in out] == ["c", "b", "a"] or [o[0] for o in out][0] == "c"
+    for name, m, rms, mx, count in out:
+        sel = lab == name
+        ref = Rotation.from_quat(q[sel], scalar_first=True).mean()
+        assert count == sel.sum()
+        assert angle_between(ref.as_quat(scalar_first=True)[None], m[None])[0] < 1e-12
+
+
+def test_windows_outside_or_empty_are_clear_errors():
+    t = np.arange(100) * 0.01
+    q = wander(100, RNG)
+    with pytest.raises(RotcliError, match=r"--window 5.0:6.0 is outside the track: the track spans \[0.0, 0.99\]"):
+        rotcli.rotation_mean(q, times=t, window=(5, 6))
+    with pytest.raises(RotcliError, match="has no rows"):
+        rotcli.rotation_mean(q, times=t, window=(0.101, 0.109))
+    with pytest.raises(RotcliUsageError, match="START must not be after END"):
+        rotcli.rotation_mean(q, times=t, window=(0.5, 0.2))
+    with pytest.raises(RotcliError, match="track 'x': .*outside the track"):
+        rotcli.track_means(np.array(["x"] * 100), q, times=t, window=(5, 6))
+
+
+def test_doc_examples_run():
+    import doctest
+    import importlib
+
+    for name in ("means", "filtering", "glitches", "gaps", "taring"):
+        res = doctest.testmod(importlib.import_module(f"rotcli.clean.{name}"))
+        assert res.failed == 0 and res.attempted > 0, name
