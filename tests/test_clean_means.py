@@ -104,7 +104,10 @@ def test_track_means_per_track():
     lab = np.array(["b", "a", "c"])[RNG.integers(0, 3, n)]
     lab[0] = "c"
     out = rotcli.track_means(lab, q)
-    assert [o[0] for o in out] == ["c", "b", "a"] or [o[0] for o in out][0] == "c"
+    first = {}
+    for i, v in enumerate(lab):
+        first.setdefault(v, i)
+    assert [o[0] for o in out] == sorted(first, key=first.get)  # tracks in the order of their first row
     for name, m, rms, mx, count in out:
         sel = lab == name
         ref = Rotation.from_quat(q[sel], scalar_first=True).mean()

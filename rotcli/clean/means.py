@@ -125,11 +125,12 @@ def track_means(labels, quats, weights=None, times=None, window=None) -> list:
         rows = np.flatnonzero(inv.reshape(-1) == u)
         w = None if weights is None else np.asarray(weights, dtype=np.float64)[rows]
         t = None if times is None else np.asarray(times)[rows]
+        name = uniq[u].item() if hasattr(uniq[u], "item") else uniq[u]
         try:
             res = rotation_mean(q[rows], w, t, window)
         except RotcliError as exc:
-            raise type(exc)(f"track {uniq[u]!r}: {exc}") from None
-        out.append((uniq[u].item() if hasattr(uniq[u], "item") else uniq[u],) + res)
+            raise type(exc)(f"track {name!r}: {exc}") from None
+        out.append((name,) + res)
     return out
 
 
