@@ -77,7 +77,7 @@ def uniform_rate(t: np.ndarray, option: str) -> float:
             f"{step!r}; resample the track onto a uniform grid first (rotcli resample --rate HZ)",
             option=option,
         )
-    return 1.0 / step
+    return float(1.0 / step)
 
 
 def window_rows(t: np.ndarray, window, option: str) -> np.ndarray:
