@@ -34,7 +34,7 @@ def test_fixed_axis_is_sosfiltfilt_of_the_angle(n, fs, fc, order):
     """About a fixed axis the result is scipy's sosfiltfilt of the unwrapped angle to 1e-12 rad,
     over several turns, on one chart (400 rows) and on many blocks (12,000 rows: 6 blocks of
     2,048 with 1,949-row margins).  Planted bug caught: margins of 0 rows (each block filtered
-    alone) give 3e-2 rad at the block edges."""
+    alone) give 2.2e-2 rad at the block edges."""
     t, th, ax, q = _fixed_axis(n, fs, turns=3)
     out = rotcli.lowpass(t, q, fc, order)
     ref = ss.sosfiltfilt(ss.butter(order, fc, fs=fs, output="sos"), th)
@@ -49,7 +49,7 @@ def test_fixed_axis_is_sosfiltfilt_of_the_angle(n, fs, fc, order):
 def test_one_chart_is_the_documented_method_written_with_scipy():
     """A 3-D track of 600 rows (one chart): the chart at the chordal mean, written with scipy
     (Rotation.mean, as_rotvec, sosfiltfilt, from_rotvec), gives the same rotations to 1e-12 rad.
-    Planted bug caught: filtering in the world frame (q c^-1) instead of c's body frame: 4e-4 rad."""
+    Planted bug caught: the chart at the first row instead of the chordal mean: 6e-4 rad."""
     n, fs = 600, 100.0
     q = wander(n, RNG, step=0.03)
     t = np.arange(n) / fs
