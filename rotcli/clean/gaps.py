@@ -45,7 +45,8 @@ def fill(times, quats, method: str = "squad", max_gap=None, rejected=None, devic
     Returns
     -------
     quats : ndarray, shape (n, 4)
-        Keys unchanged (normalised), the other rows interpolated or NaN.
+        Keys unchanged (the input's values), the other rows interpolated (unit
+        quaternions) or NaN.
     marks : ndarray of str, shape (n,)
         ``key``, ``filled``, ``rejected`` or ``gap`` (see the module notes).
 
@@ -67,11 +68,11 @@ def fill(times, quats, method: str = "squad", max_gap=None, rejected=None, devic
         raise RotcliError(f"rejected has {rej.shape[0]} values but the rotations have {q.shape[0]} rows")
     key = ok & ~rej
     todo = np.flatnonzero(~key)
-    out = q.copy()
+    out = np.array(quats, dtype=np.float64, copy=True)  # the keys as given
     out[todo] = np.nan
     got = np.zeros(q.shape[0], dtype=bool)
     if todo.size and key.sum() >= 2:
-        v = resample(t[key], q[key], t[todo], method=method, extrapolate="nan", max_gap=max_gap, device=device)
+        v = resample(t[key], out[key], t[todo], method=method, extrapolate="nan", max_gap=max_gap, device=device)
         out[todo] = v
         got[todo] = np.all(np.isfinite(v), axis=1)
     marks = np.full(q.shape[0], "key", dtype="<U8")
