@@ -30,7 +30,7 @@ def _scipy_window(t, q, i, kind, size):
 def test_moving_mean_is_scipys_mean_of_each_window(kind, size):
     """Every window's mean against scipy's Rotation.mean(weights=...), on 2,000 uneven rows with
     sign flips and NaN rows.  Planted bug caught: the offsets' range stopping one short
-    (range(lo, hi - 1)) drops each window's last row: errors of 1e-2 rad."""
+    (range(lo, hi - 1)) drops each window's last row: errors of 9e-2 rad."""
     n = 2000
     t = np.cumsum(RNG.uniform(0.5, 1.5, n))
     q = wander(n, RNG)
@@ -49,8 +49,8 @@ def test_moving_mean_is_scipys_mean_of_each_window(kind, size):
 @pytest.mark.parametrize("kind,size", [("mean", 5), ("mean", 8), ("gaussian", 3.0)])
 def test_streaming_is_byte_identical_for_every_chunk_size(kind, size):
     """MovingMean in chunks of 1 .. 5,000 rows gives the bytes of the whole-track call (3,000 rows,
-    above the 1,024-row chunk floor).  Planted bug caught: keeping only the last N rows of the
-    buffer (not each pending row's window) changes the rows after a chunk boundary."""
+    above the 1,024-row chunk floor).  Planted bug caught: a row written one row (or one second)
+    before its window is complete changes the rows at chunk boundaries."""
     n = 3000
     t = np.cumsum(RNG.uniform(0.2, 1.8, n))
     q = wander(n, RNG)
@@ -79,7 +79,7 @@ def test_n_below_one_is_a_usage_error(size):
 
 def test_track_mean_and_spread_against_scipy():
     """rotation_mean with weights and a window against scipy's Rotation.mean, the spread against
-    the angles written out.  Planted bug caught: an unweighted rms with weights given (rms off by 3%)."""
+    the angles written out.  Planted bug caught: an unweighted rms with weights given (0.2600 for 0.2618 rad)."""
     n = 1500
     t = np.arange(n) * 0.01
     q = wander(n, RNG, step=0.02)

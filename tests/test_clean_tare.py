@@ -23,7 +23,7 @@ def _track(n=2500):
 def test_world_and_body_against_scipy_and_as_a_frames_option(mode):
     """world R' = M^-1 R and body R' = R M^-1 with M scipy's Rotation.mean over the window, to
     1e-12 rad on 2,500 rows; the printed spec through rotcli.Frame (--pre / --post) and
-    rotcli.convert gives the same rotations.  Planted bug caught: body as M^-1 R (7e-1 rad)."""
+    rotcli.convert gives the same rotations.  Planted bug caught: body as M^-1 R (0.97 rad)."""
     t, q, r = _track()
     out, option, spec = rotcli.tare(t, q, (4.0, 6.5), mode)
     sel = (t >= 4.0) & (t <= 6.5)
