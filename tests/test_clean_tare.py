@@ -74,3 +74,13 @@ def test_tare_errors():
     nanq[:50] = np.nan
     with pytest.raises(RotcliError, match="no row with a valid rotation inside --window"):
         rotcli.tare(t, nanq, (0.0, 0.3))
+
+
+def test_rows_that_are_not_rotations_stay_nan_quietly():
+    import warnings
+
+    q = np.array([[1.0, 0, 0, 0], [0, 0, 0, 0], [np.nan] * 4, [np.cos(0.1), 0, 0, np.sin(0.1)]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out, _, _ = rotcli.tare([0.0, 1.0, 2.0, 3.0], q, (0, 3), "body")
+    assert np.isnan(out[1:3]).all() and np.isfinite(out[[0, 3]]).all()

@@ -100,7 +100,7 @@ def lift(u: np.ndarray) -> np.ndarray:
     return np.where((m != 0)[:, None], (norm + 2 * math.pi * m)[:, None] * unit, u)
 
 
-def _chart_filter(sos, padlen, q, lo, hi, centre, first_row):
+def _chart_filter(sos, padlen, q, lo, hi, centre):
     """Filtered rotations of rows lo..hi-1 of aligned q in the chart at ``centre``."""
     signal = scipy_signal()
     u = lift(quat_log(quat_multiply(quat_conj(np.broadcast_to(centre, (hi - lo, 4))), q[lo:hi])))
@@ -108,14 +108,13 @@ def _chart_filter(sos, padlen, q, lo, hi, centre, first_row):
     geo = rotation_angle(q[lo:hi - 1], q[lo + 1:hi])
     bad = np.flatnonzero(step > DISTORTION * geo + 1e-9)
     if bad.size:
-        j = first_row + lo + int(bad[0]) + 1
+        j = lo + int(bad[0]) + 1
         raise RotcliError(
             f"{OPTION}: row {j + 1} is too far from its chart's centre ({math.degrees(2 * np.linalg.norm(u[bad[0] + 1])):.0f}"
             " degrees about a changing axis) within the filter's memory; raise the cutoff, lower the order, "
             "or filter shorter pieces of the track"
         )
-    f = signal.sosfiltfilt(sos, u, axis=0, padlen=min(padlen, hi - lo - 1))
-    return f
+    return signal.sosfiltfilt(sos, u, axis=0, padlen=min(padlen, hi - lo - 1))
 
 
 def lowpass(times, quats, cutoff, order: int = 2) -> np.ndarray:
@@ -166,7 +165,7 @@ def lowpass(times, quats, cutoff, order: int = 2) -> np.ndarray:
             centre = chordal_mean(q)
         else:
             centre = chordal_mean(q[s:e])
-        f = _chart_filter(sos, padlen, q, lo, hi, centre, 0)
+        f = _chart_filter(sos, padlen, q, lo, hi, centre)
         out[s:e] = quat_multiply(np.broadcast_to(centre, (e - s, 4)), quat_exp(f[s - lo:e - lo]))
     out /= np.sqrt(np.einsum("ij,ij->i", out, out))[:, None]
     out[np.einsum("ij,ij->i", out, q_in) < 0] *= -1

@@ -114,7 +114,8 @@ def rotation_mean(quats, weights=None, times=None, window=None) -> tuple[np.ndar
 def track_means(labels, quats, weights=None, times=None, window=None) -> list:
     """:func:`rotation_mean` of each track of a split (``--by``): a list of (label, mean,
     rms, max, count), tracks in the order of their first row.  ``labels``: (n,) the
-    track of each row (tuples of several columns work when given as an object array)."""
+    track of each row, sortable scalars (for several ``--by`` columns, one code per
+    combination, such as ``pandas.factorize`` of their tuples)."""
     lab = np.asarray(labels)
     q = np.asarray(quats, dtype=np.float64)
     if lab.shape[0] != q.shape[0]:

@@ -27,6 +27,7 @@ import numpy as np
 from ..errors import RotcliUsageError
 from ..reference.convert import quat_multiply
 from ..reference.resample import quat_conj
+from .common import as_quats
 from .means import rotation_mean
 
 MODES = ("world", "body", "heading")
@@ -34,29 +35,23 @@ _AXES = {"x": 0, "y": 1, "z": 2}
 
 
 def up_axis(up) -> np.ndarray:
-    """The unit up axis of ``--up``: x, y, z with an optional sign, or three numbers."""
+    """The unit up axis of ``--up``: x, y, z with an optional sign, or three numbers X,Y,Z."""
+    hint = f"--up {up!r}: give x, y, z (optionally signed) or three numbers X,Y,Z"
     if isinstance(up, str):
         s = up.strip().lower()
-        sign = -1.0 if s.startswith("-") else 1.0
-        s = s.lstrip("+-")
-        if s in _AXES:
+        axis = s[1:] if s[:1] in "+-" else s
+        if axis in _AXES:
             u = np.zeros(3)
-            u[_AXES[s]] = sign
+            u[_AXES[axis]] = -1.0 if s.startswith("-") else 1.0
             return u
         try:
-            up = [float(c) for c in s.split(",")] if "," in s else None
-            if up is not None and sign < 0:
-                up[0] = -up[0]
+            up = [float(c) for c in s.split(",")]
         except ValueError:
-            up = None
-        if up is None:
-            raise RotcliUsageError(f"--up {s!r}: give x, y, z (optionally signed) or three numbers X,Y,Z",
-                                   option="--up")
+            raise RotcliUsageError(hint, option="--up") from None
     u = np.asarray(up, dtype=np.float64).reshape(-1)
     nrm = np.linalg.norm(u) if u.shape == (3,) else 0.0
     if not (np.isfinite(nrm) and nrm > 0):
-        raise RotcliUsageError(f"--up {up!r}: give x, y, z (optionally signed) or three numbers X,Y,Z",
-                               option="--up")
+        raise RotcliUsageError(hint, option="--up")
     return u / nrm
 
 
@@ -110,12 +105,11 @@ def tare(times, quats, window, mode: str = "world", up="z", weights=None):
     """
     if mode not in MODES:
         raise RotcliUsageError(f"--tare ...:{mode}: the mode is one of {', '.join(MODES)}", option="--tare")
-    q = np.asarray(quats, dtype=np.float64)
-    m, _, _, _ = rotation_mean(q, weights, times, window)
+    qn, _ = as_quats(quats)  # invalid rows NaN
+    m, _, _, _ = rotation_mean(qn, weights, times, window)
     if mode == "heading":
         m = heading_of(m, up)
     inv = quat_conj(m)
-    qn = q / np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
     if mode == "body":
         out = quat_multiply(qn, np.broadcast_to(inv, qn.shape))
     else:
