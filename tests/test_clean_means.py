@@ -135,3 +135,19 @@ def test_doc_examples_run():
     for name in ("means", "filtering", "glitches", "gaps", "taring"):
         res = doctest.testmod(importlib.import_module(f"rotcli.clean.{name}"))
         assert res.failed == 0 and res.attempted > 0, name
+
+
+def test_the_clean_api_keeps_import_rotcli_cheap():
+    """import rotcli and every clean name resolve without scipy, pandas or OpenCL (scipy comes
+    on the first lowpass call only)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, rotcli\n"
+            "fs = [getattr(rotcli, n) for n in ('lowpass', 'moving_mean', 'MovingMean', 'despike', 'fill',"
+            " 'rotation_mean', 'track_means', 'tare')]\n"
+            "heavy = [m for m in ('scipy', 'pandas', 'pyarrow', 'pyopencl') if m in sys.modules]\n"
+            "assert not heavy, heavy\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       cwd=str(__import__("pathlib").Path(__file__).parents[1]))
+    assert r.returncode == 0, r.stderr
