@@ -8,6 +8,7 @@ import pytest
 from scipy.spatial.transform import Rotation, Slerp
 
 import rotcli
+from conftest import get_converter
 from rotcli.errors import RotcliUsageError
 from clean_util import angle_between, opensense_tracks, real_tracks
 
@@ -79,10 +80,12 @@ def test_neighbours_that_disagree_are_not_a_glitch():
         rotcli.despike(np.arange(20.0), q, 0)
 
 
+@pytest.mark.parametrize("engine", ["numpy", "opencl"])
 @pytest.mark.parametrize("method", ["slerp", "squad"])
-def test_filled_rows_are_resample_of_the_same_keys(method):
+def test_filled_rows_are_resample_of_the_same_keys(method, engine):
     """3,000 rows with 400 NaN rows, 60 rejected rows and a 0.5 s hole: the filled rows are the bytes
-    of rotcli.resample of the keys at those times; slerp against scipy's Slerp to 1e-12 rad.
+    of rotcli.resample of the keys at those times, on both engines (double); slerp against
+    scipy's Slerp to 1e-12 rad.
     Planted bug caught: rejected rows kept as keys (the glitch interpolated from itself)."""
     n = 3000
     t = np.cumsum(RNG.uniform(0.005, 0.015, n))
@@ -96,10 +99,11 @@ def test_filled_rows_are_resample_of_the_same_keys(method):
     rej = np.zeros(n, dtype=bool)
     rej[RNG.choice(np.flatnonzero(~missing[:-1]), 60, replace=False)] = True
     q_in[rej] = [0.0, 1.0, 0.0, 0.0]  # what the rejected rows held: not keys
-    out, marks = rotcli.fill(t, q_in, method, max_gap=0.3, rejected=rej)
+    conv = get_converter(engine, "double")
+    out, marks = rotcli.fill(t, q_in, method, max_gap=0.3, rejected=rej, converter=conv)
     key = ~missing & ~rej
     todo = np.flatnonzero(~key)
-    ref = rotcli.resample(t[key], q[key], t[todo], method=method, extrapolate="nan", max_gap=0.3, device="numpy")
+    ref = rotcli.resample(t[key], q[key], t[todo], method=method, extrapolate="nan", max_gap=0.3, converter=conv)
     assert out[todo].tobytes() == ref.tobytes()
     assert out[key].tobytes() == q[key].tobytes()
     hole = (t > t[1499]) & (t < t[1550])

@@ -25,7 +25,7 @@ from .common import as_quats, as_times
 MARKS = ("key", "filled", "rejected", "gap")
 
 
-def fill(times, quats, method: str = "squad", max_gap=None, rejected=None, device: str = "numpy"):
+def fill(times, quats, method: str = "squad", max_gap=None, rejected=None, device: str = "numpy", converter=None):
     """Interpolate the missing and rejected rows of a track from the keys around them.
 
     Parameters
@@ -41,6 +41,8 @@ def fill(times, quats, method: str = "squad", max_gap=None, rejected=None, devic
         Rows rejected by :func:`rotcli.despike` (they are not keys).
     device : str
         As ``--device``: where the interpolation runs ("numpy" by default).
+    converter : rotcli.Converter, optional
+        Reuse this converter's device (and precision) instead.
 
     Returns
     -------
@@ -72,7 +74,8 @@ def fill(times, quats, method: str = "squad", max_gap=None, rejected=None, devic
     out[todo] = np.nan
     got = np.zeros(q.shape[0], dtype=bool)
     if todo.size and key.sum() >= 2:
-        v = resample(t[key], out[key], t[todo], method=method, extrapolate="nan", max_gap=max_gap, device=device)
+        v = resample(t[key], out[key], t[todo], method=method, extrapolate="nan", max_gap=max_gap, device=device,
+                     converter=converter)
         out[todo] = v
         got[todo] = np.all(np.isfinite(v), axis=1)
     marks = np.full(q.shape[0], "key", dtype="<U8")
