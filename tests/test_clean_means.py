@@ -151,3 +151,31 @@ def test_the_clean_api_keeps_import_rotcli_cheap():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        cwd=str(__import__("pathlib").Path(__file__).parents[1]))
     assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.parametrize("kind,size", [("mean", 6), ("gaussian", 2.0)])
+def test_opencl_window_sums_against_numpy_and_scipy(kind, size):
+    """kernels/clean.cl's window sums (double): the box means are NumPy's to the bit, the
+    gaussian's within 1e-14 rad (measured 1.7e-15: the device's exp differs by ulps), and
+    scipy's Rotation.mean to 1e-12 rad; the streamed form on the device is byte-identical for
+    every chunk size (3,000 rows).  Planted bug caught: the kernel's loop stopping at hi - 1
+    (2.5e-2 rad)."""
+    from conftest import get_converter
+
+    conv = get_converter("opencl", "double")
+    n = 3000
+    t = np.cumsum(RNG.uniform(0.5, 1.5, n))
+    q = wander(n, RNG)
+    q[RNG.choice(n, 30, replace=False)] = np.nan
+    ref = rotcli.moving_mean(t, q, kind, size)
+    got = rotcli.moving_mean(t, q, kind, size, converter=conv)
+    if kind == "mean":
+        assert got.tobytes() == ref.tobytes()
+    assert angle_between(ref, got).max() < 1e-14
+    some = np.arange(0, n, 37)
+    sc = np.array([_scipy_window(t, q, i, kind, size) for i in some])
+    assert angle_between(sc, got[some]).max() < 1e-12
+    for cs in (1, 1024, 1777):
+        mm = rotcli.MovingMean(kind, size, converter=conv)
+        parts = [mm.push(t[s:s + cs], q[s:s + cs]) for s in range(0, n, cs)] + [mm.finish()]
+        assert np.concatenate(parts).tobytes() == got.tobytes(), cs

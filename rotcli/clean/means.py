@@ -148,24 +148,36 @@ def _windows(t: np.ndarray, kind: str, size) -> tuple[np.ndarray, np.ndarray]:
     return np.searchsorted(t, t - r, side="left"), np.searchsorted(t, t + r, side="right")
 
 
-def _window_means(t, q, ok, rows, lo, hi, kind, size) -> np.ndarray:
-    """Means of the windows [lo, hi) of the given rows (all arrays of this buffer)."""
+def _window_k(t, q, ok, r, a, b, kind, size) -> np.ndarray:
+    """(m, 4, 4) window sums K of rows r over [a, b), in NumPy."""
+    k = np.zeros((r.shape[0], 4, 4))
+    for off in range(int((a - r).min()), int((b - r).max())):
+        j = r + off
+        inside = (j >= a) & (j < b)
+        jc = np.where(inside, j, r)
+        if kind == "mean":
+            w = np.where(inside & ok[jc], 1.0, 0.0)
+        else:
+            d = (t[jc] - t[r]) / size
+            w = np.where(inside & ok[jc], np.exp(-0.5 * d * d), 0.0)
+        qj = q[jc] * w[:, None]  # zero (not NaN) where w is 0: NaN rows were zeroed
+        k += qj[:, :, None] * q[jc][:, None, :]
+    return k
+
+
+def _window_means(t, q, ok, rows, lo, hi, kind, size, ctx=None) -> np.ndarray:
+    """Means of the windows [lo, hi) of the given rows (all arrays of this buffer); ``ctx``:
+    an OpenCL context (double) that sums the windows (kernels/clean.cl)."""
     out = np.empty((rows.shape[0], 4))
     for s in range(0, rows.shape[0], ROWS_PER_PASS):
         r = rows[s:s + ROWS_PER_PASS]
         a, b = lo[s:s + ROWS_PER_PASS], hi[s:s + ROWS_PER_PASS]
-        k = np.zeros((r.shape[0], 4, 4))
-        for off in range(int((a - r).min()), int((b - r).max())):
-            j = r + off
-            inside = (j >= a) & (j < b)
-            jc = np.where(inside, j, r)
-            if kind == "mean":
-                w = np.where(inside & ok[jc], 1.0, 0.0)
-            else:
-                d = (t[jc] - t[r]) / size
-                w = np.where(inside & ok[jc], np.exp(-0.5 * d * d), 0.0)
-            qj = q[jc] * w[:, None]  # zero (not NaN) where w is 0: NaN rows were zeroed
-            k += qj[:, :, None] * q[jc][:, None, :]
+        if ctx is None:
+            k = _window_k(t, q, ok, r, a, b, kind, size)
+        else:
+            from ..engine.clean import window_sums_cl
+
+            k = window_sums_cl(ctx, t, q, ok, r, a, b, kind == "gaussian", size)
         ref = q[r].copy()
         has = ok[r]
         if not has.all():  # a NaN centre row: sign like the window's first valid row
@@ -180,7 +192,29 @@ def _window_means(t, q, ok, rows, lo, hi, kind, size) -> np.ndarray:
     return out
 
 
-def moving_mean(times, quats, kind: str = "mean", size=3) -> np.ndarray:
+def _context(device, converter):
+    """The OpenCL context (double precision) of ``device``/``converter``, or None for NumPy."""
+    if converter is None:
+        if device == "numpy":
+            return None
+        from ..conversion.arrays import Converter
+
+        converter = Converter(device, "double")
+    ctx = getattr(converter, "_ctx", None)
+    if ctx is None or ctx.precision != "double":
+        return None
+    from ..engine.clean import CLEAN
+    from ..engine.program import KernelBuildError
+
+    try:
+        ctx.kernel_of(CLEAN)
+    except KernelBuildError as exc:
+        converter.fall_back(exc)  # an error when the device was named, else NumPy with a note
+        return None
+    return ctx
+
+
+def moving_mean(times, quats, kind: str = "mean", size=3, device: str = "numpy", converter=None) -> np.ndarray:
     """Moving chordal mean of a track (``--smooth mean:N`` / ``gaussian:SECONDS``).
 
     Parameters
@@ -193,6 +227,10 @@ def moving_mean(times, quats, kind: str = "mean", size=3) -> np.ndarray:
         A box of N rows, or a Gaussian of standard deviation ``size`` truncated at 4 sigma.
     size : int or float
         N (>= 1) or SECONDS (> 0).
+    device, converter : optional
+        Where the window sums run: "numpy" (default), or an OpenCL device as ``--device``
+        (or a :class:`rotcli.Converter`'s), in double precision (kernels/clean.cl); the
+        eigenvectors are NumPy's either way.
 
     Returns
     -------
@@ -214,7 +252,7 @@ def moving_mean(times, quats, kind: str = "mean", size=3) -> np.ndarray:
     t = as_times(times, q.shape[0])
     q[~ok] = 0.0
     lo, hi = _windows(t, kind, size)
-    return _window_means(t, q, ok, np.arange(q.shape[0]), lo, hi, kind, size)
+    return _window_means(t, q, ok, np.arange(q.shape[0]), lo, hi, kind, size, _context(device, converter))
 
 
 class MovingMean:
@@ -232,8 +270,9 @@ class MovingMean:
     [1, 4, 5]
     """
 
-    def __init__(self, kind: str = "mean", size=3):
+    def __init__(self, kind: str = "mean", size=3, device: str = "numpy", converter=None):
         self.kind, self.size = parse_smooth_mean(kind, size)
+        self._ctx = _context(device, converter)
         self._t = np.empty(0)
         self._q = np.empty((0, 4))
         self._ok = np.empty(0, dtype=bool)
@@ -262,7 +301,7 @@ class MovingMean:
             else:
                 complete = t[rows] + GAUSS_TRUNCATE * self.size < t[-1]
             rows = rows[complete]
-        out = _window_means(t, self._q, self._ok, rows, lo[rows], hi[rows], self.kind, self.size)
+        out = _window_means(t, self._q, self._ok, rows, lo[rows], hi[rows], self.kind, self.size, self._ctx)
         self._done += rows.shape[0]
         # keep only what the next rows' windows can reach
         keep = int(lo[self._done]) if self._done < n else n
