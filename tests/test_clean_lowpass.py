@@ -90,11 +90,12 @@ def test_bad_input_is_a_clear_error():
         rotcli.lowpass(t, q, 50.0)
     with pytest.raises(RotcliUsageError, match="Nyquist"):
         rotcli.lowpass(t, q, 80.0)
-    for order in (0, -1, 1.5):
+    for order in (0, -1, 1.5, float("inf"), "two"):
         with pytest.raises(RotcliUsageError, match="ORDER must be a whole number >= 1"):
             rotcli.lowpass(t, q, 5.0, order)
-    with pytest.raises(RotcliUsageError, match="HZ must be a positive frequency"):
-        rotcli.lowpass(t, q, 0.0)
+    for hz in (0.0, -3.0, "fast", float("nan")):
+        with pytest.raises(RotcliUsageError, match="HZ must be a positive frequency"):
+            rotcli.lowpass(t, q, hz)
     bad = q.copy()
     bad[17] = np.nan
     with pytest.raises(RotcliError, match="row 18 is not a valid rotation; fill"):

@@ -50,11 +50,14 @@ def design(cutoff, order, rate):
     try:
         order_i = int(order)
         ok = order_i == float(order) and order_i >= 1
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         ok = False
     if not ok:
         raise RotcliUsageError(f"{OPTION}:{cutoff}:{order}: ORDER must be a whole number >= 1", option="--smooth")
-    fc = float(cutoff)
+    try:
+        fc = float(cutoff)
+    except (TypeError, ValueError):
+        fc = math.nan
     nyq = rate / 2.0
     if not (math.isfinite(fc) and fc > 0):
         raise RotcliUsageError(f"{OPTION}:{cutoff}: HZ must be a positive frequency", option="--smooth")
