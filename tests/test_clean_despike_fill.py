@@ -76,8 +76,12 @@ def test_neighbours_that_disagree_are_not_a_glitch():
     q = np.column_stack([np.cos(a), 0 * a, 0 * a, np.sin(a)])
     _, mask, count, _ = rotcli.despike(np.arange(20) / 100.0, q, 100.0)
     assert count == 0
-    with pytest.raises(RotcliUsageError, match="DEG_PER_S must be a positive angular speed"):
-        rotcli.despike(np.arange(20.0), q, 0)
+    for bad in (0, -5, "fast", float("nan")):
+        with pytest.raises(RotcliUsageError, match="DEG_PER_S must be a positive angular speed"):
+            rotcli.despike(np.arange(20.0), q, bad)
+    for bad in (0, -1, "long"):
+        with pytest.raises(RotcliUsageError, match="--max-gap: must be a positive time"):
+            rotcli.fill(np.arange(20.0), q, max_gap=bad)
 
 
 @pytest.mark.parametrize("engine", ["numpy", "opencl"])

@@ -73,8 +73,9 @@ def test_a_window_without_valid_rows_is_nan():
 def test_n_below_one_is_a_usage_error(size):
     with pytest.raises(RotcliUsageError, match="mean:.*N must be a whole number of rows >= 1"):
         rotcli.moving_mean(np.arange(3.0), np.tile([1.0, 0, 0, 0], (3, 1)), "mean", size)
-    with pytest.raises(RotcliUsageError, match="gaussian"):
-        rotcli.MovingMean("gaussian", 0)
+    for bad in (0, -1.0, "wide"):
+        with pytest.raises(RotcliUsageError, match="gaussian.*SECONDS must be a positive time"):
+            rotcli.MovingMean("gaussian", bad)
 
 
 def test_track_mean_and_spread_against_scipy():

@@ -17,9 +17,11 @@ Marks, one per row:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from ..errors import RotcliError
+from ..errors import RotcliError, RotcliUsageError
 from .common import as_quats, as_times
 
 MARKS = ("key", "filled", "rejected", "gap")
@@ -63,6 +65,13 @@ def fill(times, quats, method: str = "squad", max_gap=None, rejected=None, devic
     """
     from ..resampling.arrays import resample
 
+    if max_gap is not None:
+        try:
+            max_gap = float(max_gap)
+        except (TypeError, ValueError):
+            max_gap = math.nan
+        if not max_gap > 0:
+            raise RotcliUsageError("--max-gap: must be a positive time", option="--max-gap")
     q, ok = as_quats(quats)
     t = as_times(times, q.shape[0])
     rej = np.zeros(q.shape[0], dtype=bool) if rejected is None else np.asarray(rejected, dtype=bool).reshape(-1)

@@ -57,7 +57,10 @@ def despike(times, quats, deg_per_s) -> tuple[np.ndarray, np.ndarray, int, int |
     >>> mask.tolist(), count, first
     ([False, False, True, False, False], 1, 2)
     """
-    limit = float(deg_per_s)
+    try:
+        limit = float(deg_per_s)
+    except (TypeError, ValueError):
+        limit = math.nan
     if not (math.isfinite(limit) and limit > 0):
         raise RotcliUsageError(f"--despike {deg_per_s!r}: DEG_PER_S must be a positive angular speed",
                                option="--despike")

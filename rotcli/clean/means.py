@@ -43,7 +43,10 @@ def parse_smooth_mean(kind: str, size) -> tuple[str, float]:
                                    option="--smooth")
         return kind, n
     if kind == "gaussian":
-        s = float(size)
+        try:
+            s = float(size)
+        except (TypeError, ValueError):
+            s = np.nan
         if not (np.isfinite(s) and s > 0):
             raise RotcliUsageError(f"--smooth gaussian:{size}: SECONDS must be a positive time", option="--smooth")
         return kind, s
