@@ -51,3 +51,27 @@ def real_tracks():
         "tum": (tum[:, 0], tum[:, [7, 4, 5, 6]], 500.0),
         "ios": (s["seconds_elapsed"].to_numpy(), s[["qw", "qx", "qy", "qz"]].to_numpy(), 3000.0),
     }
+
+
+def export_tracks():
+    """{name: (times s, wxyz, DEG_PER_S limit)} of the quaternion exports in tests/data/exports
+    (small noisy tracks; the limits are above each one's fastest step: TUM-VI 1,214, ROS 1 IMU
+    818, PX4 1,964, iOS CoreMotion 366, ROS 2 158 deg/s)."""
+    import pandas as pd
+
+    d = HERE / "data" / "exports"
+    tv = pd.read_csv(d / "tumvi_mocap0_gap.csv")
+    r1 = pd.read_csv(d / "ros1_rostopic_imu.csv")
+    px = pd.read_csv(d / "px4_vehicle_attitude_0.csv")
+    io = pd.read_csv(d / "sensorlog_ios_coremotion.csv")
+    r2 = pd.read_csv(d / "ros2_imu_sec_nanosec.csv")
+    o1 = [f"field.orientation.{c}" for c in "wxyz"]
+    return {
+        "tumvi": (tv.iloc[:, 0].to_numpy() * 1e-9, tv.iloc[:, 4:8].to_numpy(), 3000.0),
+        "ros1_imu": (r1["%time"].to_numpy() * 1e-9, r1[o1].to_numpy(), 3000.0),
+        "px4": (px["timestamp"].to_numpy() * 1e-6, px[[f"q[{i}]" for i in range(4)]].to_numpy(), 6000.0),
+        "ios_coremotion": (io["motionTimestamp_sinceReboot(s)"].to_numpy(),
+                           io[[f"motionQuaternion{c}(R)" for c in "WXYZ"]].to_numpy(), 1500.0),
+        "ros2": (r2["header.stamp.sec"].to_numpy() + r2["header.stamp.nanosec"].to_numpy() * 1e-9,
+                 r2[[f"orientation.{c}" for c in "wxyz"]].to_numpy(), 600.0),
+    }

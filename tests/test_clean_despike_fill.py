@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation, Slerp
 import rotcli
 from conftest import get_converter
 from rotcli.errors import RotcliUsageError
-from clean_util import angle_between, opensense_tracks, real_tracks
+from clean_util import angle_between, export_tracks, opensense_tracks, real_tracks
 
 RNG = np.random.default_rng(270)
 
@@ -50,6 +50,23 @@ def test_planted_glitches_in_the_opensense_imus():
     for name, (t, q) in opensense_tracks().items():
         total += _check_track(t, q, 300.0, 14).sum()
     assert total == 112
+
+
+def test_planted_glitches_in_the_exports():
+    """The quaternion exports of tests/data/exports (20 to 40 rows each): 5 + 4 + 5 + 4 + 3 = 21
+    glitches planted, all found, none on the clean files."""
+    expected = {"tumvi": 5, "ros1_imu": 4, "px4": 5, "ios_coremotion": 4, "ros2": 3}
+    tracks = export_tracks()
+    for name, (t, q, limit) in tracks.items():
+        _check_track(t, q, limit, expected[name])
+    assert sum(expected.values()) == 21
+    # the limit of the rule: TUM-VI's row 30 follows a 1 s dropout, so a 57-degree glitch there
+    # implies only 57 deg/s from that side and is kept (say so in docs/clean.md)
+    t, q, limit = tracks["tumvi"]
+    assert np.flatnonzero(np.diff(t) > 0.5).tolist() == [29]
+    bad = q.copy()
+    bad[30] = (Rotation.from_quat(q[30], scalar_first=True) * Rotation.from_rotvec([0, 0, 1.0])).as_quat(scalar_first=True)
+    assert rotcli.despike(t, bad, limit)[2] == 0
 
 
 def test_planted_glitches_in_the_real_tracks():
