@@ -84,3 +84,38 @@ def test_rows_that_are_not_rotations_stay_nan_quietly():
         warnings.simplefilter("error")
         out, _, _ = rotcli.tare([0.0, 1.0, 2.0, 3.0], q, (0, 3), "body")
     assert np.isnan(out[1:3]).all() and np.isfinite(out[[0, 3]]).all()
+
+
+def test_every_operation_commutes_with_constant_products():
+    """docs/clean.md's order of operations rests on this: despike, fill (slerp, squad), the
+    moving means and (tests/test_clean_lowpass.py) the low-pass give G f(q) H for inputs G q H,
+    so a tare (or its --pre/--post spec on another file) gives the same rotations wherever
+    it stands among them.  2,500 rows, 1e-12 rad; despike's glitch rows identical."""
+    t, q, r = _track()
+    q = q.copy()
+    rows = np.arange(5, 2495, 11)
+    q[rows] = (r[rows] * Rotation.from_rotvec([0.0, 1.2, 0.0])).as_quat(scalar_first=True)  # glitches
+    q[RNG.choice(2500, 100, replace=False)] = np.nan
+    g, h = Rotation.random(2, random_state=11)
+
+    def moved(a):
+        ok = np.all(np.isfinite(a), axis=1)
+        out = np.full_like(a, np.nan)
+        out[ok] = (g * Rotation.from_quat(a[ok], scalar_first=True) * h).as_quat(scalar_first=True)
+        return out
+
+    _, m1, c1, _ = rotcli.despike(t, q, 300.0)
+    _, m2, c2, _ = rotcli.despike(t, moved(q), 300.0)
+    assert c1 == c2 > 200 and np.array_equal(m1, m2)
+    for method in ("slerp", "squad"):
+        f1, k1 = rotcli.fill(t, q, method, rejected=m1)
+        f2, k2 = rotcli.fill(t, moved(q), method, rejected=m1)
+        assert np.array_equal(k1, k2)
+        ok = np.all(np.isfinite(f1), axis=1)
+        assert angle_between(moved(f1)[ok], f2[ok]).max() < 1e-12
+    filled = rotcli.fill(t, q, "squad", rejected=m1)[0]
+    for kind, size in (("mean", 9), ("gaussian", 0.05)):
+        a = rotcli.moving_mean(t, filled, kind, size)
+        b = rotcli.moving_mean(t, moved(filled), kind, size)
+        ok = np.all(np.isfinite(a), axis=1)
+        assert angle_between(moved(a)[ok], b[ok]).max() < 1e-12
