@@ -14,6 +14,7 @@ The Python API (nothing heavy is imported until it is used)::
     res.stats["angle"]["rmse"], res.alignment.options
     b = rotcli.read_bvh("walk.bvh")                          # docs/skeleton.md
     w = rotcli.forward_kinematics(b, end_sites=True)        # world rotations and positions
+    q4 = rotcli.lowpass(times, quats, cutoff=5.0, order=2)  # clean tracks: docs/clean.md
 """
 
 __version__ = "0.1.0"
@@ -46,6 +47,14 @@ __all__ = [
     "scale_bvh_positions",
     "bvh_to_table",
     "table_to_bvh",
+    "lowpass",
+    "moving_mean",
+    "MovingMean",
+    "despike",
+    "fill",
+    "rotation_mean",
+    "track_means",
+    "tare",
     "__version__",
 ]
 
@@ -61,6 +70,8 @@ _SKELETON = {
     "bvh_to_table": ("tables", "to_table"),
     "table_to_bvh": ("tables", "from_table"),
 }
+
+_CLEAN = ("lowpass", "moving_mean", "MovingMean", "despike", "fill", "rotation_mean", "track_means", "tare")
 
 
 def __getattr__(name):
@@ -117,6 +128,10 @@ def __getattr__(name):
 
         mod, attr = _SKELETON[name]
         return getattr(importlib.import_module(f"rotcli.skeleton.{mod}"), attr)
+    if name in _CLEAN:
+        from . import clean
+
+        return getattr(clean, name)
     if name == "RotcliError":
         from .errors import RotcliError
 

@@ -24,6 +24,7 @@ ALLOWED = {
     "comparison": {"reference", "specs", "errors", "timebase"},
     "plot": {"conversion", "reference", "specs", "errors", "io", "timebase"},
     "skeleton": {"conversion", "engine", "reference", "specs", "errors", "io", "timebase"},
+    "clean": {"resampling", "conversion", "engine", "reference", "specs", "errors", "io", "timebase"},
     "datasets": {"errors", "io"},  # runs the cli's commands, handed over by reference
 }
 
