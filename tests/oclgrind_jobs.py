@@ -5,19 +5,32 @@ Oclgrind device (the test starts it with OCL_ICD_VENDORS and the OCLGRIND_* chec
 and saves each job's output; the test runs the same jobs on the NumPy reference path.
 Inputs are a few hundred rows (the simulator checks every access of every work-item), a
 row count that is no multiple of the work-group sizes, with invalid rows (NaN, zero,
-huge) among them.
+huge) among them.  The rates kernels (kernels/rates.cl) run on a smooth coning track with
+uneven steps, NaN rows and a gap; integrate's on SCAN_ROWS rows, enough that the block
+scan recurses on its block totals at every work-group size run.
 """
 
 from __future__ import annotations
 
 import os
 import sys
+from typing import NamedTuple
 
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 N_ROWS = 299  # not a multiple of 16, 64 or 256 (the work-group sizes run)
+LOCAL_SIZES = (16, 64)  # the work-group sizes tests/test_oclgrind.py runs
+
+
+def scan_rows() -> int:
+    """Rows of the integrate jobs: more steps than one scan block (ITEMS steps a
+    work-item) at the largest work-group size, so the block totals are scanned too, and
+    no multiple of a work-group size or a block."""
+    from rotcli.engine.rates import ITEMS
+
+    return ITEMS * max(LOCAL_SIZES) + 43  # 554 steps
 
 # (name, src, dst, positive): a sample of the conversion pairs, every kind in and out
 PAIRS = [
@@ -96,11 +109,84 @@ def jobs():
             t, q, t_new, method=m, converter=c), "quat"))
         out.append((f"{method} unsorted, --extrapolate nan, --max-gap", lambda c, m=method: resample(
             t, q, t_odd, method=m, extrapolate="nan", max_gap=0.015, converter=c), "quat"))
+    return out + rate_jobs()
+
+
+class Rate(NamedTuple):
+    """The "spec" of a job whose output is (n, 3) rates, not rotations: results agree to
+    1e-12 relative to max(|rate|, scale) (rad/s or rad/s^2; tests/test_oclgrind.py)."""
+    scale: float
+
+
+def _rate_track(n: int, seed: int):
+    """(t, q, w_b, w_w) of a coning track on uneven steps with a gap of 0.1 s after row
+    n // 2, NaN rows 40 and 41, and lone valid rows 61 and 201 (NaN either side)."""
+    sys.path.insert(0, os.path.join(ROOT, "tests"))
+    import rates_oracle
+
+    steps = np.random.default_rng(seed).uniform(0.002, 0.02, n - 1)
+    steps[n // 2] += 0.1
+    t = np.concatenate([[0.0], np.cumsum(steps)])
+    q, _, w_b, _, w_w, _ = rates_oracle.coning(t)
+    for i in (40, 41, 60, 62, 200, 202):
+        q[i] = np.nan
+        w_b[i] = w_w[i] = np.nan
+    return t, q, w_b, w_w
+
+
+def rate_jobs():
+    """The rates kernels: derive (angular_velocity and angular_acceleration of samples),
+    curve (of slerp and squad at new_times) and the scan (integrate, every method)."""
+    import rotcli
+
+    t, q, w_b, _ = _rate_track(N_ROWS, 24)
+    gap = 0.05  # the 0.1 s step is a gap, the others (<= 0.02 s) are not
+    # An acceleration is a sum of terms of |w| / h (h: a step) that cancel to |a|: its
+    # rounding is relative to that scale (a one-ulp change of the input quaternions
+    # moves NumPy's own accelerations by 1.2e-10 of |a| here), a velocity's to |w|.
+    steps = np.diff(t)
+    scale = {rotcli.angular_velocity: 1.0,
+             rotcli.angular_acceleration: float(np.nanmax(np.linalg.norm(w_b, axis=1)) / steps.min())}
+    out = []
+    # Oclgrind checks every access of every work-item (about 2 ms a row of squad's
+    # curve): each kernel, frame and method once, on a few hundred rows
+    for fn, frame in ((rotcli.angular_velocity, "body"), (rotcli.angular_acceleration, "world")):
+        out.append((f"{fn.__name__} {frame}, uneven, NaN rows, --max-gap",
+                    lambda c, fn=fn, frame=frame: fn(t, q, frame=frame, max_gap=gap, converter=c),
+                    Rate(scale[fn])))
+    t_new = np.arange(t[0], t[-1], 1 / 230.0)  # 771 times, some in the gap (NaN)
+    t_odd = np.random.default_rng(5).uniform(t[0] - 0.05, t[-1] + 0.05, 257)  # unsorted, outside
+    for method, fn, frame, nt, extra in (
+            ("slerp", rotcli.angular_velocity, "body", t_new, "error"),
+            ("squad", rotcli.angular_velocity, "world", t_odd, "nan"),
+            ("squad", rotcli.angular_acceleration, "body", t_odd[:101], "clamp")):
+        out.append((f"{fn.__name__} {method} new_times {frame}, {nt.size} times, --extrapolate {extra}, --max-gap",
+                    lambda c, fn=fn, m=method, f=frame, nt=nt, ex=extra: fn(
+                        t, q, new_times=nt, method=m, frame=f, extrapolate=ex, max_gap=gap, converter=c),
+                    Rate(scale[fn])))
+    ts, qs, w_b, w_w = _rate_track(scan_rows(), 25)
+    for method, frame in (("zoh", "body"), ("midpoint", "world"), ("magnus4", "body")):
+        w = w_b if frame == "body" else w_w
+        out.append((f"integrate {method} {frame}, {scan_rows()} rows, NaN rows, --max-gap",
+                    lambda c, m=method, f=frame, w=w: _quiet(rotcli.integrate, ts, w, method=m, frame=f,
+                                                             initial=qs[0], max_gap=gap, converter=c), "quat"))
     return out
 
 
-def main(path: str, local_size: int, transfer_rows: int) -> None:
+def _quiet(fn, *args, **kw):
+    """fn without its warning (integrate's count of held steps, expected here)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return fn(*args, **kw)
+
+
+def oclgrind_converter(local_size: int, transfer_rows: int, scans: list):
+    """A Converter on Oclgrind at ``local_size``, with ``transfer_rows`` rows a piece;
+    each scan_block launch appends (elements, blocks, work-group size) to ``scans``."""
     from rotcli.conversion.arrays import Converter
+    from rotcli.engine import rates as engine_rates
 
     conv = Converter("oclgrind", "double")
     ctx = conv._ctx
@@ -108,9 +194,39 @@ def main(path: str, local_size: int, transfer_rows: int) -> None:
         raise SystemExit(f"no Oclgrind context: {conv.device_label} {conv.notes}")
     ctx.local_size = local_size
     ctx.transfer_rows = transfer_rows  # several pieces: both queues of the Pipeline
+    block_scan = engine_rates._scan
+
+    def counted(ctx, b_in, rotvecs, m, world, ls):
+        res = block_scan(ctx, b_in, rotvecs, m, world, ls)
+        scans.append((m, res[-1], ls))
+        return res
+
+    engine_rates._scan = counted
+    # Every buffer lives to the end: Oclgrind 21.10's uninitialised-value check keeps a
+    # released buffer's shadow (its size and state) for the next buffer that takes its
+    # index, so a larger buffer after a small one read as uninitialised past the old
+    # size (tests/test_oclgrind.py, test_oclgrind_keeps_the_shadow_of_a_released_buffer);
+    # integrate's one-row conversion of the initial rotation did that to its scan.
+    held = []
+
+    def holding(make):
+        def buffer(*args, **kw):
+            held.append(make(*args, **kw))
+            return held[-1]
+        return buffer
+
+    ctx.in_buffer, ctx.out_buffer = holding(ctx.in_buffer), holding(ctx.out_buffer)
+    return conv
+
+
+def main(path: str, local_size: int, transfer_rows: int) -> None:
+    scans = []
+    conv = oclgrind_converter(local_size, transfer_rows, scans)
+    ctx = conv._ctx
     results = {}
     for name, job, _spec in jobs():
         results[name] = job(conv)
+    results["(scans)"] = np.array(scans, dtype=np.int64).reshape(-1, 3)
     results["(device)"] = np.array([ctx.unified, ctx.vector_width, ctx.convert_vector_width, ctx.local_size])
     np.savez(path, **results)
 

@@ -20,6 +20,14 @@ Oclgrind 21.10's own faults, shown with minimal kernels below:
 * a built-in that writes through a private pointer (``sincos``) stops the
   uninitialised-value check ("Work item needed to access private memory!"); the kernels
   call ``sin`` and ``cos`` instead (kernels/rotmath.h).
+* the uninitialised-value check keeps the shadow memory of a released buffer: a later,
+  larger buffer that takes its index reads as uninitialised past the old size, though
+  every element was written (integrate's scan after the one-row conversion of its
+  initial rotation); tests/oclgrind_jobs.py keeps every buffer of its runs alive.
+
+The rates kernels (kernels/rates.cl: derive, curve, scan_block, add_prefix) run on a
+coning track with uneven steps, NaN rows and a gap (tests/oclgrind_jobs.py, rate_jobs);
+integrate's scan on enough steps that it recurses on its block totals at both sizes.
 """
 
 from __future__ import annotations
@@ -60,7 +68,8 @@ if LIB is None:
                 "apt-get is available): the Oclgrind tier is skipped", allow_module_level=True)
 
 CHECKS = {"OCLGRIND_CHECK_API": "1", "OCLGRIND_DATA_RACES": "1", "OCLGRIND_UNINITIALIZED": "1"}
-WORK_GROUPS = ((16, 128), (64, 1 << 18))  # (work-group size, rows per double-buffered piece)
+# (work-group size, rows per double-buffered piece)
+WORK_GROUPS = tuple(zip(oclgrind_jobs.LOCAL_SIZES, (128, 1 << 18)))
 TOL = 1e-12  # rad, double precision
 
 
@@ -126,6 +135,21 @@ def test_oclgrind_reports_nothing(runs, ls):
     assert oclgrind_jobs.N_ROWS % ls
 
 
+@pytest.mark.parametrize("ls", [ls for ls, _ in WORK_GROUPS])
+def test_integrate_scans_recurse_on_the_block_totals(runs, ls):
+    """Each integrate job's scan has more steps than one block (ITEMS steps a work-item
+    times the work-group size), so scan_block runs again on the block totals, then
+    add_prefix; the steps are no multiple of the work-group size or the block."""
+    from rotcli.engine.rates import ITEMS
+
+    scans = [tuple(r) for r in runs[ls][0]["(scans)"]]
+    steps = oclgrind_jobs.scan_rows() - 1
+    n_jobs = sum(name.startswith("integrate") for name, _, _ in oclgrind_jobs.jobs())
+    blocks = -(-steps // (ls * ITEMS))
+    assert blocks > 1 and steps % ls and steps % (ls * ITEMS)
+    assert scans == [(steps, blocks, ls), (blocks, 1, ls)] * n_jobs
+
+
 def _angles(spec_text, got, want):
     from rotcli.specs import parse_spec
 
@@ -145,6 +169,15 @@ def test_results_agree_with_the_numpy_reference(runs, reference, ls, name):
     got = runs[ls][0][name]
     want, spec = reference[name]
     assert got.shape[0] == want.shape[0]
+    if isinstance(spec, oclgrind_jobs.Rate):  # (n, 3) rates: relative, NaN rows the same
+        # (an acceleration relative to max(|a|, |w| / smallest step): its terms' size,
+        # oclgrind_jobs.rate_jobs)
+        ok = np.all(np.isfinite(want), axis=1)
+        assert np.array_equal(ok, np.all(np.isfinite(got), axis=1)), "NaN rows differ"
+        assert ok.sum() > 0.9 * ok.size
+        err = np.linalg.norm(got[ok] - want[ok], axis=1)
+        assert (err <= TOL * np.maximum(np.linalg.norm(want[ok], axis=1), spec.scale)).all(), err.max()
+        return
     if name.startswith("convert"):  # values, then the status column
         assert np.array_equal(got[:, -1], want[:, -1]), "status differs"
         got, want = got[:, :-1], want[:, :-1]
@@ -240,3 +273,38 @@ def test_oclgrind_uninitialised_check_stops_at_sincos(oclgrind_21_10):
     env = oclgrind_21_10
     p = _run(env, ["-c", _MINIMAL, "private_pointer"], checks=True)
     assert "Work item needed to access private memory" in p.stderr.decode()
+
+
+_STALE = r'''
+import sys, gc, numpy as np, pyopencl as cl
+plat = [p for p in cl.get_platforms() if p.name == "Oclgrind"][0]
+ctx = cl.Context(plat.get_devices()); queue = cl.CommandQueue(ctx)
+prg = cl.Program(ctx, """#pragma OPENCL EXTENSION cl_khr_fp64 : enable
+__kernel void fill(__global double *o) { o[get_global_id(0)] = 2.0 * get_global_id(0); }
+__kernel void plus1(__global const double *a, __global double *o) {
+    o[get_global_id(0)] = a[get_global_id(0)] + 1.0; }""").build()
+mf = cl.mem_flags
+if sys.argv[1] == "after-a-small-buffer":  # 4 doubles copied in from the host, then released
+    small = cl.Buffer(ctx, mf.READ_ONLY, 32)
+    cl.enqueue_copy(queue, small, np.ones(4)); queue.finish()
+    del small; gc.collect()
+a, o = cl.Buffer(ctx, mf.READ_WRITE, 8 * 64), cl.Buffer(ctx, mf.READ_WRITE, 8 * 64)
+prg.fill(queue, (64,), None, a)          # every element of a written ...
+prg.plus1(queue, (64,), None, a, o)      # ... and read
+h = np.empty(64); cl.enqueue_copy(queue, h, o); queue.finish()
+print(bool(np.all(h == 2.0 * np.arange(64) + 1.0)), flush=True)
+'''
+
+
+def test_oclgrind_keeps_the_shadow_of_a_released_buffer(oclgrind_21_10):
+    """A 64-double buffer whose every element a kernel wrote, read by the next kernel: no
+    report when it is the first buffer; "Uninitialized value written" for the 60 elements
+    past the 4 of a released buffer whose index it took (Oclgrind's shadow memory of a
+    buffer is never freed, and a new buffer at that index keeps the old one's size).
+    oclgrind_jobs.py therefore keeps every buffer of its runs alive."""
+    env = oclgrind_21_10
+    fresh = _run(env, ["-c", _STALE, "first"], checks=True)
+    assert fresh.returncode == 0 and fresh.stdout.split() == [b"True"] and b"Uninitialized" not in fresh.stderr
+    stale = _run(env, ["-c", _STALE, "after-a-small-buffer"], checks=True)
+    assert stale.returncode == 0 and stale.stdout.split() == [b"True"]  # the values are right
+    assert stale.stderr.decode().count("Uninitialized value written to global memory") == 60
