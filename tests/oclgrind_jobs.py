@@ -196,8 +196,8 @@ def oclgrind_converter(local_size: int, transfer_rows: int, scans: list):
     ctx.transfer_rows = transfer_rows  # several pieces: both queues of the Pipeline
     block_scan = engine_rates._scan
 
-    def counted(ctx, b_in, rotvecs, m, world, ls):
-        res = block_scan(ctx, b_in, rotvecs, m, world, ls)
+    def counted(ctx, b_in, rotvecs, m, world, ls, *more):
+        res = block_scan(ctx, b_in, rotvecs, m, world, ls, *more)
         scans.append((m, res[-1], ls))
         return res
 

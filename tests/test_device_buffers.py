@@ -85,3 +85,145 @@ def test_device_buffers_resample_agrees_with_zero_copy_and_scipy(contexts):
     assert np.array_equal(got["copies"], got["zero-copy"])
     want = Slerp(t, Rotation.from_quat(q, scalar_first=True))(new)
     assert oracle.angle_between(Rotation.from_quat(got["copies"], scalar_first=True), want).max() <= 1e-12
+
+
+# ---------------------------------------------------------------------- rates (kernels/rates.cl)
+
+
+@pytest.fixture(scope="module")
+def rate_contexts(contexts):
+    """(zero-copy, copies) contexts of their own at 4 work-items a group: integrate's block
+    scan covers 4 * ITEMS = 32 steps a block, so 4098 steps recurse twice (129 block
+    totals, then 5)."""
+    choice = contexts[0].choice
+    pair = []
+    for unified in (True, False):
+        ctx = DeviceContext(choice, "double")
+        ctx.unified = ctx.unified and unified
+        ctx.local_size = 4
+        pair.append(ctx)
+    if not pair[0].unified:
+        pytest.skip("the default device has no host-unified memory: no zero-copy path to compare")
+    return tuple(pair)
+
+
+def _rate_inputs(n=4099, seed=24):
+    from rates_oracle import coning
+
+    rng = np.random.default_rng(seed)
+    t = np.concatenate([[0.0], np.cumsum(rng.uniform(0.002, 0.02, n - 1))])
+    t[n // 2:] += 0.1  # a gap
+    q, _, w_b, _, w_w, _ = coning(t)
+    return t, q, w_b, w_w
+
+
+def _both(rate_contexts, run):
+    """run(ctx, sentinel-tailed output) on both contexts: (results, ...) equal bitwise."""
+    got = {}
+    for name, ctx in zip(("zero-copy", "copies"), rate_contexts):
+        got[name] = run(ctx)
+    return got["zero-copy"], got["copies"]
+
+
+def test_device_buffers_derive_agrees_with_zero_copy_and_numpy(rate_contexts):
+    """angular_velocity / angular_acceleration of samples (uneven steps, NaN rows, a gap) on
+    the device-buffer path: bitwise the zero-copy path's, sentinel rows past the output
+    untouched, and NumPy's reference to 1e-12 relative (an acceleration relative to
+    |w| / smallest step, the size of its terms).  Planted bug caught: read_back of a
+    non-unified device queues no copy out."""
+    from rotcli.engine.rates import derive_cl
+    from rotcli.reference import rates as R
+
+    t, q, w_b, _ = _rate_inputs()
+    n = t.shape[0]
+    valid = np.ones(n, bool)
+    valid[[40, 41, 60, 62]] = False
+    q[~valid] = np.nan
+    dt = np.concatenate([np.diff(t), [0.0]])
+    conn = R.connected_steps(dt[:-1], valid, 0.05)
+    left, right = R.run_reach(conn, n)
+    for order, frame in ((1, "body"), (2, "world")):
+        lo, hi = R.windows(left, right, order)
+
+        def run(ctx):
+            big, out = _with_tail(n, 3, np.float64, SENTINEL)
+            res = derive_cl(ctx, q, dt, lo, hi, order, frame, out=out)
+            assert res is out and np.all(big[n:] == SENTINEL)
+            return res.copy()
+
+        zero, copies = _both(rate_contexts, run)
+        assert np.array_equal(copies, zero, equal_nan=True)
+        with np.errstate(invalid="ignore"):
+            want = R.differentiate(q, dt, lo, hi, order, frame)
+        ok = np.all(np.isfinite(want), axis=1)
+        assert np.array_equal(ok, np.all(np.isfinite(copies), axis=1)) and ok.sum() > n - 20
+        scale = 1.0 if order == 1 else np.linalg.norm(w_b, axis=1).max() / np.diff(t).min()
+        err = np.linalg.norm(copies[ok] - want[ok], axis=1)
+        assert (err <= 1e-12 * np.maximum(np.linalg.norm(want[ok], axis=1), scale)).all(), err.max()
+
+
+@pytest.mark.parametrize("method", ["slerp", "squad"])
+def test_device_buffers_curve_agrees_with_zero_copy_and_numpy(rate_contexts, method):
+    """The curve kernel's velocity and acceleration (two outputs read back together) on
+    the device-buffer path: bitwise the zero-copy path's, sentinels untouched, NumPy's
+    reference to 1e-12 relative (acceleration: relative to |w| / smallest segment)."""
+    from rotcli.engine.rates import curve_cl
+    from rotcli.reference import interp_rates as IR
+
+    t, q, w_b, _ = _rate_inputs(1500)
+    nt = np.random.default_rng(3).uniform(t[0], t[-1], 4099)
+    idx, tc, span, _, _ = IR.locate(t, nt, "clamp", None)
+    seg = IR.segment_rows(t, ref.align_keys(q), method)
+    m = nt.shape[0]
+
+    def run(ctx):
+        (bv, vel), (ba, acc) = _with_tail(m, 3, np.float64, SENTINEL), _with_tail(m, 3, np.float64, SENTINEL)
+        rv, ra = curve_cl(ctx, seg, idx, tc, span, method, "world", out=(vel, acc))
+        assert rv is vel and ra is acc and np.all(bv[m:] == SENTINEL) and np.all(ba[m:] == SENTINEL)
+        return np.hstack([rv, ra])
+
+    zero, copies = _both(rate_contexts, run)
+    assert np.array_equal(copies, zero)
+    want_v, want_a = IR.evaluate(seg[idx], tc, span, method, "world")
+    scale = np.linalg.norm(w_b, axis=1).max() / np.diff(t).min()
+    for got, want, s in ((copies[:, :3], want_v, 1.0), (copies[:, 3:], want_a, scale)):
+        err = np.linalg.norm(got - want, axis=1)
+        assert (err <= 1e-12 * np.maximum(np.linalg.norm(want, axis=1), s)).all(), err.max()
+
+
+@pytest.mark.parametrize("frame", ["body", "world"])
+def test_device_buffers_integrate_scan_agrees_with_zero_copy_and_sequential(rate_contexts, frame):
+    """integrate's scan on the device-buffer path, recursing twice on the block totals
+    (which stay on the device): bitwise the zero-copy path's, the sentinel row past the
+    output untouched, and the plain sequential product (an independent loop) to 1e-12
+    rad.  Planted bugs caught: the recursion scanning the block totals' host array before
+    they are copied back; add_prefix taking the blocks' totals one block late."""
+    import rotcli.engine.rates as er
+    from rates_oracle import angle_between
+    from rotcli.reference import rates as R
+
+    m = 4098
+    theta = np.random.default_rng(7).normal(size=(m, 3)) * 0.05
+    q0 = np.array([0.9, 0.1, -0.3, 0.2]) / np.linalg.norm([0.9, 0.1, -0.3, 0.2])
+    levels = []
+    block_scan = er._scan
+
+    def run(ctx):
+        big, out = _with_tail(m + 1, 4, np.float64, SENTINEL)
+        res = er.integrate_cl(ctx, theta, q0, frame, out=out)
+        assert res is out and np.all(big[m + 1:] == SENTINEL)
+        return res.copy()
+
+    def counted(ctx, b_in, rotvecs, n, *more):
+        levels.append(n)
+        return block_scan(ctx, b_in, rotvecs, n, *more)
+
+    er._scan = counted
+    try:
+        zero, copies = _both(rate_contexts, run)
+    finally:
+        er._scan = block_scan
+    assert levels == [m, 129, 5] * 2  # two recursions, on both paths
+    assert np.array_equal(copies, zero)
+    want = R.integrate_sequential(q0, R.increments(theta), frame)
+    assert angle_between(copies, want).max() <= 1e-12

@@ -29,11 +29,19 @@ def _error(ctx, what, exc):
     return RotcliError(f"OpenCL error on {ctx.choice.label} while {what}: {exc}; try --device numpy")
 
 
+def _out(given, shape, dtype):
+    """``given`` where it is a C-contiguous array of that shape and dtype, else a new one."""
+    if given is not None and given.shape == shape and given.dtype == dtype and given.flags.c_contiguous:
+        return given
+    return np.empty(shape, dtype=dtype)
+
+
 def derive_cl(ctx: DeviceContext, q: np.ndarray, dt: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-              order: int, frame: str = "body") -> np.ndarray:
-    """(n, 3) in the context's dtype: :func:`rotcli.reference.rates.differentiate` on the device."""
+              order: int, frame: str = "body", out=None) -> np.ndarray:
+    """(n, 3) in the context's dtype (``out`` if it fits):
+    :func:`rotcli.reference.rates.differentiate` on the device."""
     n = q.shape[0]
-    out = np.empty((n, 3), dtype=ctx.dtype)
+    out = _out(out, (n, 3), ctx.dtype)
     if n == 0:
         return out
     qk = np.ascontiguousarray(q, dtype=ctx.dtype)
@@ -66,13 +74,13 @@ def _launch(ctx, kern, global_size, local_size, *args):
     return kern(ctx.queue, (global_size,), (local_size,), *args)
 
 
-def _scan(ctx, b_in, rotvecs: bool, m: int, world: bool, ls: int):
-    """Block-scan ``m`` elements of ``b_in``: (b_out of block-inclusive products, block
-    totals array, its buffer, number of blocks)."""
+def _scan(ctx, b_in, rotvecs: bool, m: int, world: bool, ls: int, out=None):
+    """Block-scan ``m`` elements of ``b_in``: (block-inclusive products (``out`` if it
+    fits), their buffer, block totals array, its buffer, number of blocks)."""
     cl = ctx.cl
     per_block = ls * ITEMS
     nb = -(-m // per_block)
-    out = np.empty((m, 4), dtype=ctx.dtype)
+    out = _out(out, (m, 4), ctx.dtype)
     sums = np.empty((nb, 4), dtype=ctx.dtype)
     b_out, b_sums = ctx.out_buffer(out), ctx.out_buffer(sums)
     _launch(ctx, kernel(ctx, "scan_block"), nb * ls, ls, b_in, np.int32(rotvecs), b_out, b_sums,
@@ -80,51 +88,60 @@ def _scan(ctx, b_in, rotvecs: bool, m: int, world: bool, ls: int):
     return out, b_out, sums, b_sums, nb
 
 
-def _scan_all(ctx, b_in, rotvecs, m, world, ls, q0=None):
-    """Inclusive products of all ``m`` elements (recursing on the block totals); with
-    ``q0`` the initial rotation goes first and each product is renormalised."""
-    out, b_out, sums, b_sums, nb = _scan(ctx, b_in, rotvecs, m, world, ls)
-    if nb > 1:
-        ctx.read_back(b_sums, sums)
-        _, b_scanned = _scan_all(ctx, ctx.in_buffer(sums), False, nb, world, ls)
-    else:
-        b_scanned = b_sums
+def _scan_all(ctx, b_in, rotvecs, m, world, ls, keep: list, q0=None, out=None):
+    """Inclusive products of all ``m`` elements of ``b_in`` (recursing on the block
+    totals); with ``q0`` the initial rotation goes first and each product is
+    renormalised.  Returns (host array, its buffer); the array holds the products only
+    after ``ctx.read_back``.  The block totals and their scans stay on the device (no
+    copy back and in again on a device with its own memory); ``keep`` holds every
+    intermediate array and buffer until the caller's read_back has waited for the queue
+    (a zero-copy buffer reads its host array)."""
+    out, b_out, sums, b_sums, nb = _scan(ctx, b_in, rotvecs, m, world, ls, out)
+    keep += [out, b_out, sums, b_sums]
+    b_scanned = _scan_all(ctx, b_sums, False, nb, world, ls, keep)[1] if nb > 1 else b_sums
     final = q0 is not None
-    q0k = np.ascontiguousarray(q0 if final else np.array([1.0, 0, 0, 0]), dtype=ctx.dtype)
     if nb > 1 or final:
+        q0k = np.ascontiguousarray(q0 if final else np.array([1.0, 0, 0, 0]), dtype=ctx.dtype)
+        keep += [q0k, ctx.in_buffer(q0k)]
         ctx.launch(kernel(ctx, "add_prefix"), ctx.global_size(m), b_out, b_scanned,
-                   np.int32(ls * ITEMS), np.int32(m), np.int32(world), np.int32(final), ctx.in_buffer(q0k))
-    ctx.read_back(b_out, out)
-    return out, ctx.in_buffer(out)
+                   np.int32(ls * ITEMS), np.int32(m), np.int32(world), np.int32(final), keep[-1])
+    return out, b_out
 
 
-def integrate_cl(ctx: DeviceContext, theta: np.ndarray, q0: np.ndarray, frame: str = "body") -> np.ndarray:
+def integrate_cl(ctx: DeviceContext, theta: np.ndarray, q0: np.ndarray, frame: str = "body",
+                 out=None) -> np.ndarray:
     """(m + 1, 4): q0, then q0 followed by the running product of exp(theta_k / 2)
     (renormalised), as :func:`rotcli.reference.rates.apply_initial` of
-    :func:`~rotcli.reference.rates.prefix_products`, in the context's dtype."""
+    :func:`~rotcli.reference.rates.prefix_products`, in the context's dtype (``out`` if
+    it fits; the scan writes its rows 1.. in place)."""
     m = theta.shape[0]
-    res = np.empty((m + 1, 4), dtype=ctx.dtype)
+    res = _out(out, (m + 1, 4), ctx.dtype)
     res[0] = q0
     if m == 0:
         return res
     th = np.ascontiguousarray(theta, dtype=ctx.dtype)
     ls = _pow2_local(ctx)
+    keep: list = []
     try:
-        out, _ = _scan_all(ctx, ctx.in_buffer(th), True, m, frame == "world", ls, q0=np.asarray(q0))
+        b_th = ctx.in_buffer(th)
+        rows, b_rows = _scan_all(ctx, b_th, True, m, frame == "world", ls, keep, q0=np.asarray(q0), out=res[1:])
+        ctx.read_back(b_rows, rows)
     except ctx.cl.Error as exc:
         raise _error(ctx, f"integrating {m} steps", exc) from None
-    res[1:] = out
+    if not np.shares_memory(rows, res):
+        res[1:] = rows
     return res
 
 
 def curve_cl(ctx: DeviceContext, seg: np.ndarray, idx: np.ndarray, t: np.ndarray, span: np.ndarray,
-             method: str, frame: str = "body"):
-    """(velocity, acceleration), each (m, 3) in the context's dtype: the ``curve`` kernel,
+             method: str, frame: str = "body", out=None):
+    """(velocity, acceleration), each (m, 3) in the context's dtype (``out``: a pair of
+    arrays to use if they fit): the ``curve`` kernel,
     :func:`rotcli.reference.interp_rates.evaluate` on the device (segments ``seg``, one
     row per segment, indexed by ``idx``)."""
     m = idx.shape[0]
-    vel = np.empty((m, 3), dtype=ctx.dtype)
-    acc = np.empty((m, 3), dtype=ctx.dtype)
+    vel = _out(None if out is None else out[0], (m, 3), ctx.dtype)
+    acc = _out(None if out is None else out[1], (m, 3), ctx.dtype)
     if m == 0:
         return vel, acc
     args = [np.ascontiguousarray(seg, dtype=ctx.dtype), np.ascontiguousarray(idx, dtype=np.int32),
