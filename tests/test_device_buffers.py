@@ -118,11 +118,8 @@ def _rate_inputs(n=4099, seed=24):
 
 
 def _both(rate_contexts, run):
-    """run(ctx, sentinel-tailed output) on both contexts: (results, ...) equal bitwise."""
-    got = {}
-    for name, ctx in zip(("zero-copy", "copies"), rate_contexts):
-        got[name] = run(ctx)
-    return got["zero-copy"], got["copies"]
+    """(run(zero-copy context), run(copying context))."""
+    return tuple(run(ctx) for ctx in rate_contexts)
 
 
 def test_device_buffers_derive_agrees_with_zero_copy_and_numpy(rate_contexts):

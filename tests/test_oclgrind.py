@@ -126,7 +126,11 @@ def test_oclgrind_reports_nothing(runs, ls):
     """Planted bugs caught: no `if (base >= m) return;` in the resample kernel ("Invalid read");
     USE_HOST_PTR buffers on Oclgrind ("uninitialized value"); sincos in rsincos ("FATAL");
     no guard of pyopencl's NVIDIA query, `getattr(prog, name)` ("CL_INVALID_VALUE",
-    "'_source' not found"); 8 rows per work-item (SIGSEGV in Oclgrind)."""
+    "'_source' not found"); 8 rows per work-item (SIGSEGV in Oclgrind); in rates.cl, no
+    barrier before scan_block reads the down-sweep's prefixes ("Read-write data race at
+    local memory"; the results stay right, Oclgrind runs work-items in turn), scan_block
+    storing without `if (e < m)` and derive without `if (i >= n) return;` ("Invalid
+    write" / "Invalid read")."""
     saved, err = runs[ls]
     assert err.strip() == "", err[:3000]
     unified, vw, cvw, used_ls = saved["(device)"]
@@ -139,7 +143,8 @@ def test_oclgrind_reports_nothing(runs, ls):
 def test_integrate_scans_recurse_on_the_block_totals(runs, ls):
     """Each integrate job's scan has more steps than one block (ITEMS steps a work-item
     times the work-group size), so scan_block runs again on the block totals, then
-    add_prefix; the steps are no multiple of the work-group size or the block."""
+    add_prefix; the steps are no multiple of the work-group size or the block.
+    Planted bug: 370 steps (under one block of 512 at 64: that size fails)."""
     from rotcli.engine.rates import ITEMS
 
     scans = [tuple(r) for r in runs[ls][0]["(scans)"]]
@@ -165,7 +170,9 @@ def _angles(spec_text, got, want):
 @pytest.mark.parametrize("name", [name for name, _, _ in oclgrind_jobs.jobs()])
 def test_results_agree_with_the_numpy_reference(runs, reference, ls, name):
     """Planted bug: 8 rows per work-item on Oclgrind (context.py, the old DEFAULT_VECTOR_WIDTH
-    for every device): issue 34's resampling garbage (0 and 4.94e-324)."""
+    for every device): issue 34's resampling garbage (0 and 4.94e-324); add_prefix taking
+    the block totals one block late (integrate off by 3.1 rad at 16); derive's
+    acceleration weights off by 1e-9 in their denominator."""
     got = runs[ls][0][name]
     want, spec = reference[name]
     assert got.shape[0] == want.shape[0]
