@@ -53,7 +53,8 @@ def test_euroc_input_onto_a_tum_files_decimal_seconds_is_exact_integer_ns(tmp_pa
 
 
 def test_tum_input_onto_a_euroc_files_ns_is_the_nearest_double_second(tmp_path):
-    """Planted bug: the EuRoC file's ns read as seconds (1.4e18 s: outside the input, an error)."""
+    """Planted bugs: the EuRoC file's ns read as seconds (1.4e18 s: outside the input, an error);
+    the ns passed through the nearest double second onto exact decimal keys (3.7e-6 rad)."""
     f, t, q = _euroc(tmp_path)
     # the same track as a TUM file: decimal seconds, exact
     tum = tmp_path / "track.txt"
@@ -72,11 +73,11 @@ def test_tum_input_onto_a_euroc_files_ns_is_the_nearest_double_second(tmp_path):
     got_t = [float(ln.split(",")[0]) for ln in rows]
     assert got_t == [float(Fraction(int(v), 10**9)) for v in want_ns]
     got_q = np.array([[float(x) for x in ln.split(",")[4:8]] for ln in rows])  # qx qy qz qw
-    # the input's keys are the doubles of the decimal seconds: the oracle on the same doubles
-    keys_s = np.array([float(Fraction(int(v), 10**9)) for v in t])
-    s = Slerp(keys_s - keys_s[0], Rotation.from_quat(q, scalar_first=True))
-    want = s(np.array(got_t) - keys_s[0])
-    assert (Rotation.from_quat(got_q).inv() * want).magnitude().max() <= 1e-9  # float seconds near 1.4e9
+    # the TUM file's nine decimals are read exactly (issue 32), and the EuRoC file's ns reach
+    # them without a double in between: the oracle slerps at want_ns on the exact keys
+    s = Slerp((t - t[0]) / 1e9, Rotation.from_quat(q, scalar_first=True))
+    want = s((want_ns - t[0]) / 1e9)
+    assert (Rotation.from_quat(got_q).inv() * want).magnitude().max() <= 1e-12
 
 
 def test_a_times_file_in_the_inputs_unit_is_read_as_before(tmp_path):

@@ -246,6 +246,7 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
             table = infer_types(table, [c for c in texts if c != tcol])
             converter = conv(table.num_rows) if callable(conv) and not hasattr(conv, "convert_array") else conv
             nt = times_in(new_times, tunit, integer) if new_times is not None else None
+            nt_ns = times_in(new_times, "ns", True, tunit) if new_times is not None else None
             bound = max_samples
             if bound is None:  # not given: the default bound, or fewer rows where memory is short
                 from ..io.budget import output_bound
@@ -253,7 +254,7 @@ def _run(input, ropts, output, wopts, inputs, *, tell, time_col, new_times, col_
 
                 bound = output_bound(MAX_SAMPLES, table.num_columns)
             return resample_table(
-                table, tcol, new_times=nt, groups=specs, rate=rate, step=step, start=start,
+                table, tcol, new_times=nt, new_times_ns=nt_ns, groups=specs, rate=rate, step=step, start=start,
                 end=end, time_unit=tunit, method=method, to=to_spec, extrapolate=extrapolate,
                 max_gap=max_gap, by=by_cols, sort=sort, dedupe=dedupe, converter=converter,
                 source_name=src.name, unwrap=plan.unwrap, on_warning=note, max_samples=bound,

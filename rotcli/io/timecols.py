@@ -317,7 +317,7 @@ def output_columns(tv: TimeValues, nt: np.ndarray, types: dict) -> dict:
     return {tv.col.parts[0]: pa.array([s + zone for s in txt.tolist()], pa.string())}
 
 
-def exact_decimal_time(tv: TimeValues, col, unit: str, start, end, new_times):
+def exact_decimal_time(tv: TimeValues, col, unit: str, start, end, new_times, new_times_ns=None):
     """A column of decimal time text that a double would change (``1403715524.907143168`` s):
     (its TimeValues as exact int64 ns of kind 'decimal', and ``start``/``end``/``new_times``,
     given in ``unit``, in ns); anything else comes back as it was.  Finer than 1 ns: rounded
@@ -337,7 +337,9 @@ def exact_decimal_time(tv: TimeValues, col, unit: str, start, end, new_times):
     def to_ns(x, option):
         return None if x is None else str(round(exact(x, option) * k))
 
-    if new_times is not None:
+    if new_times_ns is not None and np.asarray(new_times_ns).dtype.kind == "i":
+        new_times = np.asarray(new_times_ns, dtype=np.int64)  # exact: no double in between
+    elif new_times is not None:
         v = np.asarray(new_times)
         if v.dtype.kind in "iu":
             new_times = v.astype(np.int64) * np.int64(k)
@@ -373,17 +375,18 @@ def own_unit(tv: TimeValues, fmt_unit: str | None) -> str | None:
     return None
 
 
-def times_in(own: OwnTimes, unit: str, integer: bool) -> np.ndarray:
+def times_in(own: OwnTimes, unit: str, integer: bool, input_unit: str | None = None) -> np.ndarray:
     """FILE's times in the input's ``unit``, converted exactly: whole numbers as int64 where the
     input's times are integers (a value that is not whole stays a float, which resample
     refuses by name), else the double nearest the exact value (issue 30: a EuRoC ns file onto
-    a TUM file's seconds was read as seconds)."""
+    a TUM file's seconds was read as seconds).  ``input_unit``: the input's unit, where
+    ``unit`` is another (FILE's times without a unit of their own are in the input's)."""
     from decimal import Decimal
 
     from .timetext import PLACES, _decimals
 
     v = own.tv.values
-    src = own.unit or unit
+    src = own.unit or input_unit or unit
     if src == unit:
         return v
     shift = PLACES[unit] - PLACES[src]  # the value in `unit` is value * 10**shift

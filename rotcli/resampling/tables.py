@@ -69,6 +69,7 @@ def resample_table(
     data,
     time: str,
     new_times=None,
+    new_times_ns=None,
     groups=None,
     *,
     rate=None,
@@ -138,6 +139,8 @@ def resample_table(
     ``--pre`` ``--post`` ``--invert``, ``--relative-to`` and ``--drop-reference``, applied
     to the resampled rotations (docs/frames.md); ``positions``: (group index or None, (x, y, z))
     per position triple, moved with them (:mod:`rotcli.reference.positions`).
+    ``new_times_ns``: the same times as exact int64 ns (``--times FILE``), used where the time
+    column is decimal text read exactly as ns.
     ``linear``: columns always linear, as floats (positions); ``angle_units``: {column, or None
     for all: 'deg'|'rad'|'none'} (--angle-unit); ``declared_angle_unit``: the file's (OpenSim
     ``inDegrees=yes``: 'deg'); ``on_note(message)``: a guessed unit (docs/resampling.md; default: as ``on_warning``).
@@ -194,7 +197,7 @@ def resample_table(
             from ..io.timecols import exact_decimal_time
 
             tv, start, end, new_times = exact_decimal_time(tv, table.column(time), time_unit, start, end,
-                                                           new_times)
+                                                           new_times, new_times_ns)
         table = table.append_column(time, pa.array(tv.values)) if time not in names else \
             table.set_column(names.index(time), time, pa.array(tv.values))
         if tv.kind != "number":  # secs+nsecs and ISO text are int64 ns
