@@ -52,7 +52,7 @@ def test_euroc_input_onto_a_tum_files_decimal_seconds_is_exact_integer_ns(tmp_pa
     assert err.max() <= 1e-12
 
 
-def test_tum_input_onto_a_euroc_files_ns_is_the_nearest_double_second(tmp_path):
+def test_tum_input_onto_a_euroc_files_ns_is_exact(tmp_path):
     """Planted bugs: the EuRoC file's ns read as seconds (1.4e18 s: outside the input, an error);
     the ns passed through the nearest double second onto exact decimal keys (3.7e-6 rad)."""
     f, t, q = _euroc(tmp_path)
