@@ -8,6 +8,8 @@ The Python API (nothing heavy is imported until it is used)::
     q2 = rotcli.resample(times, quats, new_times, method="squad")
     f = rotcli.Frame.build(axes="unity-to-ros", pre=["euler:XYZ:deg=90,0,0"])   # docs/frames.md
     q3 = rotcli.convert(quats, "quat", "quat", frame=f)
+    rotcli.convert_file("in.csv", "poses.tum", rotcli.ConvertJob())        # any format to any
+    rotcli.resample_file("walk.bvh", "walk30.bvh", rotcli.ResampleJob(rate=30))
     w = rotcli.angular_velocity(times, quats, frame="body")                 # docs/rates.md
     q4 = rotcli.integrate(times, gyro, frame="body", method="midpoint")
     res = rotcli.compare(t_ref, q_ref, t_est, q_est, align="world", delta="1s")  # docs/compare.md
@@ -19,6 +21,10 @@ __version__ = "0.1.0"
 __all__ = [
     "convert",
     "convert_table",
+    "convert_file",
+    "ConvertJob",
+    "resample_file",
+    "ResampleJob",
     "resample",
     "resample_table",
     "parse_spec",
@@ -44,6 +50,14 @@ def __getattr__(name):
         from .conversion import tables
 
         return getattr(tables, name)
+    if name in ("convert_file", "ConvertJob"):
+        from .conversion import files
+
+        return getattr(files, name)
+    if name in ("resample_file", "ResampleJob"):
+        from .resampling import files
+
+        return getattr(files, name)
     if name == "Converter":
         from .conversion.arrays import Converter
 

@@ -255,6 +255,24 @@ def relative(t: np.ndarray, origin, kind: str) -> np.ndarray:
     return np.subtract(t, float(origin), dtype=np.float64)
 
 
+def check_time_base(rate=None, step=None, times=None, *, times_allowed: bool = True,
+                    forms=("--rate", "--step", "--times")) -> None:
+    """The one check of "exactly one of --rate, --step or --times" (``times_allowed``: False
+    where only a grid can be made: --rate or --step).  ``forms``: how the message shows the
+    three (the CLI: with their metavars)."""
+    if not times_allowed:
+        if (rate is None) == (step is None):
+            raise RotcliUsageError("give exactly one of --rate or --step", option="--rate")
+        return
+    given = [o for o, v in (("--rate", rate), ("--step", step), ("--times", times)) if v is not None]
+    if len(given) != 1:
+        raise RotcliUsageError(
+            f"give the output times with exactly one of {forms[0]}, {forms[1]} or {forms[2]}"
+            + (f" (got {' and '.join(given)})" if given else ""),
+            option="--rate",
+        )
+
+
 def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_unit: str = "s",
               dtype=np.float64, max_samples=None) -> np.ndarray:
     """Output times ``start, start + dt, ...`` up to and including ``end`` (when it falls on the grid).
@@ -271,8 +289,7 @@ def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_u
     before it is allocated.
     """
     unit = unit_seconds(time_unit)
-    if (rate is None) == (step is None):
-        raise RotcliUsageError("give exactly one of --rate or --step", option="--rate")
+    check_time_base(rate, step, times_allowed=False)
     if rate is not None:
         r = seconds(rate, "--rate", hertz=True)
         dt = 1 / (r * unit)  # in column units

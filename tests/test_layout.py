@@ -11,8 +11,8 @@ ROOT = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
 # Which top-level parts of the package each part may import (itself always allowed).
 ALLOWED = {
     "cli": None,  # the top: anything
-    "conversion": {"engine", "reference", "specs", "errors", "io", "timebase"},
-    "resampling": {"conversion", "engine", "reference", "specs", "errors", "io", "timebase"},
+    "conversion": {"engine", "reference", "frames", "specs", "errors", "io", "timebase"},
+    "resampling": {"conversion", "engine", "reference", "frames", "specs", "errors", "io", "timebase"},
     "timebase": {"errors"},
     "frames": {"reference", "specs", "errors"},
     "engine": {"reference", "specs", "errors"},
@@ -110,3 +110,22 @@ def test_dependencies_point_one_way():
 def test_modules_stay_readable():
     big = {m: n for m, p in _modules() if (n := sum(1 for _ in open(p, encoding="utf-8"))) > 500}
     assert not big, f"modules over 500 lines: {big}"
+
+
+MAX_FUNCTION_LINES = 80
+DOC = os.path.join(os.path.dirname(ROOT), "docs", "architecture.md")
+
+
+def test_functions_stay_readable():
+    """No function over MAX_FUNCTION_LINES lines (docstring included) unless docs/architecture.md
+    lists it (`rotcli/path.py:function`) with the reason it stays long."""
+    doc = open(DOC, encoding="utf-8").read()
+    long = []
+    for mod, path in _modules():
+        for node in ast.walk(ast.parse(open(path, encoding="utf-8").read())):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                lines = node.end_lineno - node.lineno + 1
+                where = f"{os.path.relpath(path, os.path.dirname(ROOT))}:{node.name}".replace(os.sep, "/")
+                if lines > MAX_FUNCTION_LINES and f"`{where}`" not in doc:
+                    long.append(f"{where} ({lines} lines)")
+    assert not long, f"functions over {MAX_FUNCTION_LINES} lines not listed in docs/architecture.md: {long}"

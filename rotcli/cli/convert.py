@@ -2,18 +2,12 @@
 
 from __future__ import annotations
 
-import itertools
-
 import click
 
-from .frame_options import check_relative, frame_options, make_frame
 from .datasets import dataset_options, run_if_dataset
-from .io_options import input_options, output_options, read_options_from, write_options_from
-from .layouts import OutputPlan, layout_options, time_options
-from .options import (
-    CONTEXT_SETTINGS, SPEC, column_groups, debug_option, device_named, engine_options, group_finder, make_converter,
-    note, note_renamed,
-)
+from .io_options import (input_options, layout_options, output_options, read_options_from, time_options,
+                         write_options_from)
+from .options import CONTEXT_SETTINGS, SPEC, debug_option, engine_options, frame_options, note
 from .progress import Progress
 
 
@@ -73,78 +67,14 @@ def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device
     """
     if run_if_dataset("convert", inputs, io_kwargs):
         return
-    input = inputs[0]
-    from ..io import open_table
-    from ..io.readahead import read_ahead
-    from ..conversion.tables import TableConverter
+    from ..conversion.files import ConvertJob, convert_file
 
-    ropts = read_options_from(io_kwargs)
-    wopts = write_options_from(io_kwargs)
-    col_groups, out_groups = column_groups(columns, out_columns, from_spec)
-    plan = OutputPlan(io_kwargs.get("output"), wopts.format, unwrap=unwrap, position=position,
-                      times_output=times_output, to_spec=to_spec, from_spec=from_spec, col_groups=col_groups,
-                      out_groups=out_groups, keep_input=keep_input)
-    if to_spec is None and plan.layout is None:
-        from ..errors import RotcliUsageError
-
-        raise RotcliUsageError("--to SPEC is required: the output representation (e.g. quat, euler:ZYX:deg)",
-                               option="--to")
-    check_relative(relative_to, drop_reference)
-    frame = make_frame(axes, pre, post, invert)
-    # A named device is set up (and checked) first; the default waits for the first
-    # chunks, so that a small input never starts OpenCL (see make_converter)
-    conv = make_converter(device, precision, quiet) if device_named(device) else None
-    with open_table(input, ropts) as src:
-
-        groups = plan.groups(src, group_finder(src, col_groups, from_spec, src.columns, tell=not quiet),
-                             None if quiet else note)
-        plan.bind(src, groups, time=time_col, time_unit=time_unit)
-        positions = plan.positions(groups, frame, relative_to, None if quiet else note)
-        if not quiet:
-            note_renamed(src)
-        tc = TableConverter(
-            src.columns,
-            [(g.columns, g.spec, g.prefix) for g in groups],
-            plan.dst(to_spec),
-            out_columns=plan.out_columns(out_groups),
-            converter=conv,
-            sign=sign,
-            strict=strict,
-            keep_input=keep_input,
-            source_name=src.name,
-            unwrap=plan.unwrap,
-            frame=frame,
-            relative_to=relative_to,
-            drop_reference=drop_reference,
-            positions=positions,
-        )
-        if plan.layout is None:
-            src.keep_header_text(wopts)
-        bar = Progress(enabled=progress, label="converting")
-        with plan.open(wopts, [input], frames=getattr(src, "frames", None)) as sink:
-            wrote = False
-            batches = read_ahead(src.batches(numeric=tc.numeric_columns))
-            if conv is None:
-                head = list(itertools.islice(batches, 2))
-                rows = sum(b.num_rows for b in head) if len(head) < 2 else None
-                tc.converter = make_converter(device, precision, quiet, rows=rows)
-                batches = itertools.chain(head, batches)
-            for batch in batches:
-                sink.write(tc.convert_batch(batch))
-                wrote = True
-                bar.update(batch.num_rows)
-            if not wrote:
-                sink.write(tc.convert_batch(_empty_batch(src.columns, tc.numeric_columns)))
-        bar.close()
-    for line in list(src.warnings) + tc.summary_lines() + ([] if quiet else getattr(sink, "notes", [])):
-        note(line)
-
-
-def _empty_batch(columns, numeric):
-    import pyarrow as pa
-
-    numeric = set(numeric)
-    return pa.table(
-        [pa.array([], type=pa.float64() if c in numeric else pa.string()) for c in columns],
-        names=list(columns),
+    job = ConvertJob(
+        from_spec=from_spec, to_spec=to_spec, columns=columns, out_columns=out_columns, keep_input=keep_input,
+        device=device, precision=precision, sign=sign, strict=strict, axes=axes, pre=pre, post=post,
+        invert=invert, relative_to=relative_to, drop_reference=drop_reference, unwrap=unwrap, position=position,
+        times_output=times_output, time=time_col, time_unit=time_unit, quiet=quiet,
+        read=read_options_from(io_kwargs), write=write_options_from(io_kwargs),
     )
+    convert_file(inputs[0], io_kwargs.get("output"), job, on_note=note,
+                 progress=Progress(enabled=progress, label="converting"))

@@ -1,4 +1,5 @@
-"""Click options for reading and writing tables, shared by convert, resample and info."""
+"""Click options for reading and writing tables, shared by convert, resample and info, and the
+output layout options of convert and resample (BVH, TUM / KITTI / EuRoC, --unwrap)."""
 
 from __future__ import annotations
 
@@ -106,3 +107,33 @@ def write_options_from(kwargs: dict):
         float_format=kwargs.get("float_format"),
         overwrite=bool(kwargs.get("overwrite")),
     )
+
+
+def layout_options(f):
+    """--unwrap/--no-unwrap, --position, --times-output."""
+    opts = [
+        click.option("--unwrap/--no-unwrap", "unwrap", default=None,
+                     help="Euler, rotation-vector and axis-angle output: each row the equivalent value "
+                     "closest to the previous row's (no jumps of a turn; default: on for BVH output, "
+                     "else off: scipy's ranges)."),
+        click.option("--position", metavar="X,Y,Z", multiple=True,
+                     help="The position columns, moved with --axes/--pre/--invert/--relative-to as the "
+                     "rotations are. TUM/KITTI/EuRoC output: default found by name (x,y,z, tx.., p_*_x, "
+                     "pos_x, 'Position X', KITTI's translation). A table: once per rotation group, in "
+                     "group order ('-' for a group without)."),
+        click.option("--times-output", metavar="FILE", default=None,
+                     help="KITTI output: write the times (seconds, one a line) to FILE."),
+    ]
+    for o in reversed(opts):
+        f = o(f)
+    return f
+
+
+def time_options(f):
+    """--time, --time-unit (convert: for pose output; resample has its own)."""
+    f = click.option("--time-unit", type=click.Choice(["s", "ms", "us", "ns"]), default=None,
+                     help="TUM/KITTI/EuRoC output: the unit of the time column (default: the input "
+                     "layout's, else from its name or size).")(f)
+    f = click.option("--time", "time_col", metavar="COL", default=None,
+                     help="TUM/KITTI/EuRoC output: the time column (default: found by name).")(f)
+    return f

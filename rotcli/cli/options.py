@@ -1,8 +1,10 @@
-"""Click options shared by several commands (engine options and spec strings)."""
+"""Click options shared by several commands (engine options, frames and spec strings)."""
 
 from __future__ import annotations
 
 import click
+
+from ..errors import RotcliUsageError
 
 CONTEXT_SETTINGS = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
@@ -13,7 +15,6 @@ class SpecParam(click.ParamType):
     name = "SPEC"
 
     def convert(self, value, param, ctx):
-        from ..errors import RotcliUsageError
         from ..specs import Spec, parse_spec
 
         if isinstance(value, Spec):
@@ -27,22 +28,9 @@ class SpecParam(click.ParamType):
 SPEC = SpecParam()
 
 
-def split_columns(values, option):
-    """('a,b,c', 'd,e,f') -> [['a','b','c'], ['d','e','f']] for repeated -c options."""
-    from ..errors import RotcliUsageError
-
-    groups = []
-    for v in values or ():
-        cols = [c.strip() for c in v.split(",")]
-        if any(c == "" for c in cols):
-            raise RotcliUsageError(f"{option} {v!r}: empty column name in the list", option=option)
-        groups.append(cols)
-    return groups
-
-
 def column_groups(columns, out_columns, from_spec):
     """(groups of -c, groups of --out-columns), checking that -c comes with --from."""
-    from ..errors import RotcliUsageError
+    from ..io.columns import split_columns  # rotcli.io: not at start-up (rotcli --help, devices)
 
     col_groups = split_columns(columns, "--columns")
     out_groups = split_columns(out_columns, "--out-columns")
@@ -51,29 +39,11 @@ def column_groups(columns, out_columns, from_spec):
     return col_groups, out_groups
 
 
-def device_named(device) -> bool:
-    """Whether the user chose a device (--device or ROTCLI_DEVICE)."""
-    import os
-
-    return bool(str(device or "").strip() or os.environ.get("ROTCLI_DEVICE", "").strip())
-
-
 def make_converter(device, precision, quiet: bool, rows: int | None = None):
-    """A Converter whose notes (NumPy fallback, no fp64, kernel builds) go to stderr.
+    """A Converter whose notes go to stderr (rotcli.conversion.arrays.open_converter)."""
+    from ..conversion.arrays import open_converter  # numpy and the engine: only when converting
 
-    ``rows``: the whole input's row count when it is known to be small; below
-    small_job_rows(), with no device named, the NumPy reference does the work (OpenCL's
-    import, context and program load cost more than the math: docs/benchmarks.md)."""
-    from ..conversion.arrays import Converter, small_job_rows
-
-    if rows is not None and rows < small_job_rows() and not device_named(device):
-        device = "numpy"
-    conv = Converter(device, precision)
-    if not quiet:
-        for line in conv.notes:
-            note(line)
-        conv.on_note = note  # a later fallback to NumPy (kernel build failure) says so
-    return conv
+    return open_converter(device, precision, None if quiet else note, rows=rows)
 
 
 def engine_options(f):
@@ -104,26 +74,10 @@ def note(msg: str) -> None:
 
 
 def group_finder(src, col_groups, from_spec, candidates, tell: bool):
-    """What finds the rotation groups of an open input: the groups of -c (with a warning
-    where their names contradict --from), or discovery among ``candidates`` (said on
-    stderr when ``tell``)."""
-    from ..io import describe_groups, discover_groups, group_from_columns, name_conflict
+    """What finds the rotation groups of an open input (rotcli.io.find_groups)."""
+    from ..io.columns import find_groups
 
-    def find():
-        if col_groups:
-            given = [group_from_columns(g, from_spec, src.columns, src.name) for g in col_groups]
-            for g in given:
-                warn = name_conflict(g.columns, g.spec)
-                if warn:
-                    note(warn)
-            return given
-        found = discover_groups(candidates, from_spec, source_name=src.name)
-        src.check_unique([c for g in found if not g.by_position for c in g.columns])
-        if tell:
-            note(describe_groups(found, src.name))
-        return found
-
-    return find
+    return lambda: find_groups(src, col_groups, from_spec, candidates, on_note=note, tell=tell)
 
 
 def note_renamed(src) -> None:
@@ -131,3 +85,30 @@ def note_renamed(src) -> None:
     for new_name, old_name in src.renamed.items():
         note(f"note: {src.name}: column name {old_name!r} appears more than once; "
              f"a later one is written as {new_name!r}")
+
+
+def frame_options(f):
+    """--axes, --pre, --post, --invert, --relative-to, --drop-reference."""
+    opts = [
+        click.option("--axes", "axes", metavar="MAP", default=None,
+                     help="Re-express every rotation in re-labelled axes: a signed permutation "
+                     "(new axis i = the old axis at position i), e.g. x,z,y or -y,x,z; det -1 "
+                     "(a handedness change) is allowed. Presets: unity-to-ros, ros-to-unity, "
+                     "enu-to-ned, ned-to-enu. R' = P R P^T."),
+        click.option("--pre", "pre", multiple=True, metavar="SPEC=VALUES",
+                     help="A constant rotation multiplied on the left, R' = PRE . R, in any spec: "
+                     "euler:XYZ:deg=90,0,30, quat=1,0,0,0, rotvec=0.1,-0.2,0.3. Repeatable: "
+                     "--pre A --pre B is A . B . R."),
+        click.option("--post", "post", multiple=True, metavar="SPEC=VALUES",
+                     help="A constant rotation multiplied on the right, R' = R . POST (e.g. a "
+                     "sensor's mounting). Repeatable: --post C --post D is R . C . D."),
+        click.option("--invert", is_flag=True, help="Write R^-1 (after everything else)."),
+        click.option("--relative-to", "relative_to", metavar="GROUP", default=None,
+                     help="Write every other group G as GROUP^-1 . G (its orientation in "
+                     "GROUP's frame, e.g. a joint angle). GROUP: a group's prefix or first column."),
+        click.option("--drop-reference", is_flag=True,
+                     help="With --relative-to: leave the reference group out of the output."),
+    ]
+    for opt in reversed(opts):
+        f = opt(f)
+    return f

@@ -7,8 +7,8 @@ import os
 import click
 
 from .io_options import input_options, read_options_from
-from .options import (CONTEXT_SETTINGS, SPEC, column_groups, debug_option, device_named, engine_options,
-                      make_converter, note)
+from ..conversion.arrays import device_named
+from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine_options, make_converter, note
 
 
 @click.command("plot", context_settings=CONTEXT_SETTINGS)

@@ -68,6 +68,27 @@ def small_job_rows() -> int:
         ) from None
 
 
+def device_named(device) -> bool:
+    """Whether a device was chosen (``device``, as --device, or ``ROTCLI_DEVICE``)."""
+    return bool(str(device or "").strip() or os.environ.get("ROTCLI_DEVICE", "").strip())
+
+
+def open_converter(device, precision: str = "auto", on_note=None, rows: int | None = None) -> "Converter":
+    """A Converter whose notes (NumPy fallback, no fp64, kernel builds) go to ``on_note``.
+
+    ``rows``: the whole input's row count when it is known to be small; below
+    small_job_rows(), with no device named, the NumPy reference does the work (OpenCL's
+    import, context and program load cost more than the math: docs/benchmarks.md)."""
+    if rows is not None and rows < small_job_rows() and not device_named(device):
+        device = "numpy"
+    converter = Converter(device, precision)
+    if on_note is not None:
+        for line in converter.notes:
+            on_note(line)
+        converter.on_note = on_note  # a later fallback to NumPy (kernel build failure) says so
+    return converter
+
+
 class Converter:
     """Converts arrays between specs on one device.
 
@@ -82,7 +103,7 @@ class Converter:
         self.notes: list[str] = []
         # called with each note that arises after construction (a fallback to NumPy)
         self.on_note = None
-        self.explicit = bool(str(device or "").strip() or os.environ.get("ROTCLI_DEVICE", "").strip())
+        self.explicit = device_named(device)
         self.choice = choose_device(device)
         if self.choice.note:
             self.notes.append(self.choice.note)

@@ -1,7 +1,7 @@
 """Reading and writing tables (CSV, TSV, whitespace text, Parquet; files, .gz, stdin/stdout),
 finding rotation columns, and atomic output.  pyarrow is imported only when a file is opened."""
 
-from .columns import describe_groups, group_from_columns, name_conflict
+from .columns import describe_groups, find_groups, group_from_columns, name_conflict, split_columns
 from .discover import Group, derive_prefix, discover_groups
 from .numeric import infer_types
 from .options import ReadOptions, WriteOptions

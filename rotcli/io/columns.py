@@ -8,7 +8,7 @@ from typing import Sequence
 
 from ..errors import RotcliUsageError
 from ..specs import Spec
-from .discover import Group, _candidates, _list, derive_prefix
+from .discover import Group, _candidates, _list, derive_prefix, discover_groups
 
 
 def describe_groups(groups: Sequence[Group], source_name: str) -> str:
@@ -71,3 +71,38 @@ def name_conflict(columns: Sequence[str], spec: Spec) -> str | None:
     col, taken, named = wrong[0]
     return (f"warning: -c {','.join(cols)} with --from {spec.text} ({','.join(spec.layout)}) takes {col!r} "
             f"as {taken}, but its name says {named}{fit}")
+
+
+def split_columns(values, option):
+    """('a,b,c', 'd,e,f') -> [['a','b','c'], ['d','e','f']] for repeated -c options."""
+    groups = []
+    for v in values or ():
+        cols = [c.strip() for c in v.split(",")]
+        if any(c == "" for c in cols):
+            raise RotcliUsageError(f"{option} {v!r}: empty column name in the list", option=option)
+        groups.append(cols)
+    return groups
+
+
+def find_groups(src, columns, from_spec: Spec | None, candidates: Sequence[str] | None = None, *,
+                on_note=None, tell: bool = True) -> list[Group]:
+    """The rotation groups of an open input ``src``: the given ``columns`` (one list per group,
+    checked against ``from_spec`` and the file; ``on_note`` hears where their names contradict
+    ``from_spec``), else the groups discovered among ``candidates`` (default: every column),
+    refusing a column whose name the file holds twice; ``tell``: ``on_note`` hears which.
+
+    The one place the CLI, plot and the Python API find rotation groups.
+    """
+    say = on_note or (lambda line: None)
+    if columns:
+        given = [group_from_columns(g, from_spec, src.columns, src.name) for g in columns]
+        for g in given:
+            warning = name_conflict(g.columns, g.spec)
+            if warning:
+                say(warning)
+        return given
+    found = discover_groups(src.columns if candidates is None else candidates, from_spec, source_name=src.name)
+    src.check_unique([c for g in found if not g.by_position for c in g.columns])
+    if tell:
+        say(describe_groups(found, src.name))
+    return found

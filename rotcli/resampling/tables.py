@@ -12,8 +12,8 @@ from ..reference import resample as ref
 from ..reference.unwrap import Unwrapper, check_unwrap_spec
 from ..specs import parse_spec
 from ..timebase import (
-    DEDUPE, TimeError, as_time_array, check_choice, check_samples, order_track, relative, seconds, time_base, ts_unit,
-    unit_seconds,
+    DEDUPE, TimeError, as_time_array, check_choice, check_samples, check_time_base, order_track, relative, seconds,
+    time_base, ts_unit, unit_seconds,
 )
 from .arrays import EXTRAPOLATE, METHODS, _converter, _from_quat, _resample_sorted_track
 from .columns import keys_as_given, long_gap, plan_columns, resample_other
@@ -147,10 +147,7 @@ def resample_table(
     table = pa.Table.from_pandas(data, preserve_index=False) if is_pandas else data
     names = list(table.column_names)
     where = f"{source_name}: " if source_name else ""
-    if new_times is None and rate is None and step is None:
-        raise RotcliUsageError("give the output times: --rate, --step or --times", option="--rate")
-    if new_times is not None and (rate is not None or step is not None):
-        raise RotcliUsageError("give only one of --rate, --step or --times", option="--times")
+    check_time_base(rate, step, None if new_times is None else "given")
     dst = parse_spec(to, "--to") if to is not None else None
     plans = _plan_groups(names, groups, dst, out_columns, time)
     if unwrap:

@@ -1,39 +1,12 @@
-"""Outputs with a layout of their own for convert and resample: BVH (the input's skeleton,
-new frames) and TUM / KITTI / EuRoC poses; and ``--unwrap``."""
+"""The output side of a table for convert and resample: a plain table, a BVH under the input's
+skeleton (new frames), or TUM / KITTI / EuRoC poses; which rotation groups it writes, under
+which spec and names, and which sink writes it."""
 
 from __future__ import annotations
 
-import click
-
-
-def layout_options(f):
-    """--unwrap/--no-unwrap, --position, --times-output."""
-    opts = [
-        click.option("--unwrap/--no-unwrap", "unwrap", default=None,
-                     help="Euler, rotation-vector and axis-angle output: each row the equivalent value "
-                     "closest to the previous row's (no jumps of a turn; default: on for BVH output, "
-                     "else off: scipy's ranges)."),
-        click.option("--position", metavar="X,Y,Z", multiple=True,
-                     help="The position columns, moved with --axes/--pre/--invert/--relative-to as the "
-                     "rotations are. TUM/KITTI/EuRoC output: default found by name (x,y,z, tx.., p_*_x, "
-                     "pos_x, 'Position X', KITTI's translation). A table: once per rotation group, in "
-                     "group order ('-' for a group without)."),
-        click.option("--times-output", metavar="FILE", default=None,
-                     help="KITTI output: write the times (seconds, one a line) to FILE."),
-    ]
-    for o in reversed(opts):
-        f = o(f)
-    return f
-
-
-def time_options(f):
-    """--time, --time-unit (convert: for pose output; resample has its own)."""
-    f = click.option("--time-unit", type=click.Choice(["s", "ms", "us", "ns"]), default=None,
-                     help="TUM/KITTI/EuRoC output: the unit of the time column (default: the input "
-                     "layout's, else from its name or size).")(f)
-    f = click.option("--time", "time_col", metavar="COL", default=None,
-                     help="TUM/KITTI/EuRoC output: the time column (default: found by name).")(f)
-    return f
+from ..errors import RotcliUsageError
+from .columns import split_columns
+from .options import output_layout
 
 
 class OutputPlan:
@@ -41,10 +14,6 @@ class OutputPlan:
 
     def __init__(self, output, output_format, *, unwrap, position, times_output, to_spec=None, from_spec=None,
                  col_groups=(), out_groups=(), keep_input=False, by=None, times_file=None):
-        from ..errors import RotcliUsageError
-        from ..io.options import output_layout
-        from .options import split_columns
-
         self.output = output
         self.layout = layout = output_layout(output, output_format)
         self.source = None
@@ -94,7 +63,7 @@ class OutputPlan:
         or two too, rotcli.io.bvh_writer.bvh_groups), else ``find()``."""
         self.source = src
         if self.layout == "bvh":
-            from ..io.bvh_writer import bvh_groups, require_skeleton
+            from .bvh_writer import bvh_groups, require_skeleton
 
             require_skeleton(src, self.output)
             groups = bvh_groups(src, hinges)
@@ -110,14 +79,14 @@ class OutputPlan:
         if self.layout == "bvh":
             return None
         if self.layout is not None:
-            from ..io.poses import rotation_spec
+            from .poses import rotation_spec
 
             return rotation_spec(self.layout)
         return to_spec
 
     def out_columns(self, out_groups):
         if self.layout not in (None, "bvh"):
-            from ..io.poses import rotation_names
+            from .poses import rotation_names
 
             return [rotation_names(self.layout)]
         return out_groups or None
@@ -125,7 +94,7 @@ class OutputPlan:
     def bind(self, src, groups, *, time=None, time_unit=None):
         """Poses: which columns hold the time and the position (usage errors before any output)."""
         if self.layout not in (None, "bvh"):
-            from ..io.poses import plan_pose_output
+            from .poses import plan_pose_output
 
             self.pose = plan_pose_output(src, self.layout, groups, time=time, time_unit=time_unit,
                                          position=self.position, times_output=self.times_output)
@@ -134,33 +103,29 @@ class OutputPlan:
         """The position triples that follow the frame: (group index or None, (x, y, z)) each
         (rotcli/frames/positions.py); a table without --position: ``tell`` says only the
         rotations moved."""
-        from ..reference.positions import moves
-
         self.frame = frame
         given = self.positions_given
         if self.layout is None and given and len(given) != len(groups):
-            from ..errors import RotcliUsageError
-
             raise RotcliUsageError(
                 f"--position was given {len(given)} time(s) but there are {len(groups)} rotation group(s) ("
                 + "; ".join(",".join(c for c in g.columns if c) for g in groups[:4]) + "); give it once per group, in that "
                 "order, '-' for a group without positions", option="--position")
         if self.layout is None and given:  # checked by the table, and moved when the frame moves positions
             return [(gi, cols) for gi, cols in enumerate(given) if cols is not None]
-        if not moves(frame, relative_to):
+        if relative_to is None and not (frame is not None and frame.moves_positions):
             return []
         if self.layout == "bvh":
-            from ..io.bvh_writer import bvh_positions
+            from .bvh_writer import bvh_positions
 
             return bvh_positions(self.source, groups, frame, relative_to)
         if self.layout is not None:
             return [(0, tuple(self.pose.positions))]
         if getattr(self.source, "hierarchy_text", None) is not None and relative_to is None:
-            from ..io.bvh_writer import bvh_positions  # a BVH's own position channels, as a table
+            from .bvh_writer import bvh_positions  # a BVH's own position channels, as a table
 
             return bvh_positions(self.source, groups, frame, None, bvh_output=False)
         if tell is not None:  # a table without --position: its positions cannot be known
-            from ..io.poses import find_positions
+            from .poses import find_positions
 
             found = find_positions(self.source.columns, [c for g in groups for c in g.columns if c])
             seen = f" ({'; '.join(','.join(t) for t in found[:3])} look like positions)" if found else ""
@@ -170,24 +135,15 @@ class OutputPlan:
 
     def open(self, wopts, inputs, *, frames=None, frame_time=None):
         if self.layout == "bvh":
-            from ..io.bvh_writer import BvhSink
+            from .bvh_writer import BvhSink
 
             moved = self.frame is not None and self.frame.moves_positions
             return BvhSink(self.output, wopts, inputs, self.source, frames=frames, frame_time=frame_time,
                            offsets=self.frame.position_matrix if moved else None)
         if self.layout is not None:
-            from ..io.poses import PoseSink
+            from .poses import PoseSink
 
             return PoseSink(self.output, wopts, inputs, self.pose)
-        from ..io import open_output
+        from .writer import open_output
 
         return open_output(self.output, wopts, inputs=inputs)
-
-
-def default_time_column(src, time_col):
-    """--time, else the input's own (BVH: 'time'; TUM/KITTI/EuRoC), else None."""
-    if time_col is not None:
-        return time_col
-    if getattr(src, "hierarchy_text", None) is not None:
-        return "time"
-    return getattr(src, "time_column", None)

@@ -1,0 +1,246 @@
+"""``convert`` from a file to a file: :class:`ConvertJob` (what to do, checked once) and
+:func:`convert_file` (the streaming loop), through every input and output format: CSV, TSV,
+whitespace text, Parquet, BVH (the input's skeleton), TUM, KITTI and EuRoC.
+
+The CLI's ``rotcli convert`` is one call of :func:`convert_file`; so is each file of a
+many-file run (rotcli.datasets).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+from ..errors import RotcliUsageError
+from ..io import ReadOptions, WriteOptions, find_groups, open_table, split_columns
+from ..io.layouts import OutputPlan
+from ..io.readahead import read_ahead
+from ..specs import Spec, parse_spec
+from .arrays import device_named, open_converter
+from .tables import TableConverter
+
+
+def _spec(value, option: str) -> Spec | None:
+    if value is None or isinstance(value, Spec):
+        return value
+    return parse_spec(str(value))
+
+
+def _column_lists(value, option: str) -> tuple[tuple[str, ...], ...]:
+    """'a,b,c' or ['a', 'b', 'c'] per group -> ((a, b, c), ...)."""
+    texts = [v if isinstance(v, str) else ",".join(str(c) for c in v) for v in value or ()]
+    return tuple(tuple(g) for g in split_columns(texts, option))
+
+
+def build_frame(axes, pre, post, invert):
+    """The Frame of --axes/--pre/--post/--invert (None when none is given)."""
+    if axes is None and not pre and not post and not invert:
+        return None
+    from ..frames import Frame  # only when a frame is asked for: not on every run's path
+
+    return Frame.build(axes=axes, pre=list(pre), post=list(post), invert=invert)
+
+
+def check_relative(relative_to, drop_reference) -> None:
+    if drop_reference and relative_to is None:
+        raise RotcliUsageError("--drop-reference needs --relative-to", option="--drop-reference")
+
+
+@dataclass(frozen=True)
+class RotationOptions:
+    """What both verbs share: the rotation groups, the frame and the output layout options.
+
+    ``columns``/``out_columns``: one entry per group ('a,b,c' or a sequence of names).
+    ``axes``, ``pre``, ``post``, ``invert``, ``relative_to``, ``drop_reference``: the frame
+    (docs/frames.md).  ``unwrap``, ``position``, ``times_output``: the output layout
+    (rotcli.io.layouts.OutputPlan).  ``read``/``write``: how to read the input and write the
+    output.  ``quiet``: no notes (warnings still come back).
+    """
+
+    from_spec: Spec | str | None = None
+    to_spec: Spec | str | None = None
+    columns: Sequence = ()
+    out_columns: Sequence = ()
+    device: str | None = None
+    precision: str = "auto"
+    axes: str | None = None
+    pre: Sequence[str] = ()
+    post: Sequence[str] = ()
+    invert: bool = False
+    relative_to: str | None = None
+    drop_reference: bool = False
+    unwrap: bool | None = None
+    position: Sequence[str] = ()
+    times_output: str | None = None
+    read: ReadOptions = field(default_factory=ReadOptions)
+    write: WriteOptions = field(default_factory=WriteOptions)
+    quiet: bool = False
+    frame: object = field(init=False, default=None, compare=False, repr=False)
+
+    def __post_init__(self):
+        put = object.__setattr__
+        put(self, "from_spec", _spec(self.from_spec, "--from"))
+        put(self, "to_spec", _spec(self.to_spec, "--to"))
+        put(self, "columns", _column_lists(self.columns, "--columns"))
+        put(self, "out_columns", _column_lists(self.out_columns, "--out-columns"))
+        if self.columns and self.from_spec is None:
+            raise RotcliUsageError("-c/--columns needs --from to say what the columns hold", option="--from")
+        put(self, "pre", tuple(self.pre))
+        put(self, "post", tuple(self.post))
+        put(self, "position", tuple(self.position))
+        check_relative(self.relative_to, self.drop_reference)
+        put(self, "frame", build_frame(self.axes, self.pre, self.post, self.invert))
+
+    @property
+    def device_named(self) -> bool:
+        return device_named(self.device)
+
+    def output_plan(self, output, **checks) -> OutputPlan:
+        """The output side for ``output`` (usage errors where an option does not fit its layout)."""
+        return OutputPlan(output, self.write.format, unwrap=self.unwrap, position=self.position,
+                          times_output=self.times_output, to_spec=self.to_spec, from_spec=self.from_spec,
+                          col_groups=self.columns, out_groups=self.out_columns, **checks)
+
+
+@dataclass(frozen=True)
+class ConvertJob(RotationOptions):
+    """A conversion: the shared :class:`RotationOptions`, and ``keep_input``, ``sign`` (keep,
+    positive, continuous), ``strict``, ``time``/``time_unit`` (TUM/KITTI/EuRoC output)."""
+
+    keep_input: bool = False
+    sign: str | None = None
+    strict: bool = False
+    time: str | None = None
+    time_unit: str | None = None
+
+
+@dataclass(frozen=True)
+class FileResult:
+    """What a file-level verb says: ``notes``, one line each, in the order they arose."""
+
+    notes: tuple[str, ...] = ()
+
+
+class Notes:
+    """Collects the notes of one run and passes each on to ``on_note`` as it arises."""
+
+    def __init__(self, on_note: Callable[[str], None] | None):
+        self.lines: list[str] = []
+        self.on_note = on_note
+
+    def __call__(self, line: str) -> None:
+        self.lines.append(line)
+        if self.on_note is not None:
+            self.on_note(line)
+
+    def if_not(self, quiet: bool):
+        return None if quiet else self
+
+
+class _NoProgress:
+    def update(self, rows):
+        pass
+
+    def stage(self, text):
+        pass
+
+    def close(self):
+        pass
+
+
+def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None) -> FileResult:
+    """Convert the rotation groups of ``input`` into ``output``, streaming batch by batch.
+
+    Parameters
+    ----------
+    input : str or file object
+        A path ('-': stdin) in any input format (``job.read``).
+    output : str or None
+        A path (None or '-': stdout); its format from ``job.write.format`` or its extension.
+    job : ConvertJob
+    on_note : callable, optional
+        Hears each note as it arises (the CLI: stderr).
+    progress : object, optional
+        ``update(rows)`` and ``close()`` (rotcli.cli.progress.Progress).
+
+    Returns
+    -------
+    FileResult
+        The notes, in order.
+
+    Examples
+    --------
+    >>> import rotcli
+    >>> job = rotcli.ConvertJob(to_spec="euler:ZYX:deg")
+    >>> rotcli.convert_file("in.csv", "out.csv", job)  # doctest: +SKIP
+    """
+    say = Notes(on_note)
+    tell = say.if_not(job.quiet)
+    progress = progress or _NoProgress()
+    write = dataclasses.replace(job.write)  # the input's header text is kept in it
+    plan = job.output_plan(output, keep_input=job.keep_input)
+    if job.to_spec is None and plan.layout is None:
+        raise RotcliUsageError("--to SPEC is required: the output representation (e.g. quat, euler:ZYX:deg)",
+                               option="--to")
+    # A named device is set up (and checked) first; the default waits for the first
+    # chunks, so that a small input never starts OpenCL (see open_converter)
+    converter = open_converter(job.device, job.precision, tell) if job.device_named else None
+    with open_table(input, job.read) as src:
+        groups = plan.groups(src, lambda: find_groups(src, job.columns, job.from_spec, on_note=say,
+                                                      tell=not job.quiet), tell)
+        plan.bind(src, groups, time=job.time, time_unit=job.time_unit)
+        positions = plan.positions(groups, job.frame, job.relative_to, tell)
+        if not job.quiet:
+            say_renamed(src, say)
+        table_converter = TableConverter(
+            src.columns, [(g.columns, g.spec, g.prefix) for g in groups], plan.dst(job.to_spec),
+            out_columns=plan.out_columns(job.out_columns), converter=converter, sign=job.sign,
+            strict=job.strict, keep_input=job.keep_input, source_name=src.name, unwrap=plan.unwrap,
+            frame=job.frame, relative_to=job.relative_to, drop_reference=job.drop_reference,
+            positions=positions,
+        )
+        if plan.layout is None:
+            src.keep_header_text(write)
+        with plan.open(write, [input], frames=getattr(src, "frames", None)) as sink:
+            _stream(src, sink, table_converter, job, tell, progress)
+        progress.close()
+    for line in list(src.warnings) + table_converter.summary_lines() + ([] if job.quiet else getattr(sink, "notes", [])):
+        say(line)
+    return FileResult(tuple(say.lines))
+
+
+def _stream(src, sink, table_converter, job, tell, progress) -> None:
+    """Every batch of ``src`` through ``table_converter`` into ``sink``; with no device named,
+    the device is chosen once the first two batches say whether the input is small."""
+    batches = read_ahead(src.batches(numeric=table_converter.numeric_columns))
+    if table_converter.converter is None:
+        head = list(itertools.islice(batches, 2))
+        rows = sum(b.num_rows for b in head) if len(head) < 2 else None
+        table_converter.converter = open_converter(job.device, job.precision, tell, rows=rows)
+        batches = itertools.chain(head, batches)
+    wrote = False
+    for batch in batches:
+        sink.write(table_converter.convert_batch(batch))
+        wrote = True
+        progress.update(batch.num_rows)
+    if not wrote:
+        sink.write(table_converter.convert_batch(_empty_batch(src.columns, table_converter.numeric_columns)))
+
+
+def say_renamed(src, say) -> None:
+    """One note for each repeated column name the reader made unique."""
+    for new_name, old_name in src.renamed.items():
+        say(f"note: {src.name}: column name {old_name!r} appears more than once; "
+            f"a later one is written as {new_name!r}")
+
+
+def _empty_batch(columns, numeric):
+    import pyarrow as pa
+
+    numeric = set(numeric)
+    return pa.table(
+        [pa.array([], type=pa.float64() if c in numeric else pa.string()) for c in columns],
+        names=list(columns),
+    )

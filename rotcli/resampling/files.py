@@ -1,0 +1,295 @@
+"""``resample`` from a file to a file: :class:`ResampleJob` (what to do, checked once) and
+:func:`resample_file`, through every input and output format (CSV, TSV, text, Parquet, BVH,
+TUM, KITTI, EuRoC).
+
+The table is read whole, with ``by`` too: a track needs all its keys, and a column's type
+(interpolated float, or held integer/text) is inferred over the whole column, so the answer
+does not depend on the order of the rows.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass
+from typing import Sequence
+
+from ..conversion.arrays import open_converter
+from ..conversion.files import FileResult, Notes, RotationOptions, _NoProgress, say_renamed
+from ..conversion.relative import reference_index
+from ..errors import RotcliUsageError
+from ..io import find_groups, infer_types, open_table
+from ..io.timecols import choose, describe, parse_time_option, resolve, time_candidates
+from ..timebase import check_time_base, exact, seconds
+from .tables import resample_table
+
+
+def _angle_units(given) -> tuple:
+    """--angle-unit values -> ((column or None (every angle column), 'deg' | 'rad' | 'none'), ...)."""
+    out = {}
+    for g in given or ():
+        col, _, unit = g.rpartition("=")
+        if unit.strip().lower() not in ("deg", "rad", "none") or (not col and unit.strip().lower() == "none"):
+            raise RotcliUsageError(f"--angle-unit {g!r}: give deg, rad, COL=deg, COL=rad or COL=none",
+                                   option="--angle-unit")
+        out[col or None] = unit.strip().lower()
+    return tuple(out.items())
+
+
+@dataclass(frozen=True)
+class ResampleJob(RotationOptions):
+    """A resampling: the shared :class:`RotationOptions`, the output times (exactly one of
+    ``rate`` (Hz), ``step`` (seconds) or ``times`` ('FILE[:COL]'), from ``start`` to ``end``),
+    ``time`` (the time column; None: found), ``time_unit``, ``method`` (slerp, squad),
+    ``extrapolate``, ``by`` ('a,b' or names), ``max_gap`` (seconds), ``max_samples``,
+    ``angle_units`` ('[COL=]deg|rad|none' each), ``sort`` and ``dedupe``."""
+
+    time: str | None = None
+    rate: str | float | None = None
+    step: str | float | None = None
+    times: str | None = None
+    method: str = "squad"
+    time_unit: str | None = None
+    start: str | float | None = None
+    end: str | float | None = None
+    extrapolate: str = "error"
+    by: Sequence[str] | str | None = None
+    max_gap: str | float | None = None
+    max_samples: int | None = None
+    angle_units: Sequence = ()
+    sort: bool = False
+    dedupe: str | None = None
+
+    def __post_init__(self):
+        check_time_base(self.rate, self.step, self.times, forms=("--rate HZ", "--step DT", "--times FILE[:COL]"))
+        for value, option in ((self.rate, "--rate"), (self.step, "--step"), (self.max_gap, "--max-gap")):
+            if value is not None:  # absurd values are refused before the input is read
+                seconds(value, option, hertz=option == "--rate")
+        super().__post_init__()
+        by = self.by.split(",") if isinstance(self.by, str) else self.by
+        object.__setattr__(self, "by", tuple(c.strip() for c in by) if by else None)
+        units = self.angle_units
+        if not (units and isinstance(units[0], tuple)):
+            units = _angle_units(units)
+        object.__setattr__(self, "angle_units", units)
+
+
+@dataclass
+class _SourcePlan:
+    """What one input holds for the resampling: its time column and groups, and the columns
+    that are linear or angles whatever their names say."""
+
+    time: str | None
+    own_unit: str | None
+    time_parts: list
+    groups: list
+    specs: list
+    positions: list
+    rotation_columns: list
+    linear: list
+    angle_units: dict
+    declared_angle_unit: str | None
+
+
+def resample_file(input, output, job: ResampleJob, *, on_note=None, progress=None) -> FileResult:
+    """Resample the rotation tracks of ``input`` onto the new times of ``job`` into ``output``.
+
+    Parameters
+    ----------
+    input : str or file object
+        A path ('-': stdin) in any input format (``job.read``).
+    output : str or None
+        A path (None or '-': stdout); its format from ``job.write.format`` or its extension.
+    job : ResampleJob
+    on_note : callable, optional
+        Hears each note as it arises (the CLI: stderr).
+    progress : object, optional
+        ``update(rows)``, ``stage(text)`` and ``close()`` (rotcli.cli.progress.Progress).
+
+    Returns
+    -------
+    FileResult
+        The notes, in order.
+
+    Examples
+    --------
+    >>> import rotcli
+    >>> job = rotcli.ResampleJob(time="t", rate=100)
+    >>> rotcli.resample_file("track.csv", "track_100hz.csv", job)  # doctest: +SKIP
+    """
+    say = Notes(on_note)
+    tell = say.if_not(job.quiet)
+    progress = progress or _NoProgress()
+    write = dataclasses.replace(job.write)  # the input's header text is kept in it
+    plan = job.output_plan(output, by=job.by, times_file=job.times)
+    # A named device is set up (and checked) first; the default waits for the row count, so
+    # that a small input never starts OpenCL nor waits for a kernel build (as convert)
+    converter = open_converter(job.device, job.precision, tell) if job.device_named else None
+    new_times = read_times(job.times, job.time, job.read, say) if job.times else None
+    with open_table(input, job.read) as src:
+        source = _plan_source(src, plan, job, say, tell)
+        frame_time = _frame_time(job.rate, job.step) if plan.layout == "bvh" else None
+        if plan.layout is None:
+            src.keep_header_text(write)
+        inputs = [input] + ([job.times] if job.times else [])
+        with plan.open(write, inputs, frame_time=frame_time) as sink:
+            # a BVH's channels are numbers (whole-number text too: never an integer column)
+            rotation_columns = source.rotation_columns
+            numeric = rotation_columns + [c for c in getattr(src, "channel_columns", ()) if c not in rotation_columns]
+            table = src.read_all(numeric=numeric, on_rows=progress.update)
+            progress.stage(f"resample: interpolating {table.num_rows:,} rows")
+            out = _resample_whole(table, src, plan, job, source, new_times, converter, say, tell)
+            progress.stage(f"resample: writing {out.num_rows:,} rows")
+            sink.write(out)
+        progress.close()
+        for line in list(src.warnings) + ([] if job.quiet else getattr(sink, "notes", [])):
+            say(line)
+    return FileResult(tuple(say.lines))
+
+
+def _plan_source(src, plan, job, say, tell) -> _SourcePlan:
+    """The time column, groups, positions and column roles of an open input (usage errors
+    before any output is opened)."""
+    time_col = default_time_column(src, job.time)
+    own_unit = getattr(src, "time_unit", None)  # a format's own (EuRoC: ns)
+    if time_col is not None:
+        time_parts = parse_time_option(time_col, src.columns, src.name).parts
+    else:  # chosen from the values when the table is read (see pick_time)
+        time_parts = [p for candidate in time_candidates(src.columns) for p in candidate.parts]
+    for c in job.by or ():
+        if c not in src.columns:
+            raise RotcliUsageError(f"{src.name}: --by column {c!r} is not a column", option="--by")
+    candidates = [c for c in src.columns if c not in time_parts and c not in (job.by or ())]
+    groups = plan.groups(src, lambda: find_groups(src, job.columns, job.from_spec, candidates, on_note=say,
+                                                  tell=not job.quiet),
+                         tell, hinges=job.frame is None and job.relative_to is None)
+    plan.bind(src, groups, time=time_col, time_unit=job.time_unit or own_unit)
+    positions = plan.positions(groups, job.frame, job.relative_to, tell)
+    if not job.quiet:
+        say_renamed(src, say)
+    out_groups = plan.out_columns(job.out_columns)
+    if out_groups and len(out_groups) != len(groups):
+        raise RotcliUsageError(
+            f"--out-columns was given {len(out_groups)} time(s) but there are {len(groups)} "
+            "rotation group(s); give it once per group",
+            option="--out-columns",
+        )
+    specs = [(list(g.columns), g.spec, out_groups[i] if out_groups else None, g.prefix)
+             for i, g in enumerate(groups)]
+    if job.relative_to is not None:  # a bad name fails before any output is opened
+        reference_index([(g.columns, g.prefix) for g in groups], job.relative_to)
+    rotation_columns = [c for g in groups for c in g.columns if c is not None]
+    linear, units = _bvh_columns(src, rotation_columns)  # positions: always linear, as floats
+    units.update(dict(job.angle_units))
+    if plan.pose is not None:
+        linear += list(plan.pose.positions)
+    linear += [c for _, triple in positions for c in triple if c not in linear]
+    declared = getattr(getattr(src, "header", None), "angle_unit", None)
+    return _SourcePlan(time_col, own_unit, list(time_parts), groups, specs, positions, rotation_columns, linear,
+                       units, declared)
+
+
+def pick_time(table, time_col, source_name: str, time_unit, own_unit, tell=None):
+    """The time column of a table read whole: (its label, its unit, its values or None).
+
+    ``time_col`` None: the one `rotcli info` names (``tell`` hears which); its unit: ``time_unit``,
+    else the format's ``own_unit``, else the one its name or values say, else seconds."""
+    if time_col is None:
+        values = choose(table.column_names, table.column)
+        if values is None:
+            raise RotcliUsageError(f"{source_name}: no time column recognised (see `rotcli info`); give --time COL",
+                                   option="--time")
+        if tell is not None:
+            tell(f"{source_name}: time column {describe(values)}"
+                 + (f", --time-unit {time_unit} given" if time_unit and values.kind == "number" else ""))
+    else:
+        values = resolve(parse_time_option(time_col, table.column_names, source_name), table.column)
+    label = values.col.label if values is not None else time_col
+    found = values.unit if values is not None and values.kind == "number" else None
+    return label, time_unit or own_unit or found or "s", values
+
+
+def _resample_whole(table, src, plan, job, source: _SourcePlan, new_times, converter, say, tell):
+    # the time column is chosen on its text: decimal seconds beyond a double's digits are
+    # then read exactly (resample_table), every other column as its numbers
+    rotation_columns = source.rotation_columns
+    texts = [c for c in source.time_parts if c in table.column_names and c not in rotation_columns]
+    table = infer_types(table, [c for c in table.column_names if c not in rotation_columns and c not in texts])
+    label, unit, values = pick_time(table, source.time, src.name, job.time_unit, source.own_unit, tell)
+    if plan.pose is not None and source.time is None and values is not None:
+        plan.pose.time = label  # TUM/KITTI/EuRoC lines: the time the grid is made of
+        if values.kind == "number" and plan.pose.time_unit is None:
+            plan.pose.time_unit = unit
+    table = infer_types(table, [c for c in texts if c != label])
+    if converter is None:
+        converter = open_converter(job.device, job.precision, tell, rows=table.num_rows)
+    return resample_table(
+        table, label, new_times=new_times, groups=source.specs, rate=job.rate, step=job.step, start=job.start,
+        end=job.end, time_unit=unit, method=job.method, to=plan.dst(job.to_spec), extrapolate=job.extrapolate,
+        max_gap=job.max_gap, by=list(job.by) if job.by else None, sort=job.sort, dedupe=job.dedupe,
+        converter=converter, source_name=src.name, unwrap=plan.unwrap, on_warning=say,
+        max_samples=job.max_samples, frame=job.frame, relative_to=job.relative_to,
+        drop_reference=job.drop_reference, positions=source.positions, linear=source.linear,
+        angle_units=source.angle_units, declared_angle_unit=source.declared_angle_unit,
+        on_note=tell or _ignore,
+    )
+
+
+def _ignore(line) -> None:
+    """quiet: notes are not shown."""
+
+
+def default_time_column(src, time_col):
+    """``time_col``, else the input's own (BVH: 'time'; TUM/KITTI/EuRoC), else None."""
+    if time_col is not None:
+        return time_col
+    if getattr(src, "hierarchy_text", None) is not None:
+        return "time"
+    return getattr(src, "time_column", None)
+
+
+def _bvh_columns(src, rotation_columns):
+    """A BVH input's position channels (always linear) and its rotation channels outside the
+    rotation groups ({column: 'deg'}: on the circle)."""
+    if getattr(src, "hierarchy_text", None) is None:
+        return [], {}
+    channels = list(src.channel_columns)
+    return ([c for c in channels if c.endswith("position")],
+            {c: "deg" for c in channels if c.endswith("rotation") and c not in rotation_columns})
+
+
+def _frame_time(rate, step) -> str:
+    """BVH output: 'Frame Time:' for the output step (exactly 1/rate)."""
+    from ..io.bvh_writer import frame_time_text
+
+    return frame_time_text(1 / exact(rate, "--rate") if rate is not None else exact(step, "--step"))
+
+
+def read_times(spec: str, time_col, read_options, say):
+    """The output times from ``FILE[:COL]`` (read with the input's read options, its format from
+    its own name) as a numpy array (ints stay ints; secs+nsecs and ISO text as int64 ns)."""
+    path, col = spec, None
+    if not os.path.exists(spec) and ":" in spec:
+        path, col = spec.rsplit(":", 1)
+    options = dataclasses.replace(read_options, format=None, times_file=None)
+    with open_table(path, options) as src:
+        table = src.read_all()
+        for warning in src.warnings:
+            say(warning)
+        if col is None:
+            if time_col is not None and time_col in src.columns:
+                col = time_col
+            else:
+                found = choose(src.columns, table.column)
+                col = found.col.label if found is not None else src.columns[0]
+        try:
+            column = parse_time_option(col, src.columns, f"--times {spec}")
+        except RotcliUsageError:
+            raise RotcliUsageError(
+                f"--times {spec}: {src.name} has no column {col!r} (columns: {', '.join(src.columns[:12])})",
+                option="--times",
+            ) from None
+        values = resolve(column, table.column)
+    if values is None:
+        raise RotcliUsageError(f"--times {spec}: column {col!r} of {path} is not numeric", option="--times")
+    return values.values
