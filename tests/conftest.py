@@ -14,6 +14,10 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # for `import oracle`
+# The processes the tests start (the CLI, its spawned and Dask workers) import tests/hooks's
+# sitecustomize: the ROTCLI_TEST_CRASH hook of tests/test_datasets_*.py, out of the package.
+_HOOKS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "hooks")
+os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (_HOOKS, os.environ.get("PYTHONPATH")) if p)
 
 # The CLI converts small inputs with the NumPy reference unless a device is named
 # (rotcli.conversion.arrays.SMALL_JOB_ROWS).  The suite's CLI tests use small files to test

@@ -254,6 +254,7 @@ def test_the_crash_hook_dies_half_way_through_a_file(tmp_path, monkeypatch):
     """The worker the crash tests kill dies with the first 1,024 of 2,500 rows in its temporary
     file (half-written, not whole and not yet renamed), and that file is removed.
     Planted bug caught: the crash tests' 300-row files in chunks raised to 1,024 (one chunk)."""
+    from hooks import rotcli_crash_hook as hook
     from rotcli.datasets import jobs
     from rotcli.io import writer
 
@@ -269,8 +270,9 @@ def test_the_crash_hook_dies_half_way_through_a_file(tmp_path, monkeypatch):
         raise Died("worker died")
 
     monkeypatch.setattr(writer.TableSink, "write", writer.TableSink.write)  # the hook replaces it
-    monkeypatch.setattr(jobs, "_in_worker", True)
-    monkeypatch.setattr(jobs.os, "_exit", exit_here)
+    monkeypatch.setattr(hook, "_in_a_worker", lambda: True)  # the hook lives in tests/hooks (issue 23)
+    monkeypatch.setattr(jobs, "call_verb", hook.wrapped(jobs.call_verb))
+    monkeypatch.setattr(hook.os, "_exit", exit_here)
     monkeypatch.setenv("ROTCLI_TEST_CRASH", "dies_always")
     r = run(["convert", tmp_path / "in", "-o", out, *CRASH_EXTRA])
     assert r.code == 1 and "worker died" in r.err, r.err

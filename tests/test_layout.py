@@ -23,7 +23,7 @@ ALLOWED = {
     "rates": {"conversion", "resampling", "engine", "reference", "specs", "errors", "timebase"},
     "comparison": {"reference", "specs", "errors", "timebase"},
     "plot": {"conversion", "reference", "specs", "errors", "io", "timebase"},
-    "datasets": {"errors", "io"},  # runs the cli's commands, handed over by reference
+    "datasets": {"errors", "io", "conversion", "resampling"},  # runs convert_file / resample_file
 }
 
 
@@ -129,3 +129,17 @@ def test_functions_stay_readable():
                 if lines > MAX_FUNCTION_LINES and f"`{where}`" not in doc:
                     long.append(f"{where} ({lines} lines)")
     assert not long, f"functions over {MAX_FUNCTION_LINES} lines not listed in docs/architecture.md: {long}"
+
+
+def test_datasets_call_the_library_not_the_cli():
+    """rotcli/datasets/ runs the file-level functions with a job: no click, no rotcli.cli."""
+    bad = []
+    for mod, path in _modules():
+        if _part(mod) != "datasets":
+            continue
+        tree = ast.parse(open(path, encoding="utf-8").read())
+        names = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+        names |= {n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and not n.level}
+        bad += [f"{mod} imports {n}" for n in names if n == "click" or n.startswith("click.")]
+        bad += [f"{mod} imports {t}" for t in _imports(mod, path) if t.startswith("rotcli.cli")]
+    assert not bad, bad

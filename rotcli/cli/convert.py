@@ -65,8 +65,6 @@ def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device
     Frames: Order: --axes, then --pre/--post, then --relative-to, then --invert
     (R' = PRE . P R P^T . POST); see docs/frames.md.
     """
-    if run_if_dataset("convert", inputs, io_kwargs):
-        return
     from ..conversion.files import ConvertJob, convert_file
 
     job = ConvertJob(
@@ -76,5 +74,7 @@ def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device
         times_output=times_output, time=time_col, time_unit=time_unit, quiet=quiet,
         read=read_options_from(io_kwargs), write=write_options_from(io_kwargs),
     )
+    if run_if_dataset("convert", inputs, io_kwargs, job):
+        return
     convert_file(inputs[0], io_kwargs.get("output"), job, on_note=note,
                  progress=Progress(enabled=progress, label="converting"))

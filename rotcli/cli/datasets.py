@@ -22,8 +22,9 @@ def dataset_options(f):
     return f
 
 
-def run_if_dataset(command: str, inputs, kwargs: dict) -> bool:
-    """Run the many-file form and return True, unless this is one file into a file -o.
+def run_if_dataset(verb: str, inputs, kwargs: dict, job) -> bool:
+    """Run the many-file form of ``verb`` with ``job`` and return True, unless this is one file
+    into a file -o.
 
     Pops --jobs/--scheduler/--fail-fast from ``kwargs`` either way.
     """
@@ -36,11 +37,6 @@ def run_if_dataset(command: str, inputs, kwargs: dict) -> bool:
         return False
     from ..datasets.driver import run_dataset
 
-    from .io_options import read_options_from
-
-    ctx = click.get_current_context()
-    params = dict(ctx.params)
-    ref = f"{ctx.command.callback.__module__}:{command}"  # each job imports and runs this command
-    run_dataset(ref, params, ropts=read_options_from(params), jobs=jobs, scheduler=scheduler,
-                fail_fast=fail_fast)
+    params = dict(click.get_current_context().params)
+    run_dataset(verb, params, job, jobs=jobs, scheduler=scheduler, fail_fast=fail_fast)
     return True

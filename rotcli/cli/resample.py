@@ -98,8 +98,6 @@ def resample(inputs, time_col, rate, step, times_file, method, from_spec, column
     -o OUTDIR, one output per file; with --by, every track is resampled whole wherever its
     rows lie, into OUTDIR/KEY=VALUE/part-0.parquet (see docs/scale.md).
     """
-    if run_if_dataset("resample", inputs, io_kwargs):
-        return
     from ..resampling.files import ResampleJob, resample_file
 
     job = ResampleJob(
@@ -111,5 +109,7 @@ def resample(inputs, time_col, rate, step, times_file, method, from_spec, column
         position=position, times_output=times_output,
         read=read_options_from(io_kwargs), write=write_options_from(io_kwargs),
     )
+    if run_if_dataset("resample", inputs, io_kwargs, job):
+        return
     resample_file(inputs[0], io_kwargs.get("output"), job, on_note=note,
                   progress=Progress(enabled=progress, label="resample: reading"))

@@ -25,17 +25,19 @@ def _abs_times(spec):
     return spec
 
 
-def job_params(params: dict) -> dict:
-    """The command's parameters as each job gets them (inputs and output are set per job)."""
+def job_files(params: dict) -> dict:
+    """The files every job of a run reads, by absolute path ({times, times_input}: as
+    :func:`rotcli.datasets.jobs.file_job` takes them); --times-output, which names one file
+    that every job would write, is refused."""
     if params.get("times_output"):
         raise RotcliUsageError(
             "--times-output names one file, and every input would write it; convert the files one "
             "at a time for KITTI times files", option="--times-output")
-    p = {k: v for k, v in params.items() if k not in ("inputs", "output")}
-    for k in ("times_file", "times_input"):  # files every job reads: by absolute path
-        if p.get(k):
-            p[k] = _abs_times(p[k])
-    return p
+    out = {}
+    for key, name in (("times_file", "times"), ("times_input", "times_input")):
+        if params.get(key):
+            out[name] = _abs_times(params[key])
+    return out
 
 
 class Notes:

@@ -14,19 +14,19 @@ import os
 import time
 
 from ..errors import RotcliUsageError
-from .common import Notes, check_existing, clean_temporaries, echo, summary, execute, job_params
+from .common import Notes, check_existing, clean_temporaries, echo, execute, job_files, summary
 from .inputs import expand_inputs, plan_outputs
+from .jobs import file_job, run_file
 from .progress import FilesProgress
 
 _VERB = {"convert": "converted", "resample": "resampled"}
 
 
-def run_dataset(command: str, params: dict, *, ropts=None, jobs: int, scheduler: str | None,
-                fail_fast: bool) -> None:
-    """``rotcli COMMAND INPUT... -o OUTDIR`` (see the module's docstring).
+def run_dataset(verb: str, params: dict, job, *, jobs: int, scheduler: str | None, fail_fast: bool) -> None:
+    """``rotcli VERB INPUT... -o OUTDIR`` (see the module's docstring).
 
-    ``command``: the click command as 'module:name' (each job imports and runs it on one
-    file); ``params``: its parsed parameters; ``ropts``: its ReadOptions (for ``--by``).
+    ``verb``: 'convert' or 'resample'; ``params``: the command's parsed parameters (where the
+    files go); ``job``: its ConvertJob or ResampleJob, which every file runs with.
     """
     from .runner import make_runner
 
@@ -38,19 +38,18 @@ def run_dataset(command: str, params: dict, *, ropts=None, jobs: int, scheduler:
         )
     quiet = bool(params.get("quiet"))
     items = expand_inputs(params["inputs"], output)
-    verb = command.rpartition(":")[2]
     by = params.get("by") if verb == "resample" else None
     if by:
         from .shuffle_run import run_by
 
-        return run_by(command, params, ropts, items, output, jobs=jobs, scheduler=scheduler, fail_fast=fail_fast)
+        return run_by(params, job, items, output, jobs=jobs, scheduler=scheduler, fail_fast=fail_fast)
     outs = plan_outputs(items, output, params.get("output_format"))
     check_existing(outs, bool(params.get("overwrite")), [it.path for it in items])
     # Checked once, here, before any job ran.  A job may run twice (Dask reruns the tasks of a
     # worker that died before its results arrived): a second run replaces its own first output.
-    jp = dict(job_params(params), overwrite=True)
+    each = file_job(job, **job_files(params), overwrite=True)
     tasks = [
-        {"command": command, "params": jp, "input": os.path.abspath(it.path), "output": os.path.abspath(o),
+        {"verb": verb, "job": each, "input": os.path.abspath(it.path), "output": os.path.abspath(o),
          "label": it.path}
         for it, o in zip(items, outs)
     ]
@@ -59,8 +58,6 @@ def run_dataset(command: str, params: dict, *, ropts=None, jobs: int, scheduler:
     bar = FilesProgress(params.get("progress"), verb, items)
     runner = make_runner(min(jobs, len(tasks)), scheduler)
     try:
-        from .jobs import run_file
-
         good, failed = execute(runner, run_file, tasks, names, fail_fast=fail_fast, notes=Notes(quiet), bar=bar)
     finally:
         bar.close()

@@ -1,10 +1,11 @@
-"""What a worker runs for one file: the single-file command itself.
+"""What a worker runs for one file: the file-level function of the verb, with the run's job.
 
-:func:`run_file` calls the click command's own function (``rotcli convert FILE -o OUT``
-with the run's options), so every output file is byte-identical to what the single-file
-command writes.  It returns a small dict (picklable, for Dask and spawned processes):
-``ok``, ``error`` (one line naming the file), ``notes`` (what the command would have said on
-stderr) and ``seconds``.  Nothing raises out of it but a dying process.
+:func:`run_file` calls ``rotcli.convert_file`` or ``rotcli.resample_file`` (the single-file
+commands are one call of them too), so every output file is byte-identical to what the
+single-file command writes.  It returns a small dict (picklable, for Dask and spawned
+processes): ``ok``, ``error`` (one line naming the file), ``notes`` (what the command would
+have said on stderr, as values) and ``seconds``.  Nothing raises out of it but a dying
+process.
 
 The OpenCL context lives as long as the worker process: rotcli.engine.context keeps one
 per (device, precision), so the second file on a worker builds nothing.
@@ -12,74 +13,19 @@ per (device, precision), so the second file on a worker builds nothing.
 
 from __future__ import annotations
 
-import io
+import dataclasses
 import os
-import sys
 import time
 
-# Test hook, read by workers only (never the driver): ROTCLI_TEST_CRASH=TEXT makes a worker
-# process exit abruptly after writing the first batch of any input whose path contains
-# TEXT; TEXT@FOLDER does so once per input (a marker file in FOLDER remembers it); several
-# such specs may be given, separated by commas.  Used by
-# tests/test_datasets_*.py to check that a dying worker leaves no half-written file.
-CRASH_ENV = "ROTCLI_TEST_CRASH"
-_in_worker = False
+from ..conversion.files import convert_file
+from ..errors import RotcliError
+from ..resampling.files import resample_file
 
-
-def mark_worker() -> None:
-    """Called once in each worker process (spawned or Dask)."""
-    global _in_worker
-    _in_worker = True
-
-
-def _in_a_worker() -> bool:
-    if _in_worker:
-        return True
-    try:
-        from distributed import get_worker
-
-        get_worker()
-        return True
-    except (ImportError, ValueError):
-        return False
-
-
-def _arm_crash(path: str) -> None:
-    for spec in os.environ.get(CRASH_ENV, "").split(","):
-        text, _, marker_dir = spec.partition("@")
-        if not text or text not in path or not _in_a_worker():
-            continue
-        if marker_dir:
-            marker = os.path.join(marker_dir, os.path.basename(path) + ".crashed")
-            if os.path.exists(marker):
-                continue
-            open(marker, "w").close()
-        _crash_after_first_write()
-        return
-
-
-def _crash_after_first_write() -> None:
-    from ..io import writer
-
-    original = writer.TableSink.write
-
-    def write_then_die(self, table):
-        original(self, table)
-        if self._out is not None:
-            self._out.flush()
-        os._exit(70)
-
-    writer.TableSink.write = write_then_die
+FILE_FUNCTIONS = {"convert": convert_file, "resample": resample_file}
 
 
 def describe_error(exc: BaseException) -> str:
     """One line for an exception, worded as rotcli.cli.main words it."""
-    import click
-
-    from ..errors import RotcliError
-
-    if isinstance(exc, click.ClickException):
-        return " ".join(exc.format_message().split())
     if isinstance(exc, RotcliError):
         return " ".join(str(exc).split())
     if isinstance(exc, MemoryError):
@@ -90,50 +36,35 @@ def describe_error(exc: BaseException) -> str:
     return f"internal error ({type(exc).__name__}: {' '.join(str(exc).split())}); rerun with --debug and report it"
 
 
-def _command(ref: str):
-    """'package.module:name' -> the click command's function (imported here, in the worker).
+def file_job(job, *, times=None, times_input=None, **write_changes):
+    """``job`` as each file's run gets it: the files every job reads by absolute path
+    (``times``: --times, ``times_input``: --times-input) and ``write_changes`` to its write options."""
+    changes = {"write": dataclasses.replace(job.write, **write_changes)}
+    if times_input is not None:
+        changes["read"] = dataclasses.replace(job.read, times_file=times_input)
+    if times is not None:
+        changes["times"] = times
+    return dataclasses.replace(job, **changes)
 
-    The CLI hands rotcli.datasets its commands by reference, so that this package does not
-    import rotcli.cli (which imports it) and a Dask worker imports the command by name.
-    """
-    import importlib
 
-    module, _, name = ref.partition(":")
-    return getattr(importlib.import_module(module), name).callback
-
-
-def call_command(ref: str, params: dict, src: str, out: str, *, label: str | None = None) -> dict:
-    """Run the command ``ref`` ('module:name') on one input ``src`` into ``out`` with the run's
-    other ``params``.
+def call_verb(verb: str, job, src: str, out: str, *, label: str | None = None) -> dict:
+    """Run ``verb`` ('convert' or 'resample') with ``job`` on one input ``src`` into ``out``.
 
     ``label``: how messages name ``src`` (default: ``src`` itself).
     """
     t0 = time.monotonic()
-    kw = dict(params)
-    kw.update(inputs=(src,), output=out, jobs=1, scheduler=None, fail_fast=False)
-    if "progress" in kw:
-        kw["progress"] = False
-    cmd = _command(ref)
-    saved = sys.stderr
-    buf = io.StringIO()
-    sys.stderr = buf
+    notes: list = []
     error = None
     try:
         folder = os.path.dirname(out)
         if folder:
             os.makedirs(folder, exist_ok=True)
-        _arm_crash(src)
-        cmd(**kw)
+        FILE_FUNCTIONS[verb](src, out, job, on_note=notes.append)
     except KeyboardInterrupt:
         raise
     except BaseException as exc:  # noqa: BLE001 - reported per file, the run goes on
-        if isinstance(exc, SystemExit) and not exc.code:
-            error = None
-        else:
-            error = describe_error(exc)
-    finally:
-        sys.stderr = saved
-    notes = [ln for ln in buf.getvalue().splitlines() if ln.strip()]
+        error = describe_error(exc)
+    notes = [ln for ln in notes if ln.strip()]
     if label is not None:
         notes = [ln.replace(src, label) for ln in notes]
         if error:
@@ -145,5 +76,5 @@ def call_command(ref: str, params: dict, src: str, out: str, *, label: str | Non
 
 
 def run_file(task: dict) -> dict:
-    """One file of a run: ``task`` = {command ('module:name'), params, input, output, label}."""
-    return call_command(task["command"], task["params"], task["input"], task["output"], label=task.get("label"))
+    """One file of a run: ``task`` = {verb, job, input, output, label}."""
+    return call_verb(task["verb"], task["job"], task["input"], task["output"], label=task.get("label"))

@@ -58,9 +58,6 @@ class InProcess:
 
 def _worker_main(conn):
     """A spawned worker: take a (fn, task) at a time, send its result back."""
-    from . import jobs
-
-    jobs.mark_worker()
     while True:
         try:
             msg = conn.recv()

@@ -24,7 +24,7 @@ import hashlib
 import os
 from urllib.parse import quote
 
-from .jobs import call_command, describe_error
+from .jobs import call_verb, describe_error
 
 DEFAULT_PARTITION = "__HIVE_DEFAULT_PARTITION__"
 
@@ -140,7 +140,7 @@ def resample_track(task: dict) -> dict:
 
     import pyarrow.parquet as pq
 
-    from ..io import WriteOptions, open_output
+    from ..io import open_output
 
     t0 = time.monotonic()
     label, by_cols = task["label"], task["by"]
@@ -149,17 +149,13 @@ def resample_track(task: dict) -> dict:
     track_out = os.path.join(folder, "resampled.parquet")
     try:
         pq.write_table(_concat([pq.read_table(p) for p in task["pieces"]]), track_in)
-        params = dict(task["params"], output_format="parquet", float_format=None, overwrite=True)
-        res = call_command(task["command"], params, track_in, track_out, label=label)
+        res = call_verb("resample", task["job"], track_in, track_out, label=label)
         if not res["ok"]:
             return res
         table = pq.read_table(track_out)
         table = table.drop_columns([c for c in by_cols if c in table.column_names])
-        p = task["params"]
-        wopts = WriteOptions(format=p.get("output_format"), float_format=p.get("float_format"),
-                             overwrite=bool(p.get("overwrite")), infer_text=False)
         os.makedirs(os.path.dirname(task["output"]), exist_ok=True)
-        with open_output(task["output"], wopts) as sink:
+        with open_output(task["output"], task["write"]) as sink:
             sink.write(table)
         return {"ok": True, "error": None, "notes": res["notes"], "seconds": time.monotonic() - t0}
     except KeyboardInterrupt:

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import shutil
 import tempfile
 import time
 
 from ..errors import RotcliError, RotcliUsageError
-from .common import Notes, check_existing, clean_temporaries, echo, summary, execute, job_params
+from .common import Notes, check_existing, clean_temporaries, echo, execute, job_files, summary
+from .jobs import file_job
 from .progress import FilesProgress
 from .shuffle import gather, key_label, key_path, resample_track, split_file
 
@@ -22,8 +24,8 @@ class _Keys:
         self.path = label
 
 
-def run_by(command: str, params, ropts, items, outdir, *, jobs: int, scheduler, fail_fast: bool) -> None:
-    """``command``: the resample command's 'module:name'; ``ropts``: its ReadOptions."""
+def run_by(params, job, items, outdir, *, jobs: int, scheduler, fail_fast: bool) -> None:
+    """``params``: the resample command's parsed parameters; ``job``: its ResampleJob."""
     from ..io.options import normalise_format
     from .runner import make_runner
 
@@ -40,7 +42,8 @@ def run_by(command: str, params, ropts, items, outdir, *, jobs: int, scheduler, 
                                "folder of key=value partitions", option="--output")
     os.makedirs(outdir, exist_ok=True)
     scratch = tempfile.mkdtemp(prefix=".rotcli-shuffle-", dir=outdir)
-    jp = job_params(params)
+    files = job_files(params)
+    ropts = job.read
     names = [it.path for it in items]
     t0 = time.monotonic()
     runner = make_runner(jobs, scheduler)
@@ -48,7 +51,7 @@ def run_by(command: str, params, ropts, items, outdir, *, jobs: int, scheduler, 
     outs: list = []
     try:
         split_tasks = [
-            {"params": jp, "ropts": ropts, "input": os.path.abspath(it.path), "partitions": it.partitions,
+            {"ropts": ropts, "input": os.path.abspath(it.path), "partitions": it.partitions,
              "by": by_cols,
              "scratch": scratch, "index": i}
             for i, it in enumerate(items)
@@ -68,9 +71,12 @@ def run_by(command: str, params, ropts, items, outdir, *, jobs: int, scheduler, 
         outs = [os.path.join(outdir, key_path(by_cols, k), "part-0" + _EXT[fmt]) for k, _, _ in tracks]
         check_existing(outs, bool(params.get("overwrite")))
         labels = [f"{outdir}: track {key_label(by_cols, k)}" for k, _, _ in tracks]
-        jp = dict(jp, overwrite=True)  # checked just above; a rerun replaces its own output
+        # checked just above; a rerun replaces its own output.  Each track is resampled into a
+        # Parquet file and written from there, without its --by columns, in the run's format
+        track_job = file_job(job, **files, format="parquet", float_format=None, overwrite=True)
+        write = dataclasses.replace(job.write, format=params.get("output_format"), overwrite=True, infer_text=False)
         track_tasks = [
-            {"command": command, "params": jp, "by": by_cols, "pieces": pieces, "label": lab,
+            {"job": track_job, "write": write, "by": by_cols, "pieces": pieces, "label": lab,
              "output": os.path.abspath(o)}
             for (k, pieces, _), lab, o in zip(tracks, labels, outs)
         ]
