@@ -73,20 +73,6 @@ def note(msg: str) -> None:
     click.echo(msg, err=True)
 
 
-def group_finder(src, col_groups, from_spec, candidates, tell: bool):
-    """What finds the rotation groups of an open input (rotcli.io.find_groups)."""
-    from ..io.columns import find_groups
-
-    return lambda: find_groups(src, col_groups, from_spec, candidates, on_note=note, tell=tell)
-
-
-def note_renamed(src) -> None:
-    """One note for each repeated column name the reader made unique."""
-    for new_name, old_name in src.renamed.items():
-        note(f"note: {src.name}: column name {old_name!r} appears more than once; "
-             f"a later one is written as {new_name!r}")
-
-
 def frame_options(f):
     """--axes, --pre, --post, --invert, --relative-to, --drop-reference."""
     opts = [

@@ -7,6 +7,7 @@ chunk after chunk, carrying the quaternion sign across chunks for ``--sign conti
 
 from __future__ import annotations
 
+import itertools
 import os
 from dataclasses import dataclass, field
 
@@ -87,6 +88,26 @@ def open_converter(device, precision: str = "auto", on_note=None, rows: int | No
             on_note(line)
         converter.on_note = on_note  # a later fallback to NumPy (kernel build failure) says so
     return converter
+
+
+def job_rows(src, batches):
+    """(rows, batches): the whole input's row count where it is below small_job_rows()
+    (else None), decided from the input alone, never from how it is chunked (issue 30:
+    the first chunk of ``--chunk-rows 7`` looked like a big job, so the output's last
+    digits depended on the chunk size).  Parquet: the row count in its metadata; text:
+    chunks are read ahead until the threshold is reached or the input ends (at most
+    small_job_rows() rows wait).  ``batches``: what to iterate instead of the ones given."""
+    limit = small_job_rows()
+    known = getattr(src, "num_rows", None)
+    if known is not None:
+        return (known if known < limit else None), batches
+    head, rows = [], 0
+    for batch in batches:
+        head.append(batch)
+        rows += batch.num_rows
+        if rows >= limit:
+            return None, itertools.chain(head, batches)
+    return rows, iter(head)
 
 
 class Converter:

@@ -9,7 +9,6 @@ many-file run (rotcli.datasets).
 from __future__ import annotations
 
 import dataclasses
-import itertools
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
@@ -18,7 +17,7 @@ from ..io import ReadOptions, WriteOptions, find_groups, open_table, split_colum
 from ..io.layouts import OutputPlan
 from ..io.readahead import read_ahead
 from ..specs import Spec, parse_spec
-from .arrays import device_named, open_converter
+from .arrays import device_named, job_rows, open_converter
 from .tables import TableConverter
 
 
@@ -139,7 +138,9 @@ class Notes:
         return None if quiet else self
 
 
-class _NoProgress:
+class NoProgress:
+    """No progress shown (the default of the file-level functions)."""
+
     def update(self, rows):
         pass
 
@@ -178,7 +179,7 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
     """
     say = Notes(on_note)
     tell = say.if_not(job.quiet)
-    progress = progress or _NoProgress()
+    progress = progress or NoProgress()
     write = dataclasses.replace(job.write)  # the input's header text is kept in it
     plan = job.output_plan(output, keep_input=job.keep_input)
     if job.to_spec is None and plan.layout is None:
@@ -213,13 +214,11 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
 
 def _stream(src, sink, table_converter, job, tell, progress) -> None:
     """Every batch of ``src`` through ``table_converter`` into ``sink``; with no device named,
-    the device is chosen once the first two batches say whether the input is small."""
+    the device is chosen once the input's row count says whether it is small (job_rows)."""
     batches = read_ahead(src.batches(numeric=table_converter.numeric_columns))
     if table_converter.converter is None:
-        head = list(itertools.islice(batches, 2))
-        rows = sum(b.num_rows for b in head) if len(head) < 2 else None
+        rows, batches = job_rows(src, batches)
         table_converter.converter = open_converter(job.device, job.precision, tell, rows=rows)
-        batches = itertools.chain(head, batches)
     wrote = False
     for batch in batches:
         sink.write(table_converter.convert_batch(batch))

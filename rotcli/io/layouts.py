@@ -5,8 +5,8 @@ which spec and names, and which sink writes it."""
 from __future__ import annotations
 
 from ..errors import RotcliUsageError
-from .columns import split_columns
-from .options import output_layout
+from .columns import resolve_names, resolve_time, split_columns
+from .options import output_layout, unknown_extension_note
 
 
 class OutputPlan:
@@ -16,6 +16,7 @@ class OutputPlan:
                  col_groups=(), out_groups=(), keep_input=False, by=None, times_file=None):
         self.output = output
         self.layout = layout = output_layout(output, output_format)
+        self.format_note = unknown_extension_note(output, output_format)
         self.source = None
         self.pose = None
         if layout == "bvh":
@@ -62,6 +63,8 @@ class OutputPlan:
         """The rotation groups: each BVH joint's rotation channels (``hinges``: joints with one
         or two too, rotcli.io.bvh_writer.bvh_groups), else ``find()``."""
         self.source = src
+        if tell is not None and self.format_note:
+            tell(self.format_note)
         if self.layout == "bvh":
             from .bvh_writer import bvh_groups, require_skeleton
 
@@ -96,8 +99,10 @@ class OutputPlan:
         if self.layout not in (None, "bvh"):
             from .poses import plan_pose_output
 
-            self.pose = plan_pose_output(src, self.layout, groups, time=time, time_unit=time_unit,
-                                         position=self.position, times_output=self.times_output)
+            position = resolve_names(src, self.position, "--position") if self.position else None
+            self.pose = plan_pose_output(src, self.layout, groups, time=resolve_time(src, time),
+                                         time_unit=time_unit, position=position,
+                                         times_output=self.times_output)
 
     def positions(self, groups, frame, relative_to, tell=None):
         """The position triples that follow the frame: (group index or None, (x, y, z)) each

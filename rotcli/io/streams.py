@@ -24,6 +24,39 @@ def read_raw(read, size: int, name: str) -> bytes:
         raise RotcliError(f"{name}: {exc}") from None
 
 
+class _CrAsLf:
+    """A stream whose CR bytes read as LF: a file of CR-only line ends (old Mac exporters)."""
+
+    def __init__(self, raw):
+        self._raw = raw
+
+    def read(self, size: int = -1) -> bytes:
+        return self._raw.read(size).replace(b"\r", b"\n")
+
+
+def cr_only_lines(sample: bytes, raw, name: str):
+    """(sample, raw, notes): where the first read holds CR line ends and no LF, both read
+    with CR as LF (issue 30: the whole file was one header line), with a note saying so."""
+    if b"\n" in sample or b"\r" not in sample:
+        return sample, raw, []
+    return sample.replace(b"\r", b"\n"), _CrAsLf(raw), [f"{name}: the line ends are CR only (old Mac); read as line ends"]
+
+
+def _bad_row_not_utf8(unraisable, _previous=sys.unraisablehook) -> None:
+    """pyarrow decodes a bad row's text before it calls reader._BadLines, and prints the
+    UnicodeDecodeError as 'Exception ignored in ...' (a traceback on stderr) when it fails:
+    keep the one-line error instead, naming the file (the row then fails to parse)."""
+    obj = unraisable.object
+    if type(obj).__name__ == "_BadLines" and isinstance(unraisable.exc_value, UnicodeDecodeError):
+        obj.src._bad_message = (f"{obj.src.name}: a line has the wrong number of fields and is not UTF-8 "
+                                "text; check the file's encoding and --delimiter")
+        return
+    _previous(unraisable)
+
+
+sys.unraisablehook = _bad_row_not_utf8
+
+
 def open_binary(path: str):
     """A binary stream for path ('-' = stdin), gunzipped for .gz."""
     if path == "-":

@@ -15,13 +15,14 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from ..conversion.arrays import open_converter
-from ..conversion.files import FileResult, Notes, RotationOptions, _NoProgress, say_renamed
+from ..conversion.files import FileResult, Notes, RotationOptions, NoProgress, say_renamed
 from ..conversion.relative import reference_index
-from ..errors import RotcliUsageError
-from ..io import find_groups, infer_types, open_table
-from ..io.timecols import choose, describe, parse_time_option, resolve, time_candidates
-from ..timebase import check_time_base, exact, seconds
-from .tables import resample_table
+from ..errors import RotcliError, RotcliUsageError
+from ..io import find_groups, infer_types, open_table, resolve_names, resolve_time
+from ..io.budget import WholeFile, output_bound
+from ..io.timecols import OwnTimes, choose, describe, own_unit, parse_time_option, resolve, time_candidates, times_in
+from ..timebase import MAX_SAMPLES, check_time_base, exact, seconds
+from .tables import require_rows, resample_table
 
 
 def _angle_units(given) -> tuple:
@@ -80,6 +81,7 @@ class _SourcePlan:
     that are linear or angles whatever their names say."""
 
     time: str | None
+    by: list | None
     own_unit: str | None
     time_parts: list
     groups: list
@@ -119,7 +121,7 @@ def resample_file(input, output, job: ResampleJob, *, on_note=None, progress=Non
     """
     say = Notes(on_note)
     tell = say.if_not(job.quiet)
-    progress = progress or _NoProgress()
+    progress = progress or NoProgress()
     write = dataclasses.replace(job.write)  # the input's header text is kept in it
     plan = job.output_plan(output, by=job.by, times_file=job.times)
     # A named device is set up (and checked) first; the default waits for the row count, so
@@ -131,6 +133,8 @@ def resample_file(input, output, job: ResampleJob, *, on_note=None, progress=Non
         frame_time = _frame_time(job.rate, job.step) if plan.layout == "bvh" else None
         if plan.layout is None:
             src.keep_header_text(write)
+        src.guard = WholeFile(src, "resample", "rotcli convert streams a file of any size (without "
+                              "resampling); or resample parts of it (split by --by values or time)")
         inputs = [input] + ([job.times] if job.times else [])
         with plan.open(write, inputs, frame_time=frame_time) as sink:
             # a BVH's channels are numbers (whole-number text too: never an integer column)
@@ -150,21 +154,24 @@ def resample_file(input, output, job: ResampleJob, *, on_note=None, progress=Non
 def _plan_source(src, plan, job, say, tell) -> _SourcePlan:
     """The time column, groups, positions and column roles of an open input (usage errors
     before any output is opened)."""
-    time_col = default_time_column(src, job.time)
+    time_col = resolve_time(src, default_time_column(src, job.time))
+    by_cols = resolve_names(src, job.by, "--by") if job.by else None
     own_unit = getattr(src, "time_unit", None)  # a format's own (EuRoC: ns)
     if time_col is not None:
         time_parts = parse_time_option(time_col, src.columns, src.name).parts
     else:  # chosen from the values when the table is read (see pick_time)
         time_parts = [p for candidate in time_candidates(src.columns) for p in candidate.parts]
-    for c in job.by or ():
+    for c in by_cols or ():
         if c not in src.columns:
             raise RotcliUsageError(f"{src.name}: --by column {c!r} is not a column", option="--by")
-    candidates = [c for c in src.columns if c not in time_parts and c not in (job.by or ())]
+    candidates = [c for c in src.columns if c not in time_parts and c not in (by_cols or ())]
     groups = plan.groups(src, lambda: find_groups(src, job.columns, job.from_spec, candidates, on_note=say,
                                                   tell=not job.quiet),
                          tell, hinges=job.frame is None and job.relative_to is None)
     plan.bind(src, groups, time=time_col, time_unit=job.time_unit or own_unit)
     positions = plan.positions(groups, job.frame, job.relative_to, tell)
+    if plan.pose is not None and job.max_gap is not None:
+        plan.pose.drop_gaps = True  # no 'nan' lines in TUM/KITTI/EuRoC
     if not job.quiet:
         say_renamed(src, say)
     out_groups = plan.out_columns(job.out_columns)
@@ -185,7 +192,7 @@ def _plan_source(src, plan, job, say, tell) -> _SourcePlan:
         linear += list(plan.pose.positions)
     linear += [c for _, triple in positions for c in triple if c not in linear]
     declared = getattr(getattr(src, "header", None), "angle_unit", None)
-    return _SourcePlan(time_col, own_unit, list(time_parts), groups, specs, positions, rotation_columns, linear,
+    return _SourcePlan(time_col, by_cols, own_unit, list(time_parts), groups, specs, positions, rotation_columns, linear,
                        units, declared)
 
 
@@ -193,7 +200,8 @@ def pick_time(table, time_col, source_name: str, time_unit, own_unit, tell=None)
     """The time column of a table read whole: (its label, its unit, its values or None).
 
     ``time_col`` None: the one `rotcli info` names (``tell`` hears which); its unit: ``time_unit``,
-    else the format's ``own_unit``, else the one its name or values say, else seconds."""
+    else the format's ``own_unit``, else the one its name or values say, else seconds;
+    secs+nsecs and ISO text are int64 ns whatever ``time_unit`` (as resample_table)."""
     if time_col is None:
         values = choose(table.column_names, table.column)
         if values is None:
@@ -206,12 +214,15 @@ def pick_time(table, time_col, source_name: str, time_unit, own_unit, tell=None)
         values = resolve(parse_time_option(time_col, table.column_names, source_name), table.column)
     label = values.col.label if values is not None else time_col
     found = values.unit if values is not None and values.kind == "number" else None
+    if values is not None and values.kind != "number":
+        return label, "ns", values
     return label, time_unit or own_unit or found or "s", values
 
 
 def _resample_whole(table, src, plan, job, source: _SourcePlan, new_times, converter, say, tell):
     # the time column is chosen on its text: decimal seconds beyond a double's digits are
     # then read exactly (resample_table), every other column as its numbers
+    require_rows(table, f"{src.name}: ")
     rotation_columns = source.rotation_columns
     texts = [c for c in source.time_parts if c in table.column_names and c not in rotation_columns]
     table = infer_types(table, [c for c in table.column_names if c not in rotation_columns and c not in texts])
@@ -223,12 +234,16 @@ def _resample_whole(table, src, plan, job, source: _SourcePlan, new_times, conve
     table = infer_types(table, [c for c in texts if c != label])
     if converter is None:
         converter = open_converter(job.device, job.precision, tell, rows=table.num_rows)
+    integer = values is not None and values.values.dtype.kind == "i"
+    new_times = times_in(new_times, unit, integer) if new_times is not None else None
+    # --max-samples not given: the default bound, or fewer rows where memory is short
+    bound = job.max_samples if job.max_samples is not None else output_bound(MAX_SAMPLES, table.num_columns)
     return resample_table(
         table, label, new_times=new_times, groups=source.specs, rate=job.rate, step=job.step, start=job.start,
         end=job.end, time_unit=unit, method=job.method, to=plan.dst(job.to_spec), extrapolate=job.extrapolate,
-        max_gap=job.max_gap, by=list(job.by) if job.by else None, sort=job.sort, dedupe=job.dedupe,
+        max_gap=job.max_gap, by=source.by, sort=job.sort, dedupe=job.dedupe,
         converter=converter, source_name=src.name, unwrap=plan.unwrap, on_warning=say,
-        max_samples=job.max_samples, frame=job.frame, relative_to=job.relative_to,
+        max_samples=bound, frame=job.frame, relative_to=job.relative_to,
         drop_reference=job.drop_reference, positions=source.positions, linear=source.linear,
         angle_units=source.angle_units, declared_angle_unit=source.declared_angle_unit,
         on_note=tell or _ignore,
@@ -279,6 +294,8 @@ def read_times(spec: str, time_col, read_options, say):
         if col is None:
             if time_col is not None and time_col in src.columns:
                 col = time_col
+            elif getattr(src, "time_column", None) in src.columns:  # a layout's own (TUM, EuRoC)
+                col = src.time_column
             else:
                 found = choose(src.columns, table.column)
                 col = found.col.label if found is not None else src.columns[0]
@@ -292,4 +309,9 @@ def read_times(spec: str, time_col, read_options, say):
         values = resolve(column, table.column)
     if values is None:
         raise RotcliUsageError(f"--times {spec}: column {col!r} of {path} is not numeric", option="--times")
-    return values.values
+    if len(values.values) == 0:  # was an internal error writing ISO-8601 times (found by the fuzz)
+        raise RotcliError(f"--times {spec}: {src.name} holds no times (a header and no rows)")
+    # FILE's own unit (its layout's, its name's, an epoch magnitude), converted to the input's
+    # once that is known (times_in); None: the input's unit, as before
+    return OwnTimes(values, table.column(column.parts[0]), own_unit(values, getattr(src, "time_unit", None)),
+                    src.name)
