@@ -14,6 +14,9 @@ The Python API (nothing heavy is imported until it is used)::
     q4 = rotcli.integrate(times, gyro, frame="body", method="midpoint")
     res = rotcli.compare(t_ref, q_ref, t_est, q_est, align="world", delta="1s")  # docs/compare.md
     res.stats["angle"]["rmse"], res.alignment.options
+    b = rotcli.read_bvh("walk.bvh")                          # docs/skeleton.md
+    w = rotcli.forward_kinematics(b, end_sites=True)        # world rotations and positions
+    q4 = rotcli.lowpass(times, quats, cutoff=5.0, order=2)  # clean tracks: docs/clean.md
 """
 
 __version__ = "0.1.0"
@@ -41,8 +44,40 @@ __all__ = [
     "align_positions",
     "error_statistics",
     "RotcliError",
+    "Skeleton",
+    "Bvh",
+    "read_bvh",
+    "forward_kinematics",
+    "inverse_kinematics",
+    "rewrite_bvh_orders",
+    "scale_bvh_positions",
+    "bvh_to_table",
+    "table_to_bvh",
+    "lowpass",
+    "moving_mean",
+    "MovingMean",
+    "despike",
+    "fill",
+    "rotation_mean",
+    "track_means",
+    "tare",
     "__version__",
 ]
+
+# rotcli name -> (module under rotcli.skeleton, its name): docs/skeleton.md
+_SKELETON = {
+    "Skeleton": ("hierarchy", "Skeleton"),
+    "Bvh": ("hierarchy", "Bvh"),
+    "read_bvh": ("hierarchy", "read_bvh"),
+    "forward_kinematics": ("kinematics", "forward"),
+    "inverse_kinematics": ("kinematics", "inverse"),
+    "rewrite_bvh_orders": ("channels", "rewrite_orders"),
+    "scale_bvh_positions": ("channels", "scale_positions"),
+    "bvh_to_table": ("tables", "to_table"),
+    "table_to_bvh": ("tables", "from_table"),
+}
+
+_CLEAN = ("lowpass", "moving_mean", "MovingMean", "despike", "fill", "rotation_mean", "track_means", "tare")
 
 
 def __getattr__(name):
@@ -102,6 +137,15 @@ def __getattr__(name):
         from .engine.device import list_devices
 
         return list_devices
+    if name in _SKELETON:
+        import importlib
+
+        mod, attr = _SKELETON[name]
+        return getattr(importlib.import_module(f"rotcli.skeleton.{mod}"), attr)
+    if name in _CLEAN:
+        from . import clean
+
+        return getattr(clean, name)
     if name == "RotcliError":
         from .errors import RotcliError
 

@@ -23,6 +23,8 @@ ALLOWED = {
     "rates": {"conversion", "resampling", "engine", "reference", "specs", "errors", "timebase"},
     "comparison": {"reference", "specs", "errors", "timebase"},
     "plot": {"conversion", "reference", "specs", "errors", "io", "timebase"},
+    "skeleton": {"conversion", "engine", "reference", "specs", "errors", "io", "timebase"},
+    "clean": {"resampling", "conversion", "engine", "reference", "specs", "errors", "io", "timebase"},
     "datasets": {"errors", "io", "conversion", "resampling"},  # runs convert_file / resample_file
 }
 
