@@ -686,3 +686,18 @@ def test_compare_file_with_its_time_in_another_unit(tmp_path):
     assert np.allclose(other.x, gp.main.x, rtol=0, atol=1e-6)  # seconds vs ns: the same instants
     # (a float of epoch seconds holds them to 2.4e-7 s)
     assert abs(data.x_range[0]) < 1e-6 and abs(data.x_range[1] - (n - 1) * 0.005) < 1e-6
+
+
+def test_plot_finds_groups_as_convert_does(tmp_path):
+    """plot refuses a rotation column whose name the header holds twice, in convert's words
+    (rotcli.io.find_groups, issue 23).  Planted bug caught: plot/data.py discovering groups
+    without the uniqueness check (plotted one of the two 'qw' columns, exit 0)."""
+    f = tmp_path / "twice.csv"
+    rows = [f"{i * 0.01!r},1,0,0,0,{i}" for i in range(1200)]
+    f.write_text("t,qw,qx,qy,qz,qw\n" + "\n".join(rows) + "\n")
+    conv = run(["convert", f, "--to", "matrix", "-q"])
+    r = run(["plot", f, "-o", tmp_path / "x.png", "-q"])
+    assert conv.code == 1 and conv.error_lines, conv.err
+    assert r.code == conv.code and r.error_lines == conv.error_lines, r.err
+    assert "appears 2 times" in r.error_lines[0]
+    assert not (tmp_path / "x.png").exists()

@@ -202,16 +202,11 @@ def compare_source(spec: str) -> tuple[str, str | None]:
 
 
 def _main_groups(src, req, col_groups, from_spec):
-    from ..io import describe_groups, discover_groups, group_from_columns, resolve_names
+    from ..io import find_groups
 
-    notes = []
-    if col_groups:
-        groups = [group_from_columns(resolve_names(src, g, "-c/--columns"), from_spec, src.columns, src.name)
-                  for g in col_groups]
-    else:
-        cands = [c for c in src.columns if c not in req.parts]
-        groups = discover_groups(cands, from_spec, source_name=src.name)
-        notes.append(describe_groups(groups, src.name))
+    notes = []  # as convert and resample find them: -c checked (names that contradict --from), or found
+    groups = find_groups(src, col_groups, from_spec, [c for c in src.columns if c not in req.parts],
+                         on_note=notes.append)
     if len(groups) > MAX_GROUPS:
         raise RotcliUsageError(
             f"{src.name}: {len(groups)} rotation groups are too many for one figure (at most {MAX_GROUPS}); "
