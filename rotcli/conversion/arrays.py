@@ -7,6 +7,7 @@ chunk after chunk, carrying the quaternion sign across chunks for ``--sign conti
 
 from __future__ import annotations
 
+import itertools
 import os
 from dataclasses import dataclass, field
 
@@ -68,6 +69,47 @@ def small_job_rows() -> int:
         ) from None
 
 
+def device_named(device) -> bool:
+    """Whether a device was chosen (``device``, as --device, or ``ROTCLI_DEVICE``)."""
+    return bool(str(device or "").strip() or os.environ.get("ROTCLI_DEVICE", "").strip())
+
+
+def open_converter(device, precision: str = "auto", on_note=None, rows: int | None = None) -> "Converter":
+    """A Converter whose notes (NumPy fallback, no fp64, kernel builds) go to ``on_note``.
+
+    ``rows``: the whole input's row count when it is known to be small; below
+    small_job_rows(), with no device named, the NumPy reference does the work (OpenCL's
+    import, context and program load cost more than the math: docs/benchmarks.md)."""
+    if rows is not None and rows < small_job_rows() and not device_named(device):
+        device = "numpy"
+    converter = Converter(device, precision)
+    if on_note is not None:
+        for line in converter.notes:
+            on_note(line)
+        converter.on_note = on_note  # a later fallback to NumPy (kernel build failure) says so
+    return converter
+
+
+def job_rows(src, batches):
+    """(rows, batches): the whole input's row count where it is below small_job_rows()
+    (else None), decided from the input alone, never from how it is chunked (issue 30:
+    the first chunk of ``--chunk-rows 7`` looked like a big job, so the output's last
+    digits depended on the chunk size).  Parquet: the row count in its metadata; text:
+    chunks are read ahead until the threshold is reached or the input ends (at most
+    small_job_rows() rows wait).  ``batches``: what to iterate instead of the ones given."""
+    limit = small_job_rows()
+    known = getattr(src, "num_rows", None)
+    if known is not None:
+        return (known if known < limit else None), batches
+    head, rows = [], 0
+    for batch in batches:
+        head.append(batch)
+        rows += batch.num_rows
+        if rows >= limit:
+            return None, itertools.chain(head, batches)
+    return rows, iter(head)
+
+
 class Converter:
     """Converts arrays between specs on one device.
 
@@ -82,7 +124,7 @@ class Converter:
         self.notes: list[str] = []
         # called with each note that arises after construction (a fallback to NumPy)
         self.on_note = None
-        self.explicit = bool(str(device or "").strip() or os.environ.get("ROTCLI_DEVICE", "").strip())
+        self.explicit = device_named(device)
         self.choice = choose_device(device)
         if self.choice.note:
             self.notes.append(self.choice.note)
