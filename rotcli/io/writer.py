@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import os
 import re
@@ -13,8 +14,13 @@ from ..errors import RotcliError, RotcliUsageError
 from .atomic import AtomicFile, classify, error_for
 from .numeric import _PLAIN_INT, infer_column
 from .options import WriteOptions, resolve_format, split_gz
+from .textrows import _format_floats, _format_rows, _needs_quoting  # noqa: F401 (tests)
 
 from .reader import NATIVE_STRING_KEY  # noqa: E402
+
+# text output cut into this many row ranges, formatted at once (None: the usable cores;
+# rotcli.io.textpieces).  Tests set it to compare 1, 2 and 3 pieces.
+TEXT_PIECES = None
 
 
 def check_float_format(fmt: str | None):
@@ -50,20 +56,6 @@ def check_float_format(fmt: str | None):
             option="--float-format",
         )
     return f, pct
-
-
-def _format_floats(arr, spec):
-    import numpy as np
-    import pyarrow as pa
-
-    f, pct = spec
-    if isinstance(arr, pa.ChunkedArray):
-        arr = arr.combine_chunks()
-    valid = None if arr.null_count == 0 else np.asarray(arr.is_valid())
-    vals = arr.to_numpy(zero_copy_only=False).astype(np.float64).tolist()
-    # map over Python floats: about 2x faster than numpy.char.mod
-    txt = list(map(f.__mod__, vals)) if pct else [format(v, f) for v in vals]
-    return pa.array(txt, type=pa.string(), mask=None if valid is None else ~valid)
 
 
 def _header_line(names, delim: str) -> bytes:
@@ -104,6 +96,7 @@ class TableSink:
         self._names = None
         self._pq = None
         self._schema = None
+        self._pieces = None  # the PieceWriter of text output, made at the first rows
         self.rows = 0
 
     def _check(self, inputs):
@@ -187,6 +180,8 @@ class TableSink:
         if self._names is None and not self.binary:
             pass  # nothing was written: an empty output (no header known)
         try:
+            if self._pieces is not None:
+                self._pieces.finish()  # the last batch written; a write's error raised here
             if self._pq is not None:
                 self._pq.close()
             if self._gzip is not None:
@@ -199,6 +194,8 @@ class TableSink:
             raise error_for(self.name, exc) from None
 
     def _abort(self):
+        if self._pieces is not None:
+            self._pieces.cancel()  # no thread writes once the file is closed and removed
         if self._pq is not None:
             try:
                 self._pq.close()
@@ -238,7 +235,6 @@ class TableSink:
 
     def _write_text(self, table):
         import pyarrow as pa
-        import pyarrow.csv as pcsv
 
         names = table.column_names
         if self._names is None:
@@ -272,13 +268,14 @@ class TableSink:
             cols.append(col)
             quote.append(need)
         t2 = pa.table(cols, names=[f"c{i}" for i in range(len(cols))])
-        if not any(quote):
-            buf = pa.BufferOutputStream()
-            pcsv.write_csv(t2, buf, pcsv.WriteOptions(include_header=False, delimiter=self.delimiter,
-                                                      quoting_style="none", batch_size=8192))
-            self._out.write(buf.getvalue())
-            return
-        self._out.write(_join_rows(cols, quote, self.delimiter))
+        self._text_writer().submit(functools.partial(_format_rows, quote=quote, delim=self.delimiter), t2)
+
+    def _text_writer(self):
+        if self._pieces is None:
+            from .textpieces import PieceWriter
+
+            self._pieces = PieceWriter(self._out.write, pieces=TEXT_PIECES)
+        return self._pieces
 
     def _write_parquet(self, table):
         import pyarrow as pa
@@ -349,51 +346,6 @@ def _is_raw_text(field) -> bool:
     if not (pa.types.is_string(field.type) or pa.types.is_large_string(field.type)):
         return False
     return not (field.metadata and NATIVE_STRING_KEY in field.metadata)
-
-
-def _needs_quoting(col, special: bytes) -> bool:
-    """Whether a cell of a string (chunked) array holds one of the ``special`` bytes (the
-    delimiter, a quote, CR or LF).  Looks at the UTF-8 data buffers directly: in UTF-8
-    these ASCII bytes only ever stand for themselves (and pyarrow.compute, 30 ms to
-    import, stays out of a small job)."""
-    import numpy as np
-
-    for chunk in (col.chunks if hasattr(col, "chunks") else [col]):
-        if len(chunk) == 0:
-            continue
-        _, offsets, data = chunk.buffers()
-        if data is None:
-            continue
-        offs = np.frombuffer(offsets, dtype=np.int32, count=len(chunk) + 1, offset=chunk.offset * 4)
-        raw = np.frombuffer(data, dtype=np.uint8)[int(offs[0]):int(offs[-1])]
-        if np.isin(raw, np.frombuffer(special, dtype=np.uint8)).any():
-            return True
-    return False
-
-
-def _join_rows(cols, quote, delim) -> bytes:
-    """Rows as CSV bytes, quoting (RFC 4180) only the cells that need it."""
-    import numpy as np
-    import pyarrow as pa
-    import pyarrow.compute as pc
-
-    pat = "[" + re.escape(delim) + '"\r\n]'
-    parts = []
-    for col, q in zip(cols, quote):
-        if not pa.types.is_string(col.type):
-            col = pc.cast(col, pa.string())
-        if q:
-            quoted = pc.binary_join_element_wise('"', pc.replace_substring(col, '"', '""'), '"', "")
-            col = pc.if_else(pc.fill_null(pc.match_substring_regex(col, pat), False), quoted, col)
-        parts.append(pc.cast(col, pa.large_string()))
-    large = pa.large_string()
-    lines = pc.binary_join_element_wise(*parts, pa.scalar(delim, large), null_handling="replace",
-                                        null_replacement="")
-    lines = pc.binary_join_element_wise(lines, pa.scalar("", large), pa.scalar("\n", large))
-    if isinstance(lines, pa.ChunkedArray):
-        lines = lines.combine_chunks()
-    offs = np.frombuffer(lines.buffers()[1], dtype=np.int64)[lines.offset: lines.offset + len(lines) + 1]
-    return memoryview(lines.buffers()[2])[int(offs[0]):int(offs[-1])]
 
 
 class _Positioned:
