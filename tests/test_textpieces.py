@@ -21,7 +21,7 @@ from test_hostile_cli import leftovers
 from rotcli.errors import RotcliError
 from rotcli.io import WriteOptions, open_output
 from rotcli.io import textpieces, writer
-from rotcli.io.textpieces import MIN_PIECE_ROWS, PieceWriter, piece_bounds
+from rotcli.io.textpieces import MAX_PIECE_ROWS, MIN_PIECE_ROWS, PieceWriter, piece_bounds
 
 N = 3 * MIN_PIECE_ROWS + 7  # above the split threshold for 1, 2 and 3 pieces
 HOSTILE = ['plain', 'a,b', 'say "hi"', 'two\nlines', 'cr\rhere', 'tab\there', '', None, 'ünïcødé ✓',
@@ -48,7 +48,9 @@ def hostile_table(n=N, seed=0, text=True):
 
 
 def sink_bytes(tmp_path, batches, pieces, monkeypatch, name="o.csv", **wopts):
+    """The sink's bytes on ``pieces`` threads; pieces=1: one call on each whole batch."""
     monkeypatch.setattr(writer, "TEXT_PIECES", pieces)
+    monkeypatch.setattr(textpieces, "MAX_PIECE_ROWS", 10 ** 9 if pieces == 1 else MAX_PIECE_ROWS)
     p = tmp_path / f"{pieces}_{name}"
     with open_output(str(p), WriteOptions(overwrite=True, **wopts)) as sink:
         for b in batches:
@@ -62,7 +64,8 @@ def test_piece_bounds_cover_the_rows_in_order():
         for k in [1, 2, 3, 16]:
             b = piece_bounds(rows, k)
             assert sum(n for _, n in b) == rows and [s for s, _ in b] == list(np.cumsum([0] + [n for _, n in b])[:-1])
-            assert len(b) == max(1, min(k, rows // MIN_PIECE_ROWS))
+            assert len(b) == max(1, min(k, rows // MIN_PIECE_ROWS), -(-rows // MAX_PIECE_ROWS))
+            assert max(n for _, n in b) <= MAX_PIECE_ROWS
     assert piece_bounds(N, 3) != piece_bounds(N, 2)
 
 
@@ -118,16 +121,13 @@ def test_a_planted_piece_bug_is_caught(tmp_path, monkeypatch, planted):
     writes the pieces last first (both planted here on the real PieceWriter)."""
     t = hostile_table(seed=3)
     one = sink_bytes(tmp_path, [t], 1, monkeypatch)
-    original = PieceWriter._write_in_order
-
-    def buggy(self, jobs):
-        if planted == "reversed":
-            return original(self, jobs[::-1])
-        for job in jobs:
-            self._write(b"f,g,i,f32,s\n")
-            self._write(job.result())
-
-    monkeypatch.setattr(PieceWriter, "_write_in_order", buggy)
+    if planted == "reversed":
+        real_bounds = textpieces.piece_bounds
+        monkeypatch.setattr(textpieces, "piece_bounds", lambda *a, **k: real_bounds(*a, **k)[::-1])
+    else:
+        real_batch = PieceWriter._write_batch
+        monkeypatch.setattr(PieceWriter, "_write_batch", lambda self, fmt, table: real_batch(
+            self, lambda piece: b"f,g,i,f32,s\n" + bytes(fmt(piece)), table))
     assert sink_bytes(tmp_path, [t], 2, monkeypatch) != one
     assert sink_bytes(tmp_path, [t], 1, monkeypatch) == one  # one piece: no thread, no bug
 

@@ -128,7 +128,8 @@ def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device
                 head = list(itertools.islice(batches, 2))
                 rows = sum(b.num_rows for b in head) if len(head) < 2 else None
                 tc.converter = make_converter(device, precision, quiet, rows=rows)
-                batches = itertools.chain(head, batches)
+                batches = itertools.chain(_handed_on(head), batches)
+                del head  # each batch freed once written, not held to the end of the run
             for batch in batches:
                 sink.write(tc.convert_batch(batch))
                 wrote = True
@@ -138,6 +139,12 @@ def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device
         bar.close()
     for line in list(src.warnings) + tc.summary_lines() + ([] if quiet else getattr(sink, "notes", [])):
         note(line)
+
+
+def _handed_on(items: list):
+    """Yield the items of ``items``, emptying the list as it goes."""
+    while items:
+        yield items.pop(0)
 
 
 def _empty_batch(columns, numeric):

@@ -45,6 +45,7 @@ def read_ahead(items: Iterable[T], depth: int = 1) -> Iterator[T]:
 
     worker = threading.Thread(target=produce, name="rotcli-read-ahead", daemon=True)
     worker.start()
+    n = 0
     try:
         while True:
             item, exc = q.get()
@@ -52,7 +53,37 @@ def read_ahead(items: Iterable[T], depth: int = 1) -> Iterator[T]:
                 if exc is not None:
                     raise exc
                 return
+            n += 1
+            if n == 2:  # a stream of chunks, not a small job
+                steady_heap()
             yield item
     finally:
         stop.set()
         worker.join(timeout=1.0)
+
+
+_STEADY = []
+
+
+def steady_heap() -> None:
+    """Keep the C heap from growing with a stream's large temporaries (issue 29).
+
+    glibc raises its mmap threshold each time a large block is freed, so after the first
+    chunk every NumPy temporary of a chunk (megabytes each, on the reader's, the main and
+    the writer's threads, each with its own arena) comes from heaps that keep the memory:
+    peak RSS of a 1e6-row CSV convert 420 MB, 357 MB with the threshold fixed at 1 MiB
+    (blocks above it are mapped and returned when freed).  Once per process; not glibc:
+    nothing."""
+    if _STEADY:
+        return
+    _STEADY.append(True)
+    try:
+        import ctypes
+        import sys
+
+        if not sys.platform.startswith("linux"):
+            return
+        libc = ctypes.CDLL(None)
+        libc.mallopt(-3, 1 << 20)  # M_MMAP_THRESHOLD (also stops its adjustment)
+    except (OSError, AttributeError, ValueError):
+        pass

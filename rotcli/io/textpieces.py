@@ -17,6 +17,7 @@ and waits for the threads to let go of the output before the caller removes it.
 
 from __future__ import annotations
 
+import collections
 import os
 import queue
 import threading
@@ -25,6 +26,10 @@ from typing import Callable
 # a batch is cut only into pieces of at least this many rows (below 2x it: one call, no
 # thread): a 100-row job starts no thread, a 262,144-row chunk on 2 cores is 2 pieces
 MIN_PIECE_ROWS = 16384
+# and into pieces of at most this many rows, no more than cores + 1 of them formatted and
+# not yet written: a piece's text (about 7 MB for 32,768 rows of 11 floats) is what is held,
+# not a whole chunk's (pyarrow's output buffer grows by doubling: up to 3x the text)
+MAX_PIECE_ROWS = 32768
 CANCEL_WAIT_S = 10.0  # a write blocked on a pipe nobody reads is not waited for longer
 
 
@@ -35,10 +40,14 @@ def usable_cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def piece_bounds(rows: int, pieces: int, min_rows: int = MIN_PIECE_ROWS) -> list[tuple[int, int]]:
-    """(start, length) of up to ``pieces`` consecutive row ranges covering ``rows`` rows,
-    none shorter than ``min_rows`` (one range when the rows are too few to cut)."""
-    n = max(1, min(int(pieces), rows // max(1, int(min_rows))))
+def piece_bounds(rows: int, pieces: int, min_rows: int | None = None,
+                 max_rows: int | None = None) -> list[tuple[int, int]]:
+    """(start, length) of consecutive row ranges covering ``rows`` rows: ``pieces`` of them
+    where each gets ``min_rows`` or more, more where a piece would exceed ``max_rows``
+    (its text is held until written), one when the rows are too few to cut."""
+    min_rows = MIN_PIECE_ROWS if min_rows is None else max(1, int(min_rows))
+    max_rows = MAX_PIECE_ROWS if max_rows is None else max(1, int(max_rows))
+    n = max(1, min(int(pieces), rows // min_rows), -(-rows // max_rows))
     step, extra = divmod(rows, n)
     out, start = [], 0
     for i in range(n):
@@ -77,39 +86,40 @@ _STOP = object()
 
 class PieceWriter:
     """``submit(fmt, table)``: ``fmt(table_slice) -> bytes`` for each row range of ``table``,
-    concurrently; ``write(bytes)`` for each, in order, on a background thread."""
+    ``pieces`` at a time; ``write(bytes)`` for each, in order, on a background thread."""
 
-    def __init__(self, write: Callable[[bytes], object], pieces: int | None = None,
-                 min_rows: int = MIN_PIECE_ROWS):
+    def __init__(self, write: Callable[[bytes], object], pieces: int | None = None):
         self._write = write
         self.pieces = usable_cores() if pieces is None else max(1, int(pieces))
-        self.min_rows = min_rows
-        self._tasks: queue.SimpleQueue | None = None
+        self._tasks: queue.SimpleQueue | None = None  # pieces to format
+        self._batches: queue.SimpleQueue | None = None  # batches to write, in order
         self._threads: list[threading.Thread] = []
         self._pending: _Job | None = None  # the write of the batch in flight
         self._cancelled = threading.Event()
 
     def submit(self, fmt: Callable, table) -> None:
         self.wait()
-        bounds = piece_bounds(table.num_rows, self.pieces, self.min_rows)
-        if self.pieces == 1 or table.num_rows < self.min_rows:
-            self._write(fmt(table))  # one core, or a small batch: no thread
+        if self.pieces == 1 or table.num_rows < MIN_PIECE_ROWS:
+            for start, length in piece_bounds(table.num_rows, 1):  # one core, or a small batch: no thread
+                self._write(fmt(table if length == table.num_rows else table.slice(start, length)))
             return
         self._start()
-        jobs = [_Job(fmt, table.slice(start, length)) for start, length in bounds]
-        for job in jobs:
-            self._tasks.put(job)
-        self._pending = _Job(self._write_in_order, jobs)
-        self._tasks.put(self._pending)
+        self._pending = _Job(self._write_batch, fmt, table)
+        self._batches.put(self._pending)
 
-    def _write_in_order(self, jobs):
-        for i, job in enumerate(jobs):
-            data = job.result()
-            jobs[i] = None  # its text goes as soon as it is written
+    def _write_batch(self, fmt, table):
+        todo = collections.deque(piece_bounds(table.num_rows, self.pieces))
+        running: collections.deque = collections.deque()
+        while todo or running:
+            while todo and len(running) <= self.pieces:
+                start, length = todo.popleft()
+                running.append(_Job(fmt, table.slice(start, length)))
+                self._tasks.put(running[-1])
+            data = running.popleft().result()
             if self._cancelled.is_set():
                 return
             self._write(data)
-            del data
+            del data  # its text goes as soon as it is written
 
     def wait(self) -> None:
         """Until the batch in flight is written; raises its error."""
@@ -136,16 +146,18 @@ class PieceWriter:
     def _start(self):
         if self._threads:
             return
-        self._tasks = queue.SimpleQueue()
-        # pieces formatters + the writer, which waits on them: never all waiting
-        for i in range(self.pieces + 1):
-            t = threading.Thread(target=self._work, name=f"rotcli-text-{i}", daemon=True)
+        self._tasks, self._batches = queue.SimpleQueue(), queue.SimpleQueue()
+        for i in range(self.pieces):
+            self._threads.append(threading.Thread(target=self._work, args=(self._tasks,),
+                                                  name=f"rotcli-text-{i}", daemon=True))
+        self._threads.append(threading.Thread(target=self._work, args=(self._batches,),
+                                              name="rotcli-text-writer", daemon=True))
+        for t in self._threads:
             t.start()
-            self._threads.append(t)
 
-    def _work(self):
+    def _work(self, tasks):
         while True:
-            job = self._tasks.get()
+            job = tasks.get()
             if job is _STOP:
                 return
             if self._cancelled.is_set():  # nothing more is formatted or written
@@ -157,5 +169,5 @@ class PieceWriter:
 
     def _stop(self):
         threads, self._threads = self._threads, []
-        for _ in threads:
-            self._tasks.put(_STOP)
+        for t in threads:
+            (self._batches if t.name == "rotcli-text-writer" else self._tasks).put(_STOP)
