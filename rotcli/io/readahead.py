@@ -43,9 +43,9 @@ def read_ahead(items: Iterable[T], depth: int = 1) -> Iterator[T]:
         except BaseException as exc:  # raised in the consumer, at this point of the stream
             hand_over((_END, exc))
 
+    steady_heap()  # before the first chunk's temporaries
     worker = threading.Thread(target=produce, name="rotcli-read-ahead", daemon=True)
     worker.start()
-    n = 0
     try:
         while True:
             item, exc = q.get()
@@ -53,9 +53,6 @@ def read_ahead(items: Iterable[T], depth: int = 1) -> Iterator[T]:
                 if exc is not None:
                     raise exc
                 return
-            n += 1
-            if n == 2:  # a stream of chunks, not a small job
-                steady_heap()
             yield item
     finally:
         stop.set()
@@ -73,7 +70,7 @@ def steady_heap() -> None:
     the writer's threads, each with its own arena) comes from heaps that keep the memory:
     peak RSS of a 1e6-row CSV convert 420 MB, 357 MB with the threshold fixed at 1 MiB
     (blocks above it are mapped and returned when freed).  Once per process; not glibc:
-    nothing."""
+    nothing.  A small job's blocks are all below it: no change there."""
     if _STEADY:
         return
     _STEADY.append(True)
