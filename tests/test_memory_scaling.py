@@ -15,10 +15,11 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CHUNK = 65536
-# one process: rotcli convert in-process, then its own peak RSS (ru_maxrss, kB on Linux)
-PEAK = ("import resource, sys\nfrom rotcli.cli.main import main\n"
+# one process: rotcli convert in-process, then its own peak RSS.  VmHWM, not ru_maxrss:
+# a child's ru_maxrss starts at its parent's (pytest's) peak, carried through fork and exec
+PEAK = ("import sys\nfrom rotcli.cli.main import main\n"
         "try:\n    main(sys.argv[1:])\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
-        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n")
+        "print([ln for ln in open('/proc/self/status') if ln.startswith('VmHWM')][0].split()[1])\n")
 
 
 def _input(path, n):
