@@ -63,24 +63,36 @@ _STEADY = []
 
 
 def steady_heap() -> None:
-    """Keep the C heap from growing with a stream's large temporaries (issue 29).
+    """Keep the heaps from growing with a stream's large temporaries (issue 29); once per
+    process, when a stream starts (a small job's blocks are below the thresholds: no change).
 
-    glibc raises its mmap threshold each time a large block is freed, so after the first
-    chunk every NumPy temporary of a chunk (megabytes each, on the reader's, the main and
-    the writer's threads, each with its own arena) comes from heaps that keep the memory:
-    peak RSS of a 1e6-row CSV convert 420 MB, 357 MB with the threshold fixed at 1 MiB
-    (blocks above it are mapped and returned when freed).  Once per process; not glibc:
-    nothing.  A small job's blocks are all below it: no change there."""
+    - glibc raises its mmap threshold each time a large block is freed, so after the first
+      chunk every NumPy temporary of a chunk (megabytes each, on the reader's, the main and
+      the writer's threads, each with its own arena) came from heaps that keep the memory.
+      The threshold is fixed at 1 MiB (blocks above it are mapped and returned when freed).
+    - Arrow's buffers go to its jemalloc pool where pyarrow has one and the user has not
+      chosen one (ARROW_DEFAULT_MEMORY_POOL): mimalloc, the default, kept more of the freed
+      chunks.  Buffers already made stay with the pool that made them.
+
+    Peak RSS of a 5e6-row CSV convert: 416 MB, 401 with the threshold, 376 with both
+    (docs/memory.md)."""
     if _STEADY:
         return
     _STEADY.append(True)
+    import os
+    import sys
+
     try:
         import ctypes
-        import sys
 
-        if not sys.platform.startswith("linux"):
-            return
-        libc = ctypes.CDLL(None)
-        libc.mallopt(-3, 1 << 20)  # M_MMAP_THRESHOLD (also stops its adjustment)
+        if sys.platform.startswith("linux"):
+            ctypes.CDLL(None).mallopt(-3, 1 << 20)  # M_MMAP_THRESHOLD (also stops its adjustment)
     except (OSError, AttributeError, ValueError):
         pass
+    if "ARROW_DEFAULT_MEMORY_POOL" not in os.environ:
+        import pyarrow as pa
+
+        try:
+            pa.set_memory_pool(pa.jemalloc_memory_pool())
+        except (NotImplementedError, AttributeError, pa.ArrowException):  # a build without it
+            pass
