@@ -106,8 +106,15 @@ def job_rows(src, batches):
         head.append(batch)
         rows += batch.num_rows
         if rows >= limit:
-            return None, itertools.chain(head, batches)
-    return rows, iter(head)
+            return None, itertools.chain(_handed_on(head), batches)
+    return rows, _handed_on(head)
+
+
+def _handed_on(items: list):
+    """Yield the items of ``items``, emptying the list as it goes: each batch read ahead is
+    freed once it is written, not held to the end of the run (issue 29: peak memory)."""
+    while items:
+        yield items.pop(0)
 
 
 class Converter:
