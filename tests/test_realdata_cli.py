@@ -331,7 +331,8 @@ def test_euroc_to_parquet_keeps_nanoseconds_as_exact_int64(tmp_path):
     assert ts == [int(row[0]) for row in raw]
     assert ts[0] == 1403715524907143168  # 19 digits: a float64 would round this
     assert t.column("p_RS_R_x [m]").to_pylist() == [float(row[1]) for row in raw]
-    q = np.column_stack([t.column(f"q_RS_{c}").to_numpy() for c in Q])
+    # --to quat is the input's own spec: the input's names are kept (issue 33)
+    q = np.column_stack([t.column(f"q_RS_{c} []").to_numpy() for c in "wxyz"])
     want = _floats(raw, [4, 5, 6, 7])
     want /= np.linalg.norm(want, axis=1, keepdims=True)
     assert np.abs(q - want).max() < TOL  # --sign keep for quaternion input: signs as in the file
