@@ -109,7 +109,7 @@ def jobs():
             t, q, t_new, method=m, converter=c), "quat"))
         out.append((f"{method} unsorted, --extrapolate nan, --max-gap", lambda c, m=method: resample(
             t, q, t_odd, method=m, extrapolate="nan", max_gap=0.015, converter=c), "quat"))
-    return out + rate_jobs()
+    return out + rate_jobs() + fk_jobs() + clean_jobs()
 
 
 class Rate(NamedTuple):
@@ -170,6 +170,79 @@ def rate_jobs():
         out.append((f"integrate {method} {frame}, {scan_rows()} rows, NaN rows, --max-gap",
                     lambda c, m=method, f=frame, w=w: _quiet(rotcli.integrate, ts, w, method=m, frame=f,
                                                              initial=qs[0], max_gap=gap, converter=c), "quat"))
+    return out
+
+
+FK_FRAMES = 299  # frames of the forward-kinematics job
+
+
+class Positions(NamedTuple):
+    """The "spec" of a job whose output is (frames, nodes, 7): world quaternions (wxyz)
+    then world positions; rotations agree to 1e-12 rad, positions to ``tol`` (absolute)."""
+    tol: float
+
+
+def fk_jobs():
+    """Forward kinematics (kernels/fk.cl) of every node (joints and End Sites) on FK_FRAMES
+    frames of tests/test_skeleton.py's synthetic skeleton, angles from +-200 degrees."""
+    import tempfile
+
+    import rotcli
+    from rotcli.skeleton import kinematics
+
+    sys.path.insert(0, os.path.join(ROOT, "tests"))
+    from test_skeleton import synthetic_bvh
+
+    with tempfile.TemporaryDirectory() as d:
+        bvh = rotcli.read_bvh(synthetic_bvh(os.path.join(d, "hinges.bvh"), frames=FK_FRAMES, seed=34))
+    itab, offs = kinematics.node_table(bvh.skeleton)
+
+    def fk_job(c):
+        from rotcli.engine.fk import forward_cl
+
+        if c._ctx is None:
+            wq, wp = kinematics.forward_numpy(bvh.skeleton, bvh.values)
+        else:
+            wq, wp = forward_cl(c._ctx, bvh.values, itab, offs, chunk_frames=100)  # 3 dispatches, none a multiple of 16
+        return np.concatenate([wq, wp], axis=2)
+
+    return [(f"forward kinematics, {FK_FRAMES} frames x {itab.shape[0]} nodes, 100 a dispatch",
+             fk_job, Positions(1e-9))]
+
+
+class Mean(NamedTuple):
+    """The "spec" of a moving-mean job (quaternions): tests/test_clean_means.py's
+    tolerances, bitwise NumPy's (box) or within ``tol`` rad (gaussian: the device's exp)."""
+    bitwise: bool
+    tol: float
+
+
+def clean_jobs():
+    """The moving chordal mean's window sums (kernels/clean.cl) of a wandering track with
+    NaN rows (one a whole box window) on uneven times: box and gaussian, whole and
+    streamed through MovingMean (each pass a subset of rows of a longer buffer)."""
+    import rotcli
+
+    sys.path.insert(0, os.path.join(ROOT, "tests"))
+    from clean_util import wander
+
+    rng = np.random.default_rng(27)
+    t = np.cumsum(rng.uniform(0.5, 1.5, N_ROWS))
+    q = wander(N_ROWS, rng)
+    q[rng.choice(N_ROWS, 12, replace=False)] = np.nan
+    q[100:104] = np.nan  # a window of mean:3 with no valid row (NaN)
+    out = []
+    for kind, size, spec in (("mean", 6, Mean(True, 0.0)), ("gaussian", 2.0, Mean(False, 1e-14))):
+        out.append((f"moving_mean {kind}:{size}", lambda c, k=kind, s=size: rotcli.moving_mean(
+            t, q, k, s, converter=c), spec))
+
+        def streamed(c, k=kind, s=size):
+            mm = rotcli.MovingMean(k, s, converter=c)
+            return np.concatenate([mm.push(t[a:a + 97], q[a:a + 97]) for a in range(0, N_ROWS, 97)] + [mm.finish()])
+
+        out.append((f"MovingMean {kind}:{size} in pieces of 97 rows", streamed, spec))
+    out.append(("moving_mean mean:3, a window of NaN rows", lambda c: rotcli.moving_mean(
+        t, q, "mean", 3, converter=c), Mean(True, 0.0)))
     return out
 
 

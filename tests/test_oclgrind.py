@@ -185,6 +185,19 @@ def test_results_agree_with_the_numpy_reference(runs, reference, ls, name):
         err = np.linalg.norm(got[ok] - want[ok], axis=1)
         assert (err <= TOL * np.maximum(np.linalg.norm(want[ok], axis=1), spec.scale)).all(), err.max()
         return
+    if isinstance(spec, oclgrind_jobs.Positions):  # (frames, nodes, 7): world wxyz, then positions
+        assert np.all(np.isfinite(got)) and np.all(np.isfinite(want))
+        assert oracle.quat_angle(got[..., :4].reshape(-1, 4), want[..., :4].reshape(-1, 4)).max() <= TOL
+        assert np.abs(got[..., 4:] - want[..., 4:]).max() <= spec.tol
+        return
+    if isinstance(spec, oclgrind_jobs.Mean):  # moving means: tests/test_clean_means.py's tolerances
+        ok = np.all(np.isfinite(want), axis=1)
+        assert np.array_equal(ok, np.all(np.isfinite(got), axis=1)), "NaN rows differ"
+        assert (~ok).sum() >= 2 and ok.sum() > 0.9 * ok.size
+        if spec.bitwise:
+            assert got.tobytes() == want.tobytes()
+        assert oracle.quat_angle(got[ok], want[ok]).max(initial=0) <= spec.tol
+        return
     if name.startswith("convert"):  # values, then the status column
         assert np.array_equal(got[:, -1], want[:, -1]), "status differs"
         got, want = got[:, :-1], want[:, :-1]
