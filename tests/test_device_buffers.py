@@ -224,3 +224,99 @@ def test_device_buffers_integrate_scan_agrees_with_zero_copy_and_sequential(rate
     assert np.array_equal(copies, zero)
     want = R.integrate_sequential(q0, R.increments(theta), frame)
     assert angle_between(copies, want).max() <= 1e-12
+
+
+# ------------------------------------------- forward kinematics and clean (fk.cl, clean.cl)
+
+
+class _SentinelNumpy:
+    """numpy, but ``empty`` of float64 gives the first rows of a SENTINEL-filled array five
+    rows longer; ``tails`` collects (array, rows) to check that nothing wrote past them."""
+
+    def __init__(self):
+        self.tails = []
+
+    def __getattr__(self, name):
+        return getattr(np, name)
+
+    def empty(self, shape, dtype=np.float64):
+        shape = (shape,) if isinstance(shape, int) else tuple(shape)
+        if np.dtype(dtype) != np.float64 or not shape:
+            return np.empty(shape, dtype=dtype)
+        big = np.full((shape[0] + 5,) + shape[1:], SENTINEL)
+        self.tails.append((big, shape[0]))
+        return big[:shape[0]]
+
+    def untouched(self):
+        return all(np.all(big[n:] == SENTINEL) for big, n in self.tails)
+
+
+def test_device_buffers_forward_kinematics_agrees_with_zero_copy_and_matrix_chains(contexts, tmp_path, monkeypatch):
+    """kernels/fk.cl on tests/test_skeleton.py's synthetic skeleton (hinges, position
+    channels on a non-root joint, End Sites), 2,500 frames in dispatches of 1,000: the
+    device-buffer path bitwise the zero-copy path's, the sentinel rows past every output
+    untouched, and plain 4x4 matrix chains to 1e-12 rad / 1e-9.  Planted bug caught:
+    in_buffer of a non-unified device creates the buffer without the copy in."""
+    import rotcli
+    import rotcli.engine.fk as engine_fk
+    from rotcli.skeleton import kinematics
+    from test_skeleton import oracle_world, rot_err, synthetic_bvh
+
+    path = synthetic_bvh(tmp_path / "hinges.bvh")
+    b = rotcli.read_bvh(path)
+    itab, offs = kinematics.node_table(b.skeleton)
+    got = {}
+    for name, ctx in (("zero-copy", contexts[0]), ("copies", contexts[1])):
+        shim = _SentinelNumpy()
+        monkeypatch.setattr(engine_fk, "np", shim)
+        wq, wp = engine_fk.forward_cl(ctx, b.values, itab, offs, chunk_frames=1000)
+        monkeypatch.undo()
+        assert len(shim.tails) == 2 + 2 * 3 and shim.untouched(), name  # the outputs and 3 dispatches'
+        got[name] = (wq.copy(), wp.copy())
+    assert np.array_equal(got["copies"][0], got["zero-copy"][0])
+    assert np.array_equal(got["copies"][1], got["zero-copy"][1])
+    _, m = oracle_world(path)
+    assert rot_err(got["copies"][0], m) <= 1e-12
+    assert np.abs(got["copies"][1] - m[..., :3, 3]).max() <= 1e-9
+
+
+@pytest.mark.parametrize("kind, size", [("mean", 6), ("gaussian", 2.0)])
+def test_device_buffers_window_sums_agree_with_zero_copy_and_numpy(contexts, monkeypatch, kind, size):
+    """kernels/clean.cl's window sums (the moving chordal mean) of 4,099 rows with NaN rows,
+    all rows and a row subset (the streamed form's passes): the device-buffer path bitwise
+    the zero-copy path's, the sentinel rows past the output untouched; the means NumPy's
+    to the bit (box) or within 1e-14 rad (gaussian: the device's exp), as in
+    tests/test_clean_means.py, and scipy's Rotation.mean of some windows to 1e-12 rad.
+    Planted bug caught: read_back of a non-unified device queues no copy out."""
+    import rotcli.engine.clean as engine_clean
+    from clean_util import angle_between, wander
+    from rotcli.clean import means
+    from test_clean_means import _scipy_window
+
+    rng = np.random.default_rng(34)
+    n = 4099
+    t = np.cumsum(rng.uniform(0.5, 1.5, n))
+    q = wander(n, rng)
+    q[rng.choice(n, 40, replace=False)] = np.nan
+    raw = q.copy()
+    ok = np.all(np.isfinite(q), axis=1)
+    q[~ok] = 0.0
+    lo, hi = means._windows(t, kind, size)
+    for rows in (np.arange(n), np.arange(1003, 3517)):
+        r = slice(rows[0], rows[-1] + 1)
+        want = means._window_means(t, q, ok, rows, lo[r], hi[r], kind, size)
+        got = {}
+        for name, ctx in (("zero-copy", contexts[0]), ("copies", contexts[1])):
+            shim = _SentinelNumpy()
+            monkeypatch.setattr(engine_clean, "np", shim)
+            got[name] = means._window_means(t, q, ok, rows, lo[r], hi[r], kind, size, ctx)
+            monkeypatch.undo()
+            assert len(shim.tails) == 1 and shim.untouched(), name
+        assert got["copies"].tobytes() == got["zero-copy"].tobytes()
+        if kind == "mean":
+            assert got["copies"].tobytes() == want.tobytes()
+        assert angle_between(want, got["copies"]).max() < 1e-14
+    some = np.arange(0, n, 97)
+    sc = np.array([_scipy_window(t, raw, i, kind, size) for i in some])
+    on_device = means._window_means(t, q, ok, some, lo[some], hi[some], kind, size, contexts[1])
+    assert angle_between(sc, on_device).max() < 1e-12

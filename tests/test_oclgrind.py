@@ -193,7 +193,7 @@ def test_results_agree_with_the_numpy_reference(runs, reference, ls, name):
     if isinstance(spec, oclgrind_jobs.Mean):  # moving means: tests/test_clean_means.py's tolerances
         ok = np.all(np.isfinite(want), axis=1)
         assert np.array_equal(ok, np.all(np.isfinite(got), axis=1)), "NaN rows differ"
-        assert (~ok).sum() >= 2 and ok.sum() > 0.9 * ok.size
+        assert ok.sum() > 0.9 * ok.size and ("window of NaN rows" not in name or not ok[101:103].any())
         if spec.bitwise:
             assert got.tobytes() == want.tobytes()
         assert oracle.quat_angle(got[ok], want[ok]).max(initial=0) <= spec.tol
