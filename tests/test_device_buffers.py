@@ -320,3 +320,28 @@ def test_device_buffers_window_sums_agree_with_zero_copy_and_numpy(contexts, mon
     sc = np.array([_scipy_window(t, raw, i, kind, size) for i in some])
     on_device = means._window_means(t, q, ok, some, lo[some], hi[some], kind, size, contexts[1])
     assert angle_between(sc, on_device).max() < 1e-12
+
+
+def test_an_opencl_error_filling_the_window_sums_buffers_is_one_error(contexts, monkeypatch):
+    """On a device with its own memory in_buffer allocates and queues a copy, either of
+    which can fail (out of device memory): the moving mean stops with rotcli's one-line
+    error naming the device and what to do, not a pyopencl traceback.  Planted bug caught:
+    engine/clean.py creating its input buffers before its `try` (the old code)."""
+    from rotcli.clean import means
+    from rotcli.errors import RotcliError
+
+    ctx = DeviceContext(contexts[1].choice, "double")
+    ctx.unified = False
+
+    def failing(arr, queue=None):
+        raise ctx.cl.MemoryError("clEnqueueWriteBuffer failed: OUT_OF_RESOURCES")
+
+    monkeypatch.setattr(ctx, "in_buffer", failing)
+    t = np.arange(50.0)
+    q = np.tile([1.0, 0.0, 0.0, 0.0], (50, 1))
+    ok = np.ones(50, bool)
+    lo, hi = means._windows(t, "mean", 3)
+    with pytest.raises(RotcliError) as exc:
+        means._window_means(t, q, ok, np.arange(50), lo, hi, "mean", 3, ctx)
+    assert ctx.choice.label in str(exc.value) and "try --device numpy" in str(exc.value)
+    assert "OUT_OF_RESOURCES" in str(exc.value) and "\n" not in str(exc.value)

@@ -28,6 +28,9 @@ Oclgrind 21.10's own faults, shown with minimal kernels below:
 The rates kernels (kernels/rates.cl: derive, curve, scan_block, add_prefix) run on a
 coning track with uneven steps, NaN rows and a gap (tests/oclgrind_jobs.py, rate_jobs);
 integrate's scan on enough steps that it recurses on its block totals at both sizes.
+Forward kinematics (kernels/fk.cl) runs on 299 frames of a skeleton with hinges, position
+channels on a non-root joint and End Sites, in dispatches of 100; the moving chordal mean's
+window sums (kernels/clean.cl) box and gaussian, whole and streamed, with NaN rows.
 """
 
 from __future__ import annotations
@@ -130,7 +133,8 @@ def test_oclgrind_reports_nothing(runs, ls):
     barrier before scan_block reads the down-sweep's prefixes ("Read-write data race at
     local memory"; the results stay right, Oclgrind runs work-items in turn), scan_block
     storing without `if (e < m)` and derive without `if (i >= n) return;` ("Invalid
-    write" / "Invalid read")."""
+    write" / "Invalid read"); fk.cl without `if (f >= n) return;` and clean.cl's
+    window_sums without `if (r >= m) return;` ("Invalid read")."""
     saved, err = runs[ls]
     assert err.strip() == "", err[:3000]
     unified, vw, cvw, used_ls = saved["(device)"]

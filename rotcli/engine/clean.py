@@ -23,11 +23,12 @@ def window_sums_cl(ctx: DeviceContext, t, q, ok, rows, lo, hi, gaussian: bool, s
     if m == 0:
         return np.empty((0, 4, 4))
     i32 = np.int32
-    args = (ctx.in_buffer(np.ascontiguousarray(q, dtype=np.float64)),
-            ctx.in_buffer(np.ascontiguousarray(t, dtype=np.float64)),
-            ctx.in_buffer(np.ascontiguousarray(ok, dtype=i32)), ctx.in_buffer(np.ascontiguousarray(rows, dtype=i32)),
-            ctx.in_buffer(np.ascontiguousarray(lo, dtype=i32)), ctx.in_buffer(np.ascontiguousarray(hi, dtype=i32)))
-    try:
+    try:  # the buffers too: on a device with its own memory in_buffer allocates and copies
+        args = (ctx.in_buffer(np.ascontiguousarray(q, dtype=np.float64)),
+                ctx.in_buffer(np.ascontiguousarray(t, dtype=np.float64)),
+                ctx.in_buffer(np.ascontiguousarray(ok, dtype=i32)),
+                ctx.in_buffer(np.ascontiguousarray(rows, dtype=i32)),
+                ctx.in_buffer(np.ascontiguousarray(lo, dtype=i32)), ctx.in_buffer(np.ascontiguousarray(hi, dtype=i32)))
         b_out = ctx.out_buffer(out)
         ctx.launch(ctx.kernel_of(CLEAN), ctx.global_size(m), *args, i32(gaussian), np.float64(size), b_out, i32(m))
         ctx.read_back(b_out, out)
