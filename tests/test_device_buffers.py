@@ -256,7 +256,8 @@ def test_device_buffers_forward_kinematics_agrees_with_zero_copy_and_matrix_chai
     channels on a non-root joint, End Sites), 2,500 frames in dispatches of 1,000: the
     device-buffer path bitwise the zero-copy path's, the sentinel rows past every output
     untouched, and plain 4x4 matrix chains to 1e-12 rad / 1e-9.  Planted bug caught:
-    in_buffer of a non-unified device creates the buffer without the copy in."""
+    in_buffer of a non-unified device creates the buffer without the copy in (PoCL then
+    crashes the run on the garbage channel indices: a failure, if not an assertion)."""
     import rotcli
     import rotcli.engine.fk as engine_fk
     from rotcli.skeleton import kinematics
