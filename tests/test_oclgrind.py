@@ -28,6 +28,9 @@ Oclgrind 21.10's own faults, shown with minimal kernels below:
 The rates kernels (kernels/rates.cl: derive, curve, scan_block, add_prefix) run on a
 coning track with uneven steps, NaN rows and a gap (tests/oclgrind_jobs.py, rate_jobs);
 integrate's scan on enough steps that it recurses on its block totals at both sizes.
+Forward kinematics (kernels/fk.cl) runs on 299 frames of a skeleton with hinges, position
+channels on a non-root joint and End Sites, in dispatches of 100; the moving chordal mean's
+window sums (kernels/clean.cl) box and gaussian, whole and streamed, with NaN rows.
 """
 
 from __future__ import annotations
@@ -130,7 +133,8 @@ def test_oclgrind_reports_nothing(runs, ls):
     barrier before scan_block reads the down-sweep's prefixes ("Read-write data race at
     local memory"; the results stay right, Oclgrind runs work-items in turn), scan_block
     storing without `if (e < m)` and derive without `if (i >= n) return;` ("Invalid
-    write" / "Invalid read")."""
+    write" / "Invalid read"); fk.cl without `if (f >= n) return;` and clean.cl's
+    window_sums without `if (r >= m) return;` ("Invalid read")."""
     saved, err = runs[ls]
     assert err.strip() == "", err[:3000]
     unified, vw, cvw, used_ls = saved["(device)"]
@@ -184,6 +188,19 @@ def test_results_agree_with_the_numpy_reference(runs, reference, ls, name):
         assert ok.sum() > 0.9 * ok.size
         err = np.linalg.norm(got[ok] - want[ok], axis=1)
         assert (err <= TOL * np.maximum(np.linalg.norm(want[ok], axis=1), spec.scale)).all(), err.max()
+        return
+    if isinstance(spec, oclgrind_jobs.Positions):  # (frames, nodes, 7): world wxyz, then positions
+        assert np.all(np.isfinite(got)) and np.all(np.isfinite(want))
+        assert oracle.quat_angle(got[..., :4].reshape(-1, 4), want[..., :4].reshape(-1, 4)).max() <= TOL
+        assert np.abs(got[..., 4:] - want[..., 4:]).max() <= spec.tol
+        return
+    if isinstance(spec, oclgrind_jobs.Mean):  # moving means: tests/test_clean_means.py's tolerances
+        ok = np.all(np.isfinite(want), axis=1)
+        assert np.array_equal(ok, np.all(np.isfinite(got), axis=1)), "NaN rows differ"
+        assert ok.sum() > 0.9 * ok.size and ("window of NaN rows" not in name or not ok[101:103].any())
+        if spec.bitwise:
+            assert got.tobytes() == want.tobytes()
+        assert oracle.quat_angle(got[ok], want[ok]).max(initial=0) <= spec.tol
         return
     if name.startswith("convert"):  # values, then the status column
         assert np.array_equal(got[:, -1], want[:, -1]), "status differs"
