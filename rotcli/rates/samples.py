@@ -14,6 +14,7 @@ import numpy as np
 from ..conversion.arrays import Converter
 from ..errors import RotcliUsageError
 from ..reference import rates as ref
+from ..resampling.arrays import rotation_rows
 from ..specs import Spec, parse_spec
 from ..timebase import TimeError, as_time_array, check_choice, fmt_t, unit_seconds
 
@@ -73,13 +74,7 @@ def to_quats(rotations, spec: Spec, conv: Converter, where: str = ""):
     if hasattr(rotations, "as_quat") and not isinstance(rotations, np.ndarray):
         rotations = rotations.as_quat(scalar_first=True)
         spec = _QUAT
-    vals = np.asarray(rotations, dtype=np.float64)
-    if vals.ndim == 1 and vals.shape[0] == spec.ncols:
-        vals = vals[None, :]
-    if vals.ndim != 2 or vals.shape[1] != spec.ncols:
-        raise RotcliUsageError(
-            f"{where}{spec.text} has {spec.ncols} columns: expected rotations of shape (n, {spec.ncols}), "
-            f"got {vals.shape}")
+    vals = rotation_rows(rotations, spec, where)
     res = conv.convert_array(vals, spec, _QUAT)
     q = np.asarray(res.values)
     return ~res.invalid, q

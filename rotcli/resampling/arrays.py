@@ -41,6 +41,19 @@ EXTRAPOLATE = ref.EXTRAPOLATE
 _converters: dict = {}
 
 
+def rotation_rows(rotations, spec: Spec, where: str = "") -> np.ndarray:
+    """``rotations`` as an (n, spec.ncols) float64 array (one row may be given flat), or the
+    usage error that states the shape expected and received."""
+    vals = np.asarray(rotations, dtype=np.float64)
+    if vals.ndim == 1 and vals.shape[0] == spec.ncols:
+        vals = vals[None, :]
+    if vals.ndim != 2 or vals.shape[1] != spec.ncols:
+        raise RotcliUsageError(
+            f"{where}{spec.text} has {spec.ncols} columns: expected rotations of shape (n, {spec.ncols}), "
+            f"got {vals.shape}")
+    return vals
+
+
 def _converter(device, precision, converter=None):
     if converter is not None:
         return converter
@@ -160,13 +173,7 @@ def resample(
     dst = parse_spec(to, "--to") if to is not None else src
     if hasattr(rotations, "as_quat") and not isinstance(rotations, np.ndarray) and src.kind == "quat":
         rotations = rotations.as_quat(scalar_first=(src.layout == "wxyz"))
-    vals = np.asarray(rotations, dtype=np.float64)
-    if vals.ndim == 1 and vals.shape[0] == src.ncols:
-        vals = vals[None, :]
-    if vals.ndim != 2 or vals.shape[1] != src.ncols:
-        raise RotcliUsageError(
-            f"{where}{src.text} has {src.ncols} columns: expected rotations of shape (n, {src.ncols}), got {vals.shape}"
-        )
+    vals = rotation_rows(rotations, src, where)
     t, _ = as_time_array(times, f"{where}times")
     if t.shape[0] != vals.shape[0]:
         raise RotcliUsageError(
