@@ -145,20 +145,13 @@ def tol(conv) -> float:
 # the mpmath oracle or the plot tests (issue 31).  Skipped by design: real data, a GPU, Oclgrind.
 TEST_EXTRA = {"scipy": "scipy", "hypothesis": "hypothesis", "quaternion": "numpy-quaternion",
               "mpmath": "mpmath", "matplotlib": "matplotlib", "dask": "dask[dataframe]",
-              "distributed": "distributed"}
+              "distributed": "distributed", "evo": "evo", "xdist": "pytest-xdist"}
 
 
 def missing_test_extra() -> list[str]:
     import importlib.util
 
     return [pkg for mod, pkg in TEST_EXTRA.items() if importlib.util.find_spec(mod) is None]
-
-
-def pytest_sessionstart(session):
-    missing = missing_test_extra()
-    if missing:
-        raise pytest.UsageError(f"the test extra is not fully installed (missing: {', '.join(missing)}): "
-                                'pip install -e ".[test]"')
 
 
 def pytest_addoption(parser):
@@ -182,10 +175,27 @@ def pytest_report_header(config):
     return cache_line(_test_cache_dir(), _opencl_device_wanted())[0]
 
 
+def pytest_xdist_auto_num_workers(config):
+    """`-n auto` (pyproject's addopts): one worker per core this process may run on (xdist's
+    own count is the physical cores, 1 on a 2-vCPU VM), at most 8."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        cores = os.cpu_count() or 1
+    return max(1, min(8, cores))
+
+
 @pytest.hookimpl(trylast=True)
 def pytest_sessionstart(session):
-    """With -q pytest shows no header: the line is written only when there is compiling
-    to wait for."""
+    """The test extra must be whole (a missing oracle is an error, not a skip).  With -q
+    pytest shows no header: the cache line is written only when there is compiling to wait
+    for, and only by the controller of an xdist run (its workers' output is not shown)."""
+    missing = missing_test_extra()
+    if missing:
+        raise pytest.UsageError(f"the test extra is not fully installed (missing: {', '.join(missing)}): "
+                                'pip install -e ".[test]"')
+    if hasattr(session.config, "workerinput"):  # an xdist worker
+        return
     reporter = session.config.pluginmanager.get_plugin("terminalreporter")
     if reporter is None or reporter.showheader:
         return

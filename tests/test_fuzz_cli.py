@@ -15,7 +15,7 @@ valid output file; otherwise no output file and no temporary file.
 Bounded for CI (fixed seed, ROTCLI_FUZZ_N inputs, default 150).  The 10,000-case run is
 opt-in (marked slow; docs/bad_input.md has its figures):
 
-    ROTCLI_SLOW=1 /work/venv/bin/python -m pytest -q -s tests/test_fuzz_cli.py -k 10000
+    ROTCLI_SLOW=1 /work/venv/bin/python -m pytest -q -n 0 -s tests/test_fuzz_cli.py -k 10000
 
 Failing inputs are kept under the test's tmp_path and listed in the failure message.
 """
