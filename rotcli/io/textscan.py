@@ -101,6 +101,19 @@ def _looks_like_data(fields: list[str]) -> bool:
     return any(not _INT_RE.match(c) for c in nonempty)
 
 
+def _comment_names_integer_row(fields: list[str], comment: str | None, delim: str) -> bool:
+    """A line of plain integers under a comment line of as many fields that are not all
+    numbers (EuRoC's `#timestamp [ns],w_RS_S_x,...` above `1403636579758555392,1,0,0,0`):
+    the comment is the header and the line is data.  Without such a comment a line of
+    integers stays a header (`0,1,2,3`)."""
+    cells = [f.strip() for f in fields]
+    if comment is None or not cells or not all(c and is_number(c) and _INT_RE.match(c) for c in cells):
+        return False
+    names = [c.strip() for c in split_line(comment.strip(), delim)]
+    names = [c for c in names if c or delim != WHITESPACE]
+    return len(names) == _count(delim.join(fields), delim) and not all(c and is_number(c) for c in names)
+
+
 def _count(line: str, delim: str) -> int:
     n = len(split_line(line, delim))
     if delim != WHITESPACE and line.rstrip("\r").endswith(delim) and n > 1:
@@ -364,7 +377,7 @@ def scan_header(sample: bytes, at_eof: bool, fmt: str, *, delimiter: str | None 
     elif no_header:
         data_index = i
         raw_names = None
-    elif _looks_like_data(head_fields):
+    elif _looks_like_data(head_fields) or _comment_names_integer_row(head_fields, last_comment, delimiter):
         data_index = i
         n = _count(head_text, delimiter)
         cf = split_line(last_comment.strip(), delimiter) if last_comment is not None else None
