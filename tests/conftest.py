@@ -145,7 +145,7 @@ def tol(conv) -> float:
 # the mpmath oracle or the plot tests (issue 31).  Skipped by design: real data, a GPU, Oclgrind.
 TEST_EXTRA = {"scipy": "scipy", "hypothesis": "hypothesis", "quaternion": "numpy-quaternion",
               "mpmath": "mpmath", "matplotlib": "matplotlib", "dask": "dask[dataframe]",
-              "distributed": "distributed", "evo": "evo", "xdist": "pytest-xdist"}
+              "distributed": "distributed", "evo": "evo", "xdist": "pytest-xdist", "polars": "polars"}
 
 
 def missing_test_extra() -> list[str]:

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import RotcliUsageError
 from ..io.arrays import float_column_to_numpy, numpy_to_arrow
+from ..io.tablekinds import arrow_table, is_table
 from ..specs import Spec, parse_spec
 from .arrays import Converter, Track, convert_array
 
@@ -303,7 +304,8 @@ def convert_table(
     drop_reference: bool = False,
     positions=(),
 ):
-    """Convert the rotation groups of a pandas DataFrame or pyarrow Table.
+    """Convert the rotation groups of a table: a pandas DataFrame, a pyarrow Table, a polars
+    DataFrame or any object with the Arrow PyCapsule stream interface (rotcli.io.tablekinds).
 
     ``columns``: one list of column names per group, in the order of ``from_``; when
     omitted the groups are found from the column names (as the CLI does).  Returns the
@@ -318,8 +320,7 @@ def convert_table(
     if to is None:
         raise RotcliUsageError("convert_table needs to= (the output spec)")
     dst = parse_spec(to, "to")
-    is_pandas = type(data).__module__.startswith("pandas")
-    table = pa.Table.from_pandas(data, preserve_index=False) if is_pandas else data
+    table, back = arrow_table(data, "convert_table")
     names = list(table.column_names)
     src = parse_spec(from_, "from_") if from_ is not None else None
     if columns:
@@ -350,10 +351,7 @@ def convert_table(
     )
     if tc.positions:  # the positions as float64, as the CLI reads them
         table = infer_position_floats(table, [c for _, t in tc.positions for c in t])
-    out = tc.convert_batch(table)
-    if is_pandas:
-        return writable_pandas(out)
-    return out
+    return back(tc.convert_batch(table))
 
 
 def infer_position_floats(table, names):
@@ -366,19 +364,6 @@ def infer_position_floats(table, names):
     return table
 
 
-def writable_pandas(table):
-    """``table.to_pandas()`` whose arrays pandas owns and may write: pyarrow's zero-copy
-    arrays are read-only, which pandas < 3 exposes (pandas 3 copies on write anyway)."""
-    import numpy as np
-    import pandas as pd
-
-    df = table.to_pandas()
-    if int(pd.__version__.split(".")[0]) < 3 and any(
-            isinstance(v := df[c].values, np.ndarray) and not v.flags.writeable for c in df.columns):
-        df = df.copy(deep=True)
-    return df
-
-
 def convert(data, from_, to, *, device=None, precision="auto", sign=None, strict=False, converter=None,
             frame=None):
     """Convert rotations from one spec to another.
@@ -386,31 +371,22 @@ def convert(data, from_, to, *, device=None, precision="auto", sign=None, strict
     ``frame``: a :class:`rotcli.Frame` (``Frame.build(axes=..., pre=[...], post=[...],
     invert=...)``, docs/frames.md) applied in the same pass.
 
-    ``data``: an (n, k) array-like (returns an ndarray), a pandas DataFrame or a pyarrow
-    Table whose columns are the rotation columns in the order of ``from_`` (returns the
+    ``data``: an (n, k) array-like (returns an ndarray), or a table (pandas, pyarrow,
+    polars, any Arrow PyCapsule stream: rotcli.io.tablekinds) whose columns are the rotation columns in the order of ``from_`` (returns the
     same kind, with the output spec's standard column names).  For tables with other
     columns use :func:`rotcli.convert_table`.
     """
     src = parse_spec(from_, "from_")
     dst = parse_spec(to, "to")
     conv = converter or Converter(device, precision)
-    kind = _container_kind(data)
-    if kind == "array":
+    if not is_table(data):
         return convert_array(data, src, dst, sign=sign, strict=strict, converter=conv, frame=frame)
-    names = list(data.columns) if kind == "pandas" else list(data.column_names)
+    table, back = arrow_table(data, "convert")
+    names = list(table.column_names)
     if len(names) != src.ncols:
         raise RotcliUsageError(
             f"{src.text} has {src.ncols} columns but the table has {len(names)}: {names}; "
             "use rotcli.convert_table(table, columns=[...]) to pick them"
         )
-    return convert_table(data, from_=src, to=dst, columns=[names], converter=conv, sign=sign, strict=strict,
-                         frame=frame)
-
-
-def _container_kind(data) -> str:
-    mod = type(data).__module__
-    if mod.startswith("pandas") and hasattr(data, "columns"):
-        return "pandas"
-    if mod.startswith("pyarrow") and hasattr(data, "column_names"):
-        return "arrow"
-    return "array"
+    return back(convert_table(table, from_=src, to=dst, columns=[names], converter=conv, sign=sign,
+                              strict=strict, frame=frame))

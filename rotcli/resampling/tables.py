@@ -8,6 +8,7 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import RotcliError, RotcliUsageError
+from ..io.tablekinds import arrow_table
 from ..reference import resample as ref
 from ..reference.unwrap import Unwrapper, check_unwrap_spec
 from ..specs import parse_spec
@@ -102,7 +103,8 @@ def resample_table(
     declared_angle_unit=None,
     on_note=None,
 ):
-    """Resample the rotation groups of a pandas DataFrame or pyarrow Table onto new times.
+    """Resample the rotation groups of a table (pandas, pyarrow, polars or any Arrow PyCapsule
+    stream: rotcli.io.tablekinds) onto new times.
 
     ``time``: the time column (numbers in ``time_unit``, or a timestamp type).  The output
     time base is ``new_times`` (values in the time column's units; the same for every
@@ -152,8 +154,7 @@ def resample_table(
     if dedupe is not None:
         check_choice(dedupe, DEDUPE, "--dedupe")
     unit = unit_seconds(time_unit)
-    is_pandas = type(data).__module__.startswith("pandas")
-    table = pa.Table.from_pandas(data, preserve_index=False) if is_pandas else data
+    table, back = arrow_table(data, "resample_table")
     names = list(table.column_names)
     where = f"{source_name}: " if source_name else ""
     check_time_base(rate, step, None if new_times is None else "given")
@@ -282,12 +283,7 @@ def resample_table(
             cols[name] = arr
         else:
             cols[name] = pa.chunked_array([c for p in parts for c in p.chunks], type=table.column(name).type)
-    out = pa.table([cols[n] for n in out_names], names=out_names)
-    if is_pandas:
-        from ..conversion.tables import writable_pandas
-
-        return writable_pandas(out)
-    return out
+    return back(pa.table([cols[n] for n in out_names], names=out_names))
 
 
 class _Plans:
