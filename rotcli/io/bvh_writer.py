@@ -38,6 +38,28 @@ def require_skeleton(source, output: str | None) -> None:
         )
 
 
+def refuse_hinges_under_a_frame(source, frame, relative_to) -> None:
+    """A usage error when a BVH input has a joint with one or two rotation channels (a
+    hinge) and the rotations are to change frame (``--axes``/``--pre``/``--post``/
+    ``--invert``) or be taken ``--relative-to`` a joint: the changed rotation turns about
+    axes the hinge has no channel for, so its angles would be written unchanged (wrong)."""
+    if (frame is None and relative_to is None) or not has_skeleton(source):
+        return
+    hinges = [j for j in source.joints
+              if j.rotation_order is None and any(c.endswith("rotation") for c in j.channels)]
+    if not hinges:
+        return
+    j = hinges[0]
+    rot = [c for c in j.channels if c.endswith("rotation")]
+    option = "--relative-to" if frame is None else "--axes/--pre/--post/--invert"
+    more = f" (and {len(hinges) - 1} more joint(s) like it)" if len(hinges) > 1 else ""
+    raise RotcliUsageError(
+        f"{source.name}: joint {j.name!r} has {len(rot)} rotation channel(s) ({' '.join(rot)}){more}: "
+        f"{option} would turn it about axes it has no channel for; write it with three rotation "
+        "channels first (a table of all the joints' rotations, or a BVH whose joints all have three)",
+        option=option.split("/")[0])
+
+
 def bvh_groups(source, hinges: bool = False) -> list[Group]:
     """One rotation group per joint with three rotation channels, in its channel order.
 

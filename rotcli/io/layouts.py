@@ -107,7 +107,10 @@ class OutputPlan:
     def positions(self, groups, frame, relative_to, tell=None):
         """The position triples that follow the frame: (group index or None, (x, y, z)) each
         (rotcli/frames/positions.py); a table without --position: ``tell`` says only the
-        rotations moved."""
+        rotations moved.  A BVH's hinge joints cannot follow a frame: a usage error."""
+        from .bvh_writer import refuse_hinges_under_a_frame
+
+        refuse_hinges_under_a_frame(self.source, frame, relative_to)
         self.frame = frame
         given = self.positions_given
         if self.layout is None and given and len(given) != len(groups):
