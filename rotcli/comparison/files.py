@@ -56,7 +56,17 @@ class CompareJob:
             if value not in choices:
                 raise RotcliUsageError(f"{option} {value!r}: use one of {', '.join(choices)}", option=option)
         if self.delta is not None:
-            parse_delta(self.delta)
+            try:
+                parse_delta(self.delta)
+            except RotcliUsageError:
+                raise RotcliUsageError(f"--delta {self.delta!r}: give seconds (1s, 0.5) or samples (10f)",
+                                       option="--delta") from None
+        from ..timebase import exact, seconds
+
+        exact(self.time_offset, "--time-offset")
+        seconds(self.offset_range, "--offset-range")
+        if self.max_dt is not None:
+            seconds(self.max_dt, "--max-dt")
         if self.axes_error is not None:
             from ..specs import parse_spec
 
