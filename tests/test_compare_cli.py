@@ -66,9 +66,9 @@ def _json(res):
 
 def test_every_error_kind_against_scipy(pair):
     """angle (body, world), ZYX Euler errors, trans, rel_angle and rel_trans over 1 s and 10f,
-    against scipy's Slerp and Rotation here.  Planted: EST's slerp fraction taken from the
-    wrong side of the bracket (1 - f) -> angle off by ~0.3 deg, caught; the world frame given
-    REF^-1 EST -> rot_z off, caught."""
+    against scipy's Slerp and Rotation here.  Planted: EST taken at the key after each REF time
+    (nearest-key association, no slerp) -> angle off, caught; the world frame given REF^-1 EST
+    -> the Euler errors off, caught."""
     d, ref, est, (tr, rr, pr), (te, re, pe) = pair
     inside = (tr >= te[0]) & (tr <= te[-1])
     rows = np.flatnonzero(inside)
@@ -106,8 +106,7 @@ def test_every_error_kind_against_scipy(pair):
 
 def test_delta_in_seconds_matches_pairs_by_time(pair):
     """--delta 1s pairs each row with the row 1 s later (100 rows here), not by index count
-    alone: REF's rows 0..36 are left out (before EST), so an index-based pairing would differ.
-    Planted: j = i + round(1 s / step) counted in all REF rows -> pairs off by the 37 left out, caught."""
+    alone.  Planted: "1s" read as 1 sample -> rel_angle off, caught."""
     d, ref, est, (tr, rr, pr), (te, re, pe) = pair
     out = d / "rows_1s.csv"
     g = _json(run(["compare", ref, est, "--delta", "1s", "--unit", "deg", "-o", out, "--overwrite", "--json"]))
@@ -137,8 +136,7 @@ def offset_pair(tmp_path_factory):
 def test_align_recovers_convert_pre_post(offset_pair, method, tmp_path):
     """A constant A0 (and B0) applied with `rotcli convert --pre/--post` is recovered to 1e-10 rad;
     `rotcli convert EST` with the printed options then compares with --align none to the same
-    errors (~0).  Planted: the printed --pre written as A^-1 (conjugate) -> the re-compare shows
-    ~36 deg, caught; both's alternation stopped after one round -> B off by 1e-6 rad, caught."""
+    errors (~0).  Planted: the printed --pre written as A^-1 (its conjugate) -> caught."""
     d, ref, _, a0, b0 = offset_pair
     est = str(d / f"est_{method}.csv")
     pre = ["--pre", "euler:ZYX:deg=30,0,0"] if method == "yaw" else ["--pre", "euler:ZYX:deg=30,-12,5"]
