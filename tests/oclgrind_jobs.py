@@ -109,7 +109,37 @@ def jobs():
             t, q, t_new, method=m, converter=c), "quat"))
         out.append((f"{method} unsorted, --extrapolate nan, --max-gap", lambda c, m=method: resample(
             t, q, t_odd, method=m, extrapolate="nan", max_gap=0.015, converter=c), "quat"))
-    return out + rate_jobs() + fk_jobs() + clean_jobs()
+    return out + rate_jobs() + fk_jobs() + clean_jobs() + compare_jobs()
+
+
+def compare_jobs():
+    """compare's sync and per-row errors (kernels/compare.cl): EST keys on uneven steps,
+    REF times between them and on them, with A and B; the output is EST at REF's times
+    then the error rotations, (2 n, 4) quaternions."""
+    from rotcli.reference.compare import sync_errors
+    from rotcli.reference.resample import align_keys
+
+    rng = np.random.default_rng(25)
+    kt = np.cumsum(rng.uniform(0.002, 0.02, N_ROWS))
+    kq = align_keys(_values("quat", rotations(seed=25), bad=False))
+    tau = np.sort(np.concatenate([rng.uniform(kt[0], kt[-1], 200), kt[::7]]))
+    rq = _values("quat", rotations(n=tau.size, seed=26), bad=False)
+    rq /= np.linalg.norm(rq, axis=1)[:, None]
+    a, b = np.array([0.9, 0.1, -0.3, 0.2]), np.array([0.6, -0.2, 0.7, 0.1])
+    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
+    out = []
+    for world in (False, True):
+        def job(c, world=world):
+            if c._ctx is None:
+                est, err, _ = sync_errors(kt, kq, tau, rq, world, a, b)
+            else:
+                from rotcli.engine.compare import sync_errors_cl
+
+                est, err, _ = sync_errors_cl(c._ctx, kt, kq, tau, rq, world, a, b)
+            return np.concatenate([est, err])
+
+        out.append((f"compare sync and errors, {'world' if world else 'body'} frame, A and B", job, "quat"))
+    return out
 
 
 class Rate(NamedTuple):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 from .io_options import input_options, output_options, read_options_from, write_options_from
-from .options import CONTEXT_SETTINGS, SPEC, debug_option, note
+from .options import CONTEXT_SETTINGS, SPEC, debug_option, engine_options, note
 
 _UNITS = click.Choice(["s", "ms", "us", "ns"])
 
@@ -73,6 +73,7 @@ def _side_options(f):
               help="Solve the alignments on REF times in START:END only (REF's unit; either may be empty).")
 @click.option("--align-positions", type=click.Choice(["none", "se3", "sim3"]), default="none", show_default=True,
               help="Umeyama alignment of EST's positions before the translation errors (sim3: with scale).")
+@engine_options
 @input_options
 @click.option("-q", "--quiet", is_flag=True, help="No notes on stderr (warnings and errors still show).")
 @debug_option
@@ -115,7 +116,7 @@ def compare(ref, est, as_json, plot, keep_est, quiet, **kw):
         axes_error=kw["axes_error"], unit=kw["unit"], delta=kw["delta"],
         pairs="all" if kw["all_pairs"] else "consecutive", align=kw["align"], up=kw["up"],
         align_window=kw["align_window"], align_positions=kw["align_positions"], keep_est=keep_est,
-        write=write_options_from(kw), quiet=quiet)
+        device=kw["device"], precision=kw["precision"], write=write_options_from(kw), quiet=quiet)
     output = kw.get("output")
     res = compare_files(ref, est, job, output=output, plot=plot, on_note=None if quiet else note)
     text = json.dumps(json_dict(res), indent=2) + "\n" if as_json else table_text(res)

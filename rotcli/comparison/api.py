@@ -122,7 +122,8 @@ def compare(ref_times, ref_rotations, est_times, est_rotations, *, ref_from="qua
             ref_time_unit="s", est_time_unit="s", ref_positions=None, est_positions=None,
             time_offset=0.0, estimate_offset=False, offset_range=1.0, max_dt=None,
             error_frame="body", axes_error=None, unit="deg", delta=None, pairs="all",
-            align="none", up="z", align_window=None, align_positions="none") -> CompareResult:
+            align="none", up="z", align_window=None, align_positions="none", device="numpy",
+            precision="auto") -> CompareResult:
     """How far the rotation track EST is from its reference REF.
 
     Parameters
@@ -158,6 +159,10 @@ def compare(ref_times, ref_rotations, est_times, est_rotations, *, ref_from="qua
         Solve the alignments on the rows with REF times (REF's unit) in [start, end] only.
     align_positions : {"none", "se3", "sim3"}
         Umeyama alignment of EST's positions (``result.position_alignment``).
+    device, precision : str
+        Where the sync and per-row errors run: ``"numpy"`` (the reference, default), an
+        OpenCL device as ``--device`` names it (kernels/compare.cl), or None for the default
+        with the small-job rule; ``precision`` auto, double or single.
 
     Returns
     -------
@@ -185,12 +190,18 @@ def compare(ref_times, ref_rotations, est_times, est_rotations, *, ref_from="qua
                 est_time_unit=est_time_unit, time_offset=time_offset)
     ref, est, shift, found = _tracks(ref_times, ref_rotations, est_times, est_rotations, opts,
                                      offset_range, estimate_offset)
-    synced = sy.sync(ref, est, max_dt)
+    synced = sy.sync(ref, est, max_dt, interpolate=False)
     rows = synced.rows
-    rq, eq_raw = ref.quats[rows], synced.est_quats
-    win, rot, eq = _align(ref.times[rows], rq, eq_raw, align, up, align_window)
+    rq = ref.quats[rows]
+    run = _engine(device, precision, rows.shape[0])
+    args = (synced.key_t, synced.key_q, ref.seconds[rows], rq, error_frame == "world")
+    eq_raw, err_q, angle = run(*args)
+    win = _window(ref.times[rows], align_window)
+    rot, eq = _align(rq, eq_raw, win, align, up, align_window is not None)
+    if align != "none":
+        eq, err_q, angle = run(*args, rot.a, rot.b)
     scale = 180.0 / math.pi if unit == "deg" else 1.0
-    errors = _rotation_errors(rq, eq, error_frame, axes_error, scale)
+    errors = _rotation_errors(err_q, angle, axes_error, scale)
     pos = _positions(ref, est, rows, win, ref_positions, est_positions, align_positions)
     if pos is not None:
         errors["trans"] = pos[3]
@@ -242,14 +253,31 @@ def estimate_time_offset(ref_times, ref_rotations, est_times, est_rotations, *, 
     return sy.OffsetEstimate(float(shift + Fraction(found.offset)), found.correlation, found.step)
 
 
-def _align(times, rq, eq_raw, align, up, align_window):
-    """(window mask, RotationAlignment, EST aligned) on the matched rows."""
-    win = _window(times, align_window)
+def _engine(device, precision, rows: int):
+    """The sync-and-errors pass: kernels/compare.cl on an OpenCL device, else the NumPy
+    reference (``device`` "numpy", or the small-job rule of rotcli.conversion.arrays with no
+    device named)."""
+    from ..reference.compare import sync_errors
+
+    if str(device or "").lower() == "numpy":
+        return sync_errors
+    from ..conversion.arrays import open_converter
+
+    ctx = open_converter(device, precision, rows=rows)._ctx
+    if ctx is None:
+        return sync_errors
+    from ..engine.compare import sync_errors_cl
+
+    return lambda *args: sync_errors_cl(ctx, *args)
+
+
+def _align(rq, eq_raw, win, align, up, windowed):
+    """(RotationAlignment, EST aligned by the host) on the matched rows of ``win``."""
     if align != "none" and np.count_nonzero(win) < 3:
         raise RotcliError(f"alignment needs at least 3 matched rows, got {np.count_nonzero(win)}"
-                          + (" in the align window" if align_window is not None else ""))
+                          + (" in the align window" if windowed else ""))
     rot = al.align_rotations(rq[win], eq_raw[win], align, up)
-    return win, rot, (rot.apply(eq_raw) if align != "none" else eq_raw)
+    return rot, eq_raw
 
 
 def _check_choices(**given):
@@ -262,9 +290,8 @@ def _check_choices(**given):
             raise RotcliUsageError(f"{name} {value!r}: use one of {', '.join(choices)}", option=opt)
 
 
-def _rotation_errors(rq, eq, error_frame, axes_error, scale) -> dict:
-    err_q = mx.error_quats(rq, eq, error_frame)
-    errors = {"angle": mx.quat_angle(err_q) * scale}
+def _rotation_errors(err_q, angle, axes_error, scale) -> dict:
+    errors = {"angle": angle * scale}
     if axes_error is not None:
         e = mx.euler_errors(err_q, axes_error) * scale
         errors.update({name: e[:, k] for k, name in enumerate(mx.euler_names(axes_error))})

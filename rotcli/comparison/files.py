@@ -26,6 +26,8 @@ class CompareJob:
     ``offset_range``, ``error_frame``, ``axes_error``, ``unit``, ``delta``, ``pairs``,
     ``align``, ``up``, ``align_window`` ('START:END' in REF's time unit), ``align_positions``);
     ``keep_est``: the per-row table holds EST's interpolated (aligned) quaternion;
+    ``device``/``precision``: where the sync and per-row errors run (kernels/compare.cl;
+    None: the default device, NumPy for a small job);
     ``write``: how the per-row table is written; ``quiet``: no notes."""
 
     ref: SideOptions = field(default_factory=SideOptions)
@@ -44,6 +46,8 @@ class CompareJob:
     align_window: str | tuple | None = None
     align_positions: str = "none"
     keep_est: bool = False
+    device: str | None = None
+    precision: str = "auto"
     write: WriteOptions = field(default_factory=WriteOptions)
     quiet: bool = False
 
@@ -173,7 +177,7 @@ def compare_files(ref, est, job: CompareJob, *, output=None, plot=None, on_note=
             time_offset=job.time_offset, estimate_offset=job.estimate_offset, offset_range=job.offset_range,
             max_dt=job.max_dt, error_frame=job.error_frame, axes_error=job.axes_error, unit=job.unit,
             delta=job.delta, pairs=job.pairs, align=job.align, up=job.up, align_window=job.align_window,
-            align_positions=job.align_positions)
+            align_positions=job.align_positions, device=job.device, precision=job.precision)
         out.append(GroupComparison(r.group_name(i), tuple(r.groups[i].columns), tuple(e.groups[j].columns), res))
     result = CompareFileResult(r.name, e.name, r.time_column, r.unit, e.unit, tuple(out))
     if output is not None:

@@ -125,13 +125,16 @@ class Synced:
     """REF rows used, EST interpolated there, and the counts of REF rows left out."""
 
     rows: np.ndarray  # indices into REF of the rows used
-    est_quats: np.ndarray  # (m, 4) EST at those rows' times (wxyz)
+    est_quats: np.ndarray | None  # (m, 4) EST at those rows' times (wxyz); None: not interpolated
     left_out: dict
     max_dt: float
+    key_t: np.ndarray  # EST's keys: seconds ...
+    key_q: np.ndarray  # ... and quaternions in one hemisphere (align_keys)
 
 
-def sync(ref: Track, est: Track, max_dt=None) -> Synced:
-    """EST slerped at REF's times where EST has keys on both sides within ``max_dt`` s."""
+def sync(ref: Track, est: Track, max_dt=None, interpolate: bool = True) -> Synced:
+    """EST slerped at REF's times where EST has keys on both sides within ``max_dt`` s
+    (``interpolate`` False: the rows and keys only, for rotcli.engine.compare)."""
     te = est.seconds[est.valid]
     qe = align_keys(est.quats[est.valid])
     if max_dt is None:
@@ -157,14 +160,14 @@ def sync(ref: Track, est: Track, max_dt=None) -> Synced:
             f"{te[0]:.6g} to {te[-1]:.6g} s (from REF's first time) with steps up to max_dt {max_dt:.6g} s; "
             "check the time units and time_offset"
         )
-    est_q = resample_quat(te, qe, tau[rows], method="slerp", extrapolate="clamp")
+    est_q = resample_quat(te, qe, tau[rows], method="slerp", extrapolate="clamp") if interpolate else None
     left_out = {
         "ref_invalid": int(np.count_nonzero(~ref.valid)),
         "outside": int(np.count_nonzero(~inside & ref.valid)),
         "est_gap": int(np.count_nonzero(inside & ~(on_key | short) & ref.valid)),
         "est_invalid": int(np.count_nonzero(~est.valid)),
     }
-    return Synced(rows, est_q, left_out, max_dt)
+    return Synced(rows, est_q, left_out, max_dt, te, qe)
 
 
 def angular_speed(seconds: np.ndarray, quats: np.ndarray, span: int = 1) -> tuple[np.ndarray, np.ndarray]:
