@@ -14,6 +14,7 @@ The Python API (nothing heavy is imported until it is used)::
     q4 = rotcli.integrate(times, gyro, frame="body", method="midpoint")
     res = rotcli.compare(t_ref, q_ref, t_est, q_est, align="world", delta="1s")  # docs/compare.md
     res.stats["angle"]["rmse"], res.alignment.options
+    rotcli.compare_files("gt.txt:tum", "est.txt:tum", rotcli.CompareJob(align_positions="se3"))
     b = rotcli.read_bvh("walk.bvh")                          # docs/skeleton.md
     w = rotcli.forward_kinematics(b, end_sites=True)        # world rotations and positions
     q4 = rotcli.lowpass(times, quats, cutoff=5.0, order=2)  # clean tracks: docs/clean.md
@@ -39,6 +40,8 @@ __all__ = [
     "integrate",
     "RateStream",
     "compare",
+    "compare_files",
+    "CompareJob",
     "estimate_time_offset",
     "align_rotations",
     "align_positions",
@@ -113,6 +116,10 @@ def __getattr__(name):
         from . import rates
 
         return getattr(rates, name)
+    if name in ("compare_files", "CompareJob"):
+        from .comparison import files
+
+        return getattr(files, name)
     if name in ("compare", "estimate_time_offset"):
         from .comparison import api
 
