@@ -21,7 +21,7 @@ ALLOWED = {
     "errors": set(),
     "io": {"errors", "specs", "timebase"},
     "rates": {"conversion", "resampling", "engine", "reference", "specs", "errors", "timebase"},
-    "comparison": {"resampling", "conversion", "plot", "io", "reference", "specs", "errors", "timebase"},
+    "comparison": {"resampling", "conversion", "plot", "io", "engine", "reference", "specs", "errors", "timebase"},
     "plot": {"conversion", "reference", "specs", "errors", "io", "timebase"},
     "skeleton": {"conversion", "engine", "reference", "specs", "errors", "io", "timebase"},
     "clean": {"resampling", "conversion", "engine", "reference", "specs", "errors", "io", "timebase"},

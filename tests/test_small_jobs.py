@@ -98,7 +98,7 @@ def test_devices_build_builds_every_program_it_lists(tmp_path, opencl, monkeypat
 
     conv = Converter(opencl.index, "double")
     jobs = prebuild.program_jobs(conv._ctx)
-    assert len(jobs) == len(KIND_CODES) ** 2 + len(KIND_CODES) + 4  # pairs, --relative-to, resampling, rates, fk, clean (double)
+    assert len(jobs) == len(KIND_CODES) ** 2 + len(KIND_CODES) + 5  # pairs, --relative-to, resampling, rates, fk, compare, clean (double)
     # three of them, in-process (the whole list is the slow test below)
     every = prebuild.program_jobs
     monkeypatch.setattr(prebuild, "program_jobs", lambda ctx: every(ctx)[:3])

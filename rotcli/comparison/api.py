@@ -193,13 +193,10 @@ def compare(ref_times, ref_rotations, est_times, est_rotations, *, ref_from="qua
     synced = sy.sync(ref, est, max_dt, interpolate=False)
     rows = synced.rows
     rq = ref.quats[rows]
-    run = _engine(device, precision, rows.shape[0])
-    args = (synced.key_t, synced.key_q, ref.seconds[rows], rq, error_frame == "world")
-    eq_raw, err_q, angle = run(*args)
     win = _window(ref.times[rows], align_window)
-    rot, eq = _align(rq, eq_raw, win, align, up, align_window is not None)
-    if align != "none":
-        eq, err_q, angle = run(*args, rot.a, rot.b)
+    rot, eq_raw, eq, err_q, angle = _synced_errors(_engine(device, precision, rows.shape[0]), synced,
+                                                   ref.seconds[rows], rq, error_frame, win, align, up,
+                                                   align_window is not None)
     scale = 180.0 / math.pi if unit == "deg" else 1.0
     errors = _rotation_errors(err_q, angle, axes_error, scale)
     pos = _positions(ref, est, rows, win, ref_positions, est_positions, align_positions)
@@ -271,13 +268,19 @@ def _engine(device, precision, rows: int):
     return lambda *args: sync_errors_cl(ctx, *args)
 
 
-def _align(rq, eq_raw, win, align, up, windowed):
-    """(RotationAlignment, EST aligned by the host) on the matched rows of ``win``."""
-    if align != "none" and np.count_nonzero(win) < 3:
+def _synced_errors(run, synced, tau, rq, error_frame, win, align, up, windowed):
+    """(RotationAlignment, EST at tau, EST aligned, error rotations, angles): the engine's
+    pass, and with an alignment a second one with the solution (A . EST . B)."""
+    args = (synced.key_t, synced.key_q, tau, rq, error_frame == "world")
+    eq_raw, err_q, angle = run(*args)
+    if align == "none":
+        return al.RotationAlignment("none"), eq_raw, eq_raw, err_q, angle
+    if np.count_nonzero(win) < 3:
         raise RotcliError(f"alignment needs at least 3 matched rows, got {np.count_nonzero(win)}"
                           + (" in the align window" if windowed else ""))
     rot = al.align_rotations(rq[win], eq_raw[win], align, up)
-    return rot, eq_raw
+    eq, err_q, angle = run(*args, rot.a, rot.b)
+    return rot, eq_raw, eq, err_q, angle
 
 
 def _check_choices(**given):
