@@ -190,6 +190,31 @@ def test_plot_writes_a_figure(pair, tmp_path):
     assert res.code == 2 and "--overwrite" in res.err
 
 
+def test_groups_matched_by_name_and_time_offset(tmp_path):
+    """Two groups, in the other order in EST, matched by name; EST's clock 0.25 s late and
+    --time-offset -0.25 puts it back (the errors are then EST's own noise, computed here).
+    Planted: groups matched in order -> A against B's rotations (tens of degrees), caught."""
+    t = np.arange(400) * STEP
+    a, b = _smooth_track(t, 11), _smooth_track(t, 12)
+    na, nb = (R.from_rotvec(np.random.default_rng(k).normal(scale=0.01, size=(400, 3))) for k in (5, 6))
+    head = "t,A_qw,A_qx,A_qy,A_qz,B_qw,B_qx,B_qy,B_qz"
+    np.savetxt(tmp_path / "r.csv", np.hstack([t[:, None], a.as_quat(scalar_first=True), b.as_quat(scalar_first=True)]),
+               delimiter=",", header=head, comments="", fmt="%.17g")
+    np.savetxt(tmp_path / "e.csv", np.hstack([t[:, None] + 0.25, (b * nb).as_quat(scalar_first=True),
+                                              (a * na).as_quat(scalar_first=True)]),
+               delimiter=",", header="t,B_qw,B_qx,B_qy,B_qz,A_qw,A_qx,A_qy,A_qz", comments="", fmt="%.17g")
+    out = tmp_path / "rows.csv"
+    res = run(["compare", tmp_path / "r.csv", tmp_path / "e.csv", "--time-offset", "-0.25", "--unit", "rad",
+               "-o", out, "--json", "-q"])
+    assert res.code == 0, res.err
+    groups = {g["name"]: g for g in json.loads(res.text)["groups"]}
+    assert set(groups) == {"A", "B"} and groups["A"]["est_columns"][0] == "A_qw"
+    got = _rows(out)
+    # (t + 0.25) - 0.25 is t to an ulp: a hair of slerp between the keys, far below 1e-12 rad
+    np.testing.assert_allclose(got["A_angle"], na.magnitude(), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got["B_angle"], nb.magnitude(), rtol=0, atol=1e-12)
+
+
 # -- bad input ----------------------------------------------------------------------------
 
 def _one_error(res, code, *words):

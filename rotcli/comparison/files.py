@@ -11,12 +11,12 @@ import dataclasses
 from dataclasses import dataclass, field
 
 from ..conversion.files import Notes
-from ..errors import RotcliUsageError
+from ..errors import RotcliError, RotcliUsageError
 from ..io import WriteOptions
 from . import align as al
 from . import metrics as mx
 from .api import UNITS, CompareResult, compare, parse_delta
-from .reading import SideOptions, match_groups, read_side
+from .reading import SideOptions, match_groups, read_side, split_format
 
 
 @dataclass(frozen=True)
@@ -169,8 +169,10 @@ def compare_files(ref, est, job: CompareJob, *, output=None, plot=None, on_note=
         say(f"note: only {'REF' if r.positions is not None else 'EST'} has positions; translation errors "
             "need both (--ref-position/--est-position X,Y,Z)")
     out = []
-    for i, j in match_groups(r, e):
-        res = compare(
+    pairs = match_groups(r, e)
+    for i, j in pairs:
+        where = f"{r.name} against {e.name}" + (f", group {r.group_name(i)}" if len(pairs) > 1 else "")
+        res = _compare_one(where,
             r.times, r.values[i], e.times, e.values[j], ref_from=r.groups[i].spec.text,
             est_from=e.groups[j].spec.text, ref_time_unit=r.unit, est_time_unit=e.unit,
             ref_positions=r.positions if both else None, est_positions=e.positions if both else None,
@@ -180,12 +182,23 @@ def compare_files(ref, est, job: CompareJob, *, output=None, plot=None, on_note=
             align_positions=job.align_positions, device=job.device, precision=job.precision)
         out.append(GroupComparison(r.group_name(i), tuple(r.groups[i].columns), tuple(e.groups[j].columns), res))
     result = CompareFileResult(r.name, e.name, r.time_column, r.unit, e.unit, tuple(out))
+    paths = [split_format(p)[0] for p in (ref, est)]  # -o and --plot may not replace an input
     if output is not None:
         from .report import write_rows
 
-        write_rows(output, result, r, dataclasses.replace(job.write), job.keep_est, [ref, est])
+        write_rows(output, result, r, dataclasses.replace(job.write), job.keep_est, paths)
     if plot is not None:
         from .report import plot_errors
 
-        plot_errors(plot, result, job.write.overwrite, [ref, est])
+        plot_errors(plot, result, job.write.overwrite, paths)
     return dataclasses.replace(result, notes=tuple(say.lines))
+
+
+def _compare_one(where: str, *args, **kw):
+    """:func:`rotcli.compare`, its data errors naming the files (and group) they are about."""
+    try:
+        return compare(*args, **kw)
+    except RotcliUsageError:
+        raise
+    except RotcliError as exc:
+        raise RotcliError(f"{where}: {exc}") from None

@@ -153,12 +153,12 @@ def sync(ref: Track, est: Track, max_dt=None, interpolate: bool = True) -> Synce
     rows = np.flatnonzero(used)
     if rows.shape[0] == 0 and np.any(inside & ref.valid):
         raise RotcliError(f"every REF time within EST's span falls between EST keys more than max_dt "
-                          f"{max_dt:.6g} s apart; give a larger max_dt")
+                          f"{max_dt:.6g} s apart; give a larger max_dt (--max-dt)")
     if rows.shape[0] == 0:
         raise RotcliError(
             f"no overlap in time: REF spans {ref.seconds[0]:.6g} to {ref.seconds[-1]:.6g} s, EST "
             f"{te[0]:.6g} to {te[-1]:.6g} s (from REF's first time) with steps up to max_dt {max_dt:.6g} s; "
-            "check the time units and time_offset"
+            "check the time units and the time offset (--time-offset, --estimate-offset)"
         )
     est_q = resample_quat(te, qe, tau[rows], method="slerp", extrapolate="clamp") if interpolate else None
     left_out = {
@@ -244,7 +244,7 @@ def estimate_offset(ref: Track, est: Track, offset_range: float = 1.0, window: f
     scores = np.array([_correlation(mr, sr, me, se, d, min_rows) for d in grid])
     if not np.isfinite(scores).any():
         raise RotcliError(f"estimate_offset: the tracks overlap by less than a quarter of the shorter one at "
-                          f"every shift within +-{rng:g} s; give a time_offset near the true one")
+                          f"every shift within +-{rng:g} s; give a time_offset (--time-offset) near the true one")
     best = int(np.argmax(scores))
     lo, hi = grid[max(best - 1, 0)], grid[min(best + 1, grid.shape[0] - 1)]
     d = _golden(lambda x: -_correlation(mr, sr, me, se, x, min_rows), lo, hi, tol=1e-6 * step)
