@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from .io_options import input_options, output_options, read_options_from, write_options_from
+from .io_options import input_options, read_options_from, write_options_from
 from .options import CONTEXT_SETTINGS, SPEC, debug_option, engine_options, note
 
 _UNITS = click.Choice(["s", "ms", "us", "ns"])
@@ -33,10 +33,27 @@ def _side_options(f):
     return f
 
 
+def _output_options(f):
+    """-o (the per-row table), --output-format, --float-format, --overwrite."""
+    opts = [
+        click.option("-o", "--output", metavar="ERRORS", default=None,
+                     help="Write the per-row table (REF's time, the error columns) to ERRORS ('-': stdout, "
+                     "the statistics then go to stderr). Format from its extension."),
+        click.option("--output-format", type=click.Choice(["csv", "tsv", "txt", "parquet"], case_sensitive=False),
+                     default=None, help="Format of ERRORS (default: from its extension; stdout: csv)."),
+        click.option("--float-format", metavar="FMT", default=None,
+                     help="printf-style format for ERRORS' floats (default: the shortest exact text)."),
+        click.option("--overwrite", is_flag=True, help="Replace ERRORS and the --plot FILE if they exist."),
+    ]
+    for o in reversed(opts):
+        f = o(f)
+    return f
+
+
 @click.command("compare", context_settings=CONTEXT_SETTINGS)
 @click.argument("ref", metavar="REF")
 @click.argument("est", metavar="EST")
-@output_options
+@_output_options
 @click.option("--json", "as_json", is_flag=True, help="The statistics as JSON instead of the table.")
 @click.option("--plot", "plot", metavar="FILE", default=None,
               help="Draw the errors over time and their distribution to FILE (.png, .svg, .pdf).")

@@ -149,6 +149,12 @@ def compare_files(ref, est, job: CompareJob, *, output=None, plot=None, on_note=
     """
     if ref == "-" and est == "-":
         raise RotcliUsageError("REF and EST cannot both be stdin ('-')", option="EST")
+    if output is not None:
+        from ..io.options import output_layout
+
+        if output_layout(output, job.write.format) is not None:
+            raise RotcliUsageError(f"-o {output}: the per-row errors are a table; write CSV, TSV, text or "
+                                   "Parquet (e.g. -o errors.csv)", option="--output")
     if plot is not None:
         from ..plot.errors import check_plot_path
 
