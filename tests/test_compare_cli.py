@@ -271,3 +271,11 @@ def test_alignment_on_fewer_than_three_rows(tmp_path):
     _one_error(run(["compare", ref, ref, "--align", "world", "--align-window", "0:0.015"]), 1,
                "at least 3 matched rows", "align window")
     _one_error(run(["compare", ref, ref, "--align", "world", "--align-window", "0-1"]), 2, "--align-window")
+
+
+def test_kitti_without_times(tmp_path):
+    """KITTI poses have no times: the error says to give --times-input (was resample's
+    generic 'no time column recognised')."""
+    k = tmp_path / "poses.txt"
+    np.savetxt(k, np.tile([1, 0, 0, 0.1, 0, 1, 0, 0.2, 0, 0, 1, 0.3], (20, 1)), fmt="%g")
+    _one_error(run(["compare", f"{k}:kitti", f"{k}:kitti"]), 2, "KITTI", "--times-input")

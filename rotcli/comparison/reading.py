@@ -107,7 +107,14 @@ def read_side(path: str, side: SideOptions, label: str, on_note=None, quiet: boo
     texts = [c for c in time_parts if c in table.column_names and c not in rot]
     table = infer_types(table, [c for c in table.column_names if c not in rot and c not in texts])
     tell = None if quiet else say
-    label_t, unit, tv = pick_time(table, time_col, src.name, side.time_unit, getattr(src, "time_unit", None), tell)
+    try:
+        label_t, unit, tv = pick_time(table, time_col, src.name, side.time_unit, getattr(src, "time_unit", None),
+                                      tell)
+    except RotcliUsageError as exc:
+        if getattr(src, "layout", None) == "kitti":  # KITTI poses have no times of their own
+            raise RotcliUsageError(f"{label} {src.name}: KITTI poses have no times; give their times file "
+                                   "with --times-input FILE", option="--times-input") from None
+        raise RotcliUsageError(f"{label} {exc}", option=exc.option) from None
     if tv is None:
         raise RotcliError(f"{label} {src.name}: the time column {label_t!r} holds no usable times")
     values = [np.stack([float_column_to_numpy(table.column(c)) for c in g.columns], axis=1) for g in groups]
