@@ -182,6 +182,9 @@ def _moving_mean(x: np.ndarray, k: int) -> np.ndarray:
     return (c[k:] - c[:-k]) / k
 
 
+moving_mean = _moving_mean  # the mean of each k consecutive values (rotcli.guessing smooths a gyro's speed)
+
+
 def smoothed_speed(seconds: np.ndarray, quats: np.ndarray, window: float) -> tuple[np.ndarray, np.ndarray]:
     """The speed over a baseline of k steps (k ~ ``window`` s / median step), then its moving
     mean over k values (with their times): a triangle-weighted speed over about 2 windows.
@@ -232,6 +235,13 @@ def estimate_offset(ref: Track, est: Track, offset_range: float = 1.0, window: f
                                option="--offset-range")
     mr, sr = smoothed_speed(ref.seconds, ref.quats, window)
     me, se = smoothed_speed(est.seconds, est.quats, window)
+    return best_shift(mr, sr, me, se, rng)
+
+
+def best_shift(mr, sr, me, se, rng: float) -> OffsetEstimate:
+    """The shift d in ``[-rng, rng]`` s (added to EST's times ``me``) that maximises the
+    correlation of the speeds ``sr`` at ``mr`` with ``se`` at ``me``: the grid and golden-section
+    search of :func:`estimate_offset` (also rotcli.guessing's, with a gyro's speed as EST)."""
     fin_r, fin_e = np.isfinite(sr), np.isfinite(se)
     mr, sr, me, se = mr[fin_r], sr[fin_r], me[fin_e], se[fin_e]
     step = min(median_step(mr), median_step(me))

@@ -1,0 +1,187 @@
+"""Orientation against a gyro: each candidate's angular velocity against the gyro columns.
+
+For a candidate's quaternions q at the track's times, the body rate w_b comes from
+:func:`rotcli.rates.angular_velocity` (group differences, second order on uneven steps) and
+the world rate is w_w = R(q) w_b.  The gyro, at its own times shifted by the offset d (the
+gyro sample stamped t belongs to the track at t + d), is interpolated linearly at the
+track's times.  For each frame and each gyro unit (s = 1 for rad/s, 180/pi for deg/s) the
+model is
+
+    g = s w + b            (b: a constant bias, fitted by least squares: the mean of g - s w)
+
+and the residual is the RMS length of g - s w - b in the gyro's own units.  The gyro is the
+same for every candidate, so residuals compare across candidates, frames and units.
+
+With ``estimate_offset`` the offset is the shift that best correlates the track's angular
+speed with the gyro's (:func:`rotcli.comparison.sync.best_shift`, as compare's offset), first
+with |g|, then again with |g - b| once the bias of the candidate's best fit is known.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..comparison.sync import best_shift, median_step, moving_mean, smoothed_speed
+from ..reference.convert import quat_to_rotmat
+from ..errors import RotcliError
+
+UNITS = (("rad/s", 1.0), ("deg/s", 180.0 / np.pi))
+FRAMES = ("body", "world")
+SPEED_WINDOW = 0.1  # seconds: the smoothing of the speeds compared for the offset (as compare)
+
+
+@dataclass(frozen=True)
+class GyroFit:
+    """One candidate in one frame and gyro unit: residual and bias (gyro units), offset (s),
+    the least-squares scale of the gyro against s w (1 when they belong together), rows used."""
+
+    group: int
+    frame: str
+    unit: str
+    residual: float
+    bias: tuple
+    offset: float
+    scale: float
+    rows: int
+
+
+@dataclass(frozen=True)
+class Gyro:
+    """The gyro samples: times (float64 s, the track's origin) and (m, 3) values, finite rows."""
+
+    seconds: np.ndarray
+    values: np.ndarray
+
+    def at(self, t: np.ndarray, offset: float) -> np.ndarray:
+        """The gyro interpolated at the track times ``t`` after shifting its own by ``offset``;
+        NaN outside its span."""
+        ts = self.seconds + offset
+        out = np.empty((t.shape[0], 3))
+        for k in range(3):
+            out[:, k] = np.interp(t, ts, self.values[:, k], left=np.nan, right=np.nan)
+        return out
+
+    @property
+    def spread(self) -> float:
+        """RMS length of the gyro about its mean (what a fit that explains nothing leaves)."""
+        d = self.values - self.values.mean(axis=0)
+        return float(np.sqrt(np.mean(np.einsum("ij,ij->i", d, d))))
+
+
+def rates(seconds: np.ndarray, q: np.ndarray, segment: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """(body, world) angular velocity (rad/s) of the track, each segment on its own."""
+    from ..rates import angular_velocity
+
+    w_b = angular_velocity(seconds, q, "quat", frame="body", track=segment, device="numpy")
+    with np.errstate(invalid="ignore"):
+        w_w = np.einsum("nij,nj->ni", quat_to_rotmat(np.nan_to_num(q)), w_b)
+    w_w[~np.isfinite(q).all(axis=1)] = np.nan
+    return w_b, w_w
+
+
+def _fit(g: np.ndarray, w: np.ndarray, s: float):
+    """(residual, bias, scale, rows) of g = s w + b on the rows where both are finite."""
+    ok = np.isfinite(g).all(axis=1) & np.isfinite(w).all(axis=1)
+    n = int(np.count_nonzero(ok))
+    if n < 3:
+        return np.inf, (np.nan,) * 3, np.nan, n
+    gg, sw = g[ok], s * w[ok]
+    r = gg - sw
+    b = r.mean(axis=0)
+    e = r - b
+    res = float(np.sqrt(np.mean(np.einsum("ij,ij->i", e, e))))
+    dw = sw - sw.mean(axis=0)
+    den = float(np.einsum("ij,ij->", dw, dw))
+    scale = float(np.einsum("ij,ij->", gg - gg.mean(axis=0), dw) / den) if den > 0 else np.nan
+    return res, tuple(float(v) for v in b), scale, n
+
+
+def _speed_offset(seconds, q, gyro: Gyro, bias, offset_range: float) -> float:
+    """The shift of the gyro's times that best correlates its speed |g - bias| with the track's."""
+    mr, sr = smoothed_speed(seconds, q, SPEED_WINDOW)
+    k = max(1, int(round(SPEED_WINDOW / median_step(gyro.seconds))))
+    sg = np.linalg.norm(gyro.values - np.asarray(bias), axis=1)
+    if sg.shape[0] < 2 * k + 1:
+        k = 1
+    me, se = moving_mean(moving_mean(gyro.seconds, k), k), moving_mean(moving_mean(sg, k), k)
+    (mr, sr), (me, se) = _thin(mr, sr), _thin(me, se)
+    if not (np.nanstd(sr) > 0 and np.std(se) > 0):
+        return 0.0  # a still track or gyro: no shift is better than another
+    return best_shift(mr, sr, me, se, offset_range).offset
+
+
+def _thin(m, v):
+    """Every k-th value of a smoothed speed, k steps making about a fifth of the 0.1 s window:
+    the grid of best_shift is one step of these series, and speeds smoothed over 0.1 s need
+    no finer one (the golden-section search refines below it)."""
+    ok = np.isfinite(v)
+    m, v = m[ok], v[ok]
+    if m.shape[0] < 50:
+        return m, v
+    stride = max(1, int(SPEED_WINDOW / 5 / median_step(m)))
+    return m[::stride], v[::stride]
+
+
+def fit_candidate(group: int, seconds, q, segment, gyro: Gyro, offset: float = 0.0) -> list[GyroFit]:
+    """The four fits (body/world x rad/s, deg/s) of one candidate's quaternions ``q`` with the
+    gyro shifted by ``offset`` s."""
+    w = dict(zip(FRAMES, rates(seconds, q, segment)))
+    g = gyro.at(seconds, offset)
+    return [GyroFit(group, f, u, *_one(g, w[f], s, offset)) for f in FRAMES for u, s in UNITS]
+
+
+def coarse_offsets(seconds, quats: list, gyro: Gyro, offset_range: float = 1.0):
+    """(offset, correlation) per candidate on the grid of one thinned step, all candidates in
+    one pass of matrix products: the gyro's speed at every shift is the same for all of them.
+    It ranks the candidates whose offset is then refined (:func:`speed_offset`)."""
+    k = max(1, int(round(SPEED_WINDOW / median_step(gyro.seconds))))
+    sg = np.linalg.norm(gyro.values, axis=1)
+    if sg.shape[0] < 2 * k + 1:
+        k = 1
+    me, se = moving_mean(moving_mean(gyro.seconds, k), k), moving_mean(moving_mean(sg, k), k)
+    speeds = [_thin(*smoothed_speed(seconds, q, SPEED_WINDOW)) for q in quats]
+    mr = speeds[0][0]
+    s = np.stack([np.interp(mr, m, v) for m, v in speeds])  # (C, m)
+    step = median_step(mr)
+    n = int(np.ceil(offset_range / step))
+    grid = np.arange(-n, n + 1) * step
+    x = mr[None, :] - grid[:, None]
+    mask = (x >= me[0]) & (x <= me[-1])
+    e = np.where(mask, np.interp(x, me, se), 0.0)
+    mf = mask.astype(np.float64)
+    cnt = np.maximum(mf.sum(axis=1), 1.0)[:, None]
+    sm, s2m, es = mf @ s.T, mf @ (s * s).T, e @ s.T
+    se1, se2 = e.sum(axis=1)[:, None], (e * e).sum(axis=1)[:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = (es - se1 * sm / cnt) / np.sqrt((se2 - se1 * se1 / cnt) * (s2m - sm * sm / cnt))
+    corr[~np.isfinite(corr)] = -np.inf
+    corr[mf.sum(axis=1) < max(3, mr.shape[0] // 4)] = -np.inf
+    best = np.argmax(corr, axis=0)
+    return grid[best], corr[best, np.arange(s.shape[0])]
+
+
+def speed_offset(seconds, q, gyro: Gyro, bias=(0.0, 0.0, 0.0), offset_range: float = 1.0) -> float:
+    """The shift of the gyro's times (s) that best correlates its speed |g - bias| with the
+    track's (0 where either does not move)."""
+    return _speed_offset(seconds, q, gyro, bias, offset_range)
+
+
+def _one(g, w, s, d):
+    res, b, scale, n = _fit(g, w, s)
+    return res, b, float(d), scale, n
+
+
+def make_gyro(seconds: np.ndarray, values: np.ndarray, name: str) -> Gyro:
+    """The finite gyro rows, checked: at least 3 and increasing times."""
+    ok = np.isfinite(values).all(axis=1) & np.isfinite(seconds)
+    if np.count_nonzero(ok) < 3:
+        raise RotcliError(f"{name}: the gyro columns have {np.count_nonzero(ok)} rows with three numbers; "
+                          "guess needs at least 3")
+    t, v = seconds[ok], values[ok]
+    if np.any(np.diff(t) <= 0):
+        i = int(np.flatnonzero(np.diff(t) <= 0)[0])
+        raise RotcliError(f"{name}: the gyro's times do not increase at its row {i + 2} of those with values; "
+                          "sort the file first")
+    return Gyro(t, v)
