@@ -25,7 +25,9 @@ ALLOWED = {
     "plot": {"conversion", "reference", "specs", "errors", "io", "timebase"},
     "skeleton": {"conversion", "engine", "reference", "specs", "errors", "io", "timebase"},
     "clean": {"resampling", "conversion", "engine", "reference", "specs", "errors", "io", "timebase"},
-    "datasets": {"errors", "io", "conversion", "resampling"},  # runs convert_file / resample_file
+    "datasets": {"errors", "io", "conversion", "resampling"},
+    "guessing": {"rates", "comparison", "conversion", "resampling", "frames", "reference", "specs", "errors", "io",
+                 "timebase"},  # runs convert_file / resample_file
 }
 
 

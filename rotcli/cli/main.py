@@ -25,6 +25,7 @@ COMMANDS = {
     "info": "info",
     "devices": "devices",
     "plot": "plot",
+    "guess": "guess",
 }
 
 
@@ -52,6 +53,7 @@ def cli(debug):
       rotcli resample track.csv -o track_100hz.csv --time t --rate 100
       rotcli info track.csv
       rotcli plot track.csv --as euler:ZYX:deg -o track.png
+      rotcli guess imu.csv --gyro gx,gy,gz
       rotcli devices
     """
 

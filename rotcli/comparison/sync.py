@@ -276,3 +276,6 @@ def _golden(f, lo: float, hi: float, tol: float) -> float:
             d = a + GOLDEN * (b - a)
             fd = f(d)
     return 0.5 * (a + b)
+
+
+golden = _golden  # the minimum of a function of one variable (rotcli.guessing's offset refinement)

@@ -2,9 +2,10 @@
 
 For a candidate's quaternions q at the track's times, the body rate w_b comes from
 :func:`rotcli.rates.angular_velocity` (group differences, second order on uneven steps) and
-the world rate is w_w = R(q) w_b.  The gyro, at its own times shifted by the offset d (the
-gyro sample stamped t belongs to the track at t + d), is interpolated linearly at the
-track's times.  For each frame and each gyro unit (s = 1 for rad/s, 180/pi for deg/s) the
+the world rate is w_w = R(q) w_b.  The gyro sample stamped t belongs to the track at t + d
+(d: the offset); the track's rates are interpolated linearly there, so each gyro sample is
+compared as recorded (interpolating the gyro instead would average its noise between
+samples, and pull a fitted offset towards half a step).  For each frame and each gyro unit (s = 1 for rad/s, 180/pi for deg/s) the
 model is
 
     g = s w + b            (b: a constant bias, fitted by least squares: the mean of g - s w)
@@ -23,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..comparison.sync import best_shift, median_step, moving_mean, smoothed_speed
+from ..comparison.sync import best_shift, golden, median_step, moving_mean, smoothed_speed
 from ..reference.convert import quat_to_rotmat
 from ..errors import RotcliError
 
@@ -54,20 +55,27 @@ class Gyro:
     seconds: np.ndarray
     values: np.ndarray
 
-    def at(self, t: np.ndarray, offset: float) -> np.ndarray:
-        """The gyro interpolated at the track times ``t`` after shifting its own by ``offset``;
-        NaN outside its span."""
-        ts = self.seconds + offset
-        out = np.empty((t.shape[0], 3))
-        for k in range(3):
-            out[:, k] = np.interp(t, ts, self.values[:, k], left=np.nan, right=np.nan)
-        return out
+    def within(self, t: np.ndarray, segment, margin: float) -> "Gyro":
+        """The samples within ``margin`` s of the evaluated rows' blocks (all, without blocks)."""
+        if segment is None:
+            return self
+        keep = np.zeros(self.seconds.shape[0], dtype=bool)
+        for k in np.unique(segment):
+            rows = t[segment == k]
+            keep |= (self.seconds >= rows[0] - margin) & (self.seconds <= rows[-1] + margin)
+        return Gyro(self.seconds[keep], self.values[keep])
 
-    @property
-    def spread(self) -> float:
-        """RMS length of the gyro about its mean (what a fit that explains nothing leaves)."""
-        d = self.values - self.values.mean(axis=0)
-        return float(np.sqrt(np.mean(np.einsum("ij,ij->i", d, d))))
+
+def track_at(t: np.ndarray, w: np.ndarray, tau: np.ndarray, segment) -> np.ndarray:
+    """The track's rates ``w`` (at ``t``) interpolated linearly at the times ``tau``; NaN outside
+    the track, and between two blocks (``segment``)."""
+    out = np.empty((tau.shape[0], 3))
+    for k in range(3):
+        out[:, k] = np.interp(tau, t, w[:, k], left=np.nan, right=np.nan)
+    if segment is not None:
+        i = np.clip(np.searchsorted(t, tau, side="right") - 1, 0, t.shape[0] - 2)
+        out[(segment[i] != segment[i + 1]) & (tau != t[i])] = np.nan
+    return out
 
 
 def rates(seconds: np.ndarray, q: np.ndarray, segment: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
@@ -124,12 +132,30 @@ def _thin(m, v):
     return m[::stride], v[::stride]
 
 
-def fit_candidate(group: int, seconds, q, segment, gyro: Gyro, offset: float = 0.0) -> list[GyroFit]:
+def fit_candidate(group: int, seconds, q, segment, gyro: Gyro, offset: float = 0.0, w=None) -> list[GyroFit]:
     """The four fits (body/world x rad/s, deg/s) of one candidate's quaternions ``q`` with the
-    gyro shifted by ``offset`` s."""
+    gyro shifted by ``offset`` s (``w``: its rates by frame, when already known)."""
+    w = w or dict(zip(FRAMES, rates(seconds, q, segment)))
+    tau = gyro.seconds + offset
+    at = {f: track_at(seconds, w[f], tau, segment) for f in FRAMES}
+    return [GyroFit(group, f, u, *_one(gyro.values, at[f], s, offset)) for f in FRAMES for u, s in UNITS]
+
+
+def refine_offset(group: int, seconds, q, segment, gyro: Gyro, start: float, frame: str, unit: str):
+    """The four fits at the offset within one track step of ``start`` that minimises the
+    residual of ``frame``/``unit`` (golden-section search): the least-squares offset, finer
+    than the speed correlation that found ``start``."""
     w = dict(zip(FRAMES, rates(seconds, q, segment)))
-    g = gyro.at(seconds, offset)
-    return [GyroFit(group, f, u, *_one(g, w[f], s, offset)) for f in FRAMES for u, s in UNITS]
+    s = dict(UNITS)[unit]
+    step = median_step(seconds)
+
+    def cost(d):
+        return _fit(gyro.values, track_at(seconds, w[frame], gyro.seconds + d, segment), s)[0]
+
+    d = golden(cost, start - step, start + step, tol=1e-4 * step)
+    if not cost(d) <= cost(start):
+        d = start
+    return fit_candidate(group, seconds, q, segment, gyro, float(d), w)
 
 
 def coarse_offsets(seconds, quats: list, gyro: Gyro, offset_range: float = 1.0):

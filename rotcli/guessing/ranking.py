@@ -22,7 +22,7 @@ import numpy as np
 
 from ..errors import RotcliError
 from .candidates import Candidate, candidate_quats, candidates_for, merge_equivalent
-from .gyro import Gyro, coarse_offsets, fit_candidate, speed_offset
+from .gyro import Gyro, coarse_offsets, fit_candidate, refine_offset, speed_offset, track_at
 
 MIN_MARGIN = 1.5
 MAX_SHARE = 0.5
@@ -105,6 +105,7 @@ def rank_gyro(seconds, values: dict, columns, gyro: Gyro, *, given: Candidate | 
     """Every convention of ``columns`` against the gyro, in both frames and units, ranked."""
     rows, segment = evaluation_rows(seconds.shape[0], max_rows)
     t = seconds[rows]
+    gyro = gyro.within(t, segment, offset_range if estimate_offset else 0.0)
     fits = []
     convs = conventions(values, columns, rows, given=given, axes_presets=axes_presets)
     usable = [k for k, (_, _, valid) in enumerate(convs) if np.count_nonzero(valid) >= 3]
@@ -124,7 +125,7 @@ def rank_gyro(seconds, values: dict, columns, gyro: Gyro, *, given: Candidate | 
                           "check the time columns and --estimate-offset's range")
     fits.sort(key=lambda f: f.residual)
     entries = [Entry(convs[f.group][0], f.residual, f.frame, f.unit, f.bias, f.offset, f.scale, f.rows) for f in fits]
-    return decide("gyro", entries, gyro_spread(gyro, entries[0], t), rows.shape[0])
+    return decide("gyro", entries, gyro_spread(gyro, entries[0], t, segment), rows.shape[0])
 
 
 def _refine_offsets(fits, convs, t, segment, gyro, offset_range, leaders: int = 3):
@@ -140,15 +141,17 @@ def _refine_offsets(fits, convs, t, segment, gyro, offset_range, leaders: int = 
         old = [f for f in fits if f.group == k]
         best = min(old, key=lambda f: f.residual)
         q = convs[k][1]
-        new = fit_candidate(k, t, q, segment, gyro, speed_offset(t, q, gyro, best.bias, offset_range))
+        again = fit_candidate(k, t, q, segment, gyro, speed_offset(t, q, gyro, best.bias, offset_range))
+        start = min([best] + again, key=lambda f: f.residual)
+        new = refine_offset(k, t, q, segment, gyro, start.offset, start.frame, start.unit)
         out += new if min(f.residual for f in new) <= best.residual else old
     return out
 
 
-def gyro_spread(gyro: Gyro, best: Entry, t) -> float:
-    """The gyro's spread about its mean on the rows the winner used."""
-    g = gyro.at(t, best.offset)
-    g = g[np.isfinite(g).all(axis=1)]
+def gyro_spread(gyro: Gyro, best: Entry, t, segment) -> float:
+    """The gyro's spread about its mean on the samples the winner used."""
+    inside = np.isfinite(track_at(t, np.zeros((t.shape[0], 3)), gyro.seconds + best.offset, segment)).all(axis=1)
+    g = gyro.values[inside]
     if g.shape[0] == 0:
         return 0.0
     d = g - g.mean(axis=0)

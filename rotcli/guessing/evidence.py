@@ -1,0 +1,117 @@
+"""What the rotation columns alone decide, without a gyro or a reference (docs/guess.md).
+
+- 4 columns: whether the rows are unit quaternions; which column holds the largest mean
+  square and which never changes sign (exporters that force w >= 0), both hints at the
+  scalar; never the conjugate.
+- 9 columns: whether the matrices are orthonormal with det +1; never row against column
+  major (a transpose is a rotation too).
+- 3 columns: degrees against radians from the ranges and the wrap steps (a jump of a turn);
+  which column is the middle angle of an Euler sequence (it never wraps and stays within a
+  quarter turn, Tait-Bryan, or within [0, pi], proper Euler); never the axes or the order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+TURN = 2 * np.pi
+
+
+@dataclass
+class Evidence:
+    findings: list = field(default_factory=list)
+    cannot: list = field(default_factory=list)
+    angle_unit: str | None = None  # 'deg' or 'rad' when the data decide it
+
+
+def evidence(values: dict, columns) -> Evidence:
+    cols = list(columns)
+    a = np.stack([np.asarray(values[c], dtype=np.float64) for c in cols], axis=1)
+    a = a[np.isfinite(a).all(axis=1)]
+    ev = Evidence()
+    if a.shape[0] == 0:
+        ev.cannot.append("no row holds numbers in every rotation column")
+        return ev
+    {4: _quaternions, 9: _matrices, 3: _angles}.get(len(cols), lambda *_: None)(a, cols, ev)
+    ev.cannot.append("with --gyro GX,GY,GZ (a gyro recorded beside it) or --ref FILE (the same motion in a known "
+                     "convention) guess ranks every convention instead")
+    return ev
+
+
+def _quaternions(a, cols, ev: Evidence) -> None:
+    norm = np.linalg.norm(a, axis=1)
+    off = np.abs(norm - 1.0)
+    if np.quantile(off, 0.99) < 1e-3:
+        ev.findings.append(f"unit quaternions: norms {norm.min():.6g} to {norm.max():.6g}")
+    else:
+        ev.findings.append(f"not unit quaternions: norms {norm.min():.4g} to {norm.max():.4g} "
+                           "(rotcli normalises them; check that these columns are a quaternion)")
+    ms = np.mean(a * a, axis=0)
+    k = int(np.argmax(ms))
+    ev.findings.append(f"largest mean square: {cols[k]!r} ({ms[k]:.3g}; "
+                       + ", ".join(f"{c} {m:.3g}" for c, m in zip(cols, ms)) + ")")
+    one_sign = [c for c, col in zip(cols, a.T) if (col >= 0).all() or (col <= 0).all()]
+    if len(one_sign) == 1:
+        ev.findings.append(f"{one_sign[0]!r} never changes sign while the others do: the scalar of an exporter "
+                           "that forces w >= 0, most likely")
+    hint = {0: "quat:wxyz", 3: "quat:xyzw"}.get(k)
+    ev.cannot.append("scalar first or last: the largest mean square is the scalar only while the rotations stay "
+                     "within 90 degrees of the identity" + (f" (here it would be --from {hint})" if hint else ""))
+    ev.cannot.append("world-to-body against body-to-world (--invert): q and its conjugate are both unit "
+                     "quaternions")
+
+
+def _matrices(a, cols, ev: Evidence) -> None:
+    m = a.reshape(-1, 3, 3)
+    err = np.abs(m @ np.swapaxes(m, 1, 2) - np.eye(3)).max(axis=(1, 2))
+    det = np.linalg.det(m)
+    if np.quantile(err, 0.99) < 1e-3 and (det > 0).all():
+        ev.findings.append(f"orthonormal matrices, det +1 (largest error of R R^T - I: {err.max():.3g})")
+    else:
+        bad = int(np.count_nonzero((err >= 1e-3) | (det <= 0)))
+        ev.findings.append(f"{bad} of {m.shape[0]} rows are not rotation matrices (R R^T - I up to "
+                           f"{err.max():.3g}, det {det.min():.3g} to {det.max():.3g})")
+    ev.cannot.append("row- against column-major (matrix:row or matrix:col): the transpose of a rotation "
+                     "matrix is a rotation too")
+
+
+def _angles(a, cols, ev: Evidence) -> None:
+    big = float(np.abs(a).max())
+    steps = np.abs(np.diff(a, axis=0))
+    wraps_deg = [(c, int(np.count_nonzero(np.abs(s - 360.0) < 36.0))) for c, s in zip(cols, steps.T)]
+    wraps_rad = [(c, int(np.count_nonzero(np.abs(s - TURN) < 0.2 * np.pi))) for c, s in zip(cols, steps.T)]
+    if any(n for _, n in wraps_deg) and big <= 360.5:
+        ev.angle_unit = "deg"
+        ev.findings.append("degrees: jumps of a turn (360) in " + _counted(wraps_deg))
+    elif big > TURN * 1.01:
+        ev.angle_unit = "deg"
+        ev.findings.append(f"degrees: values up to {big:.4g} (radians of Euler angles or a rotation vector stay "
+                           "within a turn unless unwrapped over more than one)")
+    elif any(n for _, n in wraps_rad) and big <= np.pi * 1.01:
+        ev.angle_unit = "rad"
+        ev.findings.append("radians: jumps of a turn (2 pi) in " + _counted(wraps_rad))
+    else:
+        ev.cannot.append(f"degrees or radians: every value is within {big:.4g} (radians, or degrees of a motion "
+                         "this small) and no column wraps")
+    full = 360.0 if ev.angle_unit == "deg" else TURN
+    wrapping = {c for c, n in (wraps_deg if ev.angle_unit == "deg" else wraps_rad) if n}
+    if ev.angle_unit is not None and wrapping:
+        for i, c in enumerate(cols):
+            lo, hi = a[:, i].min(), a[:, i].max()
+            if c in wrapping:
+                continue
+            if -full / 4 * 1.001 <= lo and hi <= full / 4 * 1.001:
+                ev.findings.append(f"{c!r} never wraps and stays within a quarter turn while {', '.join(sorted(wrapping))} "
+                                   "wrap: the middle angle of a Tait-Bryan sequence (xyz, ZYX, ...: column "
+                                   f"{i + 1} of {len(cols)})")
+            elif -1e-9 <= lo and hi <= full / 2 * 1.001:
+                ev.findings.append(f"{c!r} stays within [0, half a turn]: the middle angle of a proper Euler "
+                                   "sequence (zxz, YXY, ...)")
+    ev.cannot.append("which Euler sequence, intrinsic or extrinsic, or a rotation vector: every sequence "
+                     "describes every rotation")
+
+
+def _counted(pairs) -> str:
+    return ", ".join(f"{c!r} ({n}x)" for c, n in pairs if n)
