@@ -96,19 +96,23 @@ def _angles(a, cols, ev: Evidence) -> None:
         ev.cannot.append(f"degrees or radians: every value is within {big:.4g} (radians, or degrees of a motion "
                          "this small) and no column wraps")
     full = 360.0 if ev.angle_unit == "deg" else TURN
-    wrapping = {c for c, n in (wraps_deg if ev.angle_unit == "deg" else wraps_rad) if n}
+    wrapping = [c for c, n in (wraps_deg if ev.angle_unit == "deg" else wraps_rad) if n]
     if ev.angle_unit is not None and wrapping:
-        for i, c in enumerate(cols):
-            lo, hi = a[:, i].min(), a[:, i].max()
-            if c in wrapping:
-                continue
-            if -full / 4 * 1.001 <= lo and hi <= full / 4 * 1.001:
-                ev.findings.append(f"{c!r} never wraps and stays within a quarter turn while {', '.join(sorted(wrapping))} "
-                                   "wrap: the middle angle of a Tait-Bryan sequence (xyz, ZYX, ...: column "
-                                   f"{i + 1} of {len(cols)})")
-            elif -1e-9 <= lo and hi <= full / 2 * 1.001:
-                ev.findings.append(f"{c!r} stays within [0, half a turn]: the middle angle of a proper Euler "
-                                   "sequence (zxz, YXY, ...)")
+        still = [(i, c) for i, c in enumerate(cols) if c not in wrapping]
+        quarter = [(i, c) for i, c in still if np.abs(a[:, i]).max() <= full / 4 * 1.001]
+        half = [(i, c) for i, c in still if a[:, i].min() >= -1e-9 and a[:, i].max() <= full / 2 * 1.001]
+        wraps = ", ".join(repr(c) for c in wrapping)
+        if len(still) == 1 and quarter:
+            i, c = quarter[0]
+            ev.findings.append(f"{c!r} never wraps and stays within a quarter turn while {wraps} wrap: the middle "
+                               f"angle of a Tait-Bryan sequence (xyz, ZYX, ...), column {i + 1} of {len(cols)}")
+        elif len(still) == 1 and half:
+            i, c = half[0]
+            ev.findings.append(f"{c!r} never wraps and stays within [0, half a turn] while {wraps} wrap: the "
+                               f"middle angle of a proper Euler sequence (zxz, YXY, ...), column {i + 1} of {len(cols)}")
+        elif len(still) > 1:
+            ev.cannot.append("which column is the middle angle: " + ", ".join(repr(c) for _, c in still)
+                             + " never wrap")
     ev.cannot.append("which Euler sequence, intrinsic or extrinsic, or a rotation vector: every sequence "
                      "describes every rotation")
 

@@ -111,7 +111,8 @@ class _Read:
     spec: str | None = None  # the group's spec (the reference's)
 
 
-def _read(path, read: ReadOptions, columns, from_spec, extra, time, time_unit, rate, say, tell, what):
+def _read(path, read: ReadOptions, columns, from_spec, extra, time, time_unit, rate, say, tell, what,
+          need_time=True):
     """One file: its rotation group (given or found), the ``extra`` columns and its times."""
     with open_table(path, read) as src:
         if tell:
@@ -143,7 +144,10 @@ def _read(path, read: ReadOptions, columns, from_spec, extra, time, time_unit, r
         n = table.num_rows
         if n < 3:
             raise RotcliError(f"{src.name}: {n} rows; guess needs at least 3")
-        secs = _seconds(table, time_col, src, time_unit, rate, n, tell and say)
+        if need_time or time_col is not None:
+            secs = _seconds(table, time_col, src, time_unit, rate, n, tell and say)
+        else:  # the values alone: no time is needed
+            secs = np.arange(n, dtype=np.float64)
         values = {c: _floats(table.column(c)) for c in rot + list(extra)}
         for w in src.warnings:
             say(w)
@@ -192,7 +196,7 @@ def guess_file(input, job: GuessJob, *, on_note=None) -> GuessResult:
     say = Notes(on_note)
     tell = not job.quiet
     main = _read(input, job.read, job.columns, job.from_spec, job.gyro, job.time, job.time_unit, job.rate,
-                 say, tell, "guess")
+                 say, tell, "guess", need_time=bool(job.gyro) or job.ref is not None)
     given = Candidate(main.columns, job.from_spec, job.invert, job.axes) if job.from_spec else None
     ref = None
     if job.ref is not None:

@@ -103,17 +103,16 @@ def format_text(report: dict, source: str = "") -> str:
         lines.append("options: undecided (give --gyro GX,GY,GZ or --ref FILE)")
         return "\n".join(lines)
     gyro = report["mode"] == "gyro"
-    lines = [f"guess: {source}: against the {report['against']}, {report['rows']:,} rows"]
-    head = f"  {'rank':>4}  {'options':<44}" + (f"{'frame':<6} {'gyro':<6}" if gyro else "") + \
-        f" {'residual':>10}  {'x best':>7}"
+    lines = [f"guess: {source}: against the {report['against']}, {report['rows']:,} rows; residuals in "
+             + ("the gyro's units" if gyro else "rad")]
+    head = f"  {'rank':>4}  " + (f"{'frame':<6}{'gyro':<7}" if gyro else "") + f"{'residual':>10}  {'x best':>7}  options"
     lines.append(head)
     best = report["candidates"][0]["residual"] or 0.0
     for i, c in enumerate(report["candidates"][:SHOWN], 1):
-        opts = " ".join(c["options"])
         unit = c.get("gyro_unit") if gyro else "rad"
         ratio = (c["residual"] / best) if best and c["residual"] is not None else float("inf")
-        row = f"  {i:>4}  {opts:<44}" + (f"{c['frame']:<6} {c['gyro_unit']:<6}" if gyro else "") + \
-            f" {_fmt(c['residual']):>6} {unit:<5} {ratio:>6.3g}"
+        row = f"  {i:>4}  " + (f"{c['frame']:<6}{c['gyro_unit']:<7}" if gyro else "") + \
+            f"{_fmt(c['residual']):>10}  {ratio:>7.3g}  {' '.join(c['options'])}"
         if c["same_as"]:
             row += "  (same as " + "; ".join(" ".join(s) for s in c["same_as"][:2]) + \
                 (" ..." if len(c["same_as"]) > 2 else "") + ")"
