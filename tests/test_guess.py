@@ -98,8 +98,6 @@ def test_offset_and_bias_found(tmp_path):
     assert abs(rep["offset_s"] - 0.03) <= 0.001  # a tenth of a sample
     np.testing.assert_allclose(rep["bias"], bias, rtol=0, atol=5 * 0.5 / np.sqrt(1500))
     assert abs(rep["scale"] - 1.0) < 0.01
-    text = run(["guess", str(path), "-c", "yaw,pitch,roll", "--gyro", "gx,gy,gz", "--estimate-offset", "-q"])
-    assert text.code == 0 and text.text.splitlines()[-1] == "options: -c yaw,pitch,roll --from euler:ZYX:deg"
 
 
 def test_still_track_is_undecided():
@@ -136,6 +134,8 @@ def test_consistency_check_of_a_given_convention(tmp_path):
     assert good["consistent"] and good["decided"] and good["frame"] == "body"
     assert {tuple(c["options"]) for c in good["candidates"]} == {("-c", "a,b,c,d", "--from", "quat:xyzw")}
     assert not bad["consistent"] and not bad["decided"]
+    text = run(base[:-2] + ["-q"])  # every candidate, the table
+    assert text.code == 0 and text.text.splitlines()[-1] == "options: -c a,b,c,d --from quat:xyzw", text.text
 
 
 def test_ref_ranks_against_a_reference(tmp_path):
