@@ -26,6 +26,8 @@ __all__ = [
     "convert_table",
     "convert_file",
     "ConvertJob",
+    "guess_file",
+    "GuessJob",
     "resample_file",
     "ResampleJob",
     "resample",
@@ -89,6 +91,10 @@ def __getattr__(name):
         from .conversion import files
 
         return getattr(files, name)
+    if name in ("guess_file", "GuessJob"):
+        from .guessing import files as guess_files
+
+        return getattr(guess_files, name)
     if name in ("resample_file", "ResampleJob"):
         from .resampling import files
 
