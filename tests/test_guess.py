@@ -190,7 +190,7 @@ def test_real_microstrain_handheld():
     """A hand-held MicroStrain IMU (tests/data, MIT): quaternion rows between gyro rows.  Hand
     checked (and by scipy below): scalar first as named, no --invert, gyro in the body frame in
     rad/s; the scipy residuals put the same answer first by more than 3x."""
-    path = os.path.join(DATA, "microstrain_airbrakes_xplus_excerpt.csv")
+    path = os.path.join(DATA, "microstrain_airbrakes_xplus_excerpt.csv.gz")
     hand = _scipy_residuals(pd.read_csv(path), MS_Q, ["scaledGyroX", "scaledGyroY", "scaledGyroZ"])
     ranked = sorted(hand, key=hand.get)
     assert ranked[0] == ("wxyz", False, "body") and hand[ranked[1]] > 3 * hand[ranked[0]]
@@ -205,7 +205,7 @@ def test_real_microstrain_handheld():
 def test_real_rocket_on_the_pad_is_undecided():
     """A rocket standing on its pad (tests/data, MIT): the IMU does not move, so guess names no
     convention (the raw gyro in deg/s is noise around its bias)."""
-    path = os.path.join(DATA, "microstrain_airbrakes_pad_excerpt.csv")
+    path = os.path.join(DATA, "microstrain_airbrakes_pad_excerpt.csv.gz")
     q = "est_quaternion_w,est_quaternion_x,est_quaternion_y,est_quaternion_z"
     g = "raw_angular_rate_x_deg_per_s,raw_angular_rate_y_deg_per_s,raw_angular_rate_z_deg_per_s"
     res = run(["guess", path, "-c", q, "--gyro", g, "--json", "-q"])
