@@ -4,11 +4,10 @@ noise, bias and offset; a still track; the decision never wrong; real MicroStrai
 answer is checked by hand (and again here with scipy); the values-only report; errors.
 
 Planted bugs these tests caught (each put in, run, taken out):
-- the world rate taken as R^T w_b instead of R w_b (rotcli/guessing/gyro.py rates):
-  test_synthetic_conventions[quat:xyzw-world-deg/s] named the body frame / undecided.
-- interpolating the gyro at the track's times instead of the track's rates at the gyro's
-  (the noise averaged between samples pulls the fitted offset to half a step):
-  test_offset_and_bias_found found 0.0271 s for 0.03 s.
+- the world rate taken as R^T w_b instead of R w_b (rotcli/guessing/gyro.py rates): the four
+  world-frame cases of test_synthetic_conventions failed.
+- the offset applied with the wrong sign in fit_candidate (gyro.seconds - offset):
+  test_offset_and_bias_found failed (offset 1.3 ms from the true 0.03 s).
 """
 
 from __future__ import annotations
