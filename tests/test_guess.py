@@ -99,6 +99,17 @@ def test_offset_and_bias_found(tmp_path):
     assert abs(rep["scale"] - 1.0) < 0.01
 
 
+def test_blocks_of_a_long_file():
+    """More rows than are evaluated: 8 blocks spread over the track (rates within each block,
+    the gyro only beside them), the offset still found; the same answer as from every row."""
+    t = np.arange(3000) * 0.01
+    rk, cols = _rank("quat:wxyz --invert", "world", "rad/s", t=t, offset=-0.05, noise=0.02, estimate_offset=True,
+                     max_rows=800)
+    assert rk.rows == 800 and rk.decided, rk.reason
+    assert rk.winner.options == expected_options("quat:wxyz --invert", cols) and rk.winner.frame == "world"
+    assert abs(rk.winner.offset + 0.05) <= 0.001
+
+
 def test_still_track_is_undecided():
     """A track that does not move: every candidate fits as well, so no name comes out."""
     t = T

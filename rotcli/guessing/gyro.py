@@ -82,7 +82,13 @@ def rates(seconds: np.ndarray, q: np.ndarray, segment: np.ndarray | None) -> tup
     """(body, world) angular velocity (rad/s) of the track, each segment on its own."""
     from ..rates import angular_velocity
 
-    w_b = angular_velocity(seconds, q, "quat", frame="body", track=segment, device="numpy")
+    track, gap = segment, None
+    if segment is not None:  # blocks apart by more than any step within them: one call, cut at the joins
+        steps = np.diff(seconds)
+        join = np.diff(segment) != 0
+        if join.any() and (~join).any() and steps[join].min() > steps[~join].max():
+            track, gap = None, 0.5 * (steps[join].min() + steps[~join].max())
+    w_b = angular_velocity(seconds, q, "quat", frame="body", track=track, max_gap=gap, device="numpy")
     with np.errstate(invalid="ignore"):
         w_w = np.einsum("nij,nj->ni", quat_to_rotmat(np.nan_to_num(q)), w_b)
     w_w[~np.isfinite(q).all(axis=1)] = np.nan
@@ -120,15 +126,16 @@ def _speed_offset(seconds, q, gyro: Gyro, bias, offset_range: float) -> float:
     return best_shift(mr, sr, me, se, offset_range).offset
 
 
-def _thin(m, v):
-    """Every k-th value of a smoothed speed, k steps making about a fifth of the 0.1 s window:
-    the grid of best_shift is one step of these series, and speeds smoothed over 0.1 s need
-    no finer one (the golden-section search refines below it)."""
+def _thin(m, v, most: int = 5000):
+    """Every k-th value of a smoothed speed: k steps make at least a fifth of the 0.1 s window
+    (speeds smoothed over 0.1 s need no finer grid), and at most ``most`` values are kept (the
+    correlation of a few thousand is as sharp; the golden-section search and the
+    least-squares refinement then work below the grid step)."""
     ok = np.isfinite(v)
     m, v = m[ok], v[ok]
     if m.shape[0] < 50:
         return m, v
-    stride = max(1, int(SPEED_WINDOW / 5 / median_step(m)))
+    stride = max(1, int(SPEED_WINDOW / 5 / median_step(m)), -(-m.shape[0] // most))
     return m[::stride], v[::stride]
 
 

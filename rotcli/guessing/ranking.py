@@ -26,7 +26,7 @@ from .gyro import Gyro, coarse_offsets, fit_candidate, refine_offset, speed_offs
 
 MIN_MARGIN = 1.5
 MAX_SHARE = 0.5
-MAX_ROWS = 40_000  # rows the candidates are evaluated on (blocks spread over the file)
+MAX_ROWS = 20_000  # rows the candidates are evaluated on (blocks spread over the file)
 BLOCKS = 8
 SHORTLIST = 6  # candidates whose offset is searched exactly (the rest: the coarse grid's)
 
