@@ -145,7 +145,7 @@ def _read(path, read: ReadOptions, columns, from_spec, extra, time, time_unit, r
         if n < 3:
             raise RotcliError(f"{src.name}: {n} rows; guess needs at least 3")
         if need_time or time_col is not None:
-            secs = _seconds(table, time_col, src, time_unit, rate, n, tell and say)
+            secs = _seconds(table, time_col, src, time_unit, rate, n, tell and say, what == "guess")
         else:  # the values alone: no time is needed
             secs = np.arange(n, dtype=np.float64)
         values = {c: _floats(table.column(c)) for c in rot + list(extra)}
@@ -163,7 +163,7 @@ def _floats(col) -> np.ndarray:
     return col.to_numpy(zero_copy_only=False).astype(np.float64)
 
 
-def _seconds(table, time_col, src, time_unit, rate, n, tell) -> np.ndarray:
+def _seconds(table, time_col, src, time_unit, rate, n, tell, main=True) -> np.ndarray:
     if time_col is None and rate is not None:
         return np.arange(n, dtype=np.float64) / rate
     try:
@@ -171,8 +171,9 @@ def _seconds(table, time_col, src, time_unit, rate, n, tell) -> np.ndarray:
                                 tell or None)
     except RotcliUsageError as exc:
         if time_col is None:
-            raise RotcliUsageError(f"{src.name}: no time column recognised (see `rotcli info`); give --time COL, "
-                                   "or --rate HZ for evenly spaced rows", option="--time") from exc
+            raise RotcliUsageError(f"{src.name}: no time column recognised (see `rotcli info`); "
+                                   + ("give --time COL, or --rate HZ for evenly spaced rows" if main else
+                                      "the reference needs a time column"), option="--time") from exc
         raise
     if tv is None:
         raise RotcliUsageError(f"{src.name}: time column {time_col!r} is not numeric", option="--time")

@@ -171,6 +171,10 @@ def decide(mode: str, entries: list, baseline: float, rows: int) -> Ranking:
     share = best.residual / baseline if baseline > 0 else np.inf
     tied = [e for e in entries if e.residual <= best.residual * MIN_MARGIN] if entries else []
     what = "the gyro's spread" if mode == "gyro" else "the error of a still track"
+    if not baseline > 0:
+        reason = ("the gyro reads the same in every row: nothing to compare with" if mode == "gyro" else
+                  "the reference does not move: nothing to compare with")
+        return Ranking(mode, entries, False, margin, baseline, reason, tied, rows)
     if not share <= MAX_SHARE:
         reason = (f"the best fit leaves {share:.0%} of {what} ({_g(best.residual)} of {_g(baseline)}): "
                   "the track barely moves, or the rotation and the "
