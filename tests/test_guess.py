@@ -110,6 +110,23 @@ def test_blocks_of_a_long_file():
     assert abs(rk.winner.offset + 0.05) <= 0.001
 
 
+def test_axes_candidates_find_a_handedness_change():
+    """A track recorded in Unity's axes (left-handed, y up) beside a gyro in ROS's: only
+    --axes unity-to-ros makes them agree.  The oracle's P is written by hand: x_ros = z_unity,
+    y_ros = -x_unity, z_ros = y_unity, so R_unity = P^T R_ros P."""
+    p = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    r = rotation(T)
+    q = Rotation.from_matrix(p.T @ r.as_matrix() @ p).as_quat()
+    cols = ["x", "y", "z", "w"]
+    g = gyro(T, "body", "rad/s", (0.0, 0.0, 0.0), 0.0, 0.01)
+    rk = rank_gyro(T, {c: q[:, i] for i, c in enumerate(cols)}, cols, make_gyro(T, g, "unity"),
+                   axes_presets=("unity-to-ros", "ros-to-unity", "enu-to-ned", "ned-to-enu"))
+    assert rk.decided, rk.reason
+    assert rk.winner.options == ["-c", "x,y,z,w", "--from", "quat:xyzw", "--axes", "unity-to-ros"]
+    # enu-to-ned and ned-to-enu are one map: merged wherever they appear
+    assert not [e for e in rk.entries if "ned-to-enu" in e.options]
+
+
 def test_still_track_is_undecided():
     """A track that does not move: every candidate fits as well, so no name comes out."""
     t = T
