@@ -53,7 +53,7 @@ def guess(input, columns, gyro, ref, ref_columns, ref_from, from_spec, invert, a
     Examples:
       rotcli guess imu.csv -c qx,qy,qz,qw --gyro gx,gy,gz
       rotcli guess imu.csv -c roll,pitch,yaw --gyro gx,gy,gz --estimate-offset
-      rotcli convert imu.csv --to euler:ZYX:deg $(rotcli guess imu.csv --gyro gx,gy,gz --json | jq -r '.options[]')
+      eval rotcli convert imu.csv --to euler:ZYX:deg $(rotcli guess imu.csv --gyro gx,gy,gz --json | jq -r '.options | @sh')
       rotcli guess est.csv --ref groundtruth.csv
       rotcli guess imu.csv --from quat:xyzw --gyro gx,gy,gz      (a consistency check)
     """

@@ -58,7 +58,7 @@ def _quaternions(a, cols, ev: Evidence) -> None:
                            "that forces w >= 0, most likely")
     hint = {0: "quat:wxyz", 3: "quat:xyzw"}.get(k)
     ev.cannot.append("scalar first or last: the largest mean square is the scalar only while the rotations stay "
-                     "within 90 degrees of the identity" + (f" (here it would be --from {hint})" if hint else ""))
+                     "within 90 degrees of the identity" + (f" (by that rule alone: --from {hint})" if hint else ""))
     ev.cannot.append("world-to-body against body-to-world (--invert): q and its conjugate are both unit "
                      "quaternions")
 

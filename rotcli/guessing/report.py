@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import shlex
+
 import numpy as np
 
 from ..errors import RotcliError
@@ -112,9 +114,9 @@ def format_text(report: dict, source: str = "") -> str:
         unit = c.get("gyro_unit") if gyro else "rad"
         ratio = (c["residual"] / best) if best and c["residual"] is not None else float("inf")
         row = f"  {i:>4}  " + (f"{c['frame']:<6}{c['gyro_unit']:<7}" if gyro else "") + \
-            f"{_fmt(c['residual']):>10}  {ratio:>7.3g}  {' '.join(c['options'])}"
+            f"{_fmt(c['residual']):>10}  {ratio:>7.3g}  {shlex.join(c['options'])}"
         if c["same_as"]:
-            row += "  (same as " + "; ".join(" ".join(s) for s in c["same_as"][:2]) + \
+            row += "  (same as " + "; ".join(shlex.join(s) for s in c["same_as"][:2]) + \
                 (" ..." if len(c["same_as"]) > 2 else "") + ")"
         lines.append(row)
     if len(report["candidates"]) > SHOWN:
@@ -131,10 +133,10 @@ def format_text(report: dict, source: str = "") -> str:
                      + ", ".join(_fmt(b, 3) for b in report["bias"]) + f" {report['gyro_unit']}, offset "
                      f"{report['offset_s']:.4g} s, scale {_fmt(report['scale'])}")
         lines.append(f"decided: {report['reason']} (at least {MIN_MARGIN} needed){extra}")
-        lines.append("options: " + " ".join(report["options"]))
+        lines.append("options: " + shlex.join(report["options"]))
     else:
         lines.append(f"undecided: {report['reason']}")
-        tied = ["`" + " ".join(e["options"]) + (f" ({e['frame']}, {e['gyro_unit']})" if gyro else "") + "`"
+        tied = ["`" + shlex.join(e["options"]) + (f" ({e['frame']}, {e['gyro_unit']})" if gyro else "") + "`"
                 for e in report["tied"][:6]]
         lines.append("options: undecided" + (("; tied: " + "; ".join(tied)) if tied else ""))
     return "\n".join(lines)
