@@ -112,15 +112,21 @@ def _fit(g: np.ndarray, w: np.ndarray, s: float):
     return res, tuple(float(v) for v in b), scale, n
 
 
-def _speed_offset(seconds, q, gyro: Gyro, bias, offset_range: float) -> float:
-    """The shift of the gyro's times that best correlates its speed |g - bias| with the track's."""
-    mr, sr = smoothed_speed(seconds, q, SPEED_WINDOW)
+def _gyro_speed(gyro: Gyro, bias=(0.0, 0.0, 0.0)):
+    """(times, speed |g - bias|) of the gyro, smoothed as compare smooths a track's speed (a
+    moving mean over about 0.1 s, twice: triangle weights), thinned."""
     k = max(1, int(round(SPEED_WINDOW / median_step(gyro.seconds))))
     sg = np.linalg.norm(gyro.values - np.asarray(bias), axis=1)
     if sg.shape[0] < 2 * k + 1:
         k = 1
-    me, se = moving_mean(moving_mean(gyro.seconds, k), k), moving_mean(moving_mean(sg, k), k)
-    (mr, sr), (me, se) = _thin(mr, sr), _thin(me, se)
+    return _thin(moving_mean(moving_mean(gyro.seconds, k), k), moving_mean(moving_mean(sg, k), k))
+
+
+def speed_offset(seconds, q, gyro: Gyro, bias=(0.0, 0.0, 0.0), offset_range: float = 1.0) -> float:
+    """The shift of the gyro's times (s) that best correlates its speed |g - bias| with the
+    track's (:func:`rotcli.comparison.sync.best_shift`; 0 where either does not move)."""
+    mr, sr = _thin(*smoothed_speed(seconds, q, SPEED_WINDOW))
+    me, se = _gyro_speed(gyro, bias)
     if not (np.nanstd(sr) > 0 and np.std(se) > 0):
         return 0.0  # a still track or gyro: no shift is better than another
     return best_shift(mr, sr, me, se, offset_range).offset
@@ -169,11 +175,7 @@ def coarse_offsets(seconds, quats: list, gyro: Gyro, offset_range: float = 1.0):
     """(offset, correlation) per candidate on the grid of one thinned step, all candidates in
     one pass of matrix products: the gyro's speed at every shift is the same for all of them.
     It ranks the candidates whose offset is then refined (:func:`speed_offset`)."""
-    k = max(1, int(round(SPEED_WINDOW / median_step(gyro.seconds))))
-    sg = np.linalg.norm(gyro.values, axis=1)
-    if sg.shape[0] < 2 * k + 1:
-        k = 1
-    me, se = moving_mean(moving_mean(gyro.seconds, k), k), moving_mean(moving_mean(sg, k), k)
+    me, se = _gyro_speed(gyro)
     speeds = [_thin(*smoothed_speed(seconds, q, SPEED_WINDOW)) for q in quats]
     mr = speeds[0][0]
     s = np.stack([np.interp(mr, m, v) for m, v in speeds])  # (C, m)
@@ -193,12 +195,6 @@ def coarse_offsets(seconds, quats: list, gyro: Gyro, offset_range: float = 1.0):
     corr[mf.sum(axis=1) < max(3, mr.shape[0] // 4)] = -np.inf
     best = np.argmax(corr, axis=0)
     return grid[best], corr[best, np.arange(s.shape[0])]
-
-
-def speed_offset(seconds, q, gyro: Gyro, bias=(0.0, 0.0, 0.0), offset_range: float = 1.0) -> float:
-    """The shift of the gyro's times (s) that best correlates its speed |g - bias| with the
-    track's (0 where either does not move)."""
-    return _speed_offset(seconds, q, gyro, bias, offset_range)
 
 
 def _one(g, w, s, d):
