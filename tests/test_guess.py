@@ -21,7 +21,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from clirun import ROOT, run
-from guess_util import CONVENTIONS, body_rate, columns_for, expected_options, gyro, rotation, written
+from guess_util import body_rate, columns_for, expected_options, gyro, rotation, written
 from rotcli.guessing.gyro import make_gyro
 from rotcli.guessing.ranking import MIN_MARGIN, rank_gyro
 
