@@ -26,8 +26,7 @@ from rotcli.guessing.gyro import make_gyro
 from rotcli.guessing.ranking import MIN_MARGIN, rank_gyro
 
 DATA = os.path.join(ROOT, "tests", "data")
-SHARED = os.path.join(os.path.dirname(ROOT), "..", "shared", "realdata")
-SHARED = SHARED if os.path.isdir(SHARED) else "/work/shared/realdata"
+SHARED = os.path.join(os.path.dirname(ROOT), "shared", "realdata")  # ../shared/realdata, as the other tests
 
 N = 400
 T = np.arange(N) * 0.01
@@ -181,6 +180,25 @@ def test_ref_ranks_against_a_reference(tmp_path):
     rep = json.loads(res.out)
     assert rep["decided"] and rep["options"] == ["-c", cols, "--from", "matrix:col"]
     assert rep["residual"] < 1e-9 and rep["mode"] == "ref"
+
+
+def test_ref_with_an_offset(tmp_path):
+    """--ref --estimate-offset: a reference stamped 0.05 s late, in its own time unit (epoch ns
+    against the file's epoch seconds); offset_s is what the file's times need added."""
+    r = rotation(T)
+    q = written(r, "quat:wxyz --invert")
+    ref = r.as_quat()
+    ns = np.round((T + 0.05) * 1e9).astype(np.int64) + 1_700_000_000 * 10**9
+    pd.DataFrame({"time_ns": ns, "qx": ref[:, 0], "qy": ref[:, 1], "qz": ref[:, 2], "qw": ref[:, 3]}).to_csv(
+        tmp_path / "r.csv", index=False)
+    pd.DataFrame({"time": T + 1_700_000_000.0, "a": q[:, 0], "b": q[:, 1], "c": q[:, 2], "d": q[:, 3]}).to_csv(
+        tmp_path / "e.csv", index=False)
+    res = run(["guess", str(tmp_path / "e.csv"), "-c", "a,b,c,d", "--ref", str(tmp_path / "r.csv"),
+               "--estimate-offset", "--json", "-q"])
+    assert res.code == 0, res.err
+    rep = json.loads(res.out)
+    assert rep["decided"] and rep["options"] == ["-c", "a,b,c,d", "--from", "quat:wxyz", "--invert"]
+    assert abs(rep["offset_s"] - 0.05) < 0.001
 
 
 # ----------------------------------------------------------------------------- real exports

@@ -57,8 +57,7 @@ def build_report(main, ref, job, given) -> dict:
     ev = evidence(values, main.columns)
     return {"decided": False, "mode": "data", "options": [], "frame": None, "gyro_unit": None, "bias": None,
             "offset_s": None, "residual": None, "margin": None, "candidates": [], "columns": list(main.columns),
-            "findings": ev.findings, "cannot_decide": ev.cannot, "angle_unit": ev.angle_unit,
-            "source": main.name}
+            "findings": ev.findings, "cannot_decide": ev.cannot, "angle_unit": ev.angle_unit}
 
 
 def _ranked(ranking, given, unit, what) -> dict:
