@@ -17,6 +17,7 @@ import numpy as np
 from ..conversion.files import Notes, say_renamed
 from ..errors import RotcliError, RotcliUsageError
 from ..io import ReadOptions, find_groups, infer_types, open_table, resolve_names, split_columns
+from ..io.budget import WholeFile
 from ..io.timecols import time_candidates
 from ..resampling.files import default_time_column, pick_time
 from ..specs import parse_spec
@@ -138,6 +139,7 @@ def _read(path, read: ReadOptions, columns, from_spec, extra, time, time_unit, r
                                    "give -c COLS" if what == "guess" else f"give {what}", option="--columns")
         g = groups[0]
         rot = [c for c in g.columns if c is not None]
+        src.guard = WholeFile(src, "guess", "guess a part of it (e.g. head -n 200000 FILE > part.csv): guess evaluates at most 20,000 rows anyway")
         table = src.read_all(numeric=rot + list(extra))
         texts = [c for c in parts if c in table.column_names and c not in rot]
         table = infer_types(table, [c for c in table.column_names if c not in rot and c not in extra and c not in texts])
