@@ -139,10 +139,12 @@ def _read(path, read: ReadOptions, columns, from_spec, extra, time, time_unit, r
                                    "give -c COLS" if what == "guess" else f"give {what}", option="--columns")
         g = groups[0]
         rot = [c for c in g.columns if c is not None]
-        src.guard = WholeFile(src, "guess", "guess a part of it (e.g. head -n 200000 FILE > part.csv): guess evaluates at most 20,000 rows anyway")
+        src.guard = WholeFile(src, "guess", "guess a part of it (e.g. head -n 200000 FILE > part.csv): "
+                              "guess evaluates at most 20,000 rows anyway")
         table = src.read_all(numeric=rot + list(extra))
         texts = [c for c in parts if c in table.column_names and c not in rot]
-        table = infer_types(table, [c for c in table.column_names if c not in rot and c not in extra and c not in texts])
+        others = [c for c in table.column_names if c not in rot and c not in extra and c not in texts]
+        table = infer_types(table, others)
         n = table.num_rows
         if n < 3:
             raise RotcliError(f"{src.name}: {n} rows; guess needs at least 3")

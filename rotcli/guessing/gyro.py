@@ -5,8 +5,8 @@ For a candidate's quaternions q at the track's times, the body rate w_b comes fr
 the world rate is w_w = R(q) w_b.  The gyro sample stamped t belongs to the track at t + d
 (d: the offset); the track's rates are interpolated linearly there, so each gyro sample is
 compared as recorded (interpolating the gyro instead would average its noise between
-samples, and pull a fitted offset towards half a step).  For each frame and each gyro unit (s = 1 for rad/s, 180/pi for deg/s) the
-model is
+samples, and pull a fitted offset towards half a step).  For each frame and each gyro unit
+(s = 1 for rad/s, 180/pi for deg/s) the model is
 
     g = s w + b            (b: a constant bias, fitted by least squares: the mean of g - s w)
 
