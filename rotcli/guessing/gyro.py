@@ -14,8 +14,11 @@ and the residual is the RMS length of g - s w - b in the gyro's own units.  The 
 same for every candidate, so residuals compare across candidates, frames and units.
 
 With ``estimate_offset`` the offset is the shift that best correlates the track's angular
-speed with the gyro's (:func:`rotcli.comparison.sync.best_shift`, as compare's offset), first
-with |g|, then again with |g - b| once the bias of the candidate's best fit is known.
+speed with the gyro's, as compare's offset: every candidate screened on the correlation's grid
+in one pass (:func:`coarse_offsets`), the best correlated searched exactly
+(:func:`speed_offset`: :func:`rotcli.comparison.sync.best_shift`), the leaders again with
+|g - b| once their bias is known and then by least squares (:func:`refine_offset`;
+rotcli.guessing.ranking.rank_gyro runs these steps).
 """
 
 from __future__ import annotations
