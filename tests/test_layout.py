@@ -25,7 +25,9 @@ ALLOWED = {
     "plot": {"conversion", "reference", "specs", "errors", "io", "timebase"},
     "skeleton": {"conversion", "engine", "reference", "specs", "errors", "io", "timebase"},
     "clean": {"resampling", "conversion", "engine", "reference", "specs", "errors", "io", "timebase"},
-    "datasets": {"errors", "io", "conversion", "resampling"},  # runs convert_file / resample_file
+    "datasets": {"errors", "io", "conversion", "resampling"},
+    "guessing": {"rates", "comparison", "conversion", "resampling", "frames", "reference", "specs", "errors", "io",
+                 "timebase"},  # runs convert_file / resample_file
 }
 
 
@@ -145,3 +147,19 @@ def test_datasets_call_the_library_not_the_cli():
         bad += [f"{mod} imports {n}" for n in names if n == "click" or n.startswith("click.")]
         bad += [f"{mod} imports {t}" for t in _imports(mod, path) if t.startswith("rotcli.cli")]
     assert not bad, bad
+
+
+def test_every_package_is_in_the_wheel():
+    """pyproject lists the packages by hand: one left out installs without it (`pip install .`
+    gave no rotcli.guessing, so `rotcli guess` failed for users while the editable install of
+    the suite worked).  Planted bug: dropping "rotcli.guessing" from the list fails this."""
+    import re
+
+    with open(os.path.join(os.path.dirname(ROOT), "pyproject.toml"), encoding="utf-8") as f:
+        text = f.read()
+    listed = set(re.findall(r'"(rotcli(?:\.\w+)*)"', re.search(r"^packages = \[(.*?)\]", text, re.M | re.S).group(1)))
+    on_disk = {"rotcli"} | {
+        "rotcli." + os.path.relpath(d, ROOT).replace(os.sep, ".")
+        for d, _, files in os.walk(ROOT) if "__init__.py" in files and d != ROOT and "__pycache__" not in d}
+    assert on_disk - listed == set(), "add to [tool.setuptools] packages in pyproject.toml"
+    assert listed - on_disk == {"rotcli.kernels"}  # kernels/ beside the package (package-dir)

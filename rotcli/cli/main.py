@@ -26,6 +26,7 @@ COMMANDS = {
     "devices": "devices",
     "plot": "plot",
     "compare": "compare",
+    "guess": "guess",
 }
 
 
@@ -54,6 +55,7 @@ def cli(debug):
       rotcli info track.csv
       rotcli plot track.csv --as euler:ZYX:deg -o track.png
       rotcli compare gt.txt:tum est.txt:tum --align-positions se3 --delta 1s
+      rotcli guess imu.csv --gyro gx,gy,gz
       rotcli devices
     """
 
