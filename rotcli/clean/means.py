@@ -54,7 +54,8 @@ def parse_smooth_mean(kind: str, size) -> tuple[str, float]:
                            option="--smooth")
 
 
-def rotation_mean(quats, weights=None, times=None, window=None) -> tuple[np.ndarray, float, float, int]:
+def rotation_mean(quats, weights=None, times=None, window=None,
+                  option: str = "--window") -> tuple[np.ndarray, float, float, int]:
     """Chordal mean of a track, and its spread.
 
     Parameters
@@ -97,14 +98,14 @@ def rotation_mean(quats, weights=None, times=None, window=None) -> tuple[np.ndar
         keep &= np.isfinite(w)
     if window is not None:
         if times is None:
-            raise RotcliUsageError("--window needs the track's times", option="--window")
+            raise RotcliUsageError(f"{option} needs the track's times", option=option)
         t = as_times(times, q.shape[0])
         inside = np.zeros(q.shape[0], dtype=bool)
-        inside[window_rows(t, window, "--window")] = True
+        inside[window_rows(t, window, option)] = True
         keep &= inside
     if not keep.any():
         raise RotcliError("mean: no row with a valid rotation" + (" and a weight" if w is not None else "")
-                          + (" inside --window" if window is not None else ""))
+                          + (f" inside {option}" if window is not None else ""))
     qk = q[keep]
     wk = None if w is None else w[keep]
     if wk is not None and not np.sum(wk) > 0:

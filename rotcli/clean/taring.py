@@ -106,7 +106,7 @@ def tare(times, quats, window, mode: str = "world", up="z", weights=None):
     if mode not in MODES:
         raise RotcliUsageError(f"--tare ...:{mode}: the mode is one of {', '.join(MODES)}", option="--tare")
     qn, _ = as_quats(quats)  # invalid rows NaN
-    m, _, _, _ = rotation_mean(qn, weights, times, window)
+    m, _, _, _ = rotation_mean(qn, weights, times, window, option="--tare")
     if mode == "heading":
         m = heading_of(m, up)
     inv = quat_conj(m)

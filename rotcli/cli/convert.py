@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from .clean_options import clean_from, clean_options
 from .datasets import dataset_options, run_if_dataset
 from .io_options import (input_options, layout_options, output_options, read_options_from, time_options,
                          write_options_from)
@@ -34,6 +35,7 @@ from .progress import Progress
 @layout_options
 @time_options
 @frame_options
+@clean_options()
 @input_options
 @click.option("--progress/--no-progress", default=None,
               help="Progress on stderr (default: when stderr is a terminal).")
@@ -67,11 +69,12 @@ def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device
     """
     from ..conversion.files import ConvertJob, convert_file
 
+    clean = clean_from(io_kwargs)
     job = ConvertJob(
         from_spec=from_spec, to_spec=to_spec, columns=columns, out_columns=out_columns, keep_input=keep_input,
         device=device, precision=precision, sign=sign, strict=strict, axes=axes, pre=pre, post=post,
         invert=invert, relative_to=relative_to, drop_reference=drop_reference, unwrap=unwrap, position=position,
-        times_output=times_output, time=time_col, time_unit=time_unit, quiet=quiet,
+        times_output=times_output, time=time_col, time_unit=time_unit, quiet=quiet, clean=clean,
         read=read_options_from(io_kwargs), write=write_options_from(io_kwargs),
     )
     if run_if_dataset("convert", inputs, io_kwargs, job):

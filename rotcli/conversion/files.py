@@ -76,6 +76,7 @@ class RotationOptions:
     read: ReadOptions = field(default_factory=ReadOptions)
     write: WriteOptions = field(default_factory=WriteOptions)
     quiet: bool = False
+    clean: object = None  # rotcli.CleanOptions: --smooth/--despike/--fill/--mark/--tare (docs/clean.md)
     frame: object = field(init=False, default=None, compare=False, repr=False)
 
     def __post_init__(self):
@@ -202,30 +203,39 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
             frame=job.frame, relative_to=job.relative_to, drop_reference=job.drop_reference,
             positions=positions,
         )
+        stage = None
+        if job.clean is not None and job.clean.active:  # between the frames and the output (rotcli/clean)
+            stage = job.clean.convert_stage(src, table_converter, groups, plan, job, say, tell)
         if plan.layout is None:
             src.keep_header_text(write)
         with plan.open(write, [input], frames=getattr(src, "frames", None)) as sink:
-            _stream(src, sink, table_converter, job, tell, progress)
+            _stream(src, sink, table_converter, job, tell, progress, stage)
         progress.close()
     for line in list(src.warnings) + table_converter.summary_lines() + ([] if job.quiet else getattr(sink, "notes", [])):
         say(line)
     return FileResult(tuple(say.lines))
 
 
-def _stream(src, sink, table_converter, job, tell, progress) -> None:
+def _stream(src, sink, table_converter, job, tell, progress, stage=None) -> None:
     """Every batch of ``src`` through ``table_converter`` into ``sink``; with no device named,
-    the device is chosen once the input's row count says whether it is small (job_rows)."""
+    the device is chosen once the input's row count says whether it is small (job_rows).
+    ``stage``: the clean options' (rotcli.clean.files.ConvertStage), between the two."""
     batches = read_ahead(src.batches(numeric=table_converter.numeric_columns))
     if table_converter.converter is None:
         rows, batches = job_rows(src, batches)
         table_converter.converter = open_converter(job.device, job.precision, tell, rows=rows)
     wrote = False
-    for batch in batches:
+    if stage is not None:
+        for out in stage.tables(batches, progress):
+            sink.write(out)
+            wrote = True
+    for batch in batches if stage is None else ():
         sink.write(table_converter.convert_batch(batch))
         wrote = True
         progress.update(batch.num_rows)
     if not wrote:
-        sink.write(table_converter.convert_batch(_empty_batch(src.columns, table_converter.numeric_columns)))
+        empty = _empty_batch(src.columns, table_converter.numeric_columns)
+        sink.write(stage.empty(empty) if stage is not None else table_converter.convert_batch(empty))
 
 
 def say_renamed(src, say) -> None:

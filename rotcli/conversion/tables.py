@@ -18,6 +18,8 @@ from ..io.arrays import float_column_to_numpy, numpy_to_arrow
 from ..specs import Spec, parse_spec
 from .arrays import Converter, Track, convert_array
 
+_QUAT = parse_spec("quat")
+
 if TYPE_CHECKING:
     from ..reference.unwrap import Unwrapper
 
@@ -31,6 +33,7 @@ class GroupPlan:
     angle_max: float = 0.0  # largest |angle| seen, for Euler input in radians
     dst: Spec | None = None  # the output spec of this group
     unwrap: Unwrapper | None = None  # continuous angles across batches (--unwrap)
+    out_track: Track | None = None  # the output pass of cleaned rotations (rotcli.clean)
 
 
 def _unwrapper(dst: Spec):
@@ -161,8 +164,35 @@ class TableConverter:
         """The columns read as float64: rotations, and positions that the frame moves."""
         return [c for p in self.plans for c in p.columns] + [c for _, t in getattr(self, "positions", ()) for c in t]
 
-    def convert_batch(self, batch):
-        """Input pyarrow Table (rotation columns float64) -> output pyarrow Table."""
+    def frame_quats(self, batch) -> list:
+        """Each group's rotations of ``batch`` after the frame (--axes/--pre/--post/--invert) as
+        (n, 4) float64 quaternions w,x,y,z, rows that are not rotations NaN (counted, and
+        --strict, as :meth:`convert_batch` does): the input of the clean stage (rotcli.clean)."""
+        if self.converter is None:
+            self.converter = Converter()
+        out = []
+        for p in self.plans:
+            a, where = self.group_input(batch, p)
+            res = self.converter.convert_chunk(a, p.src, _QUAT, sign=self.sign, strict=self.strict, track=p.track,
+                                               where=where, frame=self.frame)
+            out.append(np.asarray(res.values, dtype=np.float64))
+        return out
+
+    def _from_quats(self, p: GroupPlan, q):
+        """The output spec's values of the cleaned quaternions ``q`` (the frame already applied)."""
+        if p.out_track is None:
+            p.out_track = Track()
+        track = p.out_track
+        before = track.n_gimbal
+        res = self.converter.convert_chunk(np.ascontiguousarray(q), _QUAT, p.dst, sign=self.sign or "keep",
+                                           track=track)
+        p.track.n_gimbal += track.n_gimbal - before
+        return res.values
+
+    def convert_batch(self, batch, quats=None):
+        """Input pyarrow Table (rotation columns float64) -> output pyarrow Table.  ``quats``:
+        each group's cleaned rotations of the batch (from :meth:`frame_quats`), converted to
+        the output spec instead of the input columns."""
         import pyarrow as pa
 
         if self.converter is None:
@@ -179,6 +209,8 @@ class TableConverter:
                 if gi not in rel:
                     continue
                 vals = rel[gi]
+            elif quats is not None:
+                vals = self._from_quats(p, quats[gi])
             else:
                 a, where = self.group_input(batch, p)
                 gimbal = p.track.n_gimbal

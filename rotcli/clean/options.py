@@ -1,0 +1,214 @@
+"""The clean options of ``convert`` and ``resample`` (docs/clean.md, issue #27):
+:class:`CleanOptions` (checked once, when the job is made; frozen and picklable, so the
+workers of a many-file run get it with the job) and :func:`clean_track`, the operations on
+one track's rotations in their order:
+
+    --despike -> --fill -> --tare -> --smooth     (after the frames, before the output spec)
+
+The rotations are (n, 4) unit quaternions (w, x, y, z) after the frames options; NaN rows are
+missing.  ``t_sec``: times in seconds (relative to any origin); ``t_units``: the same times
+in the time column's own units (the windows of ``--tare`` are given in them, as
+``resample --start/--end``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import RotcliUsageError
+from .gaps import fill
+from .glitches import despike
+from .filtering import lowpass
+from .means import moving_mean, parse_smooth_mean
+from .taring import MODES, tare, up_axis
+
+SMOOTH_FORMS = "lowpass:HZ[:ORDER], mean:N or gaussian:SECONDS"
+FILL_METHODS = ("slerp", "squad")
+
+
+def parse_smooth(text) -> tuple:
+    """``lowpass:HZ[:ORDER]`` -> ('lowpass', HZ, ORDER); ``mean:N`` -> ('mean', N);
+    ``gaussian:SECONDS`` -> ('gaussian', SECONDS).  Usage errors name --smooth."""
+    parts = str(text).strip().split(":")
+    kind = parts[0].strip().lower()
+    if kind == "lowpass":
+        if len(parts) not in (2, 3):
+            raise RotcliUsageError(f"--smooth {text}: give lowpass:HZ or lowpass:HZ:ORDER", option="--smooth")
+        try:
+            hz = float(parts[1])
+        except ValueError:
+            hz = math.nan
+        if not (math.isfinite(hz) and hz > 0):
+            raise RotcliUsageError(f"--smooth {text}: HZ must be a positive frequency", option="--smooth")
+        order = parts[2] if len(parts) == 3 else "2"
+        try:
+            o = int(order)
+        except ValueError:
+            o = 0
+        if o < 1 or str(o) != order.strip():
+            raise RotcliUsageError(f"--smooth {text}: ORDER must be a whole number >= 1", option="--smooth")
+        return ("lowpass", hz, o)
+    if kind in ("mean", "gaussian") and len(parts) == 2:
+        return parse_smooth_mean(kind, parts[1].strip())
+    raise RotcliUsageError(f"--smooth {text}: expected {SMOOTH_FORMS}", option="--smooth")
+
+
+def parse_tare(text) -> tuple[float, float, str]:
+    """``START:END[:world|body|heading]`` -> (START, END, mode)."""
+    parts = str(text).strip().split(":")
+    mode = parts[2].strip().lower() if len(parts) == 3 else "world"
+    try:
+        if len(parts) not in (2, 3):
+            raise ValueError
+        start, end = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise RotcliUsageError(f"--tare {text}: give START:END or START:END:MODE (two times, in the time "
+                               "column's units)", option="--tare") from None
+    if mode not in MODES:
+        raise RotcliUsageError(f"--tare {text}: the mode is one of {', '.join(MODES)}", option="--tare")
+    if not (math.isfinite(start) and math.isfinite(end)) or start > end:
+        raise RotcliUsageError(f"--tare {text}: START must be a time not after END", option="--tare")
+    return start, end, mode
+
+
+def _positive_seconds(value, option: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise RotcliUsageError(f"{option} {value}: must be a positive number of seconds", option=option)
+    return v
+
+
+@dataclass(frozen=True)
+class CleanOptions:
+    """``--smooth``, ``--despike``, ``--fill``/``--max-gap``, ``--mark``, ``--tare``/``--up``
+    (docs/clean.md).  ``max_gap`` in seconds; in ``resample`` it is the verb's own ``--max-gap``.
+
+    Examples
+    --------
+    >>> import rotcli
+    >>> rotcli.CleanOptions(smooth="gaussian:0.02", despike=500, fill="squad").smoothing
+    ('gaussian', 0.02)
+    """
+
+    smooth: str | None = None
+    despike: float | str | None = None
+    fill: str | None = None
+    max_gap: float | str | None = None
+    mark: bool = False
+    tare: str | None = None
+    up: str = "z"
+    smoothing: tuple | None = field(init=False, default=None, compare=False)
+    limit: float | None = field(init=False, default=None, compare=False)
+    gap: float | None = field(init=False, default=None, compare=False)
+    taring: tuple | None = field(init=False, default=None, compare=False)
+
+    def __post_init__(self):
+        put = object.__setattr__
+        if self.smooth is not None:
+            put(self, "smoothing", parse_smooth(self.smooth))
+        if self.despike is not None:
+            try:
+                lim = float(self.despike)
+            except (TypeError, ValueError):
+                lim = math.nan
+            if not (math.isfinite(lim) and lim > 0):
+                raise RotcliUsageError(f"--despike {self.despike}: DEG_PER_S must be a positive angular speed "
+                                       "(degrees per second)", option="--despike")
+            put(self, "limit", lim)
+        if self.fill is not None and self.fill not in FILL_METHODS:
+            raise RotcliUsageError(f"--fill {self.fill}: use slerp or squad", option="--fill")
+        if self.max_gap is not None:
+            put(self, "gap", _positive_seconds(self.max_gap, "--max-gap"))
+        if self.tare is not None:
+            put(self, "taring", parse_tare(self.tare))
+        up_axis(self.up)  # a bad --up is a usage error now, not after the file is read
+
+    @property
+    def active(self) -> bool:
+        """Whether any clean operation (or --mark) is asked for."""
+        return any(v is not None for v in (self.smoothing, self.limit, self.fill, self.taring)) or self.mark
+
+    @property
+    def needs_times(self) -> bool:
+        """Every operation but ``mean:N`` (and --mark alone) needs the track's times."""
+        return (self.limit is not None or self.fill is not None or self.taring is not None
+                or (self.smoothing is not None and self.smoothing[0] != "mean"))
+
+    @property
+    def streams(self) -> bool:
+        """Whether the track streams in chunks: a moving mean alone (chunks overlap by its
+        window; byte-identical for every chunk size); the others read the track whole."""
+        return (self.limit is None and self.fill is None and self.taring is None
+                and (self.smoothing is None or self.smoothing[0] != "lowpass"))
+
+    def convert_stage(self, src, table_converter, groups, plan, job, say=None, tell=None):
+        """The stage of :func:`rotcli.convert_file` (rotcli.clean.files.ConvertStage)."""
+        from .files import ConvertStage
+
+        return ConvertStage(self, src, table_converter, groups, plan, time=job.time, time_unit=job.time_unit,
+                            say=say, tell=tell, relative_to=job.relative_to)
+
+    def describe(self) -> str:
+        """The options as given, for messages."""
+        out = []
+        for name, v in (("--despike", self.despike), ("--fill", self.fill), ("--tare", self.tare),
+                        ("--smooth", self.smooth)):
+            if v is not None:
+                out.append(f"{name} {v}")
+        return " ".join(out + (["--mark"] if self.mark else []))
+
+
+@dataclass
+class TrackResult:
+    """One group's cleaned track: ``quats`` (n, 4), ``marks`` (n,) key/filled/rejected/gap,
+    ``filled`` (n,) rows missing in the input whose rotation was interpolated (their other
+    columns follow; a rejected row keeps its other columns)."""
+
+    quats: np.ndarray
+    marks: np.ndarray
+    filled: np.ndarray
+
+
+def clean_track(opts: CleanOptions, t_sec, t_units, q, where: str = "", row_label=None, say=None,
+                converter=None) -> TrackResult:
+    """Run the clean operations of ``opts`` on one group's track (the order of docs/clean.md).
+
+    ``row_label(i)``: how a message names row i (default 'row i+1'); ``say(line)``: hears the
+    despike warning and the tare's reusable spec; ``converter``: the device of --fill's
+    interpolation and of the moving mean's window sums (rotcli.Converter)."""
+    label = row_label or (lambda i: f"row {i + 1}")
+    q = np.asarray(q, dtype=np.float64)
+    valid = np.isfinite(q).all(axis=1) & (np.einsum("ij,ij->i", np.nan_to_num(q), np.nan_to_num(q)) > 0)
+    rejected = np.zeros(q.shape[0], dtype=bool)
+    if opts.limit is not None:
+        q, rejected, count, first = despike(t_sec, q, opts.limit)
+        if count and say is not None:
+            say(f"warning: {where}--despike {opts.despike}: {count} row(s) rejected as single-sample glitches "
+                f"(first: {label(first)}, time {float(t_units[first])!r})"
+                + ("; --fill interpolates them" if opts.fill is None else ""))
+    if opts.fill is not None:
+        q, marks = fill(t_sec, q, opts.fill, max_gap=opts.gap, rejected=rejected, converter=converter)
+    else:
+        marks = np.where(valid, "key", "gap").astype("<U8")
+        marks[rejected] = "rejected"
+    filled = marks == "filled"
+    if opts.taring is not None:
+        start, end, mode = opts.taring
+        q, option, spec = tare(t_units, q, (start, end), mode, up=opts.up)
+        if say is not None:
+            say(f"note: {where}--tare {opts.tare}: the same tare on the recording's other files is "
+                f"{option} {spec}")
+    if opts.smoothing is not None:
+        kind, size = opts.smoothing[0], opts.smoothing[1]
+        if kind == "lowpass":
+            q = lowpass(t_sec, q, size, opts.smoothing[2])
+        else:
+            times = t_sec if t_sec is not None else np.arange(q.shape[0], dtype=np.float64)
+            q = moving_mean(times, q, kind, size, converter=converter)
+    return TrackResult(q, marks, filled)
