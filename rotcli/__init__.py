@@ -61,6 +61,9 @@ __all__ = [
     "rotation_mean",
     "track_means",
     "tare",
+    "CleanOptions",
+    "MeanJob",
+    "mean_file",
     "__version__",
 ]
 
@@ -77,7 +80,8 @@ _SKELETON = {
     "table_to_bvh": ("tables", "from_table"),
 }
 
-_CLEAN = ("lowpass", "moving_mean", "MovingMean", "despike", "fill", "rotation_mean", "track_means", "tare")
+_CLEAN = ("lowpass", "moving_mean", "MovingMean", "despike", "fill", "rotation_mean", "track_means", "tare",
+          "CleanOptions", "MeanJob", "mean_file")
 
 
 def __getattr__(name):

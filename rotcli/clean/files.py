@@ -115,9 +115,7 @@ class ConvertStage:
         if relative_to is not None:
             raise RotcliUsageError("the clean options do not work with --relative-to yet; convert with "
                                    "--relative-to first, then clean the output", option="--relative-to")
-        if opts.mark and plan.layout is not None:
-            raise RotcliUsageError(f"--mark adds a column, which {plan.layout.upper()} output has no room for; "
-                                   "write a table (CSV, TSV, Parquet)", option="--mark")
+        opts.check_layout(plan.layout)
         self.opts, self.src, self.tc = opts, src, table_converter
         self.say, self.tell = say, tell
         self.time, self.time_unit = time, time_unit

@@ -94,7 +94,7 @@ def rotation_mean(quats, weights=None, times=None, window=None,
                                    option="--weights")
         if np.any(w[np.isfinite(w)] < 0):
             i = int(np.flatnonzero(w < 0)[0])
-            raise RotcliError(f"--weights: row {i + 1} has a negative weight ({w[i]!r})")
+            raise RotcliError(f"--weights: row {i + 1} has a negative weight ({float(w[i])!r})")
         keep &= np.isfinite(w)
     if window is not None:
         if times is None:

@@ -154,6 +154,56 @@ class CleanOptions:
         return ConvertStage(self, src, table_converter, groups, plan, time=job.time, time_unit=job.time_unit,
                             say=say, tell=tell, relative_to=job.relative_to)
 
+    def check_layout(self, layout) -> None:
+        """--mark needs a table to add its column to (not BVH, TUM, KITTI, EuRoC)."""
+        if self.mark and layout is not None:
+            raise RotcliUsageError(f"--mark adds a column, which {layout.upper()} output has no room for; "
+                                   "write a table (CSV, TSV, Parquet)", option="--mark")
+
+    def for_grid(self, relative_to=None):
+        """These options for ``resample``'s new grid (None when none is active)."""
+        if not self.active:
+            return None
+        if relative_to is not None:
+            raise RotcliUsageError("the clean options do not work with --relative-to yet; resample with "
+                                   "--relative-to first, then clean the output", option="--relative-to")
+        return self
+
+    def mark_layout(self, names, groups) -> list:
+        """``names`` with each group's --mark column after the group's last output column;
+        ``groups``: (prefix, output names) each."""
+        if not self.mark:
+            return names
+        from .files import mark_columns
+
+        names = list(names)
+        for name, after in mark_columns(names, [(p, [n for n in out if n]) for p, out in groups], True)[::-1]:
+            names.insert(names.index(after) + 1, name)
+        return names
+
+    def on_grid(self, quats, times, scale, converter, frame=None, where="", say=None):
+        """The clean operations on resampled tracks (``resample``: after the interpolation
+        and the frame, before the output conversion): ``quats`` each group's (m, 4)
+        resampled rotations before ``frame``; ``times`` the output times in the time column's
+        units, ``scale`` seconds per unit.  Returns (cleaned rotations after the frame, marks)."""
+        nt = np.asarray(times)
+        t_sec = (nt - nt[0]).astype(np.float64) * scale if nt.size else nt.astype(np.float64)
+        t_units = nt.astype(np.float64)
+        out, marks = [], []
+        for gi, q in enumerate(quats):
+            q = np.asarray(q, dtype=np.float64)
+            if frame is not None:
+                from ..specs import parse_spec
+
+                quat = parse_spec("quat")
+                q = np.asarray(converter.convert_array(q, quat, quat, frame=frame).values, dtype=np.float64)
+            gw = where + (f"group {gi + 1}: " if len(quats) > 1 else "")
+            r = clean_track(self, t_sec, t_units, q, gw, row_label=lambda i: f"output row {i + 1}", say=say,
+                            converter=converter)
+            out.append(r.quats)
+            marks.append(r.marks)
+        return out, marks
+
     def describe(self) -> str:
         """The options as given, for messages."""
         out = []

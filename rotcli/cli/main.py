@@ -25,6 +25,7 @@ COMMANDS = {
     "info": "info",
     "devices": "devices",
     "plot": "plot",
+    "mean": "mean",
 }
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from .clean_options import clean_from, clean_options
 from .datasets import dataset_options, run_if_dataset
 from .io_options import input_options, layout_options, output_options, read_options_from, write_options_from
 from .options import CONTEXT_SETTINGS, SPEC, debug_option, engine_options, frame_options, note
@@ -58,6 +59,7 @@ from .progress import Progress
 @engine_options
 @layout_options
 @frame_options
+@clean_options(max_gap=False)
 @input_options
 @click.option("--progress/--no-progress", default=None,
               help="Progress on stderr (default: when stderr is a terminal).")
@@ -100,13 +102,14 @@ def resample(inputs, time_col, rate, step, times_file, method, from_spec, column
     """
     from ..resampling.files import ResampleJob, resample_file
 
+    clean = clean_from(io_kwargs, max_gap=max_gap)
     job = ResampleJob(
         time=time_col, rate=rate, step=step, times=times_file, method=method, from_spec=from_spec,
         columns=columns, to_spec=to_spec, out_columns=out_columns, time_unit=time_unit, start=start, end=end,
         extrapolate=extrapolate, by=by, max_gap=max_gap, max_samples=max_samples, angle_units=angle_units,
         sort=sort, dedupe=dedupe, device=device, precision=precision, quiet=quiet, axes=axes, pre=pre,
         post=post, invert=invert, relative_to=relative_to, drop_reference=drop_reference, unwrap=unwrap,
-        position=position, times_output=times_output,
+        position=position, times_output=times_output, clean=clean,
         read=read_options_from(io_kwargs), write=write_options_from(io_kwargs),
     )
     if run_if_dataset("resample", inputs, io_kwargs, job):

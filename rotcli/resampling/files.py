@@ -124,6 +124,8 @@ def resample_file(input, output, job: ResampleJob, *, on_note=None, progress=Non
     progress = progress or NoProgress()
     write = dataclasses.replace(job.write)  # the input's header text is kept in it
     plan = job.output_plan(output, by=job.by, times_file=job.times)
+    if job.clean is not None:
+        job.clean.check_layout(plan.layout)
     # A named device is set up (and checked) first; the default waits for the row count, so
     # that a small input never starts OpenCL nor waits for a kernel build (as convert)
     converter = open_converter(job.device, job.precision, tell) if job.device_named else None
@@ -248,7 +250,7 @@ def _resample_whole(table, src, plan, job, source: _SourcePlan, new_times, conve
         max_samples=bound, frame=job.frame, relative_to=job.relative_to,
         drop_reference=job.drop_reference, positions=source.positions, linear=source.linear,
         angle_units=source.angle_units, declared_angle_unit=source.declared_angle_unit,
-        on_note=tell or _ignore,
+        on_note=tell or _ignore, clean=job.clean,
     )
 
 

@@ -101,6 +101,7 @@ def resample_table(
     angle_units=None,
     declared_angle_unit=None,
     on_note=None,
+    clean=None,
 ):
     """Resample the rotation groups of a pandas DataFrame or pyarrow Table onto new times.
 
@@ -144,6 +145,7 @@ def resample_table(
     ``linear``: columns always linear, as floats (positions); ``angle_units``: {column, or None
     for all: 'deg'|'rad'|'none'} (--angle-unit); ``declared_angle_unit``: the file's (OpenSim
     ``inDegrees=yes``: 'deg'); ``on_note(message)``: a guessed unit (docs/resampling.md; default: as ``on_warning``).
+    ``clean``: :class:`rotcli.CleanOptions` on each new grid, after the frame (docs/clean.md).
     """
     import pyarrow as pa
 
@@ -167,6 +169,7 @@ def resample_table(
     if not plans.groups:
         raise RotcliUsageError("no rotation group to resample: give the columns with -c/--columns", option="--columns")
     plans.frame = frame
+    plans.clean = clean.for_grid(relative_to) if clean is not None else None  # rotcli.CleanOptions
     if relative_to is not None:
         from ..conversion.relative import reference_index
 
@@ -203,6 +206,8 @@ def resample_table(
     warn = on_warning or _warn
     t_all, t_type = _time_column(table, time)
     is_ts = pa.types.is_timestamp(t_type) or pa.types.is_duration(t_type)
+    plans.clean_scale = float(ts_unit(t_type) if is_ts else unit)
+    plans.say = lambda line: (warn if line.startswith("warning") else (on_note or warn))(line)
     t_np_dtype = np.int64 if t_all.dtype.kind == "i" else np.float64
     gap_units = None
     if max_gap is not None:
@@ -263,6 +268,8 @@ def resample_table(
              f"step ({med:.3g} s); {n_in} output row(s) inside gaps over 10x the median step are interpolated "
              f"across them; --max-gap {10 * med:.3g} leaves them NaN")
     out_names = _output_layout(names, plans)
+    if plans.clean is not None:  # --mark: each group's mark column after its outputs
+        out_names = plans.clean.mark_layout(out_names, [(g[4], g[3]) for g in plans.groups])
     cols = {}
     if tv is not None:
         nt_all = np.concatenate([p[time] for p in pieces])
@@ -298,6 +305,7 @@ class _Plans:
         self.frame = None  # rotcli.Frame
         self.reference = None  # index of the --relative-to group
         self.drop_reference = False
+        self.clean, self.clean_scale, self.say = None, 1.0, None  # rotcli.CleanOptions, s per time unit
         self.positions = []  # (group index or None, (x, y, z)) that follow the frame
 
 
@@ -409,10 +417,16 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
             vals[:, j] = _float_values(table.column(c), rows) if c is not None else 0.0
         gw = where + (f"group {','.join(c for c in cols if c)}: " if len(plans.groups) > 1 else "")
         outs.append(_resample_sorted_track(tt, vals, nt, src, gdst, method, extrapolate, gap, conv, gw,
-                                           what="output time", frame=plans.frame, raw=relative or need_q))
+                                           what="output time", frame=plans.frame,
+                                           raw=relative or need_q or plans.clean is not None))
         inputs.append(vals)
     quats = list(outs)
-    if need_q and not relative:
+    if plans.clean is not None:  # frame, then clean, then the output spec (docs/clean.md)
+        outs, marks = plans.clean.on_grid(outs, nt, plans.clean_scale, conv, plans.frame, where, plans.say)
+        outs = [_from_quat(q, g[2], conv) for q, g in zip(outs, plans.groups)]
+        if plans.clean.mark:
+            res.update((f"{g[4]}mark", m) for g, m in zip(plans.groups, marks))
+    elif need_q and not relative:
         outs = [_from_quat(q, g[2], conv, plans.frame) for q, g in zip(outs, plans.groups)]
     if relative:  # rotcli/conversion/relative.py: on the resampled rotations
         from ..conversion.relative import finish_relative
@@ -424,7 +438,7 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
         if out is None:  # the dropped reference
             continue
         given = None
-        if gdst == src and src.kind == "euler" and plans.frame is None and not relative:
+        if gdst == src and src.kind == "euler" and plans.frame is None and not relative and plans.clean is None:
             out, given = keys_as_given(out, vals, idx, frac, outside,
                                 None if plans.unwrap else 1e-12 * (360.0 if src.degrees else 6.3))
         if plans.unwrap:
