@@ -183,6 +183,8 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
     progress = progress or NoProgress()
     write = dataclasses.replace(job.write)  # the input's header text is kept in it
     plan = job.output_plan(output, keep_input=job.keep_input)
+    if job.clean is not None:
+        job.clean.check_layout(plan.layout)
     if job.to_spec is None and plan.layout is None:
         raise RotcliUsageError("--to SPEC is required: the output representation (e.g. quat, euler:ZYX:deg)",
                                option="--to")

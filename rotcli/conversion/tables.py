@@ -180,6 +180,8 @@ class TableConverter:
 
     def _from_quats(self, p: GroupPlan, q):
         """The output spec's values of the cleaned quaternions ``q`` (the frame already applied)."""
+        if p.dst.kind == "quat" and (self.sign or "keep") == "keep":  # as resample writes them (not normalised twice)
+            return np.ascontiguousarray(q if p.dst.layout == "wxyz" else q[:, [1, 2, 3, 0]], dtype=self.converter.dtype)
         if p.out_track is None:
             p.out_track = Track()
         track = p.out_track
