@@ -65,7 +65,7 @@ def _axis_track(n, rate, rng, flips=0.3):
 def test_lowpass_is_sosfiltfilt_of_the_angle_in_chunks(tmp_path):
     """1,500 rows at 200 Hz about a fixed axis (30% sign flips), chunks of 1,024: the output is
     scipy's sosfiltfilt of the angle (order 4, 6 Hz) to 1e-12 rad, unit quaternions.
-    Planted bug caught: parse_smooth ignoring ORDER (always 2) is 2.6e-3 rad off."""
+    Planted bug caught: parse_smooth ignoring ORDER (always 2)."""
     t, q, axis, ang = _axis_track(1500, 200.0, RNG)
     src = _track(tmp_path / "a.csv", t, q)
     df = _out(run(["convert", src, "--to", "quat", "--smooth", "lowpass:6:4", "--chunk-rows", "1024",
@@ -106,8 +106,7 @@ def test_resample_smooth_runs_on_the_new_grid(tmp_path):
 def test_moving_means_are_rotation_mean_over_each_window(tmp_path, smooth):
     """300 rows at uneven times in ms (NaN rows, sign flips), --pre euler first: each row is
     scipy's Rotation.mean(weights=...) of its window of the framed rotations, 1e-12 rad.
-    Planted bug caught: TrackTimes ignoring the unit (ms read as s: the gaussian's window
-    holds one row, 0.5 rad off)."""
+    Planted bug caught (gaussian case): TrackTimes ignoring the unit (ms read as s)."""
     n = 300
     t = np.cumsum(RNG.uniform(5.0, 15.0, n))  # ms
     q = wander(n, RNG, step=0.08)
@@ -136,8 +135,7 @@ def test_moving_means_are_rotation_mean_over_each_window(tmp_path, smooth):
 def test_gaussian_streams_byte_identical_for_every_chunk_rows(tmp_path):
     """3,000 rows, --smooth gaussian:0.05 --mark, Parquet-free CSV: the same bytes for chunks of
     1,024, 1,025, 1,777 and 5,000 rows, and the rows are rotcli.moving_mean of the whole track.
-    Planted bug caught: the moving means finished at every batch (windows cut at the chunk
-    edges) changes the rows next to each edge."""
+    Planted bug caught: the moving means finished at every batch (windows cut at the chunk edges)."""
     n = 3000
     t = np.cumsum(RNG.uniform(0.008, 0.012, n))
     q = wander(n, RNG)
@@ -160,8 +158,7 @@ def test_filled_rows_equal_resample_of_the_same_keys(tmp_path):
     """1,200 rows at uneven times with NaN runs, chunks of 1,024: squad-filled rows are
     rotcli.resample of the keys (the same doubles), slerp-filled rows scipy's Slerp (1e-12
     rad), keys untouched, and the px column of the filled rows np.interp of the keys' (1e-12).
-    Planted bug caught: interpolate_others at the row numbers instead of the times (px off
-    by up to 0.3)."""
+    Planted bug caught: interpolate_others at the row numbers instead of the times."""
     n = 1200
     t = np.cumsum(RNG.uniform(0.005, 0.015, n))
     q = wander(n, RNG)
@@ -188,7 +185,7 @@ def test_marks_are_exact(tmp_path):
     """A glitch (row 10), a short dropout (rows 15-16), a long one (20-24, over --max-gap), a
     missing first row: key/filled/rejected/gap exactly, the warning counts 1 glitch and names
     row 11; the glitch row is filled, the long gap stays NaN.
-    Planted bug caught: marks taken before --despike (the glitch row marked key)."""
+    Planted bug caught: --fill not told the rejected rows (the glitch row marked filled)."""
     n = 40
     t = np.arange(n) * 0.01
     a = 0.2 * t
@@ -211,7 +208,7 @@ def test_planted_glitches_found_in_a_clean_real_track(tmp_path):
     """EuRoC V102 (2,000 rows at 200 Hz, ns times), through the CLI in chunks of 1,024 with
     --despike 200 --mark: no row rejected on the clean file; 285 glitches of 45-180 degrees
     planted every 7th row (30% of rows sign-flipped): all 285 rejected, no other.
-    Planted bug caught: despike given the times in ns (the unit not applied) finds none."""
+    Planted bug caught: despike given the time column's ns instead of seconds (finds none)."""
     path = REAL / "euroc_V102_groundtruth_first2000.csv"
     if not path.is_file():
         pytest.skip(f"{path} is absent (set ROTCLI_REALDATA)")
@@ -249,7 +246,7 @@ def test_tare_against_scipy_and_its_printed_spec(tmp_path, mode):
     Rotation.mean of the framed window; world M^-1 R, body R M^-1, heading H^-1 R (H: M's twist
     about y, from_rotvec), 1e-12 rad; converting the file again with the printed spec (after
     the same --pre) gives the same rotations, 1e-12.
-    Planted bug caught: the tare before the frame (M of the input's rows) is 0.3 rad off."""
+    Planted bug caught: frame_quats without the frame (M and R of the input's rows, not the framed)."""
     n = 1100 if mode == "world" else 500
     t = np.arange(n) * 0.01
     q = wander(n, RNG, step=0.03)
@@ -280,8 +277,7 @@ def test_mean_verb_per_track_against_scipy(tmp_path):
     """3 tracks (--by subject) of 1,200 rows together, --window 0.5:1.5 and --weights: one row
     per track, scipy's Rotation.mean(weights=...) of the window's rows, 1e-12 rad; the printed
     spread is scipy's rms (weighted) and max angle from the mean, to the printed 6 digits.
-    Planted bug caught: the window's rows taken by row number instead of time (a track
-    starting at t=0.4 off by 1e-2 rad)."""
+    Planted bug caught: the window's rows taken by row number instead of time."""
     n = 400
     parts = []
     for k, start in enumerate((0.0, 0.4, 0.1)):
