@@ -23,7 +23,7 @@ from ..errors import RotcliError, RotcliUsageError
 from ..io.budget import WholeFile
 from ..io.timecols import parse_time_option, resolve, to_seconds_scale
 from .means import MovingMean
-from .options import CleanOptions, TrackResult, clean_track
+from .track import TrackResult, clean_track
 
 
 @dataclass
@@ -110,7 +110,7 @@ class ConvertStage:
     """The clean options of a conversion, between :meth:`TableConverter.frame_quats` and
     the output conversion (see the module notes)."""
 
-    def __init__(self, opts: CleanOptions, src, table_converter, groups, plan, time=None, time_unit=None,
+    def __init__(self, opts, src, table_converter, groups, plan, time=None, time_unit=None,
                  say=None, tell=None, relative_to=None):
         if relative_to is not None:
             raise RotcliUsageError("the clean options do not work with --relative-to yet; convert with "

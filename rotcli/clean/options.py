@@ -1,15 +1,8 @@
 """The clean options of ``convert`` and ``resample`` (docs/clean.md, issue #27):
-:class:`CleanOptions` (checked once, when the job is made; frozen and picklable, so the
-workers of a many-file run get it with the job) and :func:`clean_track`, the operations on
-one track's rotations in their order:
-
-    --despike -> --fill -> --tare -> --smooth     (after the frames, before the output spec)
-
-The rotations are (n, 4) unit quaternions (w, x, y, z) after the frames options; NaN rows are
-missing.  ``t_sec``: times in seconds (relative to any origin); ``t_units``: the same times
-in the time column's own units (the windows of ``--tare`` are given in them, as
-``resample --start/--end``).
-"""
+:class:`CleanOptions`, checked once, when the job is made; frozen and picklable, so the
+workers of a many-file run get it with the job.  The verbs reach the stage through its
+methods (``convert_stage``, ``on_grid``), so rotcli.conversion and rotcli.resampling do not
+import rotcli.clean.  The operations of one track: rotcli/clean/track.py."""
 
 from __future__ import annotations
 
@@ -19,11 +12,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import RotcliUsageError
-from .gaps import fill
-from .glitches import despike
-from .filtering import lowpass
-from .means import moving_mean, parse_smooth_mean
-from .taring import MODES, tare, up_axis
+from .means import parse_smooth_mean
+from .taring import MODES, up_axis
+from .track import clean_track
 
 SMOOTH_FORMS = "lowpass:HZ[:ORDER], mean:N or gaussian:SECONDS"
 FILL_METHODS = ("slerp", "squad")
@@ -212,53 +203,3 @@ class CleanOptions:
             if v is not None:
                 out.append(f"{name} {v}")
         return " ".join(out + (["--mark"] if self.mark else []))
-
-
-@dataclass
-class TrackResult:
-    """One group's cleaned track: ``quats`` (n, 4), ``marks`` (n,) key/filled/rejected/gap,
-    ``filled`` (n,) rows missing in the input whose rotation was interpolated (their other
-    columns follow; a rejected row keeps its other columns)."""
-
-    quats: np.ndarray
-    marks: np.ndarray
-    filled: np.ndarray
-
-
-def clean_track(opts: CleanOptions, t_sec, t_units, q, where: str = "", row_label=None, say=None,
-                converter=None) -> TrackResult:
-    """Run the clean operations of ``opts`` on one group's track (the order of docs/clean.md).
-
-    ``row_label(i)``: how a message names row i (default 'row i+1'); ``say(line)``: hears the
-    despike warning and the tare's reusable spec; ``converter``: the device of --fill's
-    interpolation and of the moving mean's window sums (rotcli.Converter)."""
-    label = row_label or (lambda i: f"row {i + 1}")
-    q = np.asarray(q, dtype=np.float64)
-    valid = np.isfinite(q).all(axis=1) & (np.einsum("ij,ij->i", np.nan_to_num(q), np.nan_to_num(q)) > 0)
-    rejected = np.zeros(q.shape[0], dtype=bool)
-    if opts.limit is not None:
-        q, rejected, count, first = despike(t_sec, q, opts.limit)
-        if count and say is not None:
-            say(f"warning: {where}--despike {opts.despike}: {count} row(s) rejected as single-sample glitches "
-                f"(first: {label(first)}, time {float(t_units[first])!r})"
-                + ("; --fill interpolates them" if opts.fill is None else ""))
-    if opts.fill is not None:
-        q, marks = fill(t_sec, q, opts.fill, max_gap=opts.gap, rejected=rejected, converter=converter)
-    else:
-        marks = np.where(valid, "key", "gap").astype("<U8")
-        marks[rejected] = "rejected"
-    filled = marks == "filled"
-    if opts.taring is not None:
-        start, end, mode = opts.taring
-        q, option, spec = tare(t_units, q, (start, end), mode, up=opts.up)
-        if say is not None:
-            say(f"note: {where}--tare {opts.tare}: the same tare on the recording's other files is "
-                f"{option} {spec}")
-    if opts.smoothing is not None:
-        kind, size = opts.smoothing[0], opts.smoothing[1]
-        if kind == "lowpass":
-            q = lowpass(t_sec, q, size, opts.smoothing[2])
-        else:
-            times = t_sec if t_sec is not None else np.arange(q.shape[0], dtype=np.float64)
-            q = moving_mean(times, q, kind, size, converter=converter)
-    return TrackResult(q, marks, filled)
