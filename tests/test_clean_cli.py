@@ -22,6 +22,18 @@ RNG = np.random.default_rng(2727)
 QC = ["qw", "qx", "qy", "qz"]
 
 
+def _device(engine: str) -> str:
+    """--device of an engine: numpy, or the machine's OpenCL device (a skip without one)."""
+    if engine == "numpy":
+        return "numpy"
+    from conftest import _opencl_device_wanted
+
+    dev = _opencl_device_wanted()
+    if dev is None:
+        pytest.skip("no OpenCL device on this machine")
+    return str(dev)
+
+
 def _write(path, cols: dict) -> str:
     """A CSV of the given columns (floats as their shortest round-trip text, NaN as 'nan')."""
     names = list(cols)
@@ -132,9 +144,11 @@ def test_moving_means_are_rotation_mean_over_each_window(tmp_path, smooth):
     assert angle_between(_q(df), want).max() < 1e-12
 
 
-def test_gaussian_streams_byte_identical_for_every_chunk_rows(tmp_path):
+@pytest.mark.parametrize("engine", ["numpy", "opencl"])
+def test_gaussian_streams_byte_identical_for_every_chunk_rows(tmp_path, engine):
     """3,000 rows, --smooth gaussian:0.05 --mark, Parquet-free CSV: the same bytes for chunks of
-    1,024, 1,025, 1,777 and 5,000 rows, and the rows are rotcli.moving_mean of the whole track.
+    1,024, 1,025, 1,777 and 5,000 rows, and the rows are rotcli.moving_mean of the whole track
+    (NumPy, 1e-12 rad), on both engines (OpenCL: the window sums in kernels/clean.cl).
     Planted bug caught: the moving means finished at every batch (windows cut at the chunk edges)."""
     n = 3000
     t = np.cumsum(RNG.uniform(0.008, 0.012, n))
@@ -142,7 +156,7 @@ def test_gaussian_streams_byte_identical_for_every_chunk_rows(tmp_path):
     q[1500] = np.nan
     src = _track(tmp_path / "g.csv", t, q, px=RNG.normal(size=n))
     outs = [run(["convert", src, "--to", "euler:ZYX", "--smooth", "gaussian:0.05", "--mark", "--chunk-rows", str(c),
-                 "--device", "numpy"]) for c in (1024, 1025, 1777, 5000)]
+                 "--device", _device(engine), "--precision", "double"]) for c in (1024, 1025, 1777, 5000)]
     assert all(o.code == 0 for o in outs), outs[0].err
     assert len({o.out for o in outs}) == 1
     df = _out(outs[0])
@@ -154,7 +168,8 @@ def test_gaussian_streams_byte_identical_for_every_chunk_rows(tmp_path):
 
 # ------------------------------------------------------------------------------ --despike / --fill / --mark
 
-def test_filled_rows_equal_resample_of_the_same_keys(tmp_path):
+@pytest.mark.parametrize("engine", ["numpy", "opencl"])
+def test_filled_rows_equal_resample_of_the_same_keys(tmp_path, engine):
     """1,200 rows at uneven times with NaN runs, chunks of 1,024: squad-filled rows are
     rotcli.resample of the keys (the same doubles), slerp-filled rows scipy's Slerp (1e-12
     rad), keys untouched, and the px column of the filled rows np.interp of the keys' (1e-12).
@@ -169,12 +184,13 @@ def test_filled_rows_equal_resample_of_the_same_keys(tmp_path):
     px = np.cumsum(RNG.normal(size=n))
     src = _track(tmp_path / "f.csv", t, q, px=px)
     keys = ~miss
-    squad = _out(run(["convert", src, "--to", "quat", "--fill", "squad", "--chunk-rows", "1024", "--device", "numpy"]))
+    dev = ["--device", _device(engine), "--precision", "double"]
+    squad = _out(run(["convert", src, "--to", "quat", "--fill", "squad", "--chunk-rows", "1024"] + dev))
     got = _q(squad)
-    want = rotcli.resample(t[keys], got[keys], t[miss], method="squad", device="numpy")
+    want = rotcli.resample(t[keys], got[keys], t[miss], method="squad", device=dev[1], precision="double")
     assert np.array_equal(got[miss], want)
     assert angle_between(got[keys], q[keys]).max() < 1e-15  # the keys: the input's rows, normalised
-    slerp = _out(run(["convert", src, "--to", "quat", "--fill", "slerp", "--device", "numpy"]))
+    slerp = _out(run(["convert", src, "--to", "quat", "--fill", "slerp"] + dev))
     ref = Slerp(t[keys], Rotation.from_quat(q[keys], scalar_first=True))(t[miss]).as_quat(scalar_first=True)
     assert angle_between(_q(slerp)[miss], ref).max() < 1e-12
     assert np.abs(squad["px"].to_numpy()[miss] - np.interp(t[miss], t[keys], px[keys])).max() < 1e-12
