@@ -72,7 +72,7 @@ def test_tare_errors():
         rotcli.tare(t, q, (0, 1), "heading", up="w")
     nanq = q.copy()
     nanq[:50] = np.nan
-    with pytest.raises(RotcliError, match="no row with a valid rotation inside --window"):
+    with pytest.raises(RotcliError, match="no row with a valid rotation inside --tare"):  # the option named (#27 CLI)
         rotcli.tare(t, nanq, (0.0, 0.3))
 
 
