@@ -140,8 +140,10 @@ def test_moving_means_are_rotation_mean_over_each_window(tmp_path, smooth):
             rows = np.flatnonzero(np.abs(t - t[i]) / 1000 <= 4 * s)
             w = np.exp(-0.5 * ((t[rows] - t[i]) / 1000 / s) ** 2)
         rows, w = rows[ok[rows]], w[ok[rows]]
-        want[i] = framed[rows].mean(weights=w).as_quat(scalar_first=True)
-    assert angle_between(_q(df), want).max() < 1e-12
+        want[i] = framed[rows].mean(weights=w).as_quat(scalar_first=True) if ok[i] else np.nan
+    got = _q(df)
+    assert np.array_equal(np.isnan(got).any(axis=1), ~ok)  # smoothing fills no missing row
+    assert angle_between(got[ok], want[ok]).max() < 1e-12
 
 
 @pytest.mark.parametrize("engine", ["numpy", "opencl"])
@@ -161,8 +163,10 @@ def test_gaussian_streams_byte_identical_for_every_chunk_rows(tmp_path, engine):
     assert len({o.out for o in outs}) == 1
     df = _out(outs[0])
     want = rotcli.moving_mean(t - t[0], q, "gaussian", 0.05)
-    got = Rotation.from_euler("ZYX", df[["Z1", "Y2", "X3"]].to_numpy()).as_quat(scalar_first=True)
-    assert angle_between(got, want).max() < 1e-12
+    e = df[["Z1", "Y2", "X3"]].to_numpy()
+    assert np.isnan(e[1500]).all() and np.isfinite(np.delete(e, 1500, axis=0)).all()
+    got = Rotation.from_euler("ZYX", np.delete(e, 1500, axis=0)).as_quat(scalar_first=True)
+    assert angle_between(got, np.delete(want, 1500, axis=0)).max() < 1e-12
     assert df["mark"].tolist() == ["key"] * 1500 + ["gap"] + ["key"] * 1499
 
 
@@ -200,8 +204,10 @@ def test_filled_rows_equal_resample_of_the_same_keys(tmp_path, engine):
 def test_marks_are_exact(tmp_path):
     """A glitch (row 10), a short dropout (rows 15-16), a long one (20-24, over --max-gap), a
     missing first row: key/filled/rejected/gap exactly, the warning counts 1 glitch and names
-    row 11; the glitch row is filled, the long gap stays NaN.
-    Planted bug caught: --fill not told the rejected rows (the glitch row marked filled)."""
+    row 11; the glitch row is filled, the long gap and the first row stay NaN through
+    --smooth mean:3 (smoothing fills nothing).
+    Planted bugs caught: --fill not told the rejected rows (the glitch row marked filled);
+    clean_track's smoothing without keep_missing (the gap's edge rows get a mean)."""
     n = 40
     t = np.arange(n) * 0.01
     a = 0.2 * t
@@ -210,13 +216,13 @@ def test_marks_are_exact(tmp_path):
     q[[0, 15, 16, 20, 21, 22, 23, 24]] = np.nan
     src = _track(tmp_path / "k.csv", t, q)
     res = run(["convert", src, "--to", "quat", "--despike", "100", "--fill", "slerp", "--max-gap", "0.035",
-               "--mark", "--device", "numpy"])
+               "--mark", "--smooth", "mean:3", "--device", "numpy"])
     df = _out(res)
     want = ["gap"] + ["key"] * 9 + ["rejected"] + ["key"] * 4 + ["filled"] * 2 + ["key"] * 3 + ["gap"] * 5
     want += ["key"] * (n - len(want))
     assert df["mark"].tolist() == want
     assert "1 row(s) rejected" in res.err and "first: row 11, time 0.1" in res.err
-    assert np.isfinite(_q(df)[10]).all() and np.isnan(_q(df)[20:25]).all()
+    assert np.isfinite(_q(df)[10]).all() and np.isnan(_q(df)[20:25]).all() and np.isnan(_q(df)[0]).all()
     assert list(df.columns) == ["t", "qw", "qx", "qy", "qz", "mark"]
 
 

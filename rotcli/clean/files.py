@@ -23,7 +23,7 @@ from ..errors import RotcliError, RotcliUsageError
 from ..io.budget import WholeFile
 from ..io.timecols import parse_time_option, resolve, to_seconds_scale
 from .means import MovingMean
-from .track import TrackResult, clean_track
+from .track import TrackResult, clean_track, keep_missing
 
 
 @dataclass
@@ -185,7 +185,8 @@ class ConvertStage:
         pending.clear()
         if rest:
             pending.append((table.slice(k), [r[k:] for r in raw]))
-        yield Cleaned(table.slice(0, k), done, self._marks([r[:k] for r in raw]))
+        yield Cleaned(table.slice(0, k), [keep_missing(d, r[:k]) for d, r in zip(done, raw)],
+                      self._marks([r[:k] for r in raw]))
 
     def _marks(self, qs):
         if not self.opts.mark:

@@ -29,6 +29,12 @@ class TrackResult:
     filled: np.ndarray
 
 
+def keep_missing(smoothed, q):
+    """``smoothed`` with the rows missing in ``q`` NaN: smoothing fills nothing (--fill does)."""
+    smoothed[~np.isfinite(q).all(axis=1)] = np.nan
+    return smoothed
+
+
 def clean_track(opts, t_sec, t_units, q, where: str = "", row_label=None, say=None,
                 converter=None) -> TrackResult:
     """Run the clean operations of ``opts`` (a :class:`rotcli.CleanOptions`) on one group's
@@ -65,5 +71,5 @@ def clean_track(opts, t_sec, t_units, q, where: str = "", row_label=None, say=No
             q = lowpass(t_sec, q, size, opts.smoothing[2])
         else:
             times = t_sec if t_sec is not None else np.arange(q.shape[0], dtype=np.float64)
-            q = moving_mean(times, q, kind, size, converter=converter)
+            q = keep_missing(moving_mean(times, q, kind, size, converter=converter), q)
     return TrackResult(q, marks, filled)
