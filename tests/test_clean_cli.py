@@ -80,8 +80,10 @@ def test_lowpass_is_sosfiltfilt_of_the_angle_in_chunks(tmp_path):
     Planted bug caught: parse_smooth ignoring ORDER (always 2)."""
     t, q, axis, ang = _axis_track(1500, 200.0, RNG)
     src = _track(tmp_path / "a.csv", t, q)
-    df = _out(run(["convert", src, "--to", "quat", "--smooth", "lowpass:6:4", "--chunk-rows", "1024",
-                   "--device", "numpy"]))
+    runs = [run(["convert", src, "--to", "quat", "--smooth", "lowpass:6:4", "--chunk-rows", str(c),
+                 "--device", "numpy"]) for c in (1024, 1300)]
+    assert runs[0].out == runs[1].out  # read whole, written in the input's chunks: the same bytes
+    df = _out(runs[0])
     sos = butter(4, 6.0, fs=200.0, output="sos")
     want = Rotation.from_rotvec(sosfiltfilt(sos, ang)[:, None] * axis).as_quat(scalar_first=True)
     got = _q(df)

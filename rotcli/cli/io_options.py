@@ -132,8 +132,9 @@ def layout_options(f):
 def time_options(f):
     """--time, --time-unit (convert: for pose output; resample has its own)."""
     f = click.option("--time-unit", type=click.Choice(["s", "ms", "us", "ns"]), default=None,
-                     help="TUM/KITTI/EuRoC output: the unit of the time column (default: the input "
-                     "layout's, else from its name or size).")(f)
+                     help="The unit of the time column (TUM/KITTI/EuRoC output, the clean options; "
+                     "default: the input layout's, else from its name or size).")(f)
     f = click.option("--time", "time_col", metavar="COL", default=None,
-                     help="TUM/KITTI/EuRoC output: the time column (default: found by name).")(f)
+                     help="The time column of TUM/KITTI/EuRoC output and of the clean options "
+                     "(default: found by name).")(f)
     return f
