@@ -378,3 +378,31 @@ def test_scipy_missing_is_one_error(small, monkeypatch):
     res = run(["convert", small[0], "--to", "quat", "--smooth", "lowpass:5", "--device", "numpy"])
     assert res.code == 1 and len(res.error_lines) == 1 and "pip install rotcli[clean]" in res.error_lines[0]
     assert run(["convert", small[0], "--to", "quat", "--smooth", "mean:3", "--device", "numpy"]).code == 0
+
+
+def test_the_library_and_folders_get_the_options(small, tmp_path):
+    """convert_file / resample_file with a job's CleanOptions, and a folder run (--jobs 1),
+    write what the one-file command writes, byte for byte.
+    Planted bug caught: ConvertJob's clean field dropped by convert_file (plain output)."""
+    args = ["--to", "quat", "--despike", "300", "--fill", "squad", "--smooth", "mean:3", "--mark", "--device", "numpy"]
+    one = run(["convert", small[0]] + args)
+    assert one.code == 0, one.err
+    plain = _q(_out(run(["convert", small[0], "--to", "quat", "--device", "numpy"])))
+    assert one.out.splitlines()[0].endswith(b",qz,mark")  # the options applied
+    assert angle_between(_q(_out(one)), plain).max() > 1e-3
+    opts = rotcli.CleanOptions(despike=300, fill="squad", smooth="mean:3", mark=True)
+    rotcli.convert_file(small[0], str(tmp_path / "lib.csv"), rotcli.ConvertJob(to_spec="quat", device="numpy",
+                                                                               clean=opts, quiet=True))
+    assert (tmp_path / "lib.csv").read_bytes() == one.out
+    folder = tmp_path / "in"
+    folder.mkdir()
+    (folder / "a.csv").write_bytes(open(small[0], "rb").read())
+    res = run(["convert", str(folder), "-o", str(tmp_path / "out"), "--jobs", "1"] + args)
+    assert res.code == 0, res.err
+    assert (tmp_path / "out" / "a.csv").read_bytes() == one.out
+    rs = ["--time", "t", "--rate", "50", "--to", "quat", "--smooth", "lowpass:5", "--device", "numpy"]
+    cli = run(["resample", small[0]] + rs)
+    job = rotcli.ResampleJob(time="t", rate=50, to_spec="quat", device="numpy", quiet=True,
+                             clean=rotcli.CleanOptions(smooth="lowpass:5"))
+    rotcli.resample_file(small[0], str(tmp_path / "r.csv"), job)
+    assert cli.code == 0 and (tmp_path / "r.csv").read_bytes() == cli.out
