@@ -180,3 +180,27 @@ def test_opencl_window_sums_against_numpy_and_scipy(kind, size):
         mm = rotcli.MovingMean(kind, size, converter=conv)
         parts = [mm.push(t[s:s + cs], q[s:s + cs]) for s in range(0, n, cs)] + [mm.finish()]
         assert np.concatenate(parts).tobytes() == got.tobytes(), cs
+
+
+@pytest.mark.parametrize("step, size", [(0.01, 5), (0.3, 25), (1.5, 7)])
+def test_power_iteration_or_eigh_is_scipys_mean(step, size):
+    """The top eigenvector (clean/common.py): power iteration where the trace bound proves it
+    converged, eigh elsewhere.  Narrow windows (0.01 rad steps), wide ones (0.3 rad steps over
+    25 rows) and nearly uniform ones (1.5 rad steps): scipy's Rotation.mean to 1e-12 rad, and
+    each row the same as numpy's eigh of the same sums to 1e-14.
+    Planted bug caught: every row accepted after the 8 steps (no bound): off by 5.7e-5 rad
+    (0.3 rad steps) and 1.45 rad (1.5 rad steps)."""
+    from rotcli.clean.common import _top_eigvec
+    from rotcli.clean.means import _window_k, _windows
+
+    n = 400
+    t = np.arange(n) * 0.01
+    q = wander(n, RNG, step=step)
+    got = rotcli.moving_mean(t, q, "mean", size)
+    some = np.arange(0, n, 7)
+    sc = np.array([_scipy_window(t, q, i, "mean", size) for i in some])
+    assert angle_between(sc, got[some]).max() < 1e-12
+    lo, hi = _windows(t, "mean", size)
+    k = _window_k(t, q, np.ones(n, dtype=bool), np.arange(n), lo, hi, "mean", size)
+    _, vec = np.linalg.eigh(k)
+    assert angle_between(_top_eigvec(k, q), vec[:, :, -1]).max() < 1e-14
