@@ -153,19 +153,36 @@ def _windows(t: np.ndarray, kind: str, size) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _window_k(t, q, ok, r, a, b, kind, size) -> np.ndarray:
-    """(m, 4, 4) window sums K of rows r over [a, b), in NumPy."""
-    k = np.zeros((r.shape[0], 4, 4))
-    for off in range(int((a - r).min()), int((b - r).max())):
+    """(m, 4, 4) window sums K of rows r (a contiguous run, as the callers give) over [a, b),
+    in NumPy.  Each offset's rows are slices of a zero-padded copy of the rows the windows
+    reach; a term outside a row's window is an exact +-0, which leaves every sum's bits as
+    they are (a sum that starts at +0 is never -0), so K is the same as summing only the
+    window's terms, in the offsets' order (what kernels/clean.cl does)."""
+    m = r.shape[0]
+    k = np.zeros((m, 4, 4))
+    if m == 0:
+        return k
+    lo_off, hi_off = int((a - r).min()), int((b - r).max())
+    r0, n = int(r[0]), q.shape[0]
+    if int(r[-1]) - r0 != m - 1:
+        raise ValueError("internal: _window_k takes a contiguous run of rows")
+    g0, g1 = r0 + lo_off, r0 + m - 1 + hi_off  # the rows j = r + off reaches: [g0, g1)
+    c0, c1 = max(g0, 0), min(g1, n)
+    qp, tp, okp = np.zeros((g1 - g0, 4)), np.zeros(g1 - g0), np.zeros(g1 - g0, dtype=bool)
+    qp[c0 - g0:c1 - g0], tp[c0 - g0:c1 - g0], okp[c0 - g0:c1 - g0] = q[c0:c1], t[c0:c1], ok[c0:c1]
+    tr = t[r]
+    for off in range(lo_off, hi_off):
+        s = r0 + off - g0
+        qj, okj = qp[s:s + m], okp[s:s + m]
         j = r + off
-        inside = (j >= a) & (j < b)
-        jc = np.where(inside, j, r)
+        inside = (j >= a) & (j < b) & okj
         if kind == "mean":
-            w = np.where(inside & ok[jc], 1.0, 0.0)
+            w = np.where(inside, 1.0, 0.0)
         else:
-            d = (t[jc] - t[r]) / size
-            w = np.where(inside & ok[jc], np.exp(-0.5 * d * d), 0.0)
-        qj = q[jc] * w[:, None]  # zero (not NaN) where w is 0: NaN rows were zeroed
-        k += qj[:, :, None] * q[jc][:, None, :]
+            d = (tp[s:s + m] - tr) / size
+            w = np.where(inside, np.exp(-0.5 * d * d), 0.0)
+        qw = qj * w[:, None]  # zero (not NaN) where w is 0: NaN rows were zeroed
+        k += qw[:, :, None] * qj[:, None, :]
     return k
 
 
