@@ -27,6 +27,7 @@ COMMANDS = {
     "plot": "plot",
     "compare": "compare",
     "guess": "guess",
+    "mean": "mean",
 }
 
 
