@@ -9,6 +9,7 @@ from .io_options import (input_options, layout_options, output_options, read_opt
                          write_options_from)
 from .options import CONTEXT_SETTINGS, SPEC, debug_option, engine_options, frame_options, note
 from .progress import Progress
+from .skeleton_options import skeleton_from, skeleton_options
 
 
 @click.command("convert", context_settings=CONTEXT_SETTINGS)
@@ -33,6 +34,7 @@ from .progress import Progress
 @click.option("--strict", is_flag=True, help="Stop with an error at the first row that is not a rotation.")
 @layout_options
 @time_options
+@skeleton_options
 @frame_options
 @input_options
 @click.option("--progress/--no-progress", default=None,
@@ -72,6 +74,7 @@ def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device
         device=device, precision=precision, sign=sign, strict=strict, axes=axes, pre=pre, post=post,
         invert=invert, relative_to=relative_to, drop_reference=drop_reference, unwrap=unwrap, position=position,
         times_output=times_output, time=time_col, time_unit=time_unit, quiet=quiet,
+        skeleton=skeleton_from(io_kwargs),
         read=read_options_from(io_kwargs), write=write_options_from(io_kwargs),
     )
     if run_if_dataset("convert", inputs, io_kwargs, job):

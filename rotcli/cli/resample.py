@@ -8,6 +8,7 @@ from .datasets import dataset_options, run_if_dataset
 from .io_options import input_options, layout_options, output_options, read_options_from, write_options_from
 from .options import CONTEXT_SETTINGS, SPEC, debug_option, engine_options, frame_options, note
 from .progress import Progress
+from .skeleton_options import skeleton_from, skeleton_options
 
 
 @click.command("resample", context_settings=CONTEXT_SETTINGS)
@@ -58,6 +59,7 @@ from .progress import Progress
 @engine_options
 @layout_options
 @frame_options
+@skeleton_options
 @input_options
 @click.option("--progress/--no-progress", default=None,
               help="Progress on stderr (default: when stderr is a terminal).")
@@ -107,6 +109,7 @@ def resample(inputs, time_col, rate, step, times_file, method, from_spec, column
         sort=sort, dedupe=dedupe, device=device, precision=precision, quiet=quiet, axes=axes, pre=pre,
         post=post, invert=invert, relative_to=relative_to, drop_reference=drop_reference, unwrap=unwrap,
         position=position, times_output=times_output,
+        skeleton=skeleton_from(io_kwargs),
         read=read_options_from(io_kwargs), write=write_options_from(io_kwargs),
     )
     if run_if_dataset("resample", inputs, io_kwargs, job):

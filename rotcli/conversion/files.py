@@ -73,6 +73,7 @@ class RotationOptions:
     unwrap: bool | None = None
     position: Sequence[str] = ()
     times_output: str | None = None
+    skeleton: object = None  # rotcli.skeleton.options.SkeletonOptions (issue 28), or None
     read: ReadOptions = field(default_factory=ReadOptions)
     write: WriteOptions = field(default_factory=WriteOptions)
     quiet: bool = False
@@ -177,6 +178,11 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
     >>> job = rotcli.ConvertJob(to_spec="euler:ZYX:deg")
     >>> rotcli.convert_file("in.csv", "out.csv", job)  # doctest: +SKIP
     """
+    if job.skeleton is not None:  # --global, --skeleton, --bvh-order, ... (rotcli/skeleton/options.py)
+        done = job.skeleton.route("convert", input, output, job, on_note=on_note, progress=progress,
+                                  again=convert_file)
+        if done is not None:
+            return done
     say = Notes(on_note)
     tell = say.if_not(job.quiet)
     progress = progress or NoProgress()
@@ -189,6 +195,8 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
     # chunks, so that a small input never starts OpenCL (see open_converter)
     converter = open_converter(job.device, job.precision, tell) if job.device_named else None
     with open_table(input, job.read) as src:
+        if job.skeleton is not None:
+            src, job = job.skeleton.source(src, job, plan, tell)
         groups = plan.groups(src, lambda: find_groups(src, job.columns, job.from_spec, on_note=say,
                                                       tell=not job.quiet), tell)
         plan.bind(src, groups, time=job.time, time_unit=job.time_unit)

@@ -119,6 +119,11 @@ def resample_file(input, output, job: ResampleJob, *, on_note=None, progress=Non
     >>> job = rotcli.ResampleJob(time="t", rate=100)
     >>> rotcli.resample_file("track.csv", "track_100hz.csv", job)  # doctest: +SKIP
     """
+    if job.skeleton is not None:  # --global, --skeleton, --bvh-order, ... (rotcli/skeleton/options.py)
+        done = job.skeleton.route("resample", input, output, job, on_note=on_note, progress=progress,
+                                  again=resample_file)
+        if done is not None:
+            return done
     say = Notes(on_note)
     tell = say.if_not(job.quiet)
     progress = progress or NoProgress()
@@ -129,6 +134,8 @@ def resample_file(input, output, job: ResampleJob, *, on_note=None, progress=Non
     converter = open_converter(job.device, job.precision, tell) if job.device_named else None
     new_times = read_times(job.times, job.time, job.read, say) if job.times else None
     with open_table(input, job.read) as src:
+        if job.skeleton is not None:
+            src, job = job.skeleton.source(src, job, plan, tell)
         source = _plan_source(src, plan, job, say, tell)
         frame_time = _frame_time(job.rate, job.step) if plan.layout == "bvh" else None
         if plan.layout is None:
