@@ -43,6 +43,11 @@ def info(input, as_json, **io_kwargs):
 
     with open_table(input, read_options_from(io_kwargs)) as src:
         report = inspect_table(src)
+        from ..skeleton.options import skeleton_report  # a BVH's joints (issue 28)
+
+        skeleton = skeleton_report(src)
+        if skeleton is not None:
+            report["skeleton"] = skeleton
         report["warnings"] = list(getattr(src, "warnings", []))
     for w in report["warnings"]:
         click.echo(w, err=True)
@@ -126,6 +131,10 @@ def format_report(r: dict) -> str:
     others = [o for o in r.get("other_candidates", []) if not o.startswith("euler:?")]
     if others:
         lines.append("  also found: " + "; ".join(others))
+    if r.get("skeleton"):
+        from ..skeleton.options import format_skeleton
+
+        lines += format_skeleton(r["skeleton"])
     for h in r.get("hints", []):
         lines.append(f"hint: {h}")
     return "\n".join(lines)

@@ -34,12 +34,15 @@ from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine
               "--input-format (gt.txt:tum, data.csv:euroc; default from its extension, delimiter sniffed); "
               "its time: INPUT's column name if it has one, else its own, in its own unit.")
 @click.option("--no-unwrap", is_flag=True, help="Draw Euler angles in their ranges (default: unwrapped).")
+@click.option("--global", "world", is_flag=True,
+              help="BVH input: draw each joint's world rotation (its parent chain composed), not the local one.")
+@click.option("--joints", metavar="A,B,...", default=None, help="With --global: only these joints.")
 @engine_options
 @input_options
 @click.option("-q", "--quiet", is_flag=True, help="No notes on stderr (warnings and errors still show).")
 @debug_option
-def plot(input, output, overwrite, time_col, time_unit, from_spec, columns, shown, compare, no_unwrap, device,
-         precision, quiet, **io_kwargs):
+def plot(input, output, overwrite, time_col, time_unit, from_spec, columns, shown, compare, no_unwrap, world,
+         joints, device, precision, quiet, **io_kwargs):
     """Draw the rotation groups of INPUT over time, to a PNG, SVG or PDF file.
 
     Per group: the components (Euler angles unwrapped) and the angular speed in deg/s
@@ -56,6 +59,7 @@ def plot(input, output, overwrite, time_col, time_unit, from_spec, columns, show
       rotcli plot track.csv --time t --compare t30.csv -o check.png
       rotcli plot gt.csv --input-format euroc --compare est.txt:tum -o overlay.png
       rotcli plot imu.csv --from quat:xyzw -c qx,qy,qz,qw --as speed -o speed.pdf
+      rotcli plot walk.bvh --global --joints LeftKnee --as euler:ZXY:deg -o knee.png
     """
     from ..errors import RotcliUsageError
     from ..plot.data import parse_shown
@@ -86,8 +90,19 @@ def plot(input, output, overwrite, time_col, time_unit, from_spec, columns, show
     from ..plot.data import prepare
     from ..plot.figure import render
 
-    data = prepare(input, read_options_from(io_kwargs), conv, col_groups=col_groups, from_spec=from_spec,
-                   shown=view, time_col=time_col, time_unit=time_unit, compare=compare, unwrap=not no_unwrap)
+    ropts = read_options_from(io_kwargs)
+    if joints and not world:
+        raise RotcliUsageError("--joints applies with --global", option="--joints")
+    import contextlib
+
+    from ..skeleton.files import WorldTable
+
+    with WorldTable(input, joints, ropts, device, precision) if world else contextlib.nullcontext(input) as source:
+        data = prepare(source, ropts if not world else type(ropts)(format="parquet"), conv, col_groups=col_groups,
+                       from_spec=from_spec, shown=view, time_col=time_col, time_unit=time_unit, compare=compare,
+                       unwrap=not no_unwrap)
+        data.notes = [line.replace(source, input) for line in data.notes]
+        data.source = input if world else data.source
     if not quiet:
         for line in data.notes:
             note(line)

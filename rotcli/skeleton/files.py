@@ -312,3 +312,33 @@ def _small() -> int:
     from ..conversion.arrays import small_job_rows
 
     return small_job_rows()
+
+
+class WorldTable:
+    """``with WorldTable(bvh, joints, read, device, precision) as path``: the BVH's world rotations
+    (quat, ``<joint>_qw..qz`` and ``time``) in a temporary Parquet file, for ``plot --global``."""
+
+    def __init__(self, input, joints, read, device=None, precision="auto"):
+        from .options import SkeletonOptions
+
+        self.input, self.read, self.device, self.precision = input, read, device, precision
+        self.opts = SkeletonOptions(world=True, joints=joints)
+        self._dir = None
+
+    def __enter__(self) -> str:
+        from ..conversion.files import ConvertJob, convert_file
+
+        fmt, _ = _formats(self.input, None, ConvertJob(read=self.read))
+        if fmt != "bvh":
+            raise RotcliUsageError(f"plot --global draws the world rotations of a BVH's joints; {self.input} is not "
+                                   "a BVH (--input-format bvh if it is one)", option="--global")
+        self._dir = tempfile.TemporaryDirectory(prefix="rotcli-plot-")
+        path = os.path.join(self._dir.name, "world.parquet")
+        job = ConvertJob(to_spec="quat", skeleton=self.opts, read=self.read, device=self.device,
+                         precision=self.precision, quiet=True)
+        convert_file(self.input, path, job)
+        return path
+
+    def __exit__(self, *exc):
+        if self._dir is not None:
+            self._dir.cleanup()

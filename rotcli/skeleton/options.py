@@ -103,3 +103,31 @@ class SkeletonOptions:
         from .sources import wrap
 
         return wrap(self, src, job, plan, tell)
+
+
+def skeleton_report(src) -> dict | None:
+    """`rotcli info` of a BVH: its joints and End Sites (name, parent, channels, OFFSET); None
+    for another input."""
+    if getattr(src, "hierarchy_text", None) is None:
+        return None
+    from .hierarchy import Skeleton
+
+    skel = Skeleton.from_source(src)
+    nodes = [{"name": n.name, "parent": skel.nodes[n.parent].name if n.parent >= 0 else None,
+              "end_site": n.end, "channels": list(n.channels), "offset": list(n.offset)} for n in skel.nodes]
+    return {"joints": len(skel.joints), "end_sites": len(skel.end_sites), "depth": len(skel.levels),
+            "nodes": nodes}
+
+
+def format_skeleton(s: dict) -> list:
+    """The lines of :func:`skeleton_report` for `rotcli info` (indented by depth)."""
+    lines = [f"skeleton: {s['joints']} joints, {s['end_sites']} End Sites, {s['depth']} levels "
+             "(names for --joints; End Sites with --positions --end-sites):"]
+    depth = {}
+    for n in s["nodes"]:
+        d = 0 if n["parent"] is None else depth[n["parent"]] + 1
+        depth[n["name"]] = d
+        what = "End Site" if n["end_site"] else " ".join(c.replace("rotation", "rot").replace("position", "pos")
+                                                        for c in n["channels"]) or "no channels"
+        lines.append(f"  {'  ' * d}{n['name']}  ({what})")
+    return lines
