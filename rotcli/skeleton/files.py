@@ -264,6 +264,8 @@ def _from_table(table, template, job, opts, time, name):
         if c != time:
             cols[c] = np.asarray(v, dtype=np.float64)
     from_ = _from_spec(cols, skel, job, name)
+    if from_ != "bvh":
+        _channels_as(cols, skel, from_)
     space = "global" if opts.local else "local"
     if space == "global":  # a world rotation is relative to nothing: every joint must be there
         rot, _ = _match(skel, cols, from_, time, name)
@@ -282,6 +284,31 @@ def _from_table(table, template, job, opts, time, name):
         cols[time] = np.asarray(cols[time], dtype=np.float64) * unit
     return from_table(cols, template, from_=from_, space=space, time=time, label=name,
                       unwrap=True if job.unwrap is None else bool(job.unwrap))
+
+
+def _channels_as(cols, skel, from_) -> None:
+    """A joint given by its own BVH channel columns (``Knee_Xrotation``: a hinge that a plain
+    convert passes through) in a table of ``from_`` groups: its rotation in ``from_``'s names."""
+    import numpy as np
+
+    from ..conversion.tables import convert
+    from ..reference.convert import quat_multiply
+    from ..specs import parse_spec
+    from .kinematics import _axis_quats
+
+    spec = parse_spec(from_)
+    for i in skel.joints:
+        node = skel.nodes[i]
+        names = [f"{node.name}_{c}" for c in node.channels if c.endswith("rotation")]
+        out = [f"{node.name}_{x}" for x in spec.default_suffixes()]
+        if not names or not all(c in cols for c in names) or any(c in cols for c in out):
+            continue
+        q = np.zeros((len(cols[names[0]]), 4))
+        q[:, 0] = 1.0
+        for c in names:
+            q = quat_multiply(q, _axis_quats(np.asarray(cols.pop(c), dtype=np.float64), "XYZ".index(c[-9])))
+        vals = convert(q, "quat", spec, device="numpy")
+        cols.update({c: np.ascontiguousarray(vals[:, k]) for k, c in enumerate(out)})
 
 
 def _write_joint_table(b, table, time, output, job, opts, layout, inputs) -> None:
