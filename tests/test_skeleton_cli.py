@@ -61,8 +61,8 @@ def _world_check(path, out, chunk=None):
 @pytest.mark.parametrize("which", ["mocapbank", "mixamo", "synth-chunked"] + [f"real:{i}" for i in range(len(REAL_BVH))])
 def test_global_positions_against_matrix_chains(which, synth, tmp_path):
     """--global --positions --end-sites --to quat, every node against the matrix chains (chunks of
-    1,024 frames on the synthetic file).  Planted: WorldSource wrote local rotations (forward's
-    world composition skipped) -> 2.9 rad off; positions of a chunk taken from the previous one -> caught."""
+    1,024 frames on the synthetic file).  Planted: WorldSource wrote the root's world rotation for
+    every joint (w.rotations[:, 0]) -> caught; every node's position columns from node 0 -> caught."""
     path = {"mocapbank": MOCAPBANK, "mixamo": MIXAMO, "synth-chunked": synth}.get(which) or REAL_BVH[int(which[5:])]
     out = tmp_path / "w.parquet"
     extra = ["--chunk-rows", "1024"] if which == "synth-chunked" else []
@@ -72,10 +72,9 @@ def test_global_positions_against_matrix_chains(which, synth, tmp_path):
 
 def test_global_quat_csv_one_command_and_joint_subset(tmp_path):
     """The issue's one command (CSV out) and --joints A,B in that order, matrix output.  Planted:
-    --joints ignored (all joints written) -> caught by the column list."""
+    WorldSource picked all joints (select(None, ...)) -> caught by the column list."""
     out = tmp_path / "walk_world.csv"
     _ok(["convert", MOCAPBANK, "--global", "--positions", "--to", "quat", "-o", out])
-    _world_check(MOCAPBANK, out) if False else None  # End Sites not asked for: joints only
     o, mats = oracle_world(MOCAPBANK)
     skel = rotcli.read_bvh(MOCAPBANK).skeleton
     d = _read(out)
@@ -95,8 +94,8 @@ def test_global_quat_csv_one_command_and_joint_subset(tmp_path):
 @pytest.mark.parametrize("to,space", [("quat", "local"), ("quat", "global"), ("euler:XYZ:deg", "global")])
 def test_bvh_table_bvh_round_trip(to, space, synth, tmp_path):
     """BVH -> table (local: plain convert; global: --global) -> BVH under the template: HIERARCHY
-    token for token, angles to 1e-9 deg after unwrapping.  Planted: --local read the table as
-    local rotations (space not passed) -> 170 deg off; --skeleton's from-spec found as 'bvh' -> error."""
+    token for token, angles to 1e-9 deg after unwrapping.  Planted: the world table read as
+    local rotations (space = "local" in skeleton/files.py) -> both global cases caught."""
     table = tmp_path / "t.parquet"
     flags = ["--global", "--positions"] if space == "global" else []
     _ok(["convert", synth, *flags, "--to", to, "-o", table])
@@ -111,7 +110,7 @@ def test_bvh_table_bvh_round_trip(to, space, synth, tmp_path):
 
 def test_local_table_from_world_table(tmp_path):
     """--local --skeleton on a world table gives a table of local rotations: against the file's own
-    channels (scipy from_euler).  Planted: W_parent^-1 W_j as W_j W_parent^-1 -> caught."""
+    channels (scipy from_euler).  Planted: W_parent^-1 W_j as W_j W_parent^-1 (skeleton/tables.py) -> caught."""
     from scipy.spatial.transform import Rotation
 
     world = tmp_path / "w.csv"
@@ -129,11 +128,9 @@ def test_local_table_from_world_table(tmp_path):
 
 def test_missing_joints_keep_the_template_and_a_note(tmp_path):
     """A local table with some joints: the others keep the template's first frame, a note names them.
-    Planted: the note dropped (Bvh.notes not said) -> caught."""
+    Planted: the note dropped (Bvh.notes not said in skeleton/files.py) -> caught."""
     t = tmp_path / "t.csv"
     _ok(["convert", MOCAPBANK, "--to", "quat", "-o", t])
-    import pyarrow as pa
-
     tab = pacsv.read_csv(t)
     keep = [c for c in tab.column_names if not c.startswith(("LeftKnee_", "Neck_"))]
     pacsv.write_csv(tab.select(keep), tmp_path / "part.csv")
@@ -143,13 +140,12 @@ def test_missing_joints_keep_the_template_and_a_note(tmp_path):
     a, b = rotcli.read_bvh(MOCAPBANK), rotcli.read_bvh(str(out))
     k = a.skeleton.nodes[a.skeleton.index("LeftKnee")].channels_of_rotation()
     assert np.array_equal(b.values[:, k], np.broadcast_to(a.values[0, k], (a.frames, 3)))
-    assert pa is not None
 
 
 def test_bvh_order_rewrite_and_back(synth, tmp_path):
     """--bvh-order XYZ and Knee=YZX: CHANNELS words in the HIERARCHY, world rotations unchanged to
     1e-12 rad (matrix chains of both files); back to the original orders gives the angles to 1e-9.
-    Planted: the new order's angles computed for the old order (spec of node.rotation_axes) -> caught."""
+    Planted: only the first --bvh-order applied (Knee=YZX dropped) -> caught."""
     out = tmp_path / "xyz.bvh"
     _ok(["convert", synth, "--bvh-order", "XYZ", "--bvh-order", "Knee=YZX", "--chunk-rows", "1024", "-o", out])
     b = rotcli.read_bvh(str(out))
@@ -175,7 +171,7 @@ def test_bvh_order_rewrite_and_back(synth, tmp_path):
                                    (["--position-unit", "in:mm"], 25.4)])
 def test_position_scale_bvh(how, f, synth, tmp_path):
     """BVH -> BVH: OFFSETs and position channels times f, rotations untouched; --global --positions
-    scaled the same (matrix chains x f).  Planted: OFFSETs of End Sites left unscaled -> caught."""
+    scaled the same (matrix chains x f).  Planted: OFFSETs of End Sites left unscaled (channels.scale_positions) -> caught."""
     out = tmp_path / "s.bvh"
     _ok(["convert", synth, *how, "-o", out])
     a, b = rotcli.read_bvh(synth), rotcli.read_bvh(str(out))
@@ -196,7 +192,7 @@ def test_position_scale_bvh(how, f, synth, tmp_path):
 
 def test_position_scale_poses_and_position_columns(tmp_path):
     """TUM positions and a table's --position columns times the factor, exactly as the double
-    product; rotations untouched.  Planted: ScaledSource skipped the pose layout's columns -> caught."""
+    product; rotations untouched.  Planted: ScaledSource skipped a pose input's position_columns -> caught."""
     tum = tmp_path / "p.tum.txt"
     rng = np.random.default_rng(5)
     q = rng.normal(size=(1500, 4))
@@ -224,7 +220,7 @@ def test_position_scale_poses_and_position_columns(tmp_path):
 
 def test_resample_global_is_the_resampled_bvh_forward(tmp_path):
     """resample --global: the BVH resampled as a BVH, then world rotations and positions (matrix
-    chains of the resampled BVH).  Planted: the stage BVH ignored (input's frames used) -> caught."""
+    chains of the resampled BVH).  Planted: the stage BVH ignored (the input converted) -> caught."""
     bvh = tmp_path / "r.bvh"
     _ok(["resample", MOCAPBANK, "--rate", "50", "-o", bvh])
     out = tmp_path / "r.parquet"
@@ -243,7 +239,8 @@ def test_info_lists_joints_and_plot_global(tmp_path):
 
 
 def test_bad_inputs(synth, tmp_path):
-    """Each bad input is one usage line naming the option or column (exit 2, no output file)."""
+    """Each bad input is one usage line naming the option or column (exit 2, no output file).
+    Planted: the joint-count check of a world table removed (skeleton/files.py) -> caught."""
     world = tmp_path / "w.csv"
     _ok(["convert", MOCAPBANK, "--global", "--to", "quat", "-o", world])
     out = tmp_path / "o.bvh"
