@@ -96,8 +96,10 @@ def plot(input, output, overwrite, time_col, time_unit, from_spec, columns, show
     import contextlib
 
     from ..skeleton.files import WorldTable
+    from ..skeleton.options import SkeletonOptions
 
-    with WorldTable(input, joints, ropts, device, precision) if world else contextlib.nullcontext(input) as source:
+    world_opts = SkeletonOptions(world=True, joints=joints) if world else None
+    with WorldTable(input, world_opts, ropts, device, precision) if world else contextlib.nullcontext(input) as source:
         data = prepare(source, ropts if not world else type(ropts)(format="parquet"), conv, col_groups=col_groups,
                        from_spec=from_spec, shown=view, time_col=time_col, time_unit=time_unit, compare=compare,
                        unwrap=not no_unwrap)

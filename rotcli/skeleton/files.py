@@ -20,7 +20,7 @@ import os
 import tempfile
 
 from ..errors import RotcliUsageError
-from .options import BVH_UNIT
+from .channels import BVH_UNIT
 
 _POSES = ("tum", "kitti", "euroc")
 
@@ -342,14 +342,13 @@ def _small() -> int:
 
 
 class WorldTable:
-    """``with WorldTable(bvh, joints, read, device, precision) as path``: the BVH's world rotations
-    (quat, ``<joint>_qw..qz`` and ``time``) in a temporary Parquet file, for ``plot --global``."""
+    """``with WorldTable(bvh, opts, read, device, precision) as path``: the BVH's world rotations
+    (quat, ``<joint>_qw..qz`` and ``time``) in a temporary Parquet file, for ``plot --global``;
+    ``opts``: SkeletonOptions(world=True, joints=...)."""
 
-    def __init__(self, input, joints, read, device=None, precision="auto"):
-        from .options import SkeletonOptions
-
+    def __init__(self, input, opts, read, device=None, precision="auto"):
         self.input, self.read, self.device, self.precision = input, read, device, precision
-        self.opts = SkeletonOptions(world=True, joints=joints)
+        self.opts = opts
         self._dir = None
 
     def __enter__(self) -> str:

@@ -16,9 +16,6 @@ from dataclasses import dataclass
 from ..errors import RotcliUsageError
 from .channels import UNITS, scale_factor
 
-POSE_UNIT = "m"  # TUM, KITTI and EuRoC positions are metres (their documentation; EuRoC's header says [m])
-BVH_UNIT = "cm"  # BVH does not say; most exports (Mixamo, mocapbank, CMU's conversions) are centimetres
-
 
 @dataclass(frozen=True)
 class SkeletonOptions:

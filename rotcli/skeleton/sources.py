@@ -17,7 +17,7 @@ import dataclasses
 import numpy as np
 
 from ..errors import RotcliUsageError
-from .options import BVH_UNIT, POSE_UNIT
+from .channels import BVH_UNIT, POSE_UNIT
 
 _POSE_FORMATS = ("tum", "kitti", "euroc")
 
