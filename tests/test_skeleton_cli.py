@@ -259,4 +259,5 @@ def test_bad_inputs(synth, tmp_path):
     _usage(["convert", MOCAPBANK, "--global", "--joints", "Nope", "--to", "quat", "-o", tmp_path / "x.csv"], "'Nope'")
     _usage(["convert", MOCAPBANK, "--positions", "--to", "quat", "-o", tmp_path / "x.csv"], "--global")
     _usage(["resample", MOCAPBANK, "--global", "--times", world, "-o", tmp_path / "x.csv"], "--times")
+    _usage(["convert", world, "--local", "--skeleton", MOCAPBANK, "--axes", "x,z,y", "-o", out], "--axes", "--skeleton")
     assert not out.exists()

@@ -61,6 +61,12 @@ def route(opts, verb, input, output, job, *, on_note=None, progress=None, again=
     fmt, layout = _formats(input, output, job)
     check(opts, fmt, layout)
     if opts.skeleton:
+        for option, value in (("-c/--columns", job.columns), ("--out-columns", job.out_columns),
+                              ("--axes/--pre/--post/--invert", job.frame), ("--relative-to", job.relative_to)):
+            if value:
+                raise RotcliUsageError(f"{option} does not apply with --skeleton: the table's joints are matched "
+                                       "to the template's by their column prefix, as they are",
+                                       option=option.split("/")[-1])
         if verb == "convert":
             return _table_with_template(input, output, job, opts, on_note)
         return _resample_then(input, output, job, opts, on_note, progress, again)
