@@ -8,6 +8,7 @@ Each test's docstring names the bug planted in rotcli/skeleton/ that it was run 
 from __future__ import annotations
 
 import numpy as np
+import pyarrow as pa
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 import pytest
@@ -261,3 +262,20 @@ def test_bad_inputs(synth, tmp_path):
     _usage(["resample", MOCAPBANK, "--global", "--times", world, "-o", tmp_path / "x.csv"], "--times")
     _usage(["convert", world, "--local", "--skeleton", MOCAPBANK, "--axes", "x,z,y", "-o", out], "--axes", "--skeleton")
     assert not out.exists()
+
+
+def test_root_position_from_position_option_and_time_step(tmp_path):
+    """--position X,Y,Z gives the root's positions; Frame Time from the time column's step.
+    Planted: the --position columns not renamed to the root's (skeleton/files.py) -> caught."""
+    t = tmp_path / "t.csv"
+    _ok(["convert", MOCAPBANK, "--to", "quat", "-o", t])
+    tab = pacsv.read_csv(t)
+    names = {"Hips_Xposition": "rx", "Hips_Yposition": "ry", "Hips_Zposition": "rz"}
+    tab = tab.rename_columns([names.get(c, c) for c in tab.column_names])
+    tab = tab.set_column(0, "time", pa.array(tab.column("time").to_numpy() * 2))  # half the rate
+    pacsv.write_csv(tab, tmp_path / "r.csv")
+    out = tmp_path / "o.bvh"
+    _ok(["convert", tmp_path / "r.csv", "--skeleton", MOCAPBANK, "--position", "rx,ry,rz", "-o", out])
+    a, b = rotcli.read_bvh(MOCAPBANK), rotcli.read_bvh(str(out))
+    assert np.array_equal(b.values[:, :3], a.values[:, :3])
+    assert abs(float(b.frame_time) - 2 * float(a.frame_time)) <= 1e-12
