@@ -27,6 +27,12 @@ def synth(tmp_path_factory):
     return synthetic_bvh(tmp_path_factory.mktemp("skelcli") / "hinges.bvh")
 
 
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """The same skeleton with 400 frames (under the chunk floor), for the cases that need no chunks."""
+    return synthetic_bvh(tmp_path_factory.mktemp("skelcli") / "small.bvh", frames=400)
+
+
 def _read(path):
     t = pq.read_table(path) if str(path).endswith(".parquet") else pacsv.read_csv(path)
     return {c: t.column(c).to_numpy() for c in t.column_names}
@@ -93,17 +99,17 @@ def test_global_quat_csv_one_command_and_joint_subset(tmp_path):
 
 
 @pytest.mark.parametrize("to,space", [("quat", "local"), ("quat", "global"), ("euler:XYZ:deg", "global")])
-def test_bvh_table_bvh_round_trip(to, space, synth, tmp_path):
+def test_bvh_table_bvh_round_trip(to, space, small, tmp_path):
     """BVH -> table (local: plain convert; global: --global) -> BVH under the template: HIERARCHY
     token for token, angles to 1e-9 deg after unwrapping.  Planted: the world table read as
     local rotations (space = "local" in skeleton/files.py) -> both global cases caught."""
     table = tmp_path / "t.parquet"
     flags = ["--global", "--positions"] if space == "global" else []
-    _ok(["convert", synth, *flags, "--to", to, "-o", table])
+    _ok(["convert", small, *flags, "--to", to, "-o", table])
     back = tmp_path / "back.bvh"
     flags = ["--local"] if space == "global" else []
-    _ok(["convert", table, *flags, "--skeleton", synth, "--from", to, "-o", back])
-    a, b = rotcli.read_bvh(synth), rotcli.read_bvh(str(back))
+    _ok(["convert", table, *flags, "--skeleton", small, "--from", to, "-o", back])
+    a, b = rotcli.read_bvh(small), rotcli.read_bvh(str(back))
     assert a.skeleton.hierarchy_text.split() == b.skeleton.hierarchy_text.split()
     assert b.frame_time_text == a.frame_time_text
     assert np.abs(unwrapped(a) - unwrapped(b)).max() <= DEG_TOL
@@ -170,12 +176,12 @@ def test_bvh_order_rewrite_and_back(synth, tmp_path):
 
 @pytest.mark.parametrize("how,f", [(["--position-scale", "2.5"], 2.5), (["--position-unit", "m"], 0.01),
                                    (["--position-unit", "in:mm"], 25.4)])
-def test_position_scale_bvh(how, f, synth, tmp_path):
+def test_position_scale_bvh(how, f, small, tmp_path):
     """BVH -> BVH: OFFSETs and position channels times f, rotations untouched; --global --positions
     scaled the same (matrix chains x f).  Planted: OFFSETs of End Sites left unscaled (channels.scale_positions) -> caught."""
     out = tmp_path / "s.bvh"
-    _ok(["convert", synth, *how, "-o", out])
-    a, b = rotcli.read_bvh(synth), rotcli.read_bvh(str(out))
+    _ok(["convert", small, *how, "-o", out])
+    a, b = rotcli.read_bvh(small), rotcli.read_bvh(str(out))
     pos = [k for k, c in enumerate(a.skeleton.channel_columns) if c.endswith("position")]
     assert np.abs(b.values[:, pos] - a.values[:, pos] * f).max() <= 1e-12 * np.abs(a.values[:, pos]).max() * f
     rot = [k for k in range(a.values.shape[1]) if k not in pos]
@@ -183,8 +189,8 @@ def test_position_scale_bvh(how, f, synth, tmp_path):
     for na, nb in zip(a.skeleton.nodes, b.skeleton.nodes):
         assert np.allclose(np.array(nb.offset), np.array(na.offset) * f, rtol=1e-15, atol=0)
     w = tmp_path / "w.parquet"
-    _ok(["convert", synth, "--global", "--positions", "--end-sites", "--to", "quat", *how, "-o", w])
-    _, mats = oracle_world(synth)
+    _ok(["convert", small, "--global", "--positions", "--end-sites", "--to", "quat", *how, "-o", w])
+    _, mats = oracle_world(small)
     d = _read(w)
     names = [n.name for n in a.skeleton.nodes]
     p = np.stack([np.stack([d[f"{n}_p{x}"] for x in "xyz"], axis=1) for n in names], axis=1)
