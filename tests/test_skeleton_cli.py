@@ -285,3 +285,15 @@ def test_root_position_from_position_option_and_time_step(tmp_path):
     a, b = rotcli.read_bvh(MOCAPBANK), rotcli.read_bvh(str(out))
     assert np.array_equal(b.values[:, :3], a.values[:, :3])
     assert abs(float(b.frame_time) - 2 * float(a.frame_time)) <= 1e-12
+
+
+def test_global_positions_on_the_kernel_in_chunks(synth, cl64, tmp_path):
+    """The same through kernels/fk.cl (an OpenCL device named, double precision), chunks of 1,024
+    frames.  Planted: fk.cl's OFFSET z read as offs[3 * i + 1] -> caught (the kernel ran)."""
+    from conftest import _opencl_device_wanted
+
+    out = tmp_path / "w.parquet"
+    r = _ok(["convert", synth, "--global", "--positions", "--end-sites", "--to", "quat", "--device",
+             _opencl_device_wanted(), "--precision", "double", "--chunk-rows", "1024", "-o", out])
+    assert "NumPy" not in r.err, r.err
+    _world_check(synth, out)
