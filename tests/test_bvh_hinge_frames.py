@@ -62,3 +62,33 @@ def test_without_a_frame_the_hinge_is_kept(tmp_path):
     r = run(["convert", str(src), "-o", str(tmp_path / "o.bvh")])
     assert r.code == 0, r.err
     assert (tmp_path / "o.bvh").read_text().split("MOTION")[0] == HINGE_BVH.split("MOTION")[0]
+
+
+def test_the_suggested_two_steps_turn_the_hinge_correctly(tmp_path):
+    """The error's command gives the hinge three channels; --axes on that file then turns the
+    knee's local rotation R into P R P^T (scipy, with the preset's matrix)."""
+    import re
+    import shlex
+
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+
+    from rotcli.frames.constant import axes_matrix
+
+    src = tmp_path / "hinge.bvh"
+    src.write_text(HINGE_BVH)
+    err = run(["convert", str(src), "--axes", "unity-to-ros", "-o", str(tmp_path / "o.bvh")]).err
+    cmd = shlex.split(re.search(r"\(rotcli (convert .*?)\)", err).group(1))
+    cmd[cmd.index("three.bvh")] = str(tmp_path / "three.bvh")
+    assert run(cmd).code == 0
+    r = run(["convert", str(tmp_path / "three.bvh"), "--axes", "unity-to-ros", "--to", "matrix",
+             "-o", str(tmp_path / "ros.csv")])
+    assert r.code == 0, r.err
+    lines = (tmp_path / "ros.csv").read_text().splitlines()
+    head = lines[0].split(",")
+    knee = [head.index(f"Knee_r{i}{j}") for i in (1, 2, 3) for j in (1, 2, 3)]
+    p = axes_matrix("unity-to-ros")
+    for row, angle in zip(lines[1:], (45, 46, 47)):
+        got = np.array([float(row.split(",")[k]) for k in knee]).reshape(3, 3)
+        want = p @ Rotation.from_euler("x", angle, degrees=True).as_matrix() @ p.T
+        assert np.abs(got - want).max() < 1e-12

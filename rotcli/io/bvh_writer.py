@@ -55,8 +55,10 @@ def refuse_hinges_under_a_frame(source, frame, relative_to) -> None:
     more = f" (and {len(hinges) - 1} more joint(s) like it)" if len(hinges) > 1 else ""
     raise RotcliUsageError(
         f"{source.name}: joint {j.name!r} has {len(rot)} rotation channel(s) ({' '.join(rot)}){more}: "
-        f"{option} would turn it about axes it has no channel for; write it with three rotation "
-        "channels first (a table of all the joints' rotations, or a BVH whose joints all have three)",
+        f"{option} would turn it about axes it has no channel for; give it three rotation channels first "
+        f"(rotcli convert {source.name} {' '.join(f'--bvh-order {h.name}=ZXY' for h in hinges)} -o three.bvh) "
+        f"and apply {option.split('/')[0]} "
+        "to that file",
         option=option.split("/")[0])
 
 
