@@ -202,7 +202,7 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
             src, job = job.skeleton.source(src, job, plan, tell)
         groups = plan.groups(src, lambda: find_groups(src, job.columns, job.from_spec, on_note=say,
                                                       tell=not job.quiet), tell)
-        plan.bind(src, groups, time=job.time, time_unit=job.time_unit)
+        plan.bind(src, groups, time=job.time, time_unit=job.time_unit, tell=tell)
         positions = plan.positions(groups, job.frame, job.relative_to, tell)
         if not job.quiet:
             say_renamed(src, say)

@@ -94,8 +94,9 @@ class OutputPlan:
             return [rotation_names(self.layout)]
         return out_groups or None
 
-    def bind(self, src, groups, *, time=None, time_unit=None):
-        """Poses: which columns hold the time and the position (usage errors before any output)."""
+    def bind(self, src, groups, *, time=None, time_unit=None, tell=None):
+        """Poses: which columns hold the time and the position (usage errors before any output);
+        ``tell`` hears that declared millimetres (Qualisys, Motive) are written as metres."""
         if self.layout not in (None, "bvh"):
             from .poses import plan_pose_output
 
@@ -103,6 +104,8 @@ class OutputPlan:
             self.pose = plan_pose_output(src, self.layout, groups, time=resolve_time(src, time),
                                          time_unit=time_unit, position=position,
                                          times_output=self.times_output)
+            if self.pose.note and tell is not None:
+                tell(self.pose.note)
 
     def positions(self, groups, frame, relative_to, tell=None):
         """The position triples that follow the frame: (group index or None, (x, y, z)) each

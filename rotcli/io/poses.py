@@ -206,6 +206,8 @@ class PosePlan:
     times_output: str | None = None  # KITTI: where the times go
     source_name: str = "input"
     drop_gaps: bool = False  # resample --max-gap: rows without a rotation are left out (issue 30)
+    position_factor: float = 1.0  # the input's declared unit -> metres (declared_position_unit)
+    note: str | None = None  # what position_factor did, for the user
 
 
 def plan_pose_output(source, layout: str, groups, *, time: str | None = None, time_unit: str | None = None,
@@ -274,7 +276,17 @@ def plan_pose_output(source, layout: str, groups, *, time: str | None = None, ti
                 f"{source.name}: {option} {clash[0]!r} is one of the rotation columns "
                 f"({', '.join(groups[0].columns)}); give another column", option=option)
     unit = time_unit or getattr(source, "time_unit", None)
-    return PosePlan(layout, tcol, unit, pos, rotation_names(layout), times_output, source.name)
+    plan = PosePlan(layout, tcol, unit, pos, rotation_names(layout), times_output, source.name)
+    from .position_units import POSITION_UNITS, declared_position_unit
+
+    declared = declared_position_unit(source)
+    if declared not in (None, "m"):
+        plan.position_factor = POSITION_UNITS[declared]
+        keep = (f"; --position-unit {declared}:{declared} keeps {declared}" if layout != "euroc" else
+                "; EuRoC's header says [m]")
+        plan.note = (f"{source.name}: positions in {declared} (the exporter says so) and {what} holds metres: "
+                     f"written x {plan.position_factor:g}{keep}")
+    return plan
 
 
 def _headerless_kitti(names, rot_cols) -> bool:
@@ -449,7 +461,8 @@ class PoseSink(TableSink):
         return t
 
     def _position(self, table, name):
-        """Text positions stay the same text; they must read as numbers."""
+        """Text positions stay the same text (they must read as numbers), unless they are
+        scaled to metres (``position_factor``)."""
         import pyarrow as pa
         import pyarrow.compute as pc
 
@@ -457,8 +470,14 @@ class PoseSink(TableSink):
 
         col = table.column(name)
         if pa.types.is_string(col.type) or pa.types.is_large_string(col.type):
-            parse_float_column(col, name, self.plan.source_name, self.rows)
-            return pc.utf8_trim_whitespace(col)
+            values = parse_float_column(col, name, self.plan.source_name, self.rows)
+            if self.plan.position_factor == 1.0:
+                return pc.utf8_trim_whitespace(col)
+            col = values
+        if self.plan.position_factor != 1.0:
+            from .position_units import scale_positions
+
+            return scale_positions(col, self.plan.position_factor)
         return col
 
 

@@ -32,6 +32,7 @@ class Header:
     trailing_empty: bool = False  # every line ends with a delimiter: one empty extra field
     vendor: str | None = None  # 'motive', 'qualisys', 'opensim' when recognised
     angle_unit: str | None = None  # 'deg'/'rad' the header declares (OpenSim inDegrees=yes, Qualisys 6D)
+    position_unit: str | None = None  # 'mm'/'cm'/'m'/'in' the exporter declares (Qualisys: mm; Motive's Length Units)
     notes: list[str] = field(default_factory=list)
     header_from_comment: bool = False
     no_header: bool = False
@@ -48,6 +49,19 @@ def _declared_unit(lines) -> str | None:
         m = re.search(r"angles are in (degrees|radians)", text, re.I)
         if m:
             return "deg" if m.group(1).lower() == "degrees" else "rad"
+    return None
+
+
+_MOTIVE_UNITS = {"meters": "m", "millimeters": "mm", "centimeters": "cm", "inches": "in"}
+
+
+def _motive_length_unit(first_line: str) -> str | None:
+    """Motive's first line holds ``...,Length Units,Meters,...`` (Meters, Millimeters,
+    Centimeters or Inches; older exports say nothing)."""
+    cells = [c.strip() for c in first_line.split(",")]
+    for k, c in enumerate(cells[:-1]):
+        if c.lower() == "length units":
+            return _MOTIVE_UNITS.get(cells[k + 1].lower())
     return None
 
 
@@ -294,6 +308,7 @@ def scan_header(sample: bytes, at_eof: bool, fmt: str, *, delimiter: str | None 
     i = skip_rows
     vendor = None
     angle_unit = None
+    position_unit = None
     notes: list[str] = []
     motive_names = None
     if skip_rows == 0 and lines:
@@ -310,11 +325,13 @@ def scan_header(sample: bytes, at_eof: bool, fmt: str, *, delimiter: str | None 
             if m is not None:
                 i, motive_names = m
                 vendor = "motive"
+                position_unit = _motive_length_unit(first)
         elif first.startswith("NO_OF_FRAMES"):
             while i < len(lines) and _QTM_KEY.match(lines[i][0]):
                 i += 1
             vendor = "qualisys"
             angle_unit = "deg"  # QTM writes its 6DOF Euler angles in degrees
+            position_unit = "mm"  # and its 6DOF positions in millimetres (QTM's TSV export, always)
         else:
             for k in range(min(len(lines), 200)):
                 if lines[k][0].strip().lower() == "endheader":
@@ -437,6 +454,7 @@ def scan_header(sample: bytes, at_eof: bool, fmt: str, *, delimiter: str | None 
         trailing_empty=trailing,
         vendor=vendor,
         angle_unit=angle_unit,
+        position_unit=position_unit,
         notes=notes,
         header_from_comment=header_from_comment,
         no_header=no_header,

@@ -177,7 +177,7 @@ def _plan_source(src, plan, job, say, tell) -> _SourcePlan:
     groups = plan.groups(src, lambda: find_groups(src, job.columns, job.from_spec, candidates, on_note=say,
                                                   tell=not job.quiet),
                          tell, hinges=job.frame is None and job.relative_to is None)
-    plan.bind(src, groups, time=time_col, time_unit=job.time_unit or own_unit)
+    plan.bind(src, groups, time=time_col, time_unit=job.time_unit or own_unit, tell=tell)
     positions = plan.positions(groups, job.frame, job.relative_to, tell)
     if plan.pose is not None and job.max_gap is not None:
         plan.pose.drop_gaps = True  # no 'nan' lines in TUM/KITTI/EuRoC

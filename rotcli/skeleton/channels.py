@@ -10,10 +10,11 @@ from decimal import Decimal
 import numpy as np
 
 from ..errors import RotcliUsageError
+from ..io.position_units import POSITION_UNITS
 from .hierarchy import Bvh, Node, Skeleton, replace_tokens
 from .kinematics import angles_of, local_rotations
 
-UNITS = {"mm": 0.001, "cm": 0.01, "m": 1.0, "in": 0.0254}
+UNITS = POSITION_UNITS  # mm, cm, m, in -> metres (rotcli/io/poses.py)
 POSE_UNIT = "m"  # TUM, KITTI and EuRoC positions are metres (their documentation; EuRoC's header says [m])
 BVH_UNIT = "cm"  # BVH does not say; most exports (Mixamo, mocapbank, CMU's conversions) are centimetres
 

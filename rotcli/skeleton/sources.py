@@ -17,6 +17,7 @@ import dataclasses
 import numpy as np
 
 from ..errors import RotcliUsageError
+from ..io.position_units import declared_position_unit, scale_positions
 from .channels import BVH_UNIT, POSE_UNIT
 
 _POSE_FORMATS = ("tum", "kitti", "euroc")
@@ -141,21 +142,20 @@ class ScaledSource(_Wrapped):
     """``columns()`` (called when the first batch is read: the output plan has found them by
     then) multiplied by ``factor``."""
 
+    positions_scaled = True  # the user's --position-scale/--position-unit: no automatic metres (io/poses.py)
+
     def __init__(self, inner, columns, factor):
         super().__init__(inner)
         self._columns, self.factor, self.scaled = columns, factor, None
 
     def batches(self, numeric=()):
-        import pyarrow as pa
-        import pyarrow.compute as pc
-
         if self.scaled is None:
             self.scaled = list(dict.fromkeys(self._columns()))
         numeric = list(dict.fromkeys(list(numeric) + self.scaled))
         for batch in self.inner.batches(numeric=numeric):
             for c in self.scaled:
                 i = batch.schema.get_field_index(c)
-                batch = batch.set_column(i, c, pc.multiply(batch.column(i).cast(pa.float64()), self.factor))
+                batch = batch.set_column(i, c, scale_positions(batch.column(i), self.factor))
             yield batch
 
 
@@ -176,7 +176,7 @@ def wrap(opts, src, job, plan, tell=None):
         return world, job
     if not opts.scaled:
         return src, job
-    own = BVH_UNIT if fmt == "bvh" else POSE_UNIT if fmt in _POSE_FORMATS else None
+    own = BVH_UNIT if fmt == "bvh" else POSE_UNIT if fmt in _POSE_FORMATS else declared_position_unit(src)
     if plan.layout in _POSE_FORMATS and own is None and opts.position_scale is None:
         own = None  # a table into poses: FROM must be said
     factor = opts.factor(own, f"{src.name} ({fmt or 'a table'})")
