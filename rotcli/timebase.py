@@ -280,7 +280,7 @@ def check_time_base(rate=None, step=None, times=None, *, times_allowed: bool = T
 
 
 def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_unit: str = "s",
-              dtype=np.float64, max_samples=None) -> np.ndarray:
+              dtype=np.float64, max_samples=None, part=None, count: bool = False):
     """Output times ``start, start + dt, ...`` up to and including ``end`` (when it falls on the grid).
 
     ``first``/``last``: the track's own first and last time (the defaults of ``start``/``end``),
@@ -292,7 +292,9 @@ def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_u
     float64 rounding creeps in whatever the magnitude of the timestamps; a step finer than
     one unit of an integer column is an error.  Float columns: ``start + k * dt`` in float64.
     A grid of more than ``max_samples`` (default :data:`MAX_SAMPLES`) samples is refused
-    before it is allocated.
+    before it is allocated.  ``part``: (k0, k1), only samples k0 <= k < k1 of that grid (the
+    same values; the streamed resample makes its grid piece by piece, rotcli/resampling/streaming.py);
+    ``count``: the number of samples instead (after the same checks).
     """
     unit = unit_seconds(time_unit)
     check_time_base(rate, step, times_allowed=False)
@@ -344,12 +346,15 @@ def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_u
         num, den = dt.numerator, dt.denominator
         kmax = ((e0 - s0) * den) // num
         check_samples(kmax + 1, grid, max_samples, option)
+        if count:
+            return kmax + 1
+        k0, k1 = _part(part, kmax)
         # round(k * num / den), half up, exactly
-        if (kmax + 1) * 2 * num < 2**62:
-            k = np.arange(kmax + 1, dtype=np.int64)
+        if k1 * 2 * num < 2**62:
+            k = np.arange(k0, k1, dtype=np.int64)
             off = (2 * k * num + den) // (2 * den)
         else:
-            off = np.array([(2 * k * num + den) // (2 * den) for k in range(kmax + 1)], dtype=np.int64)
+            off = np.array([(2 * k * num + den) // (2 * den) for k in range(k0, k1)], dtype=np.int64)
         out = np.int64(s0) + off
         return out.astype(np.int64).view(dtype) if dtype.kind == "M" else out.astype(dtype)
     try:
@@ -368,17 +373,27 @@ def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_u
     span = (exact(end, "--end") - s_f) / dt
     kmax = span.numerator // span.denominator
     check_samples(kmax + 1, grid, max_samples, option)
+    if count:
+        return kmax + 1
+    k0, k1 = _part(part, kmax)
     # Each sample is the double nearest to the exact decimal start + k * dt (0.3, not
     # 0.30000000000000004, so samples that fall on keys hit them exactly): (A + k B) / C
     # with integers below 2**53 is one correctly rounded division.
     c = math.lcm(s_f.denominator, dt.denominator)
     a, b = int(s_f * c), int(dt * c)
     if max(abs(a), abs(a + kmax * b), c) < 2**53:
-        grid = (a + np.arange(kmax + 1, dtype=np.int64) * b).astype(np.float64) / float(c)
+        grid = (a + np.arange(k0, k1, dtype=np.int64) * b).astype(np.float64) / float(c)
     else:
-        grid = s0 + np.arange(kmax + 1, dtype=np.float64) * dtf
+        grid = s0 + np.arange(k0, k1, dtype=np.float64) * dtf
     # ... and a sample that rounding put past the end is the end itself.
     return np.minimum(grid, e0).astype(dtype)
+
+
+def _part(part, kmax: int) -> tuple[int, int]:
+    """The sample numbers [k0, k1) of ``part`` within a grid of kmax + 1 samples."""
+    if part is None:
+        return 0, kmax + 1
+    return min(max(int(part[0]), 0), kmax + 1), min(max(int(part[1]), 0), kmax + 1)
 
 
 def ts_unit(typ) -> Fraction:

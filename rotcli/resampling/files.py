@@ -22,6 +22,7 @@ from ..io import find_groups, infer_types, open_table, resolve_names, resolve_ti
 from ..io.budget import WholeFile, output_bound
 from ..io.timecols import OwnTimes, choose, describe, own_unit, parse_time_option, resolve, time_candidates, times_in
 from ..timebase import MAX_SAMPLES, check_time_base, exact, seconds
+from .streaming import plan_stream
 from .tables import require_rows, resample_table
 
 
@@ -43,7 +44,8 @@ class ResampleJob(RotationOptions):
     ``rate`` (Hz), ``step`` (seconds) or ``times`` ('FILE[:COL]'), from ``start`` to ``end``),
     ``time`` (the time column; None: found), ``time_unit``, ``method`` (slerp, squad),
     ``extrapolate``, ``by`` ('a,b' or names), ``max_gap`` (seconds), ``max_samples``,
-    ``angle_units`` ('[COL=]deg|rad|none' each), ``sort`` and ``dedupe``."""
+    ``angle_units`` ('[COL=]deg|rad|none' each), ``sort`` and ``dedupe``; ``stream``: None
+    streams a sorted input from 128 MiB, True at any size, False never (resampling/streaming.py)."""
 
     time: str | None = None
     rate: str | float | None = None
@@ -60,6 +62,7 @@ class ResampleJob(RotationOptions):
     angle_units: Sequence = ()
     sort: bool = False
     dedupe: str | None = None
+    stream: bool | None = None
 
     def __post_init__(self):
         check_time_base(self.rate, self.step, self.times, forms=("--rate HZ", "--step DT", "--times FILE[:COL]"))
@@ -133,18 +136,23 @@ def resample_file(input, output, job: ResampleJob, *, on_note=None, progress=Non
         frame_time = _frame_time(job.rate, job.step) if plan.layout == "bvh" else None
         if plan.layout is None:
             src.keep_header_text(write)
-        src.guard = WholeFile(src, "resample", "rotcli convert streams a file of any size (without "
-                              "resampling); or resample parts of it (split by --by values or time)")
+        stream = plan_stream(input, src, plan, job, source, tell)  # None: the whole file, as below
+        if stream is None:
+            src.guard = WholeFile(src, "resample", "rotcli convert streams a file of any size (without "
+                                  "resampling); or resample parts of it (split by --by values or time)")
         inputs = [input] + ([job.times] if job.times else [])
         with plan.open(write, inputs, frame_time=frame_time) as sink:
             # a BVH's channels are numbers (whole-number text too: never an integer column)
             rotation_columns = source.rotation_columns
             numeric = rotation_columns + [c for c in getattr(src, "channel_columns", ()) if c not in rotation_columns]
-            table = src.read_all(numeric=numeric, on_rows=progress.update)
-            progress.stage(f"resample: interpolating {table.num_rows:,} rows")
-            out = _resample_whole(table, src, plan, job, source, new_times, converter, say, tell)
-            progress.stage(f"resample: writing {out.num_rows:,} rows")
-            sink.write(out)
+            if stream is not None:
+                stream.run(src, sink, converter, say, tell, progress)
+            else:
+                table = src.read_all(numeric=numeric, on_rows=progress.update)
+                progress.stage(f"resample: interpolating {table.num_rows:,} rows")
+                out = _resample_whole(table, src, plan, job, source, new_times, converter, say, tell)
+                progress.stage(f"resample: writing {out.num_rows:,} rows")
+                sink.write(out)
         progress.close()
         for line in list(src.warnings) + ([] if job.quiet else getattr(sink, "notes", [])):
             say(line)
