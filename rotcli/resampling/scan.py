@@ -27,21 +27,28 @@ STEP_LIMIT = 2_000_000  # distinct time steps kept (per run) to find a median ex
 
 
 class Unstreamable(Exception):
-    """The input cannot be streamed with the same answer; ``str(exc)`` says why."""
+    """The input cannot be streamed with the same answer; ``str(exc)`` says why (``order``: the
+    rows are not in order, which --sort or --dedupe puts right or the whole-file path refuses)."""
+
+    def __init__(self, why: str, order: bool = False):
+        super().__init__(why)
+        self.order = order
 
 
 class Steps:
     """Time steps as distinct values with their counts: the exact median in bounded memory
-    while the steps repeat (a clock's ticks), :class:`Unstreamable` past STEP_LIMIT values."""
+    while the steps repeat (a clock's ticks), :class:`Unstreamable` past STEP_LIMIT values.
+    ``what``: the option that makes the median unneeded (None: not needed, nothing kept)."""
 
-    def __init__(self):
+    def __init__(self, what: str | None = "--max-gap"):
+        self.what = what
         self.v = np.empty(0, np.float64)
         self.c = np.empty(0, np.int64)
         self._pending: list = []
         self._held = 0
 
     def add(self, d: np.ndarray) -> None:
-        if d.size:
+        if d.size and self.what is not None:
             self._pending.append(d)
             self._held += d.size
             if self._held > STEP_LIMIT:
@@ -56,7 +63,8 @@ class Steps:
         self.c = np.bincount(inv.reshape(-1), weights=c, minlength=self.v.size).astype(np.int64)
         self._pending, self._held = [], self.v.size
         if self.v.size > STEP_LIMIT:
-            raise Unstreamable(f"more than {STEP_LIMIT:,} distinct time steps (the median step is found exactly)")
+            raise Unstreamable(f"more than {STEP_LIMIT:,} distinct time steps (their median is found exactly); "
+                               f"{self.what} streams it")
 
     def median(self):
         """np.median of all the values added (None when there are none)."""
@@ -72,10 +80,10 @@ class Steps:
 class TrackTimes:
     """One track's times in one representation: first/last, rows, steps, longest step."""
 
-    def __init__(self, first, kind: str):
+    def __init__(self, first, kind: str, steps: bool):
         self.first, self.last, self.kind = first, None, kind
         self.rows = 0
-        self.steps = Steps()
+        self.steps = Steps("--max-gap" if steps else None)
         self.max_d, self.max_at = None, None
         self._last_rel = None
 
@@ -87,7 +95,7 @@ class TrackTimes:
         else:
             t_all = t
         if t_all.shape[0] > 1 and not (t_all[1:] > t_all[:-1]).all():
-            raise Unstreamable(f"the times do not increase strictly within {where}")
+            raise Unstreamable(f"the times do not increase strictly within {where}", order=True)
         rel = relative(t, self.first, self.kind)
         d = np.diff(rel) if self._last_rel is None else np.diff(np.concatenate([[self._last_rel], rel]))
         if d.size:
@@ -103,11 +111,12 @@ class TrackTimes:
 class TimeRep:
     """The time column in one representation ('num': numeric_times; 'ns': exact decimal ns)."""
 
-    def __init__(self):
+    def __init__(self, track_steps: bool = True, raw_steps: bool = True):
         self.kind = None  # 'i' or 'f'
         self.tracks: list[TrackTimes] = []
         self.mag = None
-        self.raw_steps = Steps()  # positive steps in file order (unit_from_values' median)
+        self.track_steps = track_steps  # each track's median step: the long-gap warning (no --max-gap)
+        self.raw_steps = Steps("--time-unit" if raw_steps else None)  # unit_from_values' median
         self._prev = None
 
     def add(self, t: np.ndarray, runs, new_first: bool, where_of) -> None:
@@ -125,7 +134,7 @@ class TimeRep:
         self._prev = t[-1]
         for j, (a, b) in enumerate(runs):
             if j > 0 or new_first or not self.tracks:
-                self.tracks.append(TrackTimes(t[a], kind))
+                self.tracks.append(TrackTimes(t[a], kind, self.track_steps))
             self.tracks[-1].add(t[a:b], where_of(len(self.tracks) - 1))
 
     def unit(self, name_unit):
@@ -303,7 +312,7 @@ def batch_kind(arr, text: bool) -> tuple[object, str]:
     return arr, str(typ)
 
 
-def scan_input(path: str, read_options, numeric, time: str, by_cols, others, time_unit) -> Scan:
+def scan_input(path: str, read_options, numeric, time: str, by_cols, others, time_unit, max_gap=None) -> Scan:
     """Read ``path`` once (the same batches as the whole-file path) and gather a :class:`Scan`;
     :class:`Unstreamable` when the input is not sorted or a column cannot be decided in pieces."""
     from ..io import open_table
@@ -313,8 +322,9 @@ def scan_input(path: str, read_options, numeric, time: str, by_cols, others, tim
 
     s = Scan()
     s.columns = {c: ColumnStats() for c in others}
-    num, ns = TimeRep(), TimeRep()
-    u0 = time_unit or unit_from_name(time) or "s"  # decimal text: checked against the unit found
+    known = time_unit or unit_from_name(time)
+    u0 = known or "s"  # decimal text: checked against the unit found from the values at the end
+    num, ns = TimeRep(max_gap is None, known is None), TimeRep(max_gap is None, False)
     dec_alive, inexact, digits = True, False, 0
     finished: set = set()
     last_key = None

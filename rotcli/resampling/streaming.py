@@ -82,9 +82,10 @@ def plan_stream(input, src, plan, job, source, tell):
     numeric = list(source.rotation_columns)
     others = [c for c in src.columns if c not in numeric and c != source.time]
     try:
-        scan = scan_input(input, job.read, numeric, source.time, list(source.by or ()), others, job.time_unit)
+        scan = scan_input(input, job.read, numeric, source.time, list(source.by or ()), others, job.time_unit,
+                          job.max_gap)
     except Unstreamable as exc:
-        if tell is not None:
+        if tell is not None and (job.sort or job.dedupe or not exc.order):  # else the error says it
             tell(f"note: {src.name}: resampled whole in memory, not streamed: {exc} (docs/memory.md)")
         return None
     if not scan.rows:
