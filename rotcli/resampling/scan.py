@@ -335,31 +335,7 @@ def scan_input(path: str, read_options, numeric, time: str, by_cols, others, tim
             if n == 0:
                 continue
             typed = {c: batch_kind(batch.column(c), text) for c in others}
-            if by_cols:
-                import pyarrow as pa
-
-                keys = pa.table({c: typed[c][0] for c in by_cols})
-                runs = runs_of(keys, by_cols)
-                first_key = track_key(keys, by_cols, 0)
-                new_first = last_key is None or first_key != last_key
-                for j, (a, _) in enumerate(runs):
-                    k = first_key if j == 0 else track_key(keys, by_cols, a)
-                    if j > 0 or new_first:
-                        if k in finished:
-                            raise Unstreamable(f"the rows of track {_show(by_cols, k)} are not together "
-                                               f"(it comes back at data row {s.rows + a + 1})")
-                        if last_key is not None:
-                            finished.add(last_key)
-                        s.starts.append(s.rows + a)
-                        s.counts.append(0)
-                        last_key = k
-                    s.counts[-1] += runs[j][1] - a
-            else:
-                runs, new_first = [(0, n)], not s.starts
-                if new_first:
-                    s.starts.append(0)
-                    s.counts.append(0)
-                s.counts[-1] += n
+            runs, new_first, last_key = _runs(s, typed, by_cols, n, finished, last_key)
             tcol = batch.column(time)
             if not text and not (pa_types.is_integer(tcol.type) or pa_types.is_floating(tcol.type)):
                 raise Unstreamable(f"the time column is of type {tcol.type}")
@@ -394,6 +370,37 @@ def scan_input(path: str, read_options, numeric, time: str, by_cols, others, tim
     else:
         s.times = num
     return s
+
+
+def _runs(s: Scan, typed, by_cols, n: int, finished: set, last_key):
+    """(the batch's runs of rows of one track, whether its first run starts a track, the last
+    track's key); each new track is entered in ``s`` (its first row, rows)."""
+    if not by_cols:
+        new_first = not s.starts
+        if new_first:
+            s.starts.append(0)
+            s.counts.append(0)
+        s.counts[-1] += n
+        return [(0, n)], new_first, last_key
+    import pyarrow as pa
+
+    keys = pa.table({c: typed[c][0] for c in by_cols})
+    runs = runs_of(keys, by_cols)
+    first_key = track_key(keys, by_cols, 0)
+    new_first = last_key is None or first_key != last_key
+    for j, (a, b) in enumerate(runs):
+        k = first_key if j == 0 else track_key(keys, by_cols, a)
+        if j > 0 or new_first:
+            if k in finished:
+                raise Unstreamable(f"the rows of track {_show(by_cols, k)} are not together "
+                                   f"(it comes back at data row {s.rows + a + 1})")
+            if last_key is not None:
+                finished.add(last_key)
+            s.starts.append(s.rows + a)
+            s.counts.append(0)
+            last_key = k
+        s.counts[-1] += b - a
+    return runs, new_first, last_key
 
 
 def _where(by_cols):
