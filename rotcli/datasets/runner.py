@@ -7,9 +7,15 @@
   and its task rescheduled by Dask (``distributed.scheduler.allowed-failures``, default 3
   times) before the file is reported failed.
 - :class:`SpawnPool`: ``--jobs N`` (the default; ``ROTCLI_LOCAL_WORKERS=processes`` says so
-  explicitly) -- N spawned processes, each fed one task at a time,
+  explicitly) -- N worker processes, started once per run and fed one task at a time,
   so a process that dies costs exactly its own task: retried once on a fresh process,
-  then reported failed.
+  then reported failed.  They fork from a forkserver that imported numpy, pyarrow, pyopencl
+  and rotcli's verbs once (:data:`PRELOAD`; no OpenCL context is made there, so the forked
+  workers make their own), so a worker starts in milliseconds; where there is no forkserver
+  (or ``ROTCLI_START_METHOD=spawn``) they are spawned.
+
+Local pools and Dask hand out the files largest first (:func:`hand_out_order`): the last file
+to finish is then a small one, not a large one started late.
 
 Each ``run(fn, tasks)`` yields ``(index, result)`` as tasks finish; ``fn(task)`` returns a
 dict and never raises, so an exception here is a lost worker.  ``stop()`` (for
@@ -31,6 +37,38 @@ def _connect_timeout() -> float:
         return max(float(os.environ.get("ROTCLI_CONNECT_TIMEOUT", "20")), 0.5)
     except ValueError:
         return 20.0
+
+
+# imported once in the forkserver, before any worker forks from it (never an OpenCL context)
+PRELOAD = ("numpy", "pyarrow", "pyarrow.csv", "pyarrow.compute", "pyarrow.parquet", "pyopencl",
+           "rotcli.datasets.jobs", "rotcli.datasets.shuffle")
+
+
+def _task_size(task) -> int:
+    """Bytes of a task's input file (0: not a file, or not known)."""
+    path = task.get("input") if isinstance(task, dict) else None
+    try:
+        return os.path.getsize(path) if isinstance(path, str) and os.path.isfile(path) else 0
+    except OSError:
+        return 0
+
+
+def hand_out_order(tasks) -> list[int]:
+    """Task indices, largest input file first (ties and unknown sizes in their own order)."""
+    sizes = [_task_size(t) for t in tasks]
+    return sorted(range(len(tasks)), key=lambda i: -sizes[i])
+
+
+def start_context():
+    """The multiprocessing context of local workers: a forkserver with :data:`PRELOAD`, else spawn."""
+    import multiprocessing as mp
+
+    how = os.environ.get("ROTCLI_START_METHOD", "").strip().lower()
+    if how != "spawn" and "forkserver" in mp.get_all_start_methods():
+        ctx = mp.get_context("forkserver")
+        ctx.set_forkserver_preload(list(PRELOAD))
+        return ctx
+    return mp.get_context("spawn")
 
 
 def _lost(what: str) -> dict:
@@ -70,16 +108,16 @@ def _worker_main(conn):
 
 
 class SpawnPool:
-    """N spawned worker processes; tasks go one at a time to whichever is free."""
+    """N worker processes (forked from a preloaded forkserver, or spawned); tasks go one at a
+    time, largest first, to whichever is free."""
 
-    kind = "spawned processes"
     retries = 1
 
     def __init__(self, n: int):
-        import multiprocessing as mp
-
         self.n = n
-        self._ctx = mp.get_context("spawn")
+        self._ctx = start_context()
+        how = self._ctx.get_start_method()
+        self.kind = "spawned processes" if how == "spawn" else f"worker processes ({how}, preloaded)"
         self._workers: list = []  # [proc, conn, task index or None]
         self._stopped = False
 
@@ -95,7 +133,7 @@ class SpawnPool:
     def run(self, fn, tasks):
         from multiprocessing.connection import wait
 
-        todo = list(range(len(tasks)))[::-1]
+        todo = hand_out_order(tasks)[::-1]
         tries = [0] * len(tasks)
         while len(self._workers) < min(self.n, len(tasks)):
             self._start()
@@ -205,7 +243,9 @@ class DaskRunner:
         from distributed import as_completed
 
         token = uuid.uuid4().hex[:8]
-        futs = [self.client.submit(fn, t, key=f"rotcli-{token}-{i}", pure=False) for i, t in enumerate(tasks)]
+        rank = {i: r for r, i in enumerate(hand_out_order(tasks))}  # Dask runs higher priorities first
+        futs = [self.client.submit(fn, t, key=f"rotcli-{token}-{i}", pure=False, priority=len(tasks) - rank[i])
+                for i, t in enumerate(tasks)]
         self._futures = futs
         index = {f.key: i for i, f in enumerate(futs)}
         for fut in as_completed(futs):
