@@ -225,9 +225,9 @@ def test_without_dask_scheduler_says_what_to_install(tmp_path):
     assert r.code == 2 and r.error_lines == [
         'Error: --scheduler needs dask.distributed, which is not installed: pip install "rotcli[dask]" '
         '(dask and distributed)'], r.err
-    # --jobs without Dask: spawned processes
+    # --jobs without Dask: local worker processes (issue 29: forked from a preloaded forkserver)
     r = run_process(["convert", tmp_path / "in", "-o", tmp_path / "out", "--to", "rotvec", "--jobs", "2"], env=env)
-    assert r.code == 0 and "(spawned processes)" in r.err, r.err
+    assert r.code == 0 and "(worker processes (forkserver, preloaded))" in r.err, r.err
     same_as_single(tmp_path, tmp_path / "in", tmp_path / "out", ["--to", "rotvec", "-q"], 2)
 
 

@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 STEP_LIMIT = 2_000_000  # distinct time steps kept (per run) to find a median exactly
+_MERGE_AT = 1 << 17  # steps held before they are merged into distinct values and counts
 
 
 class Unstreamable(Exception):
@@ -51,7 +52,7 @@ class Steps:
         if d.size and self.what is not None:
             self._pending.append(d)
             self._held += d.size
-            if self._held > STEP_LIMIT:
+            if self._held > self.v.size + _MERGE_AT:
                 self._merge()
 
     def _merge(self) -> None:
