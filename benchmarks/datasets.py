@@ -1,9 +1,10 @@
-"""Many files: `rotcli convert DIR -o OUT --jobs 1` against `--jobs 2` (Dask LocalCluster and
-spawned processes), the rows/s of one worker for convert and resample, the peak memory of
+"""Many files: `rotcli convert DIR -o OUT --jobs 1` against `--jobs 2` (Dask LocalCluster, the
+local workers forked from the preloaded forkserver, and the same workers spawned), for 8 and 16
+files (``--files 8,16``), the rows/s of one worker for convert and resample, the peak memory of
 one job, and the Dask scheduler's overhead per file (a real `dask scheduler` + `dask worker`
 on 127.0.0.1).  Whole processes, runs alternated, the machine's load printed with each.
 
-    python -m benchmarks.datasets --files 8 --rows 300000 --repeat 3
+    python -m benchmarks.datasets --files 8,16 --rows 300000 --repeat 3
 
 Prints markdown lines and a JSON line of the figures (used by docs/scale.md).
 """
@@ -201,10 +202,47 @@ def plan(fig: dict, total: float = 1e9, cores: int = 16, machines=(1, 4, 16, 64)
     return out
 
 
+MODES = [("--jobs 1", ["--jobs", "1"], {}),
+         ("--jobs 2, Dask LocalCluster", ["--jobs", "2"], {"ROTCLI_LOCAL_WORKERS": "dask"}),
+         ("--jobs 2, worker processes (forkserver, preloaded)", ["--jobs", "2"], {"ROTCLI_LOCAL_WORKERS": "processes"}),
+         ("--jobs 2, worker processes (spawned)", ["--jobs", "2"],
+          {"ROTCLI_LOCAL_WORKERS": "processes", "ROTCLI_START_METHOD": "spawn"})]
+
+
+def jobs_table(work: Path, files: int, rows: int, repeat: int) -> dict:
+    """The --jobs table for ``files`` files of ``rows`` rows: printed, and its figures."""
+    src = work / f"in{files}"
+    write_files(src, files, rows)
+    CPU.clear()
+    size = sum(f.stat().st_size for f in src.iterdir())
+    times: dict = {m[0]: [] for m in MODES}
+    loads: dict = {m[0]: [] for m in MODES}
+    for _ in range(repeat):
+        for label, extra, env in MODES:  # alternated, so a busy spell hits every mode
+            shutil.rmtree(work / "out", ignore_errors=True)
+            loads[label].append(load())
+            times[label].append(timed(CONVERT + [src, "-o", work / "out"] + extra, env, label))
+    total_rows = files * rows
+    print(f"{files} CSV files x {rows:,} rows ({size / 1e6:.0f} MB), "
+          f"`rotcli convert DIR -o OUT --to euler:ZYX:deg`, best and median of {repeat}, whole process:\n")
+    print("| run | best | median | rows/s (best) | speed-up (best) | CPU s (min) | load avg at start |")
+    print("|---|---|---|---|---|---|---|")
+    base = min(times["--jobs 1"])
+    figures = {"files": files, "rows": rows, "mb": size / 1e6}
+    for label, _, _ in MODES:
+        b, med = min(times[label]), float(np.median(times[label]))
+        cpu = min(CPU[label])
+        figures[label] = {"best": b, "median": med, "runs": times[label], "loads": loads[label], "cpu": CPU[label]}
+        print(f"| {label} | {b:.2f} s | {med:.2f} s | {total_rows / b:,.0f} | {base / b:.2f}x | {cpu:.1f} | "
+              f"{', '.join(f'{x:.1f}' for x in loads[label])} |")
+    print()
+    return figures
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--plan", metavar="FIGURES.json", help="print the 1e9-row plan from a run's JSON line")
-    ap.add_argument("--files", type=int, default=8)
+    ap.add_argument("--files", default="8,16", help="file counts of the --jobs table, e.g. 8,16")
     ap.add_argument("--rows", type=int, default=300_000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--skip-overhead", action="store_true")
@@ -214,34 +252,14 @@ def main(argv=None):
         print("\n".join(plan(json.loads(Path(args.plan).read_text()))))
         return
     work = Path(tempfile.mkdtemp(prefix="rotcli-bench-datasets-"))
+    counts = [int(c) for c in str(args.files).split(",") if c.strip()]
     try:
-        src = work / "in"
-        write_files(src, args.files, args.rows)
-        size = sum(f.stat().st_size for f in src.iterdir())
-        modes = [("--jobs 1", ["--jobs", "1"], {}),
-                 ("--jobs 2, Dask LocalCluster", ["--jobs", "2"], {"ROTCLI_LOCAL_WORKERS": "dask"}),
-                 ("--jobs 2, spawned processes", ["--jobs", "2"], {"ROTCLI_LOCAL_WORKERS": "processes"})]
-        times: dict = {m[0]: [] for m in modes}
-        loads: dict = {m[0]: [] for m in modes}
-        for _ in range(args.repeat):
-            for label, extra, env in modes:  # alternated, so a busy spell hits every mode
-                shutil.rmtree(work / "out", ignore_errors=True)
-                loads[label].append(load())
-                times[label].append(timed(CONVERT + [src, "-o", work / "out"] + extra, env, label))
-        total_rows = args.files * args.rows
-        print(f"{args.files} CSV files x {args.rows:,} rows ({size / 1e6:.0f} MB), "
-              f"`rotcli convert DIR -o OUT --to euler:ZYX:deg`, best and median of {args.repeat}, whole process:\n")
-        print("| run | best | median | rows/s (best) | speed-up (best) | CPU s (min) | load avg at start |")
-        print("|---|---|---|---|---|---|---|")
-        base = min(times["--jobs 1"])
-        figures = {"files": args.files, "rows": args.rows, "mb": size / 1e6}
-        for label, _, _ in modes:
-            b, med = min(times[label]), float(np.median(times[label]))
-            cpu = min(CPU[label])
-            figures[label] = {"best": b, "median": med, "runs": times[label], "loads": loads[label],
-                              "cpu": CPU[label]}
-            print(f"| {label} | {b:.2f} s | {med:.2f} s | {total_rows / b:,.0f} | {base / b:.2f}x | {cpu:.1f} | "
-                  f"{', '.join(f'{x:.1f}' for x in loads[label])} |")
+        figures = {"rows": args.rows, "files": counts[0]}
+        for n_files in counts:
+            figures[f"{n_files} files"] = jobs_table(work, n_files, args.rows, args.repeat)
+        args.files = counts[0]
+        src = work / f"in{counts[0]}"
+        figures.update(figures[f"{counts[0]} files"])
         if args.jobs_only:
             print("\n" + json.dumps(figures))
             return

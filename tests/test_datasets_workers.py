@@ -2,7 +2,8 @@
 largest first; the outputs stay the single-file command's bytes.
 
 Planted bug caught: hand_out_order sorting smallest first (``key=lambda i: sizes[i]``) fails
-both order tests; PRELOAD emptied fails the preload test.
+both order tests; PRELOAD emptied fails the preload test; the share not passed to the workers fails the share
+test on a machine of 2 cores or more.
 """
 
 from __future__ import annotations
@@ -19,8 +20,10 @@ from datasets_util import HEADER, track_rows, write_csv
 def probe(task):
     """Run in a worker: which task, in which process, and whether the heavy modules were there
     before this task (this module imports none of them)."""
-    return {"n": task["n"], "pid": os.getpid(),
-            "preloaded": all(m in sys.modules for m in ("pyarrow.parquet", "rotcli.datasets.jobs"))}
+    preloaded = all(m in sys.modules for m in ("pyarrow.parquet", "rotcli.datasets.jobs"))
+    from rotcli.io.textpieces import usable_cores
+
+    return {"n": task["n"], "pid": os.getpid(), "preloaded": preloaded, "cores": usable_cores()}
 
 
 def test_hand_out_order_is_largest_first(tmp_path):
@@ -57,6 +60,22 @@ def test_one_pool_per_run_preloaded_largest_first(tmp_path):
     assert [r["n"] for r in got] == [3, 1, 2, 4, 0]
     assert len({r["pid"] for r in got}) == 1
     assert all(r["preloaded"] for r in got)
+    from rotcli.io.textpieces import usable_cores
+
+    assert all(r["cores"] == usable_cores() for r in got)  # one worker: every core for its writer
+
+
+def test_each_worker_writes_on_its_share_of_the_cores():
+    """N workers on C cores: each formats text on C // N threads (N^2 threads before)."""
+    from rotcli.datasets.runner import SpawnPool
+    from rotcli.io.textpieces import usable_cores
+
+    pool = SpawnPool(2)
+    try:
+        got = [res for _, res in pool.run(probe, [{"n": 0}, {"n": 1}])]
+    finally:
+        pool.close()
+    assert [r["cores"] for r in got] == [max(1, usable_cores() // 2)] * 2
 
 
 def test_jobs_2_writes_the_same_bytes_as_jobs_1(tmp_path):

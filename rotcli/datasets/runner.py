@@ -94,8 +94,17 @@ class InProcess:
         pass
 
 
-def _worker_main(conn):
-    """A spawned worker: take a (fn, task) at a time, send its result back."""
+def _worker_main(conn, share: int = 0):
+    """A local worker: take a (fn, task) at a time, send its result back.  ``share``: the cores
+    it may use (its writer's threads, Arrow's pool), the machine's divided among the workers."""
+    if share:
+        os.environ["ROTCLI_CORE_SHARE"] = str(share)
+        try:
+            import pyarrow
+
+            pyarrow.set_cpu_count(share)
+        except ImportError:  # pragma: no cover - pyarrow is a dependency
+            pass
     while True:
         try:
             msg = conn.recv()
@@ -123,7 +132,10 @@ class SpawnPool:
 
     def _start(self):
         parent, child = self._ctx.Pipe()
-        proc = self._ctx.Process(target=_worker_main, args=(child,), daemon=True)
+        from ..io.textpieces import usable_cores
+
+        share = max(1, usable_cores() // max(1, self.n))
+        proc = self._ctx.Process(target=_worker_main, args=(child, share), daemon=True)
         proc.start()
         child.close()
         w = [proc, parent, None]

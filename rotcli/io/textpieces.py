@@ -34,10 +34,14 @@ CANCEL_WAIT_S = 10.0  # a write blocked on a pipe nobody reads is not waited for
 
 
 def usable_cores() -> int:
+    """The cores this process may use; a local worker of a run with N of them, its share
+    (ROTCLI_CORE_SHARE, set by rotcli.datasets.runner: N writers on every core each were N^2 threads)."""
     try:
-        return max(1, len(os.sched_getaffinity(0)))
+        cores = max(1, len(os.sched_getaffinity(0)))
     except (AttributeError, OSError):  # not Linux
-        return max(1, os.cpu_count() or 1)
+        cores = max(1, os.cpu_count() or 1)
+    share = os.environ.get("ROTCLI_CORE_SHARE", "")
+    return min(cores, int(share)) if share.isdigit() and int(share) > 0 else cores
 
 
 def piece_bounds(rows: int, pieces: int, min_rows: int | None = None,
