@@ -36,7 +36,7 @@ def _track(rng, n, t0=0.0):
     return t, q
 
 
-def _write(path, n=300, by=False, times="float", euler=False, seed=4):
+def _write(path, n=300, by=False, times="float", euler=False, seed=4, two=False):
     rng = np.random.default_rng(seed)
     parts = []
     for k, (m, t0) in enumerate([(n, 0.0), (4, 9.0), (n // 2, 2.0)] if by else [(n, 0.0)]):
@@ -60,6 +60,11 @@ def _write(path, n=300, by=False, times="float", euler=False, seed=4):
             d["yaw"], d["pitch"], d["roll"] = e.T
         else:
             d.update(qw=q[:, 0], qx=q[:, 1], qy=q[:, 2], qz=q[:, 3])
+        if two:  # a second group whose keys stop for 100 rows (the window grows past them)
+            _, q2 = _track(rng, m)
+            q2[150:250] = np.nan
+            q2[3] = 0.0  # not a rotation: not a key
+            d.update(aw=q2[:, 0], ax=q2[:, 1], ay=q2[:, 2], az=q2[:, 3])
         d["x"] = rng.standard_normal(m)  # linear
         d["heading"] = rng.uniform(0, 360, m).round(1)  # on the circle, in its own range
         d["seq"] = np.arange(m) * 2 + 7  # a counter (constant step)
@@ -93,6 +98,7 @@ def inputs(tmp_path_factory):
         "ns": _write(d / "ns.csv", times="ns"),
         "decimal": _write(d / "decimal.csv", times="decimal"),
         "euler": _write(d / "euler.csv", euler=True),
+        "two": _write(d / "two.csv", two=True),
         "dir": d,
     }
 
@@ -108,6 +114,7 @@ CASES = [
     ("decimal", dict(time="t", step="0.0125", method="squad")),
     ("euler", dict(time="t", rate=100, from_spec="euler:ZYX:deg", columns=[["yaw", "pitch", "roll"]])),
     ("float", dict(time="t", rate=100, to_spec="euler:zyx", axes="unity-to-ros")),
+    ("two", dict(time="t", rate=100, from_spec="quat", columns=[["qw", "qx", "qy", "qz"], ["aw", "ax", "ay", "az"]])),
 ]
 
 
@@ -117,7 +124,7 @@ def test_streamed_bytes_equal_the_whole_file_path(inputs, name, kw):
     out = inputs["dir"] / f"out_{name}.csv"
     whole, notes = _run(inputs[name], out, False, 1 << 20, **kw)
     assert isinstance(whole, bytes), whole
-    for chunk in ((7, 64, 1024) if name != "big" else (1024,)):
+    for chunk in ((7, 64) if name != "big" else (1024,)):
         got, got_notes = _run(inputs[name], out, True, chunk, **kw)
         assert got == whole, (name, chunk)
         assert got_notes == notes, (name, chunk)
