@@ -208,6 +208,11 @@ def test_an_option_the_stream_does_not_know_keeps_the_whole_file_path(inputs):
     assert streaming.whole_file_reason(Job(times="f.csv", time="t", stream=True), path, object(), Plan, Source)
     assert streaming.whole_file_reason(Job(**base), "-", object(), Plan, Source)
 
+    class ToStdout(Plan):
+        output = None
+
+    assert streaming.whole_file_reason(Job(**base), path, object(), ToStdout, Source) == "the output is stdout"
+
 
 PEAK = ("import sys\nfrom rotcli.io.options import ReadOptions\n"
         "from rotcli.resampling.files import ResampleJob, resample_file\n"

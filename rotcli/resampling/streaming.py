@@ -13,7 +13,7 @@ track's own origins (its first row, each group's first key), as the whole-file p
 
 Which path: :func:`whole_file_reason` is the one predicate.  A job field that is not in
 :data:`STREAMED` and not at its default (``--times``, ``--relative-to``, an option added
-later) keeps the whole-file path; so do stdin, BVH and pose layouts, Parquet output, and
+later) keeps the whole-file path; so do stdin, stdout, BVH and pose layouts, Parquet output, and
 inputs under :data:`STREAM_BYTES` unless ``ResampleJob.stream`` is True.  An input that is not
 sorted (``--sort``/``--dedupe`` then sort or drop rows) or whose columns cannot be decided in
 pieces is resampled whole, with a note saying why (docs/memory.md).
@@ -63,6 +63,8 @@ def whole_file_reason(job, input, src, plan, source) -> str | None:
         return "--unwrap or positions"
     if source.time is None or len(source.time_parts) != 1 or source.time in source.rotation_columns:
         return "the time column is not one column named with --time"
+    if plan.output in (None, "-"):  # an error found at a track's end would follow rows already written
+        return "the output is stdout"
     from ..io.options import format_from_path, normalise_format
 
     out_format = normalise_format(job.write.format, "--output-format") or format_from_path(
