@@ -36,6 +36,7 @@ from .tables import _float_kind, _float_values, _output_layout, _plan_groups
 from .windows import _Track
 
 STREAM_BYTES = 128 << 20  # inputs from this size are streamed (ResampleJob.stream=None)
+WINDOW_ROWS = 65536  # the most rows a window computes at once (--chunk-rows when smaller)
 # the job fields the streamed path handles; any other one away from its default: the whole file
 STREAMED = frozenset({
     "from_spec", "to_spec", "columns", "out_columns", "device", "precision", "axes", "pre", "post", "invert",
@@ -105,7 +106,9 @@ class Stream:
 
     def run(self, src, sink, converter, say, tell, progress) -> None:
         from ..conversion.arrays import open_converter
+        from ..io.readahead import steady_heap
 
+        steady_heap()  # as convert's stream: the windows' temporaries do not pile up in the heaps
         job, source, scan = self.job, self.source, self.scan
         self.where = f"{src.name}: "
         self.decimal = scan.decimal
@@ -145,7 +148,7 @@ class Stream:
                  if c != source.time and c not in self.by and c not in plans.owned and scan.kinds[c] in ("float", "int")}
         self.rules = plan_columns(kinds, lambda c: scan.columns[c].values(), (), source.declared_angle_unit,
                                   source.angle_units, self.where, tell or _ignore)
-        self.window_rows = max(int(job.read.chunk_rows), 16)
+        self.window_rows = min(max(int(job.read.chunk_rows), 16), WINDOW_ROWS)
         self.out_names = _output_layout(names, plans)
         self.sink = sink
         self._tracks(src, progress)

@@ -61,11 +61,14 @@ class _Track:
                 self.long = [tr.max_d, tr.max_at, med, 0]
 
     def push(self, table, times) -> None:
-        self.tables.append(table)
-        self.times.append(times)
-        self.held += table.num_rows
-        if self.held >= self.next_at:
-            self._window(final=False)
+        step = self.run.window_rows
+        for a in range(0, table.num_rows, step):  # a batch of --chunk-rows in windows of at most step
+            part = table.slice(a, step)
+            self.tables.append(part)
+            self.times.append(times[a:a + step])
+            self.held += part.num_rows
+            if self.held >= self.next_at:
+                self._window(final=False)
 
     def finish(self) -> None:
         self._window(final=True)
