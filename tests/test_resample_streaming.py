@@ -236,7 +236,8 @@ def _sorted_csv(path, n):
 @pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="VmHWM: Linux")
 def test_peak_rss_of_a_streamed_resample_is_flat_in_the_rows(tmp_path):
-    """Planted: the windows never trimmed (keep = 0) grows the peak with the rows, caught by the bound."""
+    """Planted: the windows never trimmed (keep = 0) grew the peak from 342 to 813 MB between the
+    two sizes, caught by the bound; measured here without it: 240 and 263 MB (loaded 2-core VM)."""
     peaks = []
     for n in (6 * 65536, 24 * 65536):
         src = tmp_path / f"s{n}.csv"
