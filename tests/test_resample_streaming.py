@@ -6,7 +6,8 @@ path with a note; an option the streamed path does not know keeps the whole-file
 Planted bugs caught here: windows._accepted allowing a window's second-to-last segment
 (``<= rel_k.shape[0] - 2``: squad's end tangent there is the window's, not the track's) failed
 the squad identity at every window size; the hemisphere parity not carried from window to
-window (``g.parity`` left False) failed slerp and squad on the flipped keys.
+window (``g.parity`` left False) failed slerp and squad on the flipped keys; an all-empty chunk
+not counted as nulls (scan.ColumnStats.add) interpolated the counter the whole file holds.
 """
 
 from __future__ import annotations
@@ -75,6 +76,20 @@ def _write(path, n=300, by=False, times="float", euler=False, seed=4, two=False)
     return path
 
 
+def _write_gappy(path, n=400, seed=6):
+    """Empty cells in runs longer than a chunk: an all-empty chunk of an int and of a float
+    column (nulls once typed: the int column is then held, as the whole-file path holds it)."""
+    rng = np.random.default_rng(seed)
+    t, q = _track(rng, n)
+    with open(path, "w") as f:
+        f.write("t,qw,qx,qy,qz,yaw,cnt,label\n")
+        for i in range(n):
+            yaw = "" if 128 <= i < 256 else repr(round(float(rng.uniform(0, 360)), 1))
+            cnt = "" if 128 <= i < 320 else str(i)  # whole chunks of 64 rows, no partial one
+            f.write(",".join([repr(float(v)) for v in (t[i], *q[i])] + [yaw, cnt, "x" if i < 350 else ""]) + "\n")
+    return path
+
+
 def _run(path, out, stream, chunk, **kw):
     if os.path.exists(out):
         os.remove(out)
@@ -99,6 +114,7 @@ def inputs(tmp_path_factory):
         "decimal": _write(d / "decimal.csv", times="decimal"),
         "euler": _write(d / "euler.csv", euler=True),
         "two": _write(d / "two.csv", two=True),
+        "gappy": _write_gappy(d / "gappy.csv"),
         "dir": d,
     }
 
@@ -114,6 +130,7 @@ CASES = [
     ("decimal", dict(time="t", step="0.0125", method="squad")),
     ("euler", dict(time="t", rate=100, from_spec="euler:ZYX:deg", columns=[["yaw", "pitch", "roll"]])),
     ("float", dict(time="t", rate=100, to_spec="euler:zyx", axes="unity-to-ros")),
+    ("gappy", dict(time="t", rate=90, from_spec="quat", columns=[["qw", "qx", "qy", "qz"]])),
     ("two", dict(time="t", rate=100, from_spec="quat", columns=[["qw", "qx", "qy", "qz"], ["aw", "ax", "ay", "az"]])),
 ]
 

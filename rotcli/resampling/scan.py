@@ -182,12 +182,12 @@ class ColumnStats:
         import pyarrow as pa
 
         self.kinds.add(kind)
-        self.nulls += arr.null_count
-        if kind not in ("int", "float"):
+        self.nulls += len(arr) if kind == "empty" else arr.null_count  # empty cells: nulls once typed
+        if kind not in ("int", "float"):  # text, or empty cells: no range, no step
             for j in range(len(runs)):
                 if j > 0 or new_first or not self.ranges:
-                    self.ranges.append(None)
-                    self.steps.append(None)
+                    self.ranges.append([math.inf, -math.inf])
+                    self.steps.append([None, None, True])
             return
         v = arr.to_numpy(zero_copy_only=False) if arr.null_count == 0 or kind == "float" else \
             arr.cast(pa.float64()).to_numpy(zero_copy_only=False)
