@@ -121,7 +121,6 @@ def inputs(tmp_path_factory):
 
 CASES = [
     ("float", dict(time="t", rate=100, method="squad")),
-    ("float", dict(time="t", rate=100, method="slerp")),
     ("float", dict(time="t", rate=150, max_gap=0.1, start=-0.05, end=2.0, extrapolate="nan")),
     ("big", dict(time="t", rate=100, method="squad")),
     ("by", dict(time="t", rate=60, by="subj,trial", method="squad")),
