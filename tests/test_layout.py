@@ -11,8 +11,8 @@ ROOT = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
 # Which top-level parts of the package each part may import (itself always allowed).
 ALLOWED = {
     "cli": None,  # the top: anything
-    "conversion": {"engine", "reference", "frames", "specs", "errors", "io", "timebase"},
-    "resampling": {"conversion", "engine", "reference", "frames", "specs", "errors", "io", "timebase"},
+    "conversion": {"engine", "reference", "frames", "specs", "errors", "io", "timebase", "rates"},
+    "resampling": {"conversion", "engine", "reference", "frames", "specs", "errors", "io", "timebase", "rates"},
     "timebase": {"errors"},
     "frames": {"reference", "specs", "errors"},
     "engine": {"reference", "specs", "errors"},
@@ -20,7 +20,7 @@ ALLOWED = {
     "specs": {"errors"},
     "errors": set(),
     "io": {"errors", "specs", "timebase"},
-    "rates": {"conversion", "resampling", "engine", "reference", "specs", "errors", "timebase"},
+    "rates": {"conversion", "resampling", "engine", "reference", "specs", "errors", "timebase", "io"},
     "comparison": {"reference", "specs", "errors", "timebase"},
     "plot": {"conversion", "reference", "specs", "errors", "io", "timebase"},
     "skeleton": {"conversion", "engine", "reference", "specs", "errors", "io", "timebase"},

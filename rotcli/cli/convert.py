@@ -9,6 +9,7 @@ from .io_options import (input_options, layout_options, output_options, read_opt
                          write_options_from)
 from .options import CONTEXT_SETTINGS, SPEC, debug_option, engine_options, frame_options, note
 from .progress import Progress
+from .rate_options import convert_track_options, rate_options
 
 
 @click.command("convert", context_settings=CONTEXT_SETTINGS)
@@ -33,6 +34,8 @@ from .progress import Progress
 @click.option("--strict", is_flag=True, help="Stop with an error at the first row that is not a rotation.")
 @layout_options
 @time_options
+@rate_options
+@convert_track_options
 @frame_options
 @input_options
 @click.option("--progress/--no-progress", default=None,
@@ -41,7 +44,7 @@ from .progress import Progress
 @debug_option
 def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device, precision, sign,
             strict, axes, pre, post, invert, relative_to, drop_reference, progress, quiet, unwrap,
-            position, times_output, time_col, time_unit, **io_kwargs):
+            position, times_output, time_col, time_unit, angvel, angacc, by, max_gap, **io_kwargs):
     """Convert rotation columns of INPUT from one representation to another.
 
     Every other column passes through unchanged and in place. INPUT may be '-' (stdin);
@@ -60,6 +63,7 @@ def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device
       rotcli convert unity.csv -o ros.csv --from quat:xyzw --to quat:xyzw --axes unity-to-ros
       rotcli convert imus.sto -o joints.csv --to euler:ZXY:deg --relative-to pelvis_imu
       rotcli convert archive/ -o euler/ --to euler:ZYX:deg --jobs 2
+      rotcli convert track.csv -o gyro.csv --to quat --angvel body      (+ wx,wy,wz in rad/s)
 
     \b
     Frames: Order: --axes, then --pre/--post, then --relative-to, then --invert
@@ -71,7 +75,8 @@ def convert(inputs, from_spec, to_spec, columns, out_columns, keep_input, device
         from_spec=from_spec, to_spec=to_spec, columns=columns, out_columns=out_columns, keep_input=keep_input,
         device=device, precision=precision, sign=sign, strict=strict, axes=axes, pre=pre, post=post,
         invert=invert, relative_to=relative_to, drop_reference=drop_reference, unwrap=unwrap, position=position,
-        times_output=times_output, time=time_col, time_unit=time_unit, quiet=quiet,
+        times_output=times_output, time=time_col, time_unit=time_unit, quiet=quiet, angvel=angvel,
+        angacc=angacc, by=by, max_gap=max_gap,
         read=read_options_from(io_kwargs), write=write_options_from(io_kwargs),
     )
     if run_if_dataset("convert", inputs, io_kwargs, job):

@@ -76,7 +76,10 @@ class RotationOptions:
     read: ReadOptions = field(default_factory=ReadOptions)
     write: WriteOptions = field(default_factory=WriteOptions)
     quiet: bool = False
+    angvel: str | None = None
+    angacc: str | None = None
     frame: object = field(init=False, default=None, compare=False, repr=False)
+    rates: tuple = field(init=False, default=(), compare=False, repr=False)
 
     def __post_init__(self):
         put = object.__setattr__
@@ -91,6 +94,9 @@ class RotationOptions:
         put(self, "position", tuple(self.position))
         check_relative(self.relative_to, self.drop_reference)
         put(self, "frame", build_frame(self.axes, self.pre, self.post, self.invert))
+        from ..rates.options import rate_options  # --angvel/--angacc (docs/rates.md)
+
+        put(self, "rates", rate_options(self.angvel, self.angacc))
 
     @property
     def device_named(self) -> bool:
@@ -106,13 +112,24 @@ class RotationOptions:
 @dataclass(frozen=True)
 class ConvertJob(RotationOptions):
     """A conversion: the shared :class:`RotationOptions`, and ``keep_input``, ``sign`` (keep,
-    positive, continuous), ``strict``, ``time``/``time_unit`` (TUM/KITTI/EuRoC output)."""
+    positive, continuous), ``strict``, ``time``/``time_unit`` (TUM/KITTI/EuRoC output, and the
+    times of ``angvel``/``angacc``), ``by``/``max_gap`` (seconds; the tracks and gaps of the rates)."""
 
     keep_input: bool = False
     sign: str | None = None
     strict: bool = False
     time: str | None = None
     time_unit: str | None = None
+    by: Sequence[str] | str | None = None
+    max_gap: str | float | None = None
+
+    def __post_init__(self):
+        super().__post_init__()
+        by = self.by.split(",") if isinstance(self.by, str) else self.by
+        object.__setattr__(self, "by", tuple(c.strip() for c in by) if by else None)
+        if (self.by or self.max_gap is not None) and not self.rates:
+            raise RotcliUsageError("convert's --by and --max-gap say where the tracks and gaps of --angvel/--angacc "
+                                   "are; give one of those", option="--by" if self.by else "--max-gap")
 
 
 @dataclass(frozen=True)
@@ -195,37 +212,62 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
         positions = plan.positions(groups, job.frame, job.relative_to, tell)
         if not job.quiet:
             say_renamed(src, say)
+        out_columns, rate_names = plan.out_columns(job.out_columns), None
+        if job.rates:
+            from ..rates.files import check_layout, split_out_columns
+
+            check_layout(plan, job.rates)
+            out_columns, rate_names = split_out_columns(out_columns, groups, plan.dst(job.to_spec), job.rates)
         table_converter = TableConverter(
             src.columns, [(g.columns, g.spec, g.prefix) for g in groups], plan.dst(job.to_spec),
-            out_columns=plan.out_columns(job.out_columns), converter=converter, sign=job.sign,
+            out_columns=out_columns, converter=converter, sign=job.sign,
             strict=job.strict, keep_input=job.keep_input, source_name=src.name, unwrap=plan.unwrap,
             frame=job.frame, relative_to=job.relative_to, drop_reference=job.drop_reference,
             positions=positions,
         )
+        rates = None
+        if job.rates:  # after the frame (and clean), before the output is written (docs/rates.md)
+            from ..rates.files import ConvertRates
+
+            rates = ConvertRates(job.rates, table_converter, [g.prefix for g in groups], job.time, job.time_unit,
+                                 job.by, job.max_gap, src.name, rate_names, tell)
         if plan.layout is None:
             src.keep_header_text(write)
         with plan.open(write, [input], frames=getattr(src, "frames", None)) as sink:
-            _stream(src, sink, table_converter, job, tell, progress)
+            _stream(src, sink, table_converter, job, tell, progress, rates)
         progress.close()
     for line in list(src.warnings) + table_converter.summary_lines() + ([] if job.quiet else getattr(sink, "notes", [])):
         say(line)
     return FileResult(tuple(say.lines))
 
 
-def _stream(src, sink, table_converter, job, tell, progress) -> None:
-    """Every batch of ``src`` through ``table_converter`` into ``sink``; with no device named,
-    the device is chosen once the input's row count says whether it is small (job_rows)."""
+def _stream(src, sink, table_converter, job, tell, progress, rates=None) -> None:
+    """Every batch of ``src`` through ``table_converter`` (and ``rates``: rotcli.rates.files)
+    into ``sink``; with no device named, the device is chosen once the input's row count says
+    whether it is small (job_rows)."""
     batches = read_ahead(src.batches(numeric=table_converter.numeric_columns))
     if table_converter.converter is None:
         rows, batches = job_rows(src, batches)
         table_converter.converter = open_converter(job.device, job.precision, tell, rows=rows)
     wrote = False
     for batch in batches:
-        sink.write(table_converter.convert_batch(batch))
-        wrote = True
+        out = table_converter.convert_batch(batch)
+        if rates is not None:
+            if rates.tcol is None:
+                rates.bind(src, batch)
+            out = rates.push(batch, out)
+        if out is not None:
+            sink.write(out)
+            wrote = True
         progress.update(batch.num_rows)
+    last = rates.finish() if rates is not None and rates.tcol is not None else None
+    if last is not None:
+        sink.write(last)
+        wrote = True
     if not wrote:
-        sink.write(table_converter.convert_batch(_empty_batch(src.columns, table_converter.numeric_columns)))
+        empty = _empty_batch(src.columns, table_converter.numeric_columns)
+        out = table_converter.convert_batch(empty)
+        sink.write(out if rates is None else rates.empty(src, empty, out))
 
 
 def say_renamed(src, say) -> None:

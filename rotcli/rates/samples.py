@@ -147,13 +147,21 @@ class RateStream:
     def push(self, times, rotations) -> np.ndarray:
         return self._step(times, rotations, final=False)
 
+    def push_unit(self, times, quats, valid) -> np.ndarray:
+        """As :meth:`push`, for (n, 4) unit quaternions (wxyz, the converter's dtype) already
+        converted, with their ``valid`` mask (the file-level rate columns)."""
+        return self._step(times, (quats, valid), final=False)
+
     def finish(self) -> np.ndarray:
         return self._step(None, None, final=True)
 
     def _step(self, times, rotations, final: bool) -> np.ndarray:
         if times is not None:
             t, scale = time_scale(times, self.time_unit, self.where)
-            valid, q = to_quats(rotations, self.spec, self.conv, self.where)
+            if isinstance(rotations, tuple):
+                q, valid = rotations
+            else:
+                valid, q = to_quats(rotations, self.spec, self.conv, self.where)
             if t.shape[0] != q.shape[0]:
                 raise RotcliUsageError(f"{self.where}times has {t.shape[0]} values but rotations has {q.shape[0]} rows")
             self._scale = scale

@@ -1,0 +1,262 @@
+"""``convert --angvel/--angacc``: rate columns of a stream of batches (docs/rates.md).
+
+:class:`ConvertRates` is the rates stage of :func:`rotcli.convert_file`.  For each output
+batch it takes the group's rotations as unit quaternions *as written*, after the frame
+(``--axes/--pre/--post/--invert``, ``--relative-to``): :meth:`ConvertRates.group_quats`.  A
+stage before it that changes the rotations (clean, #27) hands its own quaternions to
+:meth:`ConvertRates.push` instead.  Each track (``--by``) has a :class:`RateStream` per group
+and option; a row leaves the stage once every stream has its rate (3 rows later, or at the
+end of its track), so the output is byte-identical for every ``--chunk-rows``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import RotcliUsageError
+from ..specs import parse_spec
+from . import options
+from .options import no_time_column, place, rate_names
+from .samples import RateStream
+
+QUAT = parse_spec("quat")
+
+
+def check_layout(plan, rates) -> None:
+    """Rate columns go into a table: BVH, TUM, KITTI and EuRoC output have no place for them."""
+    if plan.layout is not None:
+        raise RotcliUsageError(f"{rates[0].option} adds columns, which {plan.layout.upper()} output cannot hold; "
+                               "write a table (CSV, TSV, Parquet)", option=rates[0].option)
+
+
+def split_out_columns(out_groups, groups, dst, rates):
+    """(the rotation names per group, the rate names per group) of --out-columns."""
+    return options.split_out_columns(out_groups, lambda gi: (dst or groups[gi].spec).ncols, rates)
+
+
+def find_time(src, first, time, time_unit):
+    """(TimeCol, unit) of the input's time column as resample finds it: ``--time``, else the
+    format's own, else the one `rotcli info` names, chosen on the first batch; None if none."""
+    from ..io.timecols import choose, parse_time_option, resolve
+
+    own_unit = getattr(src, "time_unit", None)
+    name = time or getattr(src, "time_column", None)
+    if name is not None:
+        tc = parse_time_option(name, first.column_names, src.name)
+        values = resolve(tc, first.column)
+    else:
+        values = choose(first.column_names, first.column)
+        if values is None:
+            return None, None
+        tc = values.col
+    if values is None:
+        raise RotcliUsageError(f"{src.name}: --time {name!r} does not hold times (numbers, SECS+NSECS or "
+                               "ISO-8601 text)", option="--time")
+    found = values.unit if values.kind == "number" else "ns"
+    return tc, (time_unit or own_unit or found) if values.kind == "number" else "ns"
+
+
+def exact_text(tc, unit, first) -> bool:
+    """Decimal time text that a double would change (TUM's nine decimals): read as int64 ns."""
+    from ..io.timetext import decimal_ns
+
+    return len(tc.parts) == 1 and unit != "ns" and \
+        decimal_ns(first.column(tc.parts[0]), unit, inexact_only=True) is not None
+
+
+def batch_times(tc, unit, batch, decimal=None):
+    """The batch's times: int64 or float64 numbers in ``unit``; with ``decimal`` (the text's
+    own unit) exact int64 ns."""
+    from ..io.timecols import SCALE, resolve
+    from ..io.timetext import decimal_ns
+
+    if decimal is not None:
+        found = decimal_ns(batch.column(tc.parts[0]), decimal)
+        if found is not None:
+            return found[0]
+    values = resolve(tc, batch.column)
+    if values is None:
+        raise RotcliUsageError(f"time column {tc.label!r} does not hold times in every row", option="--time")
+    if decimal is not None:  # whole numbers of the text's unit in this batch
+        return values.values.astype(np.int64) * np.int64(SCALE["ns"] // SCALE[decimal])
+    return values.values
+
+
+class ConvertRates:
+    """The rate columns of convert: ``push(batch, out)`` per batch, ``finish()`` at the end."""
+
+    def __init__(self, rates, table_converter, prefixes, time, time_unit, by, max_gap, source_name: str,
+                 given_names=None, tell=None):
+        self.rates, self.tc = tuple(rates), table_converter
+        self.time, self.time_unit, self.max_gap = time, time_unit, max_gap
+        self.by = tuple(by or ())
+        self.where = f"{source_name}: " if source_name else ""
+        plans = table_converter.plans
+        dropped = table_converter.reference if table_converter.drop_reference else None
+        self.groups = [gi for gi in range(len(plans)) if gi != dropped]
+        after, self.names = {}, {}
+        for gi in self.groups:
+            p = plans[gi]
+            given = given_names[gi] if given_names else None
+            self.names[gi] = rate_names(prefixes[gi], self.rates, given)
+            if len(self.names[gi]) != 3 * len(self.rates):
+                raise RotcliUsageError(f"--out-columns: the rate columns of {','.join(p.columns)} need "
+                                       f"{3 * len(self.rates)} names", option="--out-columns")
+            after[p.out_names[-1]] = self.names[gi]
+        self.output_columns = place(list(table_converter.output_columns), after)
+        for c in self.by:
+            if c not in table_converter.input_columns:
+                raise RotcliUsageError(f"--by column {c!r} is not a column", option="--by")
+        self.tcol = self.unit = self.decimal = self.gap_units = None
+        self.streams = {}  # track label -> [RateStream per (group, option)]
+        self.waiting = {}  # track label -> list of row numbers (global) without rates yet
+        self.base = 0  # global row number of the first pending row
+        self.pending = []  # output tables not written yet
+        self.values = {}  # (group, option) -> (pending rows, 3) rates, NaN until known
+        self.rows_in = 0
+        self.tell = tell
+
+    def bind(self, src, first) -> None:
+        """Find the time column on the first batch (a usage error naming --time if none)."""
+        self.tcol, self.unit = find_time(src, first, self.time, self.time_unit)
+        if self.tcol is None:
+            raise no_time_column(src.name, self.rates)
+        if self.tell is not None and self.time is None and getattr(src, "time_column", None) is None:
+            self.tell(f"{src.name}: time column {self.tcol.label!r} ({self.unit}) for "
+                      f"{' and '.join(r.option for r in self.rates)}; --time COL to choose another")
+        if exact_text(self.tcol, self.unit, first):
+            self.decimal, self.unit = self.unit, "ns"
+        if self.max_gap is not None:  # seconds -> the time column's units
+            from ..timebase import seconds, unit_seconds
+
+            self.gap_units = float(seconds(self.max_gap, "--max-gap") / unit_seconds(self.unit))
+
+    def group_quats(self, batch):
+        """[(unit quaternions (n, 4), valid (n,))] of the rate groups, as the output writes them:
+        after --axes/--pre/--post/--invert and --relative-to."""
+        tc, conv = self.tc, self.tc.converter
+        raw = {}
+
+        def plain(gi):
+            if gi not in raw:
+                a, _ = tc.group_input(batch, tc.plans[gi])
+                res = conv.convert_array(a, tc.plans[gi].src, QUAT)
+                raw[gi] = np.asarray(res.values)
+            return raw[gi]
+
+        out = []
+        for gi in self.groups:
+            if tc.reference is not None and gi != tc.reference:
+                from ..conversion.relative import relative_frame
+
+                res = conv.convert_array(plain(gi), QUAT, QUAT, frame=relative_frame(tc.frame),
+                                         ref_quats=plain(tc.reference))
+            else:
+                a, _ = tc.group_input(batch, tc.plans[gi])
+                res = conv.convert_array(a, tc.plans[gi].src, QUAT, frame=tc.frame)
+            out.append((np.asarray(res.values), ~res.invalid))
+        return out
+
+    def empty(self, src, batch, out):
+        """A header-only input: the output's columns, no rows."""
+        if self.tcol is None:
+            self.bind(src, batch)
+        self.push(batch, out)
+        import pyarrow as pa
+
+        return pa.table({c: out.column(c) if c in out.column_names else pa.array([], type=pa.float64())
+                         for c in self.output_columns})
+
+    def _labels(self, batch):
+        if not self.by:
+            return None
+        cols = [batch.column(c).to_pylist() for c in self.by]
+        return list(zip(*cols)) if len(cols) > 1 else cols[0]
+
+    def _stream(self, label):
+        if label not in self.streams:
+            where = self.where + (f"track {label!r}: " if self.by else "")
+            self.streams[label] = [RateStream(order=r.order, frame=r.frame, unit=r.unit, max_gap=self.gap_units,
+                                              time_unit=self.unit, converter=self.tc.converter, where=where)
+                                   for _ in self.groups for r in self.rates]
+            self.waiting[label] = []
+        return self.streams[label]
+
+    def push(self, batch, out, quats=None):
+        """Add ``out`` (the converted ``batch``) to the stage; returns the rows whose rates are
+        all known, with their rate columns (None when there are none yet)."""
+        quats = self.group_quats(batch) if quats is None else quats
+        n = batch.num_rows
+        t = batch_times(self.tcol, self.unit, batch, self.decimal)
+        self._grow(out, n)
+        labels = self._labels(batch)
+        tracks = {None: np.arange(n)} if labels is None else _rows_by_label(labels)
+        for label, rows in tracks.items():
+            self._feed(label, rows + self.rows_in, t[rows], [(q[rows], v[rows]) for q, v in quats], final=False)
+        self.rows_in += n
+        return self._emit()
+
+    def finish(self):
+        """The rows still waiting for their last neighbours."""
+        for label in list(self.streams):
+            self._feed(label, np.empty(0, dtype=np.int64), None, None, final=True)
+        return self._emit()
+
+    def _feed(self, label, rows, t, quats, final):
+        streams = self._stream(label)
+        waiting = self.waiting[label]
+        waiting.extend(rows.tolist())
+        k = 0
+        for j, s in enumerate(streams):
+            gi, r = divmod(j, len(self.rates))
+            if final:
+                got = s.finish()
+            else:
+                q, v = quats[gi]
+                got = s.push_unit(t, q, v)
+            k = got.shape[0]
+            if k:
+                at = np.asarray(waiting[:k]) - self.base
+                self.values[(gi, r)][at] = got
+        del waiting[:k]
+
+    def _grow(self, out, n):
+        self.pending.append(out)
+        dtype = self.tc.converter.dtype
+        for gi in range(len(self.groups)):
+            for r in range(len(self.rates)):
+                old = self.values.get((gi, r))
+                new = np.full((n, 3), np.nan, dtype=dtype)
+                self.values[(gi, r)] = new if old is None else np.concatenate([old, new])
+
+    def _emit(self):
+        import pyarrow as pa
+
+        from ..io.arrays import numpy_to_arrow
+
+        held = [w[0] for w in self.waiting.values() if w]
+        total = sum(t.num_rows for t in self.pending)
+        m = (min(held) - self.base) if held else total
+        if m <= 0:
+            return None
+        table = pa.concat_tables(self.pending) if len(self.pending) > 1 else self.pending[0]
+        head, rest = table.slice(0, m), table.slice(m)
+        self.pending = [rest] if rest.num_rows else []
+        produced = {}
+        for gi_index, gi in enumerate(self.groups):
+            names = self.names[gi]
+            for r in range(len(self.rates)):
+                v = self.values[(gi_index, r)]
+                for j in range(3):
+                    produced[names[3 * r + j]] = numpy_to_arrow(np.ascontiguousarray(v[:m, j]))
+                self.values[(gi_index, r)] = v[m:]
+        self.base += m
+        arrays = [produced[c] if c in produced else head.column(c) for c in self.output_columns]
+        return pa.table(arrays, names=self.output_columns)
+
+
+def _rows_by_label(labels) -> dict:
+    out = {}
+    for i, lab in enumerate(labels):
+        out.setdefault(lab, []).append(i)
+    return {k: np.asarray(v, dtype=np.int64) for k, v in out.items()}
