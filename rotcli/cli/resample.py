@@ -8,6 +8,7 @@ from .datasets import dataset_options, run_if_dataset
 from .io_options import input_options, layout_options, output_options, read_options_from, write_options_from
 from .options import CONTEXT_SETTINGS, SPEC, debug_option, engine_options, frame_options, note
 from .progress import Progress
+from .rate_options import rate_options
 
 
 @click.command("resample", context_settings=CONTEXT_SETTINGS)
@@ -55,6 +56,7 @@ from .progress import Progress
 @click.option("--sort", is_flag=True, help="Sort rows by time first (otherwise unsorted times are an error).")
 @click.option("--dedupe", type=click.Choice(["first", "last"]), default=None,
               help="Keep the first or last of rows with the same time (otherwise an error).")
+@rate_options
 @engine_options
 @layout_options
 @frame_options
@@ -66,7 +68,7 @@ from .progress import Progress
 def resample(inputs, time_col, rate, step, times_file, method, from_spec, columns, to_spec, out_columns,
              time_unit, start, end, extrapolate, by, max_gap, max_samples, angle_units, sort, dedupe, device, precision,
              progress, quiet, axes, pre, post, invert, relative_to, drop_reference, unwrap, position,
-             times_output, **io_kwargs):
+             times_output, angvel, angacc, **io_kwargs):
     """Resample the rotation tracks of INPUT onto a new time base.
 
     Rotations are interpolated with slerp or squad (C1 at every key, also on uneven time
@@ -89,6 +91,7 @@ def resample(inputs, time_col, rate, step, times_file, method, from_spec, column
       rotcli resample euroc.csv --input-format euroc --rate 20 --output-format tum -o poses.txt
       rotcli resample imus.sto --time time --rate 200 --to euler:ZXY:deg --relative-to pelvis_imu
       rotcli resample fleet/ -o out/ --time t --rate 50 --by robot,run --jobs 2
+      rotcli resample track.csv --rate 200 --angvel body -o gyro.csv     (squad's own rate)
 
     \b
     Frames (docs/frames.md): --axes, then --pre/--post, then --relative-to, then --invert,
@@ -106,7 +109,7 @@ def resample(inputs, time_col, rate, step, times_file, method, from_spec, column
         extrapolate=extrapolate, by=by, max_gap=max_gap, max_samples=max_samples, angle_units=angle_units,
         sort=sort, dedupe=dedupe, device=device, precision=precision, quiet=quiet, axes=axes, pre=pre,
         post=post, invert=invert, relative_to=relative_to, drop_reference=drop_reference, unwrap=unwrap,
-        position=position, times_output=times_output,
+        position=position, times_output=times_output, angvel=angvel, angacc=angacc,
         read=read_options_from(io_kwargs), write=write_options_from(io_kwargs),
     )
     if run_if_dataset("resample", inputs, io_kwargs, job):

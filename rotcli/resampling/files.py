@@ -91,6 +91,7 @@ class _SourcePlan:
     linear: list
     angle_units: dict
     declared_angle_unit: str | None
+    rate_names: list | None = None  # --out-columns' names of the rate columns, per group
 
 
 def resample_file(input, output, job: ResampleJob, *, on_note=None, progress=None) -> FileResult:
@@ -174,7 +175,12 @@ def _plan_source(src, plan, job, say, tell) -> _SourcePlan:
         plan.pose.drop_gaps = True  # no 'nan' lines in TUM/KITTI/EuRoC
     if not job.quiet:
         say_renamed(src, say)
-    out_groups = plan.out_columns(job.out_columns)
+    out_groups, rate_names = plan.out_columns(job.out_columns), None
+    if job.rates:  # --angvel/--angacc: --out-columns may name the rate columns too
+        from ..rates.files import check_layout, split_out_columns
+
+        check_layout(plan, job.rates)
+        out_groups, rate_names = split_out_columns(out_groups, groups, plan.dst(job.to_spec), job.rates)
     if out_groups and len(out_groups) != len(groups):
         raise RotcliUsageError(
             f"--out-columns was given {len(out_groups)} time(s) but there are {len(groups)} "
@@ -193,7 +199,7 @@ def _plan_source(src, plan, job, say, tell) -> _SourcePlan:
     linear += [c for _, triple in positions for c in triple if c not in linear]
     declared = getattr(getattr(src, "header", None), "angle_unit", None)
     return _SourcePlan(time_col, by_cols, own_unit, list(time_parts), groups, specs, positions, rotation_columns, linear,
-                       units, declared)
+                       units, declared, rate_names)
 
 
 def pick_time(table, time_col, source_name: str, time_unit, own_unit, tell=None):
@@ -248,8 +254,17 @@ def _resample_whole(table, src, plan, job, source: _SourcePlan, new_times, conve
         max_samples=bound, frame=job.frame, relative_to=job.relative_to,
         drop_reference=job.drop_reference, positions=source.positions, linear=source.linear,
         angle_units=source.angle_units, declared_angle_unit=source.declared_angle_unit,
-        on_note=tell or _ignore,
+        on_note=tell or _ignore, rates=_curve_rates(job, source),
     )
+
+
+def _curve_rates(job, source):
+    """--angvel/--angacc: the rates of the curve drawn (rotcli/rates/resampled.py), or None."""
+    if not job.rates:
+        return None
+    from ..rates.resampled import CurveRates
+
+    return CurveRates(job.rates, source.rate_names)
 
 
 def _ignore(line) -> None:

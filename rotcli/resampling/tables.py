@@ -101,6 +101,7 @@ def resample_table(
     angle_units=None,
     declared_angle_unit=None,
     on_note=None,
+    rates=None,
 ):
     """Resample the rotation groups of a pandas DataFrame or pyarrow Table onto new times.
 
@@ -144,6 +145,7 @@ def resample_table(
     ``linear``: columns always linear, as floats (positions); ``angle_units``: {column, or None
     for all: 'deg'|'rad'|'none'} (--angle-unit); ``declared_angle_unit``: the file's (OpenSim
     ``inDegrees=yes``: 'deg'); ``on_note(message)``: a guessed unit (docs/resampling.md; default: as ``on_warning``).
+    ``rates``: a :class:`rotcli.rates.resampled.CurveRates` (--angvel/--angacc: the curve's rates).
     """
     import pyarrow as pa
 
@@ -166,7 +168,7 @@ def resample_table(
     plans.unwrap = bool(unwrap)
     if not plans.groups:
         raise RotcliUsageError("no rotation group to resample: give the columns with -c/--columns", option="--columns")
-    plans.frame = frame
+    plans.frame, plans.rates = frame, rates
     if relative_to is not None:
         from ..conversion.relative import reference_index
 
@@ -208,6 +210,8 @@ def resample_table(
     if max_gap is not None:
         g = seconds(max_gap, "--max-gap")
         gap_units = float(g / (unit if not is_ts else ts_unit(t_type)))
+    if rates is not None:
+        rates.scale = float(ts_unit(t_type) if is_ts else unit)
     if new_times is not None:
         nt_given, _ = as_time_array(new_times, f"{where}new_times")
         if t_all.dtype.kind == "i" and nt_given.dtype.kind == "f":
@@ -263,6 +267,8 @@ def resample_table(
              f"step ({med:.3g} s); {n_in} output row(s) inside gaps over 10x the median step are interpolated "
              f"across them; --max-gap {10 * med:.3g} leaves them NaN")
     out_names = _output_layout(names, plans)
+    if rates is not None:
+        out_names = rates.layout(out_names, plans)
     cols = {}
     if tv is not None:
         nt_all = np.concatenate([p[time] for p in pieces])
@@ -299,6 +305,7 @@ class _Plans:
         self.reference = None  # index of the --relative-to group
         self.drop_reference = False
         self.positions = []  # (group index or None, (x, y, z)) that follow the frame
+        self.rates = None  # rotcli.rates.resampled.CurveRates
 
 
 def _plan_groups(names, groups, dst, out_columns, time) -> _Plans:
@@ -419,6 +426,8 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
 
         outs = finish_relative(outs, plans.reference, plans.frame, [g[2] for g in plans.groups],
                                lambda q, d, f, r: _from_quat(q, d, conv, f, r), plans.drop_reference)
+    if plans.rates is not None:
+        res.update(plans.rates.track(tt, nt, inputs, plans, conv, method, extrapolate, gap, where))
     idx, frac, prev, outside, rel_k = _segments(tt, nt, kind)
     for (cols, src, gdst, out_names, _), out, vals in zip(plans.groups, outs, inputs):
         if out is None:  # the dropped reference
