@@ -38,6 +38,8 @@ __all__ = [
     "angular_acceleration",
     "integrate",
     "RateStream",
+    "integrate_file",
+    "IntegrateJob",
     "compare",
     "estimate_time_offset",
     "align_rotations",
@@ -113,6 +115,10 @@ def __getattr__(name):
         from . import rates
 
         return getattr(rates, name)
+    if name in ("integrate_file", "IntegrateJob"):
+        from .rates import integrate_file
+
+        return getattr(integrate_file, name)
     if name in ("compare", "estimate_time_offset"):
         from .comparison import api
 

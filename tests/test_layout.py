@@ -20,7 +20,7 @@ ALLOWED = {
     "specs": {"errors"},
     "errors": set(),
     "io": {"errors", "specs", "timebase"},
-    "rates": {"conversion", "resampling", "engine", "reference", "specs", "errors", "timebase", "io"},
+    "rates": {"conversion", "resampling", "engine", "reference", "frames", "specs", "errors", "timebase", "io"},
     "comparison": {"reference", "specs", "errors", "timebase"},
     "plot": {"conversion", "reference", "specs", "errors", "io", "timebase"},
     "skeleton": {"conversion", "engine", "reference", "specs", "errors", "io", "timebase"},

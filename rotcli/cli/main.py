@@ -25,6 +25,7 @@ COMMANDS = {
     "info": "info",
     "devices": "devices",
     "plot": "plot",
+    "integrate": "integrate",
 }
 
 
@@ -51,6 +52,7 @@ def cli(debug):
       rotcli convert poses.csv -o euler.csv --from quat:xyzw --to euler:ZYX:deg
       rotcli resample track.csv -o track_100hz.csv --time t --rate 100
       rotcli info track.csv
+      rotcli integrate imu.csv -c gx,gy,gz --unit deg --to quat -o orientation.csv
       rotcli plot track.csv --as euler:ZYX:deg -o track.png
       rotcli devices
     """
