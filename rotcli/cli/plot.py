@@ -25,9 +25,10 @@ from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine
               help="Input representation (found from the column names when omitted).")
 @click.option("-c", "--columns", "columns", multiple=True, metavar="A,B,C,...",
               help="Columns of one rotation group, in --from order; repeat for several groups.")
-@click.option("--as", "shown", default=None, metavar="SPEC|speed",
+@click.option("--as", "shown", default=None, metavar="SPEC|speed|rates",
               help="Draw the components as this representation (e.g. euler:ZYX:deg, quat, rotvec), "
-              "or 'speed' for the angular speed alone (default: the file's own representation).")
+              "'speed' for the angular speed alone, or 'rates' ('rates:world') for the angular velocity "
+              "components in deg/s (default: the file's own representation).")
 @click.option("--compare", multiple=True, metavar="FILE[:FORMAT]",
               help="Overlay another file (e.g. the resampled output) as dots; groups are matched by "
               "column names, then group names. Repeat for several. Read by its own layout: FORMAT as "

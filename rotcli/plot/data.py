@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import RotcliError, RotcliUsageError
 from ..specs import Spec, parse_spec
-from .series import angular_speed, finite_or_nan, gaps, sign_flips, unwrap_angles
+from .series import RatesView, angular_speed, angular_velocity_rows, finite_or_nan, gaps, sign_flips, unwrap_angles
 from .timeaxis import TimeAxis, resolve_time, time_request
 
 MAX_GROUPS = 16
@@ -104,10 +104,16 @@ def parse_shown(text: str | None):
         return None
     if text.strip().lower() == "speed":
         return "speed"
+    if text.strip().lower().split(":")[0] == "rates":
+        frame = (text.strip().lower().split(":") + ["body"])[1]
+        if frame not in ("body", "world") or text.count(":") > 1:
+            raise RotcliUsageError(f"--as {text!r}: rates, rates:body or rates:world", option="--as")
+        return RatesView(frame)
     try:
         return parse_spec(text, "--as")
     except RotcliUsageError as exc:  # the forms of a spec, and the one --as adds
-        raise RotcliUsageError(f"{exc}; or speed (the angular speed alone)", option="--as") from None
+        raise RotcliUsageError(f"{exc}; or speed (the angular speed alone), or rates[:body|world] (the "
+                               "angular velocity components)", option="--as") from None
 
 
 def prepare(input, ropts, converter, *, col_groups=None, from_spec=None, shown=None, time_col=None,
@@ -302,7 +308,9 @@ def _analyse(conv, a, spec, shown, x, unwrap, source, with_marks):
     sx, sp = angular_speed(qv, x, valid)
     gimbal = np.empty(0, dtype=np.int64)
     values = None
-    if shown is not None:
+    if isinstance(shown, RatesView):
+        values = finite_or_nan(angular_velocity_rows(qv, x, valid, shown.frame))
+    elif shown is not None:
         if shown == spec and shown.kind != "euler":
             values = np.array(a, dtype=np.float64)  # the file's own numbers ...
             values[~valid] = np.nan  # ... but no spike to a zero quaternion: a break, marked red
@@ -349,6 +357,8 @@ _NAMES = {"quat": "quaternion", "matrix": "rotation matrix", "rotvec": "rotation
 def _ylabel(shown, unwrap):
     if shown is None:
         return ""
+    if isinstance(shown, RatesView):
+        return f"angular velocity\n{shown.frame} (deg/s)"
     unit = "deg" if shown.degrees else "rad"
     if shown.kind == "euler":
         how = "intrinsic" if shown.layout.isupper() else "extrinsic"

@@ -111,3 +111,47 @@ def finite_or_nan(values: np.ndarray) -> np.ndarray:
         values = values.copy()
         values[bad] = np.nan
     return values
+
+
+class RatesView:
+    """``--as rates[:body|world]``: the angular velocity components, in deg/s (deg/row
+    without a time column), from rotcli's group differences (docs/rates.md)."""
+
+    kind = "rates"
+    degrees = True
+
+    def __init__(self, frame: str = "body"):
+        self.frame = frame
+        self.text = f"rates:{frame}"
+
+    def default_suffixes(self):
+        return ("wx", "wy", "wz")
+
+    def __eq__(self, other):
+        return isinstance(other, RatesView) and other.frame == self.frame
+
+    def __hash__(self):
+        return hash(self.text)
+
+
+def angular_velocity_rows(q: np.ndarray, x: np.ndarray, valid: np.ndarray, frame: str) -> np.ndarray:
+    """(n, 3) angular velocity in degrees per unit of ``x`` (second-order differences on the
+    group, one-sided at ends, NaN rows and steps over GAP_FACTOR median steps)."""
+    from ..reference import rates as ref
+
+    n = q.shape[0]
+    if n == 0:
+        return np.empty((0, 3))
+    dt = np.zeros(n)
+    d = np.diff(np.asarray(x, dtype=np.float64))
+    dt[: n - 1] = d
+    ok = valid & np.isfinite(x)
+    good = d[np.isfinite(d) & (d > 0)]
+    gap = GAP_FACTOR * float(np.median(good)) if good.size else None
+    with np.errstate(invalid="ignore"):
+        conn = ref.connected_steps(d, ok, gap)  # no step that is not positive, nor a gap
+    left, right = ref.run_reach(conn, n)
+    lo, hi = ref.windows(left, right, 1)
+    with np.errstate(invalid="ignore"):
+        w = ref.differentiate(np.where(ok[:, None], q, np.nan), dt, lo, hi, 1, frame)
+    return np.degrees(w)
