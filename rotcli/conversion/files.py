@@ -199,6 +199,10 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
     progress = progress or NoProgress()
     write = dataclasses.replace(job.write)  # the input's header text is kept in it
     plan = job.output_plan(output, keep_input=job.keep_input)
+    if job.rates:  # --angvel/--angacc add columns: a table only
+        from ..rates.files import check_layout
+
+        check_layout(plan, job.rates)
     if job.to_spec is None and plan.layout is None:
         raise RotcliUsageError("--to SPEC is required: the output representation (e.g. quat, euler:ZYX:deg)",
                                option="--to")
@@ -214,9 +218,8 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
             say_renamed(src, say)
         out_columns, rate_names = plan.out_columns(job.out_columns), None
         if job.rates:
-            from ..rates.files import check_layout, split_out_columns
+            from ..rates.files import split_out_columns
 
-            check_layout(plan, job.rates)
             out_columns, rate_names = split_out_columns(out_columns, groups, plan.dst(job.to_spec), job.rates)
         table_converter = TableConverter(
             src.columns, [(g.columns, g.spec, g.prefix) for g in groups], plan.dst(job.to_spec),

@@ -125,6 +125,10 @@ def resample_file(input, output, job: ResampleJob, *, on_note=None, progress=Non
     progress = progress or NoProgress()
     write = dataclasses.replace(job.write)  # the input's header text is kept in it
     plan = job.output_plan(output, by=job.by, times_file=job.times)
+    if job.rates:  # --angvel/--angacc add columns: a table only
+        from ..rates.files import check_layout
+
+        check_layout(plan, job.rates)
     # A named device is set up (and checked) first; the default waits for the row count, so
     # that a small input never starts OpenCL nor waits for a kernel build (as convert)
     converter = open_converter(job.device, job.precision, tell) if job.device_named else None
@@ -177,9 +181,8 @@ def _plan_source(src, plan, job, say, tell) -> _SourcePlan:
         say_renamed(src, say)
     out_groups, rate_names = plan.out_columns(job.out_columns), None
     if job.rates:  # --angvel/--angacc: --out-columns may name the rate columns too
-        from ..rates.files import check_layout, split_out_columns
+        from ..rates.files import split_out_columns
 
-        check_layout(plan, job.rates)
         out_groups, rate_names = split_out_columns(out_groups, groups, plan.dst(job.to_spec), job.rates)
     if out_groups and len(out_groups) != len(groups):
         raise RotcliUsageError(
