@@ -16,6 +16,8 @@ Cases:
   peak RSS (ru_maxrss of the child, ``os.wait4``) of a 5e6-row CSV convert quat -> matrix
   and of a resample of a sorted CSV (``--rss-rows``, 2e7 for the issue's figure).
   Peak RSS is a property of the process, not of the machine's load; the times are not.
+- (issue 24) ``convert --angvel body`` against the plain convert of the 1e6-row CSV, and
+  ``rotcli integrate`` of its rates (benchmarks/bench_rates.py).
 """
 
 from __future__ import annotations
@@ -202,7 +204,7 @@ def resample_split(csv: Path, out: Path) -> dict:
 
 
 def run(n_rows: int = 1_000_000, n_pairs: int = 5, log=print, rss_rows: int = 5_000_000,
-        resample_rss_rows: int = 20_000_000, issue29: bool = True) -> list[str]:
+        resample_rss_rows: int = 20_000_000, issue29: bool = True, issue24: bool = True) -> list[str]:
     import importlib.util
 
     have_polars = importlib.util.find_spec("polars") is not None
@@ -242,6 +244,10 @@ def run(n_rows: int = 1_000_000, n_pairs: int = 5, log=print, rss_rows: int = 5_
                   f"{split['math']:.2f} s, write {split['write']:.2f} s.", ""]
         if issue29:
             lines += issue29_cases(d, n_pairs, rss_rows, resample_rss_rows, log)
+        if issue24:
+            from benchmarks.bench_rates import issue24_cases
+
+            lines += issue24_cases(d, csv, n_pairs, log)
     return lines
 
 
@@ -252,10 +258,11 @@ def main(argv=None):
     ap.add_argument("--rss-rows", type=int, default=5_000_000, help="rows of the peak-RSS convert")
     ap.add_argument("--resample-rss-rows", type=int, default=20_000_000, help="rows of the peak-RSS resample")
     ap.add_argument("--no-issue29", action="store_true", help="skip issue 29's cases")
+    ap.add_argument("--no-issue24", action="store_true", help="skip issue 24's cases (convert --angvel, integrate)")
     ap.add_argument("--out", default=None, help="write the markdown here too")
     args = ap.parse_args(argv)
     lines = run(args.rows, args.pairs, rss_rows=args.rss_rows, resample_rss_rows=args.resample_rss_rows,
-                issue29=not args.no_issue29)
+                issue29=not args.no_issue29, issue24=not args.no_issue24)
     text = "\n".join(lines) + "\n"
     print(text)
     if args.out:
