@@ -167,11 +167,22 @@ class ConvertRates:
         return pa.table({c: out.column(c) if c in out.column_names else pa.array([], type=pa.float64())
                          for c in self.output_columns})
 
-    def _labels(self, batch):
+    def _tracks(self, batch) -> dict:
+        """{track label: the batch's rows of that track, in order}."""
+        n = batch.num_rows
         if not self.by:
-            return None
+            return {None: np.arange(n)}
+        if len(self.by) == 1:
+            import pyarrow.compute as pc
+
+            enc = pc.dictionary_encode(batch.column(self.by[0])).combine_chunks()
+            codes = enc.indices.fill_null(-1).to_numpy(zero_copy_only=False)
+            labels = enc.dictionary.to_pylist() + [None]
+            order = np.argsort(codes, kind="stable")
+            cut = np.flatnonzero(np.diff(codes[order])) + 1
+            return {labels[codes[rows[0]]]: rows for rows in np.split(order, cut) if rows.size}
         cols = [batch.column(c).to_pylist() for c in self.by]
-        return list(zip(*cols)) if len(cols) > 1 else cols[0]
+        return _rows_by_label(list(zip(*cols)))
 
     def _stream(self, label):
         if label not in self.streams:
@@ -189,9 +200,7 @@ class ConvertRates:
         n = batch.num_rows
         t = batch_times(self.tcol, self.unit, batch, self.decimal)
         self._grow(out, n)
-        labels = self._labels(batch)
-        tracks = {None: np.arange(n)} if labels is None else _rows_by_label(labels)
-        for label, rows in tracks.items():
+        for label, rows in self._tracks(batch).items():
             self._feed(label, rows + self.rows_in, t[rows], [(q[rows], v[rows]) for q, v in quats], final=False)
         self.rows_in += n
         return self._emit()
@@ -217,7 +226,7 @@ class ConvertRates:
             k = got.shape[0]
             if k:
                 at = np.asarray(waiting[:k]) - self.base
-                self.values[(gi, r)][at] = got
+                self.values[(gi, r)].rows[at] = got
         del waiting[:k]
 
     def _grow(self, out, n):
@@ -225,9 +234,7 @@ class ConvertRates:
         dtype = self.tc.converter.dtype
         for gi in range(len(self.groups)):
             for r in range(len(self.rates)):
-                old = self.values.get((gi, r))
-                new = np.full((n, 3), np.nan, dtype=dtype)
-                self.values[(gi, r)] = new if old is None else np.concatenate([old, new])
+                self.values.setdefault((gi, r), _Rows(dtype)).add(n)
 
     def _emit(self):
         import pyarrow as pa
@@ -246,13 +253,39 @@ class ConvertRates:
         for gi_index, gi in enumerate(self.groups):
             names = self.names[gi]
             for r in range(len(self.rates)):
-                v = self.values[(gi_index, r)]
+                v = self.values[(gi_index, r)].take(m)
                 for j in range(3):
-                    produced[names[3 * r + j]] = numpy_to_arrow(np.ascontiguousarray(v[:m, j]))
-                self.values[(gi_index, r)] = v[m:]
+                    produced[names[3 * r + j]] = numpy_to_arrow(np.ascontiguousarray(v[:, j]))
         self.base += m
         arrays = [produced[c] if c in produced else head.column(c) for c in self.output_columns]
         return pa.table(arrays, names=self.output_columns)
+
+
+class _Rows:
+    """(rows, 3) rates of the pending rows, NaN until known: appended at the end, taken from
+    the front, grown by doubling (a track that waits for the end of the file holds every row
+    after it: each row is copied a bounded number of times)."""
+
+    def __init__(self, dtype):
+        self.buf = np.full((0, 3), np.nan, dtype=dtype)
+        self.n = 0
+
+    @property
+    def rows(self) -> np.ndarray:
+        return self.buf[: self.n]
+
+    def add(self, k: int) -> None:
+        if self.n + k > self.buf.shape[0]:
+            new = np.full((max(2 * (self.n + k), 1024), 3), np.nan, dtype=self.buf.dtype)
+            new[: self.n] = self.buf[: self.n]
+            self.buf = new
+        self.n += k
+
+    def take(self, m: int) -> np.ndarray:
+        out = self.buf[:m].copy()
+        self.buf = self.buf[m:]
+        self.n -= m
+        return out
 
 
 def _rows_by_label(labels) -> dict:
