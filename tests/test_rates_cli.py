@@ -188,6 +188,27 @@ def test_convert_frames_apply_first(const_file):
     np.testing.assert_allclose(cols(read(r.out), ["wx", "wy", "wz"]), pre.apply(rot.apply(W_CONST)), rtol=0, atol=1e-11)
 
 
+def test_convert_relative_to_joint_rate(tmp_path):
+    """--relative-to: the rates of REF^-1 G (a joint); planted bug (caught): group_quats without
+    ref_quats, which gives G's own rate.  REF turns at one constant rate and
+    G = REF exp(w_j t) Q, so the joint's body rate is Q^T w_j and its world rate w_j."""
+    t = uneven_times(300, 0.01, seed=9)
+    w_ref, w_j = np.array([1.5, -0.3, 0.2]), np.array([-0.4, 0.9, 0.6])
+    q_ref, r_ref = constant_track(t, w_ref)
+    post = Rotation.from_euler("XYZ", [20, 30, -50], degrees=True)
+    g = r_ref * Rotation.from_rotvec(np.outer(t - t[0], w_j)) * post
+    path = write_csv(tmp_path / "two.csv", t, np.c_[q_ref, g.as_quat(scalar_first=True)],
+                     names=("pelvis_qw", "pelvis_qx", "pelvis_qy", "pelvis_qz", "thigh_qw", "thigh_qx", "thigh_qy",
+                            "thigh_qz"))
+    r = run(["convert", path, "--to", "quat", "--relative-to", "pelvis", "--angvel", "body", "-q"])
+    assert r.code == 0, r.err
+    tab = read(r.out)
+    np.testing.assert_allclose(cols(tab, ["thigh_wx", "thigh_wy", "thigh_wz"]),
+                               np.tile(post.inv().apply(w_j), (len(t), 1)), rtol=0, atol=1e-11)
+    np.testing.assert_allclose(cols(tab, ["pelvis_wx", "pelvis_wy", "pelvis_wz"]), np.tile(w_ref, (len(t), 1)),
+                               rtol=0, atol=1e-11)
+
+
 def test_rate_errors(tmp_path, const_file):
     path, _, _ = const_file
     no_time = tmp_path / "nt.csv"
@@ -200,6 +221,7 @@ def test_rate_errors(tmp_path, const_file):
         (["convert", path, "--angvel", "body", "--output-format", "tum"], "--angvel"),
         (["convert", path, "--to", "quat", "--angvel", "body", "--out-columns", "a,b,c,d,e,f"], "--out-columns"),
         (["integrate", path, "-c", "qx,qy", "--to", "quat"], "--columns"),
+        (["integrate", str(no_time), "-c", "qx,qy,qz", "--to", "rotvec"], "--time"),
         (["integrate", path, "-c", "qx,qy,qz", "--to", "quat", "--bias", "1,2"], "--bias"),
         (["integrate", path, "-c", "qx,qy,qz", "--to", "quat", "--initial", "quat=1,0,0,0", "--initial-from", path],
          "--initial"),
@@ -219,18 +241,19 @@ def keys_file(tmp_path_factory):
     return write_csv(tmp_path_factory.mktemp("keys") / "keys.csv", t, q), t, rot
 
 
-def test_resample_slerp_segment_rates(keys_file):
+@pytest.mark.parametrize("engine", ENGINES)
+def test_resample_slerp_segment_rates(keys_file, engine):
     """slerp: inside segment k the body rate is rotvec(q_k^-1 q_k+1) / D (scipy), the world rate
     R(q_k) of it; at a key, the next segment's."""
     path, t, rot = keys_file
-    r = run(["resample", path, "--rate", "37", "--method", "slerp", "--angvel", "body", "-q"])
+    r = run(["resample", path, "--rate", "37", "--method", "slerp", "--angvel", "body", "-q", "--device", engine])
     assert r.code == 0, r.err
     tab = read(r.out)
     nt = tab.column("t").to_numpy()
     k = np.clip(np.searchsorted(t, nt, side="right") - 1, 0, len(t) - 2)
     want = (rot[k].inv() * rot[k + 1]).as_rotvec() / (t[k + 1] - t[k])[:, None]
     np.testing.assert_allclose(cols(tab, ["wx", "wy", "wz"]), want, rtol=0, atol=1e-10)
-    r = run(["resample", path, "--rate", "37", "--method", "slerp", "--angvel", "world", "-q"])
+    r = run(["resample", path, "--rate", "37", "--method", "slerp", "--angvel", "world", "-q", "--device", engine])
     np.testing.assert_allclose(cols(read(r.out), ["wx", "wy", "wz"]), rot[k].apply(want), rtol=0, atol=1e-10)
 
 
@@ -267,15 +290,16 @@ def test_resample_constant_rate_both_methods(const_file):
         np.testing.assert_allclose(w, np.broadcast_to(W_CONST, w.shape), rtol=0, atol=1e-10)
 
 
+@pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("method", ["zoh", "midpoint", "magnus4"])
-def test_integrate_round_trip_constant_rate(const_file, tmp_path, method):
+def test_integrate_round_trip_constant_rate(const_file, tmp_path, method, engine):
     """integrate(--angvel body of a track) gives the track back to 1e-12 rad for a constant rate."""
     path, t, rot = const_file
     gyro = tmp_path / "gyro.csv"
-    r = run(["convert", path, "--to", "quat", "--angvel", "body", "-q", "-o", gyro])
+    r = run(["convert", path, "--to", "quat", "--angvel", "body", "-q", "-o", gyro, "--device", engine])
     assert r.code == 0, r.err
     q0 = rot[0].as_quat(scalar_first=True)
-    r = run(["integrate", gyro, "-c", "wx,wy,wz", "--to", "quat", "--method", method, "-q",
+    r = run(["integrate", gyro, "-c", "wx,wy,wz", "--to", "quat", "--method", method, "-q", "--device", engine,
              "--initial", "quat=" + ",".join(repr(float(v)) for v in q0), "--out-columns", "iw,ix,iy,iz"])
     assert r.code == 0, r.err
     got = cols(read(r.out), ["iw", "ix", "iy", "iz"])
@@ -284,7 +308,8 @@ def test_integrate_round_trip_constant_rate(const_file, tmp_path, method):
 
 def test_integrate_coning_order_deg_bias_world(tmp_path):
     """Closed-form coning rates in deg/s with a bias: midpoint is second order (ratio about 4
-    halving h) in both frames against scipy's track."""
+    halving h) in both frames against scipy's track.  Planted bug (caught): integrate_file
+    passed frame="body" whatever --frame said."""
     bias = np.array([0.5, -0.25, 1.0])
     errs = {}
     for frame in ("body", "world"):
@@ -322,7 +347,8 @@ def test_integrate_nan_and_gap_held(tmp_path):
 
 
 def test_plot_rates_values(const_file):
-    """plot --as rates draws the body rate (deg/s), from the rows' group differences."""
+    """plot --as rates draws the body rate (deg/s), from the rows' group differences.
+    Planted bug (caught): the frame of rates:world ignored (always body)."""
     from rotcli.conversion.arrays import Converter
     from rotcli.io import ReadOptions
     from rotcli.plot.data import parse_shown, prepare

@@ -38,9 +38,10 @@ def find_time(src, first, time, time_unit):
     """(TimeCol, unit) of the input's time column as resample finds it: ``--time``, else the
     format's own, else the one `rotcli info` names, chosen on the first batch; None if none."""
     from ..io.timecols import choose, parse_time_option, resolve
+    from ..resampling.files import default_time_column
 
     own_unit = getattr(src, "time_unit", None)
-    name = time or getattr(src, "time_column", None)
+    name = default_time_column(src, time)  # --time, else the format's own (BVH: time; TUM, EuRoC)
     if name is not None:
         tc = parse_time_option(name, first.column_names, src.name)
         values = resolve(tc, first.column)
@@ -121,7 +122,7 @@ class ConvertRates:
         self.tcol, self.unit = find_time(src, first, self.time, self.time_unit)
         if self.tcol is None:
             raise no_time_column(src.name, self.rates)
-        if self.tell is not None and self.time is None and getattr(src, "time_column", None) is None:
+        if self.tell is not None and self.time is None:
             self.tell(f"{src.name}: time column {self.tcol.label!r} ({self.unit}) for "
                       f"{' and '.join(r.option for r in self.rates)}; --time COL to choose another")
         if exact_text(self.tcol, self.unit, first):
