@@ -306,6 +306,22 @@ def test_integrate_round_trip_constant_rate(const_file, tmp_path, method, engine
     assert angle_between(got, rot.as_quat(scalar_first=True)).max() < 1e-12
 
 
+def test_round_trip_coning_second_order(tmp_path):
+    """integrate(convert --angvel body) of the coning track: second order (both steps are),
+    the error divided by about 4 when the step halves (measured 1.86e-3, 4.97e-4: 3.7)."""
+    errs = []
+    for h in (0.02, 0.01):
+        t = uneven_times(int(3.0 / h), h, seed=3)
+        q, *_ = coning(t)
+        path, gyro = write_csv(tmp_path / f"k{h}.csv", t, q), tmp_path / f"kg{h}.csv"
+        assert run(["convert", path, "--to", "quat", "--angvel", "body", "-q", "-o", gyro]).code == 0
+        r = run(["integrate", gyro, "-c", "wx,wy,wz", "--to", "quat", "-q", "--out-columns", "iw,ix,iy,iz",
+                 "--initial", "quat=" + ",".join(repr(float(v)) for v in q[0])])
+        assert r.code == 0, r.err
+        errs.append(angle_between(cols(read(r.out), ["iw", "ix", "iy", "iz"]), q).max())
+    assert errs[0] < 3e-3 and 3.2 < errs[0] / errs[1] < 4.8, errs
+
+
 def test_integrate_coning_order_deg_bias_world(tmp_path):
     """Closed-form coning rates in deg/s with a bias: midpoint is second order (ratio about 4
     halving h) in both frames against scipy's track.  Planted bug (caught): integrate_file
