@@ -79,6 +79,28 @@ def test_convert_constant_rate_exact(const_file, engine, frame):
     np.testing.assert_allclose(cols(tab, ["ax", "ay", "az"]), 0.0, rtol=0, atol=2e-9)
 
 
+def test_convert_epoch_decimal_times_exact(tmp_path):
+    """Epoch seconds with nine decimals (TUM's form): the steps are exact differences of ns, so
+    a constant rate stays exact to 1e-12 relative (a double of 1.4e9 s is off by up to 1.2e-7 s:
+    2e-5 of a 5 ms step).  Planted bug (caught): exact_text always False (the double path)."""
+    rng = np.random.default_rng(21)
+    ns = 1403715524_907143168 + np.concatenate([[0], np.cumsum(rng.integers(2_000_000, 8_000_000, 1499))])
+    rel = (ns - ns[0]).astype(np.float64) / 1e9
+    q, _ = constant_track(rel, W_CONST)
+    with open(tmp_path / "tum.csv", "w") as f:
+        f.write("timestamp,qw,qx,qy,qz\n")
+        for k in range(len(ns)):
+            f.write(f"{ns[k] // 10**9}.{ns[k] % 10**9:09d}," + ",".join(repr(float(v)) for v in q[k]) + "\n")
+    outs = set()
+    for chunk in ("1024", "262144"):
+        r = run(["convert", tmp_path / "tum.csv", "--to", "quat", "--angvel", "body", "-q", "--chunk-rows", chunk])
+        assert r.code == 0, r.err
+        outs.add(r.out)
+        w = cols(read(r.out), ["wx", "wy", "wz"])
+        np.testing.assert_allclose(w, np.tile(W_CONST, (len(ns), 1)), rtol=0, atol=1e-12 * np.linalg.norm(W_CONST))
+    assert len(outs) == 1
+
+
 def test_convert_deg_and_out_columns(const_file):
     """:deg gives deg/s; --out-columns names the rate columns after the group's own."""
     path, t, _ = const_file

@@ -58,11 +58,16 @@ def find_time(src, first, time, time_unit):
 
 
 def exact_text(tc, unit, first) -> bool:
-    """Decimal time text that a double would change (TUM's nine decimals): read as int64 ns."""
-    from ..io.timetext import decimal_ns
+    """Decimal time text that whole nanoseconds hold exactly (``0.02``, TUM's
+    ``1403715524.907143168``): read as int64 ns, so that steps are exact differences.  Decided
+    on the first batch from the text's form (not from whether a double would change it, which
+    can differ from one chunk to the next)."""
+    from ..io.timetext import PLACES, decimal_ns
 
-    return len(tc.parts) == 1 and unit != "ns" and \
-        decimal_ns(first.column(tc.parts[0]), unit, inexact_only=True) is not None
+    if len(tc.parts) != 1 or unit == "ns":
+        return False
+    found = decimal_ns(first.column(tc.parts[0]), unit)
+    return found is not None and found[1] <= 9 - PLACES[unit]
 
 
 def batch_times(tc, unit, batch, decimal=None):
