@@ -82,7 +82,8 @@ def test_convert_constant_rate_exact(const_file, engine, frame):
 def test_convert_epoch_decimal_times_exact(tmp_path):
     """Epoch seconds with nine decimals (TUM's form): the steps are exact differences of ns, so
     a constant rate stays exact to 1e-12 relative (a double of 1.4e9 s is off by up to 1.2e-7 s:
-    2e-5 of a 5 ms step).  Planted bug (caught): exact_text always False (the double path)."""
+    2e-5 of a 5 ms step); integrate reads them so too.  Planted bug (caught): exact_text always
+    False (the double path)."""
     rng = np.random.default_rng(21)
     ns = 1403715524_907143168 + np.concatenate([[0], np.cumsum(rng.integers(2_000_000, 8_000_000, 1499))])
     rel = (ns - ns[0]).astype(np.float64) / 1e9
@@ -99,6 +100,11 @@ def test_convert_epoch_decimal_times_exact(tmp_path):
         w = cols(read(r.out), ["wx", "wy", "wz"])
         np.testing.assert_allclose(w, np.tile(W_CONST, (len(ns), 1)), rtol=0, atol=1e-12 * np.linalg.norm(W_CONST))
     assert len(outs) == 1
+    (tmp_path / "gyro.csv").write_bytes(outs.pop())
+    r = run(["integrate", tmp_path / "gyro.csv", "-c", "wx,wy,wz", "--to", "quat", "-q", "--out-columns",
+             "iw,ix,iy,iz", "--initial", "quat=" + ",".join(repr(float(v)) for v in q[0])])
+    assert r.code == 0, r.err
+    assert angle_between(cols(read(r.out), ["iw", "ix", "iy", "iz"]), q).max() < 1e-12
 
 
 def test_convert_deg_and_out_columns(const_file):

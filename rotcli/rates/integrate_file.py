@@ -143,6 +143,7 @@ def integrate_file(input, output, job: IntegrateJob, *, on_note=None, progress=N
     from ..io.layouts import OutputPlan
     from ..resampling.files import pick_time
     from ..timebase import seconds, unit_seconds
+    from .files import batch_times, exact_text
     from .integration import integrate
 
     say = Notes(on_note)
@@ -173,12 +174,15 @@ def integrate_file(input, output, job: IntegrateJob, *, on_note=None, progress=N
                                             getattr(src, "time_unit", None), tell)
             if values is None:
                 raise RotcliUsageError(f"{src.name}: --time {label!r} does not hold times", option="--time")
+            times = values.values
+            if values.kind == "number" and exact_text(values.col, unit, table):  # exact steps
+                times, unit = batch_times(values.col, unit, table, unit), "ns"
             w = np.column_stack([float_column_to_numpy(table.column(c)) for c in cols])
             conv = open_converter(job.device, job.precision, tell, rows=table.num_rows)
             gap = None if job.max_gap is None else float(seconds(job.max_gap, "--max-gap") / unit_seconds(unit))
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
-                out, info = integrate(values.values, w, frame=job.frame, unit=job.unit, method=job.method,
+                out, info = integrate(times, w, frame=job.frame, unit=job.unit, method=job.method,
                                       initial=q0, bias=job.bias, max_gap=gap, to=job.to_spec, time_unit=unit,
                                       converter=conv, return_info=True)
             at = table.column_names.index(cols[-1]) + 1
