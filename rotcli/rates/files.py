@@ -252,7 +252,7 @@ class ConvertRates:
         m = (min(held) - self.base) if held else total
         if m <= 0:
             return None
-        table = pa.concat_tables(self.pending) if len(self.pending) > 1 else self.pending[0]
+        table = pa.concat_tables(self.pending, promote_options="default") if len(self.pending) > 1 else self.pending[0]
         head, rest = table.slice(0, m), table.slice(m)
         self.pending = [rest] if rest.num_rows else []
         produced = {}

@@ -75,8 +75,10 @@ class IntegrateJob:
         if self.to_spec is None:
             raise RotcliUsageError("--to SPEC is required: the output representation (e.g. quat, euler:ZYX:deg)",
                                    option="--to")
-        put(self, "to_spec", self.to_spec if isinstance(self.to_spec, Spec) else parse_spec(str(self.to_spec), "--to"))
-        for value, choices, option in ((self.frame, ("body", "world"), "--frame"), (self.unit, ("rad", "deg"), "--unit")):
+        if not isinstance(self.to_spec, Spec):
+            put(self, "to_spec", parse_spec(str(self.to_spec), "--to"))
+        for value, choices, option in ((self.frame, ("body", "world"), "--frame"),
+                                       (self.unit, ("rad", "deg"), "--unit")):
             if value not in choices:
                 raise RotcliUsageError(f"{option} {value!r}: use {' or '.join(choices)}", option=option)
         method = ALIASES.get(self.method, self.method)
