@@ -261,6 +261,26 @@ def test_rate_errors(tmp_path, const_file):
         assert "Traceback" not in r.err and r.out == b""
 
 
+def test_convert_missing_time_cell(tmp_path):
+    """A row without a time gets NaN rates and a warning with the count; its neighbours stay
+    exact (one-sided); a time that is not a number is a data error (exit 1) naming the column."""
+    t = np.arange(40) * 0.05
+    q, _ = constant_track(t, W_CONST)
+    lines = ["t,qw,qx,qy,qz"] + [",".join([repr(float(t[i]))] + [repr(float(v)) for v in q[i]]) for i in range(40)]
+    lines[11] = "," + lines[11].split(",", 1)[1]  # row 10 has no time
+    (tmp_path / "gap.csv").write_text("\n".join(lines) + "\n")
+    r = run(["convert", tmp_path / "gap.csv", "--to", "quat", "--angvel", "body", "--time", "t"])
+    assert r.code == 0, r.err
+    assert "1 row(s) have no time in 't'" in r.err
+    w = cols(read(r.out), ["wx", "wy", "wz"])
+    assert np.isnan(w[10]).all()
+    np.testing.assert_allclose(np.delete(w, 10, axis=0), np.tile(W_CONST, (39, 1)), rtol=0, atol=1e-12)
+    lines[11] = "noon" + lines[11]
+    (tmp_path / "bad.csv").write_text("\n".join(lines) + "\n")
+    r = run(["convert", tmp_path / "bad.csv", "--to", "quat", "--angvel", "body", "--time", "t"])
+    assert r.code == 1 and "time column 't'" in r.err and r.out == b"", r.err
+
+
 @pytest.fixture(scope="module")
 def keys_file(tmp_path_factory):
     t = uneven_times(160, 0.05, seed=8)

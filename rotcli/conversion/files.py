@@ -239,7 +239,9 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
         with plan.open(write, [input], frames=getattr(src, "frames", None)) as sink:
             _stream(src, sink, table_converter, job, tell, progress, rates)
         progress.close()
-    for line in list(src.warnings) + table_converter.summary_lines() + ([] if job.quiet else getattr(sink, "notes", [])):
+    rate_lines = rates.summary_lines() if rates is not None else []
+    for line in list(src.warnings) + table_converter.summary_lines() + rate_lines + \
+            ([] if job.quiet else getattr(sink, "notes", [])):
         say(line)
     return FileResult(tuple(say.lines))
 

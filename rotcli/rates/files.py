@@ -50,9 +50,12 @@ def find_time(src, first, time, time_unit):
         if values is None:
             return None, None
         tc = values.col
-    if values is None:
-        raise RotcliUsageError(f"{src.name}: --time {name!r} does not hold times (numbers, SECS+NSECS or "
-                               "ISO-8601 text)", option="--time")
+    if values is None:  # numbers with empty cells (their rows get NaN rates), else a data error
+        from ..io.timecols import unit_from_name, unit_from_values
+
+        v = _times_with_gaps(tc, first, f"{src.name}: ")
+        found = unit_from_name(tc.parts[0]) or unit_from_values(v[np.isfinite(v)])[0]
+        return tc, time_unit or own_unit or found
     found = values.unit if values.kind == "number" else "ns"
     return tc, (time_unit or own_unit or found) if values.kind == "number" else "ns"
 
@@ -70,7 +73,7 @@ def exact_text(tc, unit, first) -> bool:
     return found is not None and found[1] <= 9 - PLACES[unit]
 
 
-def batch_times(tc, unit, batch, decimal=None):
+def batch_times(tc, unit, batch, decimal=None, where=""):
     """The batch's times: int64 or float64 numbers in ``unit``; with ``decimal`` (the text's
     own unit) exact int64 ns."""
     from ..io.timecols import SCALE, resolve
@@ -82,10 +85,31 @@ def batch_times(tc, unit, batch, decimal=None):
             return found[0]
     values = resolve(tc, batch.column)
     if values is None:
-        raise RotcliUsageError(f"time column {tc.label!r} does not hold times in every row", option="--time")
+        return _times_with_gaps(tc, batch, where)
     if decimal is not None:  # whole numbers of the text's unit in this batch
         return values.values.astype(np.int64) * np.int64(SCALE["ns"] // SCALE[decimal])
     return values.values
+
+
+def _times_with_gaps(tc, batch, where=""):
+    """Numbers with empty cells (NaN: those rows get NaN rates, as a NaN rotation does); other
+    text is a data error naming the column."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    from ..errors import RotcliError
+    from ..io.arrays import float_column_to_numpy
+
+    col = batch.column(tc.parts[0])
+    if len(tc.parts) == 1 and pa.types.is_string(col.type):
+        t = pc.utf8_trim_whitespace(col)
+        try:
+            t = pc.if_else(pc.equal(t, ""), pa.scalar(None, pa.string()), t)
+            return float_column_to_numpy(t.cast(pa.float64()))
+        except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
+            pass
+    raise RotcliError(f"{where}time column {tc.label!r} holds text that is not a time (numbers, SECS+NSECS or "
+                      "ISO-8601); give the time column with --time")
 
 
 class ConvertRates:
@@ -121,6 +145,7 @@ class ConvertRates:
         self.values = {}  # (group, option) -> (pending rows, 3) rates, NaN until known
         self.rows_in = 0
         self.tell = tell
+        self.nan_times = 0  # rows without a time: NaN rates
 
     def bind(self, src, first) -> None:
         """Find the time column on the first batch (a usage error naming --time if none)."""
@@ -163,6 +188,12 @@ class ConvertRates:
             out.append((np.asarray(res.values), ~res.invalid))
         return out
 
+    def summary_lines(self) -> list[str]:
+        if not self.nan_times:
+            return []
+        return [f"warning: {self.where}{self.nan_times} row(s) have no time in {self.tcol.label!r}: their "
+                f"{' and '.join(r.option for r in self.rates)} columns are NaN (their neighbours take one-sided differences)"]
+
     def empty(self, src, batch, out):
         """A header-only input: the output's columns, no rows."""
         if self.tcol is None:
@@ -204,7 +235,9 @@ class ConvertRates:
         all known, with their rate columns (None when there are none yet)."""
         quats = self.group_quats(batch) if quats is None else quats
         n = batch.num_rows
-        t = batch_times(self.tcol, self.unit, batch, self.decimal)
+        t = batch_times(self.tcol, self.unit, batch, self.decimal, self.where)
+        if t.dtype.kind == "f":
+            self.nan_times += int(np.count_nonzero(~np.isfinite(t)))
         self._grow(out, n)
         for label, rows in self._tracks(batch).items():
             self._feed(label, rows + self.rows_in, t[rows], [(q[rows], v[rows]) for q, v in quats], final=False)
