@@ -192,7 +192,8 @@ class ConvertRates:
         if not self.nan_times:
             return []
         return [f"warning: {self.where}{self.nan_times} row(s) have no time in {self.tcol.label!r}: their "
-                f"{' and '.join(r.option for r in self.rates)} columns are NaN (their neighbours take one-sided differences)"]
+                f"{' and '.join(r.option for r in self.rates)} columns are NaN (their neighbours take "
+                "one-sided differences)"]
 
     def empty(self, src, batch, out):
         """A header-only input: the output's columns, no rows."""
