@@ -107,6 +107,19 @@ def test_convert_epoch_decimal_times_exact(tmp_path):
     assert angle_between(cols(read(r.out), ["iw", "ix", "iy", "iz"]), q).max() < 1e-12
 
 
+@pytest.mark.parametrize("engine", ENGINES)
+def test_convert_single_precision(tmp_path, engine):
+    """--precision single: within 1e-5 relative at 0.04 rad a step (docs/rates.md: float32
+    quaternions resolve about 6e-8 rad, so finer steps need double)."""
+    t = np.arange(1200) * 0.02
+    q, rot = constant_track(t, W_CONST)
+    path = write_csv(tmp_path / "s.csv", t, q)
+    r = run(["convert", path, "--to", "quat", "--angvel", "world", "--precision", "single", "--device", engine, "-q"])
+    assert r.code == 0, r.err
+    w = cols(read(r.out), ["wx", "wy", "wz"])
+    assert np.abs(w - rot.apply(W_CONST)).max() < 1e-5 * np.linalg.norm(W_CONST)
+
+
 def test_convert_deg_and_out_columns(const_file):
     """:deg gives deg/s; --out-columns names the rate columns after the group's own."""
     path, t, _ = const_file
@@ -336,6 +349,24 @@ def test_resample_constant_rate_both_methods(const_file):
         assert r.code == 0, r.err
         w = cols(read(r.out), ["wx", "wy", "wz"])
         np.testing.assert_allclose(w, np.broadcast_to(W_CONST, w.shape), rtol=0, atol=1e-10)
+
+
+def test_resample_by_tracks(tracks_file):
+    """resample --by: each track's curve alone (two interleaved tracks at different constant
+    rates; 'a' changes rate across its gap, so its rows are checked away from the gap)."""
+    path, want, _ = tracks_file
+    r = run(["resample", path, "--by", "body", "--rate", "50", "--method", "squad", "--angvel", "body", "-q",
+             "--max-gap", "0.1"])
+    assert r.code == 0, r.err
+    tab = read(r.out)
+    w = cols(tab, ["wx", "wy", "wz"])
+    body, t = np.array(tab.column("body").to_pylist()), tab.column("t").to_numpy()
+    np.testing.assert_allclose(w[body == "b"], np.tile([1.1, -0.4, 0.8], ((body == "b").sum(), 1)), rtol=0, atol=1e-9)
+    a = w[body == "a"]
+    ok = np.isfinite(a).all(axis=1)
+    assert (~ok).sum() >= 20  # NaN inside a's 0.5 s gap (--max-gap)
+    early = ok & (t[body == "a"] < t[body == "a"][~ok].min() - 0.2)
+    np.testing.assert_allclose(a[early], np.tile([0.3, 0.2, -1.0], (early.sum(), 1)), rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize("engine", ENGINES)
