@@ -20,6 +20,7 @@ from .options import no_time_column, place, rate_names
 from .samples import RateStream
 
 QUAT = parse_spec("quat")
+HELD_NOTE_ROWS = 1_000_000  # rows held for a waiting --by track before a note says so
 
 
 def check_layout(plan, rates) -> None:
@@ -146,6 +147,7 @@ class ConvertRates:
         self.rows_in = 0
         self.tell = tell
         self.nan_times = 0  # rows without a time: NaN rates
+        self.held_noted = False
 
     def bind(self, src, first) -> None:
         """Find the time column on the first batch (a usage error naming --time if none)."""
@@ -284,6 +286,12 @@ class ConvertRates:
         held = [w[0] for w in self.waiting.values() if w]
         total = sum(t.num_rows for t in self.pending)
         m = (min(held) - self.base) if held else total
+        if total - m > HELD_NOTE_ROWS and not self.held_noted and self.tell is not None:
+            self.held_noted = True
+            label = next(k for k, w in self.waiting.items() if w and w[0] == min(held))
+            self.tell(f"note: {self.where}--by track {label!r} waits for its next rows since data row "
+                      f"{min(held) + 1}: the {total - m:,} rows after it are held in memory until it has them or "
+                      "the file ends (a file in time order streams in bounded memory)")
         if m <= 0:
             return None
         table = pa.concat_tables(self.pending, promote_options="default") if len(self.pending) > 1 else self.pending[0]
