@@ -103,6 +103,15 @@ def time_candidates(columns: Sequence[str]) -> list[TimeCol]:
     return out
 
 
+def default_time_column(src, time_col):
+    """``time_col``, else the input's own (BVH: 'time'; TUM/KITTI/EuRoC), else None."""
+    if time_col is not None:
+        return time_col
+    if getattr(src, "hierarchy_text", None) is not None:
+        return "time"
+    return getattr(src, "time_column", None)
+
+
 def parse_time_option(text: str, columns: Sequence[str], source: str) -> TimeCol:
     """``--time COL`` or ``--time SECS+NSECS`` -> TimeCol (usage error naming the columns)."""
     cols = [str(c) for c in columns]

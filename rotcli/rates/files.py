@@ -38,8 +38,7 @@ def split_out_columns(out_groups, groups, dst, rates):
 def find_time(src, first, time, time_unit):
     """(TimeCol, unit) of the input's time column as resample finds it: ``--time``, else the
     format's own, else the one `rotcli info` names, chosen on the first batch; None if none."""
-    from ..io.timecols import choose, parse_time_option, resolve
-    from ..resampling.files import default_time_column
+    from ..io.timecols import choose, default_time_column, parse_time_option, resolve
 
     own_unit = getattr(src, "time_unit", None)
     name = default_time_column(src, time)  # --time, else the format's own (BVH: time; TUM, EuRoC)

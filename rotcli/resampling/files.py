@@ -20,7 +20,8 @@ from ..conversion.relative import reference_index
 from ..errors import RotcliError, RotcliUsageError
 from ..io import find_groups, infer_types, open_table, resolve_names, resolve_time
 from ..io.budget import WholeFile, output_bound
-from ..io.timecols import OwnTimes, choose, describe, own_unit, parse_time_option, resolve, time_candidates, times_in
+from ..io.timecols import (OwnTimes, choose, default_time_column, describe, own_unit, parse_time_option, resolve,
+                           time_candidates, times_in)
 from ..timebase import MAX_SAMPLES, check_time_base, exact, seconds
 from .tables import require_rows, resample_table
 
@@ -272,15 +273,6 @@ def _curve_rates(job, source):
 
 def _ignore(line) -> None:
     """quiet: notes are not shown."""
-
-
-def default_time_column(src, time_col):
-    """``time_col``, else the input's own (BVH: 'time'; TUM/KITTI/EuRoC), else None."""
-    if time_col is not None:
-        return time_col
-    if getattr(src, "hierarchy_text", None) is not None:
-        return "time"
-    return getattr(src, "time_column", None)
 
 
 def _bvh_columns(src, rotation_columns):
