@@ -154,7 +154,7 @@ def prepare(input, ropts, converter, *, col_groups=None, from_spec=None, shown=N
         view = g.spec if shown is None else (None if shown == "speed" else shown)
         track, marks = _analyse(converter, a, g.spec, view, x, unwrap, main.name, with_marks=True)
         groups.append(GroupPlot(name=_group_name(g, len(groups)), columns=tuple(g.columns), spec=g.spec,
-                                shown=view, labels=_labels(g, view), ylabel=_ylabel(view, unwrap),
+                                shown=view, labels=_labels(g, view), ylabel=_ylabel(view, unwrap, tb.speed_unit),
                                 main=track, marks=marks))
     marks_gaps = gaps(x) if tb.has_time else np.empty(0, dtype=np.int64)
     for gp in groups:
@@ -354,11 +354,11 @@ _NAMES = {"quat": "quaternion", "matrix": "rotation matrix", "rotvec": "rotation
           "mrp": "modified Rodrigues parameters", "gibbs": "Gibbs vector", "6d": "6D (first two matrix columns)"}
 
 
-def _ylabel(shown, unwrap):
+def _ylabel(shown, unwrap, speed_unit="deg/s"):
     if shown is None:
         return ""
     if isinstance(shown, RatesView):
-        return f"angular velocity\n{shown.frame} (deg/s)"
+        return f"angular velocity\n{shown.frame} ({speed_unit})"
     unit = "deg" if shown.degrees else "rad"
     if shown.kind == "euler":
         how = "intrinsic" if shown.layout.isupper() else "extrinsic"
