@@ -41,6 +41,8 @@ __all__ = [
     "angular_acceleration",
     "integrate",
     "RateStream",
+    "integrate_file",
+    "IntegrateJob",
     "compare",
     "compare_files",
     "CompareJob",
@@ -130,6 +132,10 @@ def __getattr__(name):
         from .comparison import files
 
         return getattr(files, name)
+    if name in ("integrate_file", "IntegrateJob"):
+        from .rates import integrate_file
+
+        return getattr(integrate_file, name)
     if name in ("compare", "estimate_time_offset"):
         from .comparison import api
 

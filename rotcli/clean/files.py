@@ -129,6 +129,19 @@ class ConvertStage:
         out = self.tc.convert_batch(item.batch, quats=item.quats)
         return with_marks(out, item.marks, self.placed) if self.opts.mark else out
 
+    def output_columns(self) -> list:
+        """The output's column names: the converter's, each group's mark column after it."""
+        cols = list(self.tc.output_columns)
+        for name, after in self.placed:
+            cols.insert(cols.index(after) + 1, name)
+        return cols
+
+    @staticmethod
+    def rate_quats(item: Cleaned, groups) -> list:
+        """[(quaternions, valid)] of ``groups`` for the rate columns (rotcli.rates.files): the
+        cleaned rotations, a NaN row (missing, rejected, a gap) not valid."""
+        return [(item.quats[gi], np.isfinite(item.quats[gi]).all(axis=1)) for gi in groups]
+
     def empty(self, batch):
         """The output of an input without rows (the header, mark columns included)."""
         n = len(self.groups)

@@ -126,6 +126,11 @@ class CleanOptions:
         return any(v is not None for v in (self.smoothing, self.limit, self.fill, self.taring)) or self.mark
 
     @property
+    def changes_rotations(self) -> bool:
+        """Whether an operation changes the rotations (all but --mark alone)."""
+        return any(v is not None for v in (self.smoothing, self.limit, self.fill, self.taring))
+
+    @property
     def needs_times(self) -> bool:
         """Every operation but ``mean:N`` (and --mark alone) needs the track's times."""
         return (self.limit is not None or self.fill is not None or self.taring is not None

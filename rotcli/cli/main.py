@@ -28,6 +28,7 @@ COMMANDS = {
     "compare": "compare",
     "guess": "guess",
     "mean": "mean",
+    "integrate": "integrate",
 }
 
 
@@ -54,6 +55,7 @@ def cli(debug):
       rotcli convert poses.csv -o euler.csv --from quat:xyzw --to euler:ZYX:deg
       rotcli resample track.csv -o track_100hz.csv --time t --rate 100
       rotcli info track.csv
+      rotcli integrate imu.csv -c gx,gy,gz --unit deg --to quat -o orientation.csv
       rotcli plot track.csv --as euler:ZYX:deg -o track.png
       rotcli compare gt.txt:tum est.txt:tum --align-positions se3 --delta 1s
       rotcli guess imu.csv --gyro gx,gy,gz

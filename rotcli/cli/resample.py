@@ -10,6 +10,7 @@ from .io_options import input_options, layout_options, output_options, read_opti
 from .options import CONTEXT_SETTINGS, SPEC, debug_option, engine_options, frame_options, note
 from .progress import Progress
 from .skeleton_options import skeleton_from, skeleton_options
+from .rate_options import rate_options
 
 
 @click.command("resample", context_settings=CONTEXT_SETTINGS)
@@ -57,6 +58,7 @@ from .skeleton_options import skeleton_from, skeleton_options
 @click.option("--sort", is_flag=True, help="Sort rows by time first (otherwise unsorted times are an error).")
 @click.option("--dedupe", type=click.Choice(["first", "last"]), default=None,
               help="Keep the first or last of rows with the same time (otherwise an error).")
+@rate_options
 @engine_options
 @layout_options
 @frame_options
@@ -70,7 +72,7 @@ from .skeleton_options import skeleton_from, skeleton_options
 def resample(inputs, time_col, rate, step, times_file, method, from_spec, columns, to_spec, out_columns,
              time_unit, start, end, extrapolate, by, max_gap, max_samples, angle_units, sort, dedupe, device, precision,
              progress, quiet, axes, pre, post, invert, relative_to, drop_reference, unwrap, position,
-             times_output, **io_kwargs):
+             times_output, angvel, angacc, **io_kwargs):
     """Resample the rotation tracks of INPUT onto a new time base.
 
     Rotations are interpolated with slerp or squad (C1 at every key, also on uneven time
@@ -93,6 +95,7 @@ def resample(inputs, time_col, rate, step, times_file, method, from_spec, column
       rotcli resample euroc.csv --input-format euroc --rate 20 --output-format tum -o poses.txt
       rotcli resample imus.sto --time time --rate 200 --to euler:ZXY:deg --relative-to pelvis_imu
       rotcli resample fleet/ -o out/ --time t --rate 50 --by robot,run --jobs 2
+      rotcli resample track.csv --rate 200 --angvel body -o gyro.csv     (squad's own rate)
 
     \b
     Frames (docs/frames.md): --axes, then --pre/--post, then --relative-to, then --invert,
@@ -112,7 +115,7 @@ def resample(inputs, time_col, rate, step, times_file, method, from_spec, column
         sort=sort, dedupe=dedupe, device=device, precision=precision, quiet=quiet, axes=axes, pre=pre,
         post=post, invert=invert, relative_to=relative_to, drop_reference=drop_reference, unwrap=unwrap,
         position=position, times_output=times_output, clean=clean,
-        skeleton=skeleton_from(io_kwargs),
+        skeleton=skeleton_from(io_kwargs), angvel=angvel, angacc=angacc,
         read=read_options_from(io_kwargs), write=write_options_from(io_kwargs),
     )
     if run_if_dataset("resample", inputs, io_kwargs, job):

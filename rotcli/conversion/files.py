@@ -78,7 +78,10 @@ class RotationOptions:
     write: WriteOptions = field(default_factory=WriteOptions)
     quiet: bool = False
     clean: object = None  # rotcli.CleanOptions: --smooth/--despike/--fill/--mark/--tare (docs/clean.md)
+    angvel: str | None = None
+    angacc: str | None = None
     frame: object = field(init=False, default=None, compare=False, repr=False)
+    rates: tuple = field(init=False, default=(), compare=False, repr=False)
 
     def __post_init__(self):
         put = object.__setattr__
@@ -93,6 +96,9 @@ class RotationOptions:
         put(self, "position", tuple(self.position))
         check_relative(self.relative_to, self.drop_reference)
         put(self, "frame", build_frame(self.axes, self.pre, self.post, self.invert))
+        from ..rates.options import rate_options  # --angvel/--angacc (docs/rates.md)
+
+        put(self, "rates", rate_options(self.angvel, self.angacc))
 
     @property
     def device_named(self) -> bool:
@@ -108,13 +114,28 @@ class RotationOptions:
 @dataclass(frozen=True)
 class ConvertJob(RotationOptions):
     """A conversion: the shared :class:`RotationOptions`, and ``keep_input``, ``sign`` (keep,
-    positive, continuous), ``strict``, ``time``/``time_unit`` (TUM/KITTI/EuRoC output)."""
+    positive, continuous), ``strict``, ``time``/``time_unit`` (TUM/KITTI/EuRoC output, and the
+    times of ``angvel``/``angacc``), ``by``/``max_gap`` (seconds; the tracks and gaps of the rates)."""
 
     keep_input: bool = False
     sign: str | None = None
     strict: bool = False
     time: str | None = None
     time_unit: str | None = None
+    by: Sequence[str] | str | None = None
+    max_gap: str | float | None = None
+
+    def __post_init__(self):
+        super().__post_init__()
+        by = self.by.split(",") if isinstance(self.by, str) else self.by
+        object.__setattr__(self, "by", tuple(c.strip() for c in by) if by else None)
+        filling = self.clean is not None and self.clean.fill is not None
+        if self.by and not self.rates:
+            raise RotcliUsageError("convert's --by says where the tracks of --angvel/--angacc are; give one of those",
+                                   option="--by")
+        if self.max_gap is not None and not (self.rates or filling):
+            raise RotcliUsageError("convert's --max-gap says where the gaps of --angvel/--angacc or --fill are; "
+                                   "give one of those", option="--max-gap")
 
 
 @dataclass(frozen=True)
@@ -191,6 +212,10 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
     plan = job.output_plan(output, keep_input=job.keep_input)
     if job.clean is not None:
         job.clean.check_layout(plan.layout)
+    if job.rates:  # --angvel/--angacc add columns: a table only
+        from ..rates.files import check_layout
+
+        check_layout(plan, job.rates)
     if job.to_spec is None and plan.layout is None:
         raise RotcliUsageError("--to SPEC is required: the output representation (e.g. quat, euler:ZYX:deg)",
                                option="--to")
@@ -206,9 +231,14 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
         positions = plan.positions(groups, job.frame, job.relative_to, tell)
         if not job.quiet:
             say_renamed(src, say)
+        out_columns, rate_names = plan.out_columns(job.out_columns), None
+        if job.rates:
+            from ..rates.files import split_out_columns
+
+            out_columns, rate_names = split_out_columns(out_columns, groups, plan.dst(job.to_spec), job.rates)
         table_converter = TableConverter(
             src.columns, [(g.columns, g.spec, g.prefix) for g in groups], plan.dst(job.to_spec),
-            out_columns=plan.out_columns(job.out_columns), converter=converter, sign=job.sign,
+            out_columns=out_columns, converter=converter, sign=job.sign,
             strict=job.strict, keep_input=job.keep_input, source_name=src.name, unwrap=plan.unwrap,
             frame=job.frame, relative_to=job.relative_to, drop_reference=job.drop_reference,
             positions=positions,
@@ -216,36 +246,63 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
         stage = None
         if job.clean is not None and job.clean.active:  # between the frames and the output (rotcli/clean)
             stage = job.clean.convert_stage(src, table_converter, groups, plan, job, say, tell)
+        rates = None
+        if job.rates:  # after the frame and clean, before the output is written (docs/rates.md)
+            from ..rates.files import ConvertRates
+
+            rates = ConvertRates(job.rates, table_converter, [g.prefix for g in groups], job.time, job.time_unit,
+                                 job.by, job.max_gap, src.name, rate_names, tell,
+                                 columns=stage.output_columns() if stage is not None else None)
         if plan.layout is None:
             src.keep_header_text(write)
         with plan.open(write, [input], frames=getattr(src, "frames", None)) as sink:
-            _stream(src, sink, table_converter, job, tell, progress, stage)
+            _stream(src, sink, table_converter, job, tell, progress, stage, rates)
         progress.close()
-    for line in list(src.warnings) + table_converter.summary_lines() + ([] if job.quiet else getattr(sink, "notes", [])):
+    rate_lines = rates.summary_lines() if rates is not None else []
+    for line in list(src.warnings) + table_converter.summary_lines() + rate_lines + \
+            ([] if job.quiet else getattr(sink, "notes", [])):
         say(line)
     return FileResult(tuple(say.lines))
 
 
-def _stream(src, sink, table_converter, job, tell, progress, stage=None) -> None:
+def _stream(src, sink, table_converter, job, tell, progress, stage=None, rates=None) -> None:
     """Every batch of ``src`` through ``table_converter`` into ``sink``; with no device named,
     the device is chosen once the input's row count says whether it is small (job_rows).
-    ``stage``: the clean options' (rotcli.clean.files.ConvertStage), between the two."""
+    ``stage``: the clean options' (rotcli.clean.files.ConvertStage), between the two;
+    ``rates``: the rate columns (rotcli.rates.files.ConvertRates), of the cleaned rotations."""
     batches = read_ahead(src.batches(numeric=table_converter.numeric_columns))
     if table_converter.converter is None:
         rows, batches = job_rows(src, batches)
         table_converter.converter = open_converter(job.device, job.precision, tell, rows=rows)
     wrote = False
     if stage is not None:
-        for out in stage.tables(batches, progress):
+        for item in stage.cleaned(batches, progress):
+            out = stage.output(item)
+            if rates is not None:
+                if rates.tcol is None:
+                    rates.bind(src, item.batch)
+                out = rates.push(item.batch, out, quats=stage.rate_quats(item, rates.groups))
+            if out is not None:
+                sink.write(out)
+                wrote = True
+    for batch in batches if stage is None else ():
+        out = table_converter.convert_batch(batch)
+        if rates is not None:
+            if rates.tcol is None:
+                rates.bind(src, batch)
+            out = rates.push(batch, out)
+        if out is not None:
             sink.write(out)
             wrote = True
-    for batch in batches if stage is None else ():
-        sink.write(table_converter.convert_batch(batch))
-        wrote = True
         progress.update(batch.num_rows)
+    last = rates.finish() if rates is not None and rates.tcol is not None else None
+    if last is not None:
+        sink.write(last)
+        wrote = True
     if not wrote:
         empty = _empty_batch(src.columns, table_converter.numeric_columns)
-        sink.write(stage.empty(empty) if stage is not None else table_converter.convert_batch(empty))
+        out = stage.empty(empty) if stage is not None else table_converter.convert_batch(empty)
+        sink.write(out if rates is None else rates.empty(src, empty, out))
 
 
 def say_renamed(src, say) -> None:

@@ -20,7 +20,8 @@ from ..conversion.relative import reference_index
 from ..errors import RotcliError, RotcliUsageError
 from ..io import find_groups, infer_types, open_table, resolve_names, resolve_time
 from ..io.budget import WholeFile, output_bound
-from ..io.timecols import OwnTimes, choose, describe, own_unit, parse_time_option, resolve, time_candidates, times_in
+from ..io.timecols import (OwnTimes, choose, default_time_column, describe, own_unit, parse_time_option, resolve,
+                           time_candidates, times_in)
 from ..timebase import MAX_SAMPLES, check_time_base, exact, seconds
 from .streaming import plan_stream
 from .tables import require_rows, resample_table
@@ -94,6 +95,7 @@ class _SourcePlan:
     linear: list
     angle_units: dict
     declared_angle_unit: str | None
+    rate_names: list | None = None  # --out-columns' names of the rate columns, per group
 
 
 def resample_file(input, output, job: ResampleJob, *, on_note=None, progress=None) -> FileResult:
@@ -134,6 +136,15 @@ def resample_file(input, output, job: ResampleJob, *, on_note=None, progress=Non
     plan = job.output_plan(output, by=job.by, times_file=job.times)
     if job.clean is not None:
         job.clean.check_layout(plan.layout)
+    if job.rates:  # --angvel/--angacc add columns: a table only
+        from ..rates.files import check_layout
+
+        check_layout(plan, job.rates)
+        if job.clean is not None and job.clean.changes_rotations:
+            raise RotcliUsageError(
+                f"{job.rates[0].option} with --smooth/--despike/--fill/--tare: resample's rates are its curve's, "
+                "not the cleaned rotations'; resample with the clean options first, then convert --angvel/--angacc "
+                "the output", option=job.rates[0].option)
     # A named device is set up (and checked) first; the default waits for the row count, so
     # that a small input never starts OpenCL nor waits for a kernel build (as convert)
     converter = open_converter(job.device, job.precision, tell) if job.device_named else None
@@ -191,7 +202,11 @@ def _plan_source(src, plan, job, say, tell) -> _SourcePlan:
         plan.pose.drop_gaps = True  # no 'nan' lines in TUM/KITTI/EuRoC
     if not job.quiet:
         say_renamed(src, say)
-    out_groups = plan.out_columns(job.out_columns)
+    out_groups, rate_names = plan.out_columns(job.out_columns), None
+    if job.rates:  # --angvel/--angacc: --out-columns may name the rate columns too
+        from ..rates.files import split_out_columns
+
+        out_groups, rate_names = split_out_columns(out_groups, groups, plan.dst(job.to_spec), job.rates)
     if out_groups and len(out_groups) != len(groups):
         raise RotcliUsageError(
             f"--out-columns was given {len(out_groups)} time(s) but there are {len(groups)} "
@@ -210,7 +225,7 @@ def _plan_source(src, plan, job, say, tell) -> _SourcePlan:
     linear += [c for _, triple in positions for c in triple if c not in linear]
     declared = getattr(getattr(src, "header", None), "angle_unit", None)
     return _SourcePlan(time_col, by_cols, own_unit, list(time_parts), groups, specs, positions, rotation_columns, linear,
-                       units, declared)
+                       units, declared, rate_names)
 
 
 def pick_time(table, time_col, source_name: str, time_unit, own_unit, tell=None):
@@ -265,21 +280,21 @@ def _resample_whole(table, src, plan, job, source: _SourcePlan, new_times, conve
         max_samples=bound, frame=job.frame, relative_to=job.relative_to,
         drop_reference=job.drop_reference, positions=source.positions, linear=source.linear,
         angle_units=source.angle_units, declared_angle_unit=source.declared_angle_unit,
-        on_note=tell or _ignore, clean=job.clean,
+        on_note=tell or _ignore, clean=job.clean, rates=_curve_rates(job, source),
     )
+
+
+def _curve_rates(job, source):
+    """--angvel/--angacc: the rates of the curve drawn (rotcli/rates/resampled.py), or None."""
+    if not job.rates:
+        return None
+    from ..rates.resampled import CurveRates
+
+    return CurveRates(job.rates, source.rate_names)
 
 
 def _ignore(line) -> None:
     """quiet: notes are not shown."""
-
-
-def default_time_column(src, time_col):
-    """``time_col``, else the input's own (BVH: 'time'; TUM/KITTI/EuRoC), else None."""
-    if time_col is not None:
-        return time_col
-    if getattr(src, "hierarchy_text", None) is not None:
-        return "time"
-    return getattr(src, "time_column", None)
 
 
 def _bvh_columns(src, rotation_columns):
