@@ -74,106 +74,61 @@ __all__ = [
     "__version__",
 ]
 
-# rotcli name -> (module under rotcli.skeleton, its name): docs/skeleton.md
-_SKELETON = {
-    "Skeleton": ("hierarchy", "Skeleton"),
-    "Bvh": ("hierarchy", "Bvh"),
-    "read_bvh": ("hierarchy", "read_bvh"),
-    "forward_kinematics": ("kinematics", "forward"),
-    "inverse_kinematics": ("kinematics", "inverse"),
-    "rewrite_bvh_orders": ("channels", "rewrite_orders"),
-    "scale_bvh_positions": ("channels", "scale_positions"),
-    "bvh_to_table": ("tables", "to_table"),
-    "table_to_bvh": ("tables", "from_table"),
+# rotcli name -> (the module it lives in, its name there); imported on first use, so that
+# `import rotcli` stays cheap (tests/test_clean_means.py, tests/test_small_jobs.py).
+_WHERE = {
+    "convert": ("conversion.tables", "convert"),
+    "convert_table": ("conversion.tables", "convert_table"),
+    "convert_file": ("conversion.files", "convert_file"),
+    "ConvertJob": ("conversion.files", "ConvertJob"),
+    "Converter": ("conversion.arrays", "Converter"),
+    "resample": ("resampling.arrays", "resample"),
+    "resample_table": ("resampling.tables", "resample_table"),
+    "resample_file": ("resampling.files", "resample_file"),
+    "ResampleJob": ("resampling.files", "ResampleJob"),
+    "guess_file": ("guessing.files", "guess_file"),
+    "GuessJob": ("guessing.files", "GuessJob"),
+    "Frame": ("frames", "Frame"),
+    "angular_velocity": ("rates", "angular_velocity"),
+    "angular_acceleration": ("rates", "angular_acceleration"),
+    "integrate": ("rates", "integrate"),
+    "RateStream": ("rates", "RateStream"),
+    "integrate_file": ("rates.integrate_file", "integrate_file"),
+    "IntegrateJob": ("rates.integrate_file", "IntegrateJob"),
+    "compare": ("comparison.api", "compare"),
+    "estimate_time_offset": ("comparison.api", "estimate_time_offset"),
+    "compare_files": ("comparison.files", "compare_files"),
+    "CompareJob": ("comparison.files", "CompareJob"),
+    "align_rotations": ("comparison.align", "align_rotations"),
+    "align_positions": ("comparison.align", "umeyama"),
+    "error_statistics": ("comparison.metrics", "statistics"),
+    "parse_spec": ("specs", "parse_spec"),
+    "list_devices": ("engine.device", "list_devices"),
+    "RotcliError": ("errors", "RotcliError"),
+    # docs/skeleton.md
+    "Skeleton": ("skeleton.hierarchy", "Skeleton"),
+    "Bvh": ("skeleton.hierarchy", "Bvh"),
+    "read_bvh": ("skeleton.hierarchy", "read_bvh"),
+    "forward_kinematics": ("skeleton.kinematics", "forward"),
+    "inverse_kinematics": ("skeleton.kinematics", "inverse"),
+    "rewrite_bvh_orders": ("skeleton.channels", "rewrite_orders"),
+    "scale_bvh_positions": ("skeleton.channels", "scale_positions"),
+    "bvh_to_table": ("skeleton.tables", "to_table"),
+    "table_to_bvh": ("skeleton.tables", "from_table"),
+    # docs/clean.md
+    **{name: ("clean", name) for name in ("lowpass", "moving_mean", "MovingMean", "despike", "fill",
+                                          "rotation_mean", "track_means", "tare", "CleanOptions", "MeanJob",
+                                          "mean_file")},
 }
-
-_CLEAN = ("lowpass", "moving_mean", "MovingMean", "despike", "fill", "rotation_mean", "track_means", "tare",
-          "CleanOptions", "MeanJob", "mean_file")
 
 
 def __getattr__(name):
-    if name in ("convert", "convert_table"):
-        from .conversion import tables
+    if name not in _WHERE:
+        raise AttributeError(f"module 'rotcli' has no attribute {name!r}")
+    import importlib
 
-        return getattr(tables, name)
-    if name in ("convert_file", "ConvertJob"):
-        from .conversion import files
-
-        return getattr(files, name)
-    if name in ("guess_file", "GuessJob"):
-        from .guessing import files as guess_files
-
-        return getattr(guess_files, name)
-    if name in ("resample_file", "ResampleJob"):
-        from .resampling import files
-
-        return getattr(files, name)
-    if name == "Converter":
-        from .conversion.arrays import Converter
-
-        return Converter
-    if name == "resample":
-        from .resampling.arrays import resample
-
-        return resample
-    if name == "resample_table":
-        from .resampling.tables import resample_table
-
-        return resample_table
-    if name == "Frame":
-        from .frames import Frame
-
-        return Frame
-    if name in ("angular_velocity", "angular_acceleration", "integrate", "RateStream"):
-        from . import rates
-
-        return getattr(rates, name)
-    if name in ("compare_files", "CompareJob"):
-        from .comparison import files
-
-        return getattr(files, name)
-    if name in ("integrate_file", "IntegrateJob"):
-        from .rates import integrate_file
-
-        return getattr(integrate_file, name)
-    if name in ("compare", "estimate_time_offset"):
-        from .comparison import api
-
-        return getattr(api, name)
-    if name == "align_rotations":
-        from .comparison.align import align_rotations
-
-        return align_rotations
-    if name == "align_positions":
-        from .comparison.align import umeyama
-
-        return umeyama
-    if name == "error_statistics":
-        from .comparison.metrics import statistics
-
-        return statistics
-    if name == "parse_spec":
-        from .specs import parse_spec
-
-        return parse_spec
-    if name == "list_devices":
-        from .engine.device import list_devices
-
-        return list_devices
-    if name in _SKELETON:
-        import importlib
-
-        mod, attr = _SKELETON[name]
-        return getattr(importlib.import_module(f"rotcli.skeleton.{mod}"), attr)
-    if name in _CLEAN:
-        from . import clean
-
-        return getattr(clean, name)
-    if name == "RotcliError":
-        from .errors import RotcliError
-
-        return RotcliError
-    raise AttributeError(f"module 'rotcli' has no attribute {name!r}")
+    module, attr = _WHERE[name]
+    return getattr(importlib.import_module(f"rotcli.{module}"), attr)
 
 
 def __dir__():

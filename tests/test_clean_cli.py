@@ -350,7 +350,7 @@ def small(tmp_path_factory):
     (["--tare", "2:1"], 2, "START must be a time not after END"),
     (["--tare", "0:1:sideways"], 2, "the mode is one of world, body, heading"),
     (["--despike", "-3"], 2, "DEG_PER_S must be a positive angular speed"),
-    (["--max-gap", "0.1"], 2, "--max-gap needs --fill"),
+    (["--max-gap", "0.1"], 2, "--max-gap says where the gaps of --angvel/--angacc or --fill are"),
     (["--mark", "--output-format", "tum"], 2, "--mark adds a column"),
     (["--smooth", "mean:3", "--relative-to", "b_"], 2, "do not work with --relative-to"),
 ])

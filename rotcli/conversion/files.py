@@ -243,16 +243,7 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
             frame=job.frame, relative_to=job.relative_to, drop_reference=job.drop_reference,
             positions=positions,
         )
-        stage = None
-        if job.clean is not None and job.clean.active:  # between the frames and the output (rotcli/clean)
-            stage = job.clean.convert_stage(src, table_converter, groups, plan, job, say, tell)
-        rates = None
-        if job.rates:  # after the frame and clean, before the output is written (docs/rates.md)
-            from ..rates.files import ConvertRates
-
-            rates = ConvertRates(job.rates, table_converter, [g.prefix for g in groups], job.time, job.time_unit,
-                                 job.by, job.max_gap, src.name, rate_names, tell,
-                                 columns=stage.output_columns() if stage is not None else None)
+        stage, rates = _stages(src, table_converter, groups, plan, job, rate_names, say, tell)
         if plan.layout is None:
             src.keep_header_text(write)
         with plan.open(write, [input], frames=getattr(src, "frames", None)) as sink:
@@ -263,6 +254,22 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
             ([] if job.quiet else getattr(sink, "notes", [])):
         say(line)
     return FileResult(tuple(say.lines))
+
+
+def _stages(src, table_converter, groups, plan, job, rate_names, say, tell) -> tuple:
+    """(clean stage or None, rates or None): the clean options between the frames and the
+    output (rotcli/clean), then the rate columns of the cleaned rotations (docs/rates.md)."""
+    stage = None
+    if job.clean is not None and job.clean.active:
+        stage = job.clean.convert_stage(src, table_converter, groups, plan, job, say, tell)
+    rates = None
+    if job.rates:
+        from ..rates.files import ConvertRates
+
+        rates = ConvertRates(job.rates, table_converter, [g.prefix for g in groups], job.time, job.time_unit,
+                             job.by, job.max_gap, src.name, rate_names, tell,
+                             columns=stage.output_columns() if stage is not None else None)
+    return stage, rates
 
 
 def _stream(src, sink, table_converter, job, tell, progress, stage=None, rates=None) -> None:

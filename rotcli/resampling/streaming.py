@@ -32,7 +32,8 @@ from ..timebase import MAX_SAMPLES, exact, relative, seconds, unit_seconds
 from .arrays import _evaluate, _from_quat
 from .columns import counter, keys_as_given, plan_columns, wrap_like
 from .scan import Unstreamable, batch_kind, scan_input
-from .tables import _float_kind, _float_values, _output_layout, _plan_groups
+from .groupplan import output_layout, plan_groups
+from .tables import _float_kind, _float_values
 from .windows import _Track
 
 STREAM_BYTES = 128 << 20  # inputs from this size are streamed (ResampleJob.stream=None)
@@ -121,7 +122,7 @@ class Stream:
         from ..specs import parse_spec
 
         to = self.plan.dst(job.to_spec)
-        plans = _plan_groups(names, source.specs, parse_spec(to, "--to") if to is not None else None, None, source.time)
+        plans = plan_groups(names, source.specs, parse_spec(to, "--to") if to is not None else None, None, source.time)
         plans.frame = job.frame
         if not plans.groups:
             raise RotcliUsageError("no rotation group to resample: give the columns with -c/--columns",
@@ -149,7 +150,7 @@ class Stream:
         self.rules = plan_columns(kinds, lambda c: scan.columns[c].values(), (), source.declared_angle_unit,
                                   source.angle_units, self.where, tell or _ignore)
         self.window_rows = min(max(int(job.read.chunk_rows), 16), WINDOW_ROWS)
-        self.out_names = _output_layout(names, plans)
+        self.out_names = output_layout(names, plans)
         self.sink = sink
         self._tracks(src, progress)
         if self.worst is not None:

@@ -3,7 +3,6 @@ other columns (interpolated or held), tracks (``by``), and the output layout."""
 
 from __future__ import annotations
 
-from typing import Sequence
 
 import numpy as np
 
@@ -18,6 +17,7 @@ from ..timebase import (
 )
 from .arrays import EXTRAPOLATE, METHODS, _converter, _from_quat, _resample_sorted_track
 from .columns import keys_as_given, long_gap, plan_columns, resample_other
+from .groupplan import output_layout, plan_groups
 from .tracks import _track_label, _tracks
 
 
@@ -25,13 +25,6 @@ def _float_kind(arrow_type) -> bool:
     import pyarrow as pa
 
     return pa.types.is_floating(arrow_type)
-
-
-def _prefix(cols: Sequence[str]) -> str:
-    """The group's name prefix for default output names (as rotcli.io derives it)."""
-    from ..io import derive_prefix
-
-    return derive_prefix(list(cols))
 
 
 def _time_column(table, name):
@@ -164,7 +157,7 @@ def resample_table(
     check_time_base(rate, step, None if new_times is None else "given")
     require_rows(table, where)
     dst = parse_spec(to, "--to") if to is not None else None
-    plans = _plan_groups(names, groups, dst, out_columns, time)
+    plans = plan_groups(names, groups, dst, out_columns, time)
     if unwrap:
         for _, _, gdst, _, _ in plans.groups:
             check_unwrap_spec(gdst)
@@ -272,7 +265,7 @@ def resample_table(
         warn(f"warning: {tw}a gap of {gs:.6g} s between keys (rows {r1} and {r2}) is {gs / med:.0f}x the median "
              f"step ({med:.3g} s); {n_in} output row(s) inside gaps over 10x the median step are interpolated "
              f"across them; --max-gap {10 * med:.3g} leaves them NaN")
-    out_names = _output_layout(names, plans)
+    out_names = output_layout(names, plans)
     if plans.clean is not None:  # --mark: each group's mark column after its outputs
         out_names = plans.clean.mark_layout(out_names, [(g[4], g[3]) for g in plans.groups])
     if rates is not None:
@@ -297,95 +290,6 @@ def resample_table(
         else:
             cols[name] = pa.chunked_array([c for p in parts for c in p.chunks], type=table.column(name).type)
     return back(pa.table([cols[n] for n in out_names], names=out_names))
-
-
-class _Plans:
-    def __init__(self):
-        self.groups = []  # (columns, src, dst, out_names, prefix)
-        self.owned = set()
-        self.unwrap = False
-        self.frame = None  # rotcli.Frame
-        self.reference = None  # index of the --relative-to group
-        self.drop_reference = False
-        self.clean, self.clean_scale, self.say = None, 1.0, None  # rotcli.CleanOptions, s per time unit
-        self.positions = []  # (group index or None, (x, y, z)) that follow the frame
-        self.rates = None  # rotcli.rates.resampled.CurveRates
-
-
-def _plan_groups(names, groups, dst, out_columns, time) -> _Plans:
-    plans = _Plans()
-    if groups is None:
-        from ..io import discover_groups
-
-        found = discover_groups([n for n in names if n != time], None)
-        groups = [(g.columns, g.spec, None, g.prefix) for g in found]
-    if out_columns is not None and len(out_columns) != len(groups):
-        raise RotcliUsageError(
-            f"--out-columns was given {len(out_columns)} time(s) but there are {len(groups)} rotation "
-            "group(s); give it once per group, in the order of --columns",
-            option="--out-columns",
-        )
-    for gi, g in enumerate(groups):
-        cols = tuple(g[0])
-        src = parse_spec(g[1], "--from")
-        given = g[2] if len(g) > 2 else None
-        prefix = g[3] if len(g) > 3 else _prefix(cols)
-        if out_columns is not None:
-            given = out_columns[gi]
-        if None in cols and (given is not None or (dst is not None and dst != src) or src.kind != "euler"):
-            raise RotcliUsageError("a rotation group with absent angles (None) is an Euler group resampled "
-                                   "in its own spec", option="--columns")
-        if len(cols) != src.ncols:
-            raise RotcliUsageError(
-                f"--columns {','.join(cols)}: {src.text} has {src.ncols} columns, got {len(cols)}",
-                option="--columns",
-            )
-        for c in cols:
-            if c is None:  # an angle the input does not have (a BVH joint with 1 or 2 rotation channels): 0
-                continue
-            if c not in names:
-                raise RotcliUsageError(f"column {c!r} is not in the input", option="--columns")
-            if c in plans.owned:
-                raise RotcliUsageError(f"column {c!r} is in two rotation groups", option="--columns")
-            if c == time:
-                raise RotcliUsageError(f"column {c!r} is the time column and cannot be a rotation column", option="--columns")
-        plans.owned.update(c for c in cols if c is not None)
-        gdst = dst or src
-        if given is not None:
-            out_names = tuple(given)
-            if len(out_names) != gdst.ncols:
-                raise RotcliUsageError(
-                    f"--out-columns {','.join(out_names)}: {gdst.text} has {gdst.ncols} columns, got {len(out_names)}",
-                    option="--out-columns",
-                )
-        elif gdst == src or gdst.text == src.text:
-            out_names = cols
-        else:
-            out_names = tuple(prefix + s for s in gdst.default_suffixes())
-        plans.groups.append((cols, src, gdst, out_names, prefix))
-    return plans
-
-
-def _output_layout(names, plans: _Plans) -> list[str]:
-    # a group written under its own names keeps each column where it stood in the input
-    same = {c for gi, g in enumerate(plans.groups) if tuple(g[3]) == tuple(g[0])
-            and not (plans.drop_reference and gi == plans.reference) for c in g[0]}
-    first = {g[0][0]: g for gi, g in enumerate(plans.groups)
-             if not set(g[0]) <= same and not (plans.drop_reference and gi == plans.reference)}
-    out = []
-    for c in names:
-        if c in same:
-            out.append(c)
-        elif c in first:
-            out.extend(first[c][3])
-        elif c not in plans.owned:
-            out.append(c)
-    if len(set(out)) != len(out):
-        dup = next(n for n in out if out.count(n) > 1)
-        raise RotcliUsageError(
-            f"output column {dup!r} would appear twice; choose names with --out-columns", option="--out-columns"
-        )
-    return out
 
 
 def _segments(tt, nt, kind):
