@@ -100,8 +100,11 @@ def test_qualisys_positions_are_found_by_name(tmp_path):
     r = run(["convert", f, "--output-format", "tum", "-q"])
     assert r.code == 0, r.err
     got = np.array([[float(v) for v in ln.split()] for ln in r.out.decode().splitlines()[1:]])
-    np.testing.assert_array_equal(got[:, 1:4], pos)
+    np.testing.assert_array_equal(got[:, 1:4], pos / 1000.0)  # QTM's mm as TUM's metres (test_position_units)
     assert (Rotation.from_quat(got[:, 4:8]).inv() * rot).magnitude().max() <= 1e-12
+    r = run(["convert", f, "--output-format", "tum", "-q", "--position-unit", "mm:mm"])
+    got = np.array([[float(v) for v in ln.split()] for ln in r.out.decode().splitlines()[1:]])
+    np.testing.assert_array_equal(got[:, 1:4], pos)
 
 
 @pytest.mark.skipif(not (REAL / "qualisys_6D_PSVH_frames3001-6000.tsv").is_file(), reason="realdata absent")
@@ -109,4 +112,5 @@ def test_the_real_qualisys_export_writes_tum(tmp_path):
     r = run(["convert", REAL / "qualisys_6D_PSVH_frames3001-6000.tsv", "--output-format", "tum", "-q"])
     assert r.code == 0, r.err
     first = r.out.decode().splitlines()[1].split()
-    assert first[:4] == ["30.00000", "-299.05098", "19.90209", "-8.67370"]
+    assert first[0] == "30.00000"  # the time's text kept; the millimetres as metres
+    assert [float(v) for v in first[1:4]] == [-299.05098 / 1000, 19.90209 / 1000, -8.67370 / 1000]
