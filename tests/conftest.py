@@ -14,6 +14,13 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # for `import oracle`
+# Bytecode caches for the suite's own processes, even where the environment turns them off
+# (PYTHONDONTWRITEBYTECODE=1, as on this project's machines): each of the hundreds of CLI
+# processes the tests start compiled every rotcli module from source (0.49 s a process,
+# against 0.25 s with rotcli/__pycache__), and pytest rewrote every test module's asserts on
+# every run (13 s a worker).  The caches go to the checkout's __pycache__ folders (ignored by git).
+os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
+sys.dont_write_bytecode = False
 # The processes the tests start (the CLI, its spawned and Dask workers) import tests/hooks's
 # sitecustomize: the ROTCLI_TEST_CRASH hook of tests/test_datasets_*.py, out of the package.
 _HOOKS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "hooks")
