@@ -4,6 +4,7 @@ family and peer, and writes a report with a row per family; no timing assertions
 import os
 import sys
 
+import pytest
 import scipy  # noqa: F401  (the test extra: a missing one is an error, not a skip)
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the repo root
@@ -12,6 +13,7 @@ from benchmarks import run
 from benchmarks.families import families
 
 
+@pytest.mark.slow  # 6 s: the benchmarks are opt-in (the suite's 3-minute budget); --runslow runs it
 def test_quick_benchmark_writes_report(tmp_path, capsys):
     out = tmp_path / "bench.md"
     assert run.main(["--quick", "--sizes", "300", "--no-e2e", "--no-resample", "--no-plot", "--out", str(out)]) == 0

@@ -49,17 +49,19 @@ def test_moving_mean_is_scipys_mean_of_each_window(kind, size):
 @pytest.mark.parametrize("kind,size", [("mean", 5), ("mean", 8), ("gaussian", 3.0)])
 def test_streaming_is_byte_identical_for_every_chunk_size(kind, size):
     """MovingMean in chunks of 1 .. 5,000 rows gives the bytes of the whole-track call (3,000 rows,
-    above the 1,024-row chunk floor).  Planted bug caught: a row written one row (or one second)
-    before its window is complete changes the rows at chunk boundaries."""
+    above the 1,024-row chunk floor; chunks of 1 and 2 rows on its first 400, which is where
+    their time goes).  Planted bug caught: a row written one row (or one second) before its
+    window is complete changes the rows at chunk boundaries."""
     n = 3000
     t = np.cumsum(RNG.uniform(0.2, 1.8, n))
     q = wander(n, RNG)
     q[RNG.choice(n, 30, replace=False)] = np.nan
-    whole = rotcli.moving_mean(t, q, kind, size).tobytes()
-    for cs in (1, 2, 7, 1000, 1024, 1025, 2999, 5000):
-        mm = rotcli.MovingMean(kind, size)
-        parts = [mm.push(t[s:s + cs], q[s:s + cs]) for s in range(0, n, cs)] + [mm.finish()]
-        assert np.concatenate(parts).tobytes() == whole, cs
+    for rows, sizes in ((400, (1, 2, 7)), (n, (7, 1000, 1024, 1025, 2999, 5000))):
+        whole = rotcli.moving_mean(t[:rows], q[:rows], kind, size).tobytes()
+        for cs in sizes:
+            mm = rotcli.MovingMean(kind, size)
+            parts = [mm.push(t[s:min(s + cs, rows)], q[s:min(s + cs, rows)]) for s in range(0, rows, cs)]
+            assert np.concatenate(parts + [mm.finish()]).tobytes() == whole, (rows, cs)
 
 
 def test_a_window_without_valid_rows_is_nan():

@@ -39,6 +39,9 @@ def _stop(procs):
             p.wait(timeout=10)
 
 
+# one xdist worker runs the module: the cluster (a module fixture) starts once
+pytestmark = pytest.mark.xdist_group("dask-cluster")
+
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory):
     """(scheduler address, folder of the crash markers) of a running 2-worker cluster."""

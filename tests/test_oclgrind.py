@@ -47,7 +47,8 @@ import pytest
 import oclgrind_jobs
 import oracle
 
-pytestmark = pytest.mark.oclgrind
+# one xdist worker runs the module: its Oclgrind runs (a module fixture, ~12 s) happen once
+pytestmark = [pytest.mark.oclgrind, pytest.mark.xdist_group("oclgrind")]
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 _CANDIDATES = ("/usr/lib/oclgrind/liboclgrind-rt-icd.so", "/usr/lib/*/oclgrind/liboclgrind-rt-icd.so",

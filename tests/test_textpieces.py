@@ -147,7 +147,8 @@ def _cli_input(tmp_path, n=N):
     return p
 
 
-@pytest.mark.parametrize("ext", ["csv", "tsv", "csv.gz"])
+# csv.gz costs 6 s here (gzip of six outputs); test_float_format_and_gz_pieces keeps .gz pieces in the fast tier
+@pytest.mark.parametrize("ext", ["csv", "tsv", pytest.param("csv.gz", marks=pytest.mark.slow)])
 def test_cli_output_is_the_same_on_1_2_3_pieces(tmp_path, monkeypatch, ext):
     src = _cli_input(tmp_path)
     base = ["convert", str(src), "--from", "quat", "-c", "qw,qx,qy,qz", "--to", "matrix", "-q", "--device", "numpy"]
