@@ -107,3 +107,28 @@ def test_a_tum_round_trip_of_euroc_resamples_to_the_euroc_times(tmp_path):
     assert t1[0] == 1403715524907143168 and len(t1) == len(t2) == 200
     assert np.array_equal(t1, t2)
     assert np.array_equal(p1, p2)  # the same text positions, the same exact fractions
+
+
+def test_digits_finer_than_a_ns_round_half_to_even_like_decimal():
+    """decimal_ns rounds digits below 1 ns half to even, vectorised (it was a Python loop over
+    Decimals: 0.5 s a 262,144-row batch); the oracle is Decimal's ROUND_HALF_EVEN on the same
+    text.  Planted bug: ties rounded up (the parity term dropped) fails the '...5' cells."""
+    from decimal import ROUND_HALF_EVEN, Decimal
+
+    import pyarrow as pa
+
+    from rotcli.io.timetext import decimal_ns
+
+    rng = np.random.default_rng(9)
+    cells = []
+    for k in range(3000):
+        frac = "".join(str(d) for d in rng.integers(0, 10, int(rng.integers(10, 19))))
+        if k % 3 == 0:
+            frac = frac[:9] + "5" + "0" * int(rng.integers(0, 4))  # exact ties
+        if k % 17 == 0:
+            frac = "999999999" + "6"  # carries into the whole seconds
+        cells.append(f"{'-' if k % 5 == 0 else ''}{rng.integers(0, 10**9)}.{frac}")
+    for unit, places in (("s", 9), ("ms", 6)):
+        got, digits = decimal_ns(pa.array(cells), unit)
+        want = [int((Decimal(c) * 10 ** places).to_integral_value(ROUND_HALF_EVEN)) for c in cells]
+        assert got.tolist() == want and digits == max(len(c.split(".")[1]) for c in cells)

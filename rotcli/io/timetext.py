@@ -210,12 +210,18 @@ def decimal_ns(col, unit: str, *, inexact_only: bool = False):
         f = pc.utf8_rpad(frac, width=places, padding="0") if places else frac
         fv = f.cast(pa.int64()).to_numpy(zero_copy_only=False) if places else np.zeros(len(w), np.int64)
         v = w * np.int64(10 ** places) + fv
-    else:  # finer than 1 ns: exact decimals, half to even
-        from decimal import ROUND_HALF_EVEN
-
-        scale = Decimal(10) ** places
-        v = np.array([int((Decimal(f"{a}.{b or 0}") * scale).to_integral_value(ROUND_HALF_EVEN))
-                      for a, b in zip(whole.to_pylist(), frac.to_pylist())], dtype=np.int64)
+    else:  # finer than 1 ns: exact decimals, half to even (vectorised: the digits as text)
+        big = digits + 1
+        keep = pc.utf8_rpad(pc.utf8_slice_codeunits(frac, 0, places), width=places, padding="0") if places \
+            else None
+        kept = keep.cast(pa.int64()).to_numpy(zero_copy_only=False) if places else np.zeros(len(w), np.int64)
+        rest = pc.utf8_slice_codeunits(frac, places, big)
+        first = pc.utf8_rpad(pc.utf8_slice_codeunits(rest, 0, 1), width=1, padding="0")
+        d0 = first.cast(pa.int64()).to_numpy(zero_copy_only=False)
+        after = pc.match_substring_regex(pc.utf8_slice_codeunits(rest, 1, big), "[1-9]").to_numpy(
+            zero_copy_only=False)
+        v = w * np.int64(10 ** places) + kept
+        v = v + ((d0 > 5) | ((d0 == 5) & (after | (v % 2 == 1)))).astype(np.int64)
     if np.abs(v).max() >= 2 ** 62:
         return None
     return np.where(neg, -v, v), digits

@@ -69,7 +69,13 @@ def exact_text(tc, unit, first) -> bool:
 
     if len(tc.parts) != 1 or unit == "ns":
         return False
-    found = decimal_ns(first.column(tc.parts[0]), unit)
+    col = first.column(tc.parts[0])
+    # a sample with finer digits than a ns decides it, without the whole batch's pass (0.5 s a
+    # 262,144-row batch): pyarrow writes 0.030000000000000002 for 3 steps of 0.01
+    sample = decimal_ns(col.slice(0, 1000), unit) if len(col) > 1000 else None
+    if sample is not None and sample[1] > 9 - PLACES[unit]:
+        return False
+    found = decimal_ns(col, unit)
     return found is not None and found[1] <= 9 - PLACES[unit]
 
 
