@@ -11,28 +11,15 @@ alike; each figure is the median of its repeats, and the ratio is of the two med
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 
 import numpy as np
+
+from benchmarks.timing import alternate
 
 FAMILIES = [("quat", "quat:xyzw"), ("quat", "matrix"), ("matrix", "quat"), ("rotvec", "quat"),
             ("quat", "euler:ZYX")]
 PRE = ["euler:XYZ:deg=90,0,30"]
 POST = ["rotvec=0.1,-0.2,0.3"]
-
-
-def _alternate(calls, repeat):
-    """Median seconds of each call, the calls run in turn ``repeat`` times (after a warm-up)."""
-    for c in calls:
-        c()
-    times = [[] for _ in calls]
-    for _ in range(repeat):
-        for i, c in enumerate(calls):
-            t0 = time.perf_counter()
-            c()
-            times[i].append(time.perf_counter() - t0)
-    return [statistics.median(t) for t in times]
 
 
 def bench(sizes, log=print):
@@ -58,7 +45,7 @@ def bench(sizes, log=print):
             a = np.ascontiguousarray(from_quat(q, src)[0])
             out = alloc_out(a, dst.ncols, conv.dtype)
             st = np.empty(n, np.uint8)
-            plain, framed = _alternate([
+            plain, framed = alternate([
                 lambda: conv.convert_array(a, src, dst, out=out, status=st),
                 lambda: conv.convert_array(a, src, dst, out=out, status=st, frame=frame),
             ], repeat)
@@ -71,7 +58,7 @@ def bench(sizes, log=print):
         cols = {f"a_q{c}": q[:, j] for j, c in enumerate("wxyz")}
         cols.update({f"b_q{c}": q2[:, j] for j, c in enumerate("wxyz")})
         table = pa.table(cols)
-        plain, framed = _alternate([
+        plain, framed = alternate([
             lambda: convert_table(table, to="euler:ZYX", converter=conv),
             lambda: convert_table(table, to="euler:ZYX", converter=conv, relative_to="a"),
         ], max(3, repeat // 2))

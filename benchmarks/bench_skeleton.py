@@ -14,11 +14,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
 import tempfile
-import time
 
 import numpy as np
+
+from benchmarks.timing import alternate
 
 
 def make_bvh(path: str, joints: int = 100, frames: int = 100_000, seed: int = 28) -> str:
@@ -57,18 +57,6 @@ def make_bvh(path: str, joints: int = 100, frames: int = 100_000, seed: int = 28
     return path
 
 
-def _median_pair(calls, repeat):
-    for c in calls:
-        c()
-    times = [[] for _ in calls]
-    for _ in range(repeat):
-        for i, c in enumerate(calls):
-            t0 = time.perf_counter()
-            c()
-            times[i].append(time.perf_counter() - t0)
-    return [statistics.median(t) for t in times]
-
-
 def bench(joints, frames, device=None, repeat=3, log=print):
     import rotcli
     from rotcli.io import WriteOptions
@@ -82,7 +70,7 @@ def bench(joints, frames, device=None, repeat=3, log=print):
                                   write=WriteOptions(overwrite=True),
                                   skeleton=SkeletonOptions(world=True, positions=True))
         out = os.path.join(d, "out.csv")
-        t_plain, t_world = _median_pair([lambda: rotcli.convert_file(bvh, out, plain),
+        t_plain, t_world = alternate([lambda: rotcli.convert_file(bvh, out, plain),
                                          lambda: rotcli.convert_file(bvh, out, world)], repeat)
     row = {"joints": joints, "frames": frames, "plain": t_plain, "world": t_world}
     log(f"skeleton {joints} joints x {frames:,d} frames: plain convert {t_plain:.2f} s, --global --positions "

@@ -55,3 +55,20 @@ def wall(cmd, repeat: int = 1) -> float:
             raise RuntimeError(f"{' '.join(cmd)} failed: {p.stderr.strip()[-300:]}")
         best = dt if best is None else min(best, dt)
     return best
+
+
+def alternate(calls, repeat: int) -> list:
+    """Median seconds of each call, the calls run in turn ``repeat`` times after one warm-up
+    each (a machine that slows down mid-run slows every call alike)."""
+    import statistics
+    import time
+
+    for c in calls:
+        c()
+    times = [[] for _ in calls]
+    for _ in range(repeat):
+        for i, c in enumerate(calls):
+            t0 = time.perf_counter()
+            c()
+            times[i].append(time.perf_counter() - t0)
+    return [statistics.median(t) for t in times]

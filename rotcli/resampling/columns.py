@@ -142,14 +142,16 @@ def wrap_like(r: np.ndarray, v: np.ndarray, period: float) -> np.ndarray:
     return r
 
 
-def circular(v: np.ndarray, idx, frac, period: float) -> np.ndarray:
+def circular(v: np.ndarray, idx, frac, period: float, rng=None) -> np.ndarray:
     """Interpolate angles along the shorter arc; keys come out exactly, the rest in the
-    column's own range (0..360 when it never goes negative, -180..180 when it stays there)."""
+    column's own range (0..360 when it never goes negative, -180..180 when it stays there;
+    ``rng``: the values that range is taken from, default ``v``: streaming resample passes
+    the whole track's)."""
     a, b = v[idx], v[idx + 1]
     half = period / 2
     with np.errstate(invalid="ignore"):
         d = np.mod(b - a + half, period) - half
-        r = wrap_like(a + frac * d, v, period)
+        r = wrap_like(a + frac * d, v if rng is None else rng, period)
     return np.where(frac == 0, a, np.where(frac == 1, b, r))
 
 

@@ -30,7 +30,7 @@ from ..errors import RotcliError, RotcliUsageError
 from ..reference import resample as ref
 from ..timebase import MAX_SAMPLES, exact, relative, seconds, unit_seconds
 from .arrays import _evaluate, _from_quat
-from .columns import counter, keys_as_given, plan_columns, wrap_like
+from .columns import circular, counter, keys_as_given, plan_columns, wrap_like
 from .scan import Unstreamable, batch_kind, scan_input
 from .groupplan import output_layout, plan_groups
 from .tables import _float_kind, _float_values
@@ -298,20 +298,10 @@ def _other(rule, v, idx, frac, stats, track):
         return wrap_like(r, rng, 360.0).astype(np.int64)
     v = v.astype(np.float64, copy=False)
     if kind == "circle":
-        return _circular(v, idx, frac, rule[1], rng)
+        return circular(v, idx, frac, rule[1], rng)
     a, b = v[idx], v[idx + 1]
     with np.errstate(invalid="ignore"):
         return np.where(frac == 0, a, np.where(frac == 1, b, a + frac * (b - a)))
-
-
-def _circular(v, idx, frac, period, rng):
-    """columns.circular with the track's range ``rng``."""
-    a, b = v[idx], v[idx + 1]
-    half = period / 2
-    with np.errstate(invalid="ignore"):
-        d = np.mod(b - a + half, period) - half
-        r = wrap_like(a + frac * d, rng, period)
-    return np.where(frac == 0, a, np.where(frac == 1, b, r))
 
 
 def _ignore(line) -> None:
