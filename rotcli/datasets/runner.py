@@ -273,6 +273,10 @@ class DaskRunner:
                     res = _lost("its worker died every time it was tried (Dask KilledWorker); nothing was written")
                 else:
                     res = _lost(f"the cluster could not run it ({describe_error(exc)})")
+            # Let go of the result at once: while a future holds a key, the scheduler recomputes
+            # it when the worker that holds the result dies, and that rerun wrote the file again
+            # (and its temporary file) after this run had ended and cleaned up.
+            fut.release()
             yield i, res
             if self._stopped:
                 return
