@@ -163,3 +163,19 @@ def test_every_package_is_in_the_wheel():
         for d, _, files in os.walk(ROOT) if "__init__.py" in files and d != ROOT and "__pycache__" not in d}
     assert on_disk - listed == set(), "add to [tool.setuptools] packages in pyproject.toml"
     assert listed - on_disk == {"rotcli.kernels"}  # kernels/ beside the package (package-dir)
+
+
+def test_no_merge_conflict_markers():
+    """A merge left `<<<<<<< HEAD` ... `>>>>>>> rates` in README.md, CHANGES.md and
+    docs/architecture.md; the README's examples still ran.  Planted bug: one marker line in
+    README.md fails this."""
+    import re
+    import subprocess
+
+    top = os.path.dirname(ROOT)
+    files = subprocess.run(["git", "ls-files", "*.md", "*.py", "*.cl", "*.h", "*.toml", ".ci/run"], cwd=top,
+                           capture_output=True, text=True).stdout.split()
+    marker = re.compile(r"^(<{7} |={7}$|>{7} )", re.M)
+    bad = [f for f in files if os.path.isfile(os.path.join(top, f))
+           and marker.search(open(os.path.join(top, f), encoding="utf-8", errors="replace").read())]
+    assert bad == []
