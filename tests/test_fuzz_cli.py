@@ -8,7 +8,9 @@ numbers, text in numeric columns.  Every verb runs on it in-process with random 
 hostile values among them: convert (specs, -c, --sign, --strict, --keep-input, --unwrap, the
 frames options, pose and BVH output, --chunk-rows), resample (--rate/--step/--times, methods,
 --by, --max-gap, --sort/--dedupe, --start/--end, --extrapolate, --max-samples), info, plot,
-devices, datasets folder mode (convert and resample of a folder to a folder).  The contract:
+devices, datasets folder mode (convert and resample of a folder to a folder), and this
+round's options and verbs: --angvel/--angacc, the clean options, --global/--positions/
+--bvh-order/--position-unit on BVH, guess, compare, mean and integrate.  The contract:
 exit 0, 1 or 2; no traceback and no "internal error"; one Error line on failure; on 0 a
 valid output file; otherwise no output file and no temporary file.
 
@@ -373,6 +375,7 @@ def _commands(rng, inp: Path, out: Path, text: bytes):
                      "-c", rng.choice(["qw,qx,qy,qz", "x,y,z,w", "x.1,y.1,z.1,w", "a,b,c", "qw,qw,qx,qy"])]
     if rng.random() < 0.3:
         conv += rng.choice(FRAMES)
+    conv += _new_options(rng, bvh, tname=_time_name(text))
     cmds.append((conv, o))
     # resample
     tname = "time" if bvh else _time_name(text)
@@ -415,9 +418,13 @@ def _commands(rng, inp: Path, out: Path, text: bytes):
             ro = out.with_name("resampled.tum")
         if rng.random() < 0.1:
             rs += rng.choice(FRAMES)
+        if rng.random() < 0.15:
+            rs += rng.choice([["--angvel", "body"], ["--angacc", "world:deg"], ["--smooth", "mean:3"],
+                              ["--mark"], ["--fill", "slerp"], ["--smooth", "lowpass:5"], ["--angvel", "sideways"]])
         cmds.append((rs + ["-o", ro], ro))
     if rng.random() < 0.4:
         cmds.append((["info", inp, *io_opts] + (["--json"] if rng.random() < 0.5 else []), None))
+    cmds += _new_verbs(rng, inp, out, io_opts, tname)
     if rng.random() < 0.03:  # matplotlib: a few only
         po = out.with_name("plot.png")
         cmds.append((["plot", inp, *io_opts, "-o", po] + (["--time", tname] if tname and rng.random() < 0.5 else []),
@@ -432,6 +439,55 @@ def _commands(rng, inp: Path, out: Path, text: bytes):
         extra = ["--to", rng.choice(SPECS)] if verb == "convert" else ["--rate", "20"] + (
             ["--time", tname] if tname else [])
         cmds.append(([verb, folder, "-o", inp.parent / "outdir", *extra, "-q"], inp.parent / "outdir"))
+    return cmds
+
+
+def _new_options(rng, bvh: bool, tname) -> list:
+    """This round's options of convert (issues 24, 27, 28), hostile values among them."""
+    opts = []
+    if rng.random() < 0.12:
+        opts += rng.choice([["--angvel", "body"], ["--angvel", "world:deg"], ["--angacc", "body"],
+                            ["--angvel", "body", "--max-gap", _pick(rng, ["0.05", "-1", "x"])],
+                            ["--angvel", "body", "--by", rng.choice(["label", "nosuch"])], ["--angvel", "up"]])
+        if tname and rng.random() < 0.5:
+            opts += ["--time", tname]
+    if rng.random() < 0.12:
+        opts += rng.choice([["--smooth", _pick(rng, ["mean:5", "gaussian:0.05", "lowpass:5", "lowpass:1e9",
+                                                     "mean:0", "median:3"])],
+                            ["--despike", _pick(rng, ["500", "-3", "x"])], ["--fill", rng.choice(["slerp", "squad"])],
+                            ["--mark"], ["--tare", _pick(rng, ["0:0.1", "0:0.1:heading", "5:1", "1e9:2e9"])]])
+    if bvh and rng.random() < 0.3:
+        opts += rng.choice([["--global"], ["--global", "--positions"], ["--global", "--positions", "--end-sites"],
+                            ["--global", "--joints", rng.choice(["Hips", "Hips,Nope"])], ["--end-sites"],
+                            ["--bvh-order", rng.choice(["ZXY", "XYZ", "Hips=YXZ", "QQQ"])],
+                            ["--position-unit", rng.choice(["m", "cm:mm", "furlong"])], ["--position-scale", "0"]])
+    return opts
+
+
+def _new_verbs(rng, inp: Path, out: Path, io_opts, tname) -> list:
+    """guess, compare, mean and integrate on the mutated file (issues 24-27)."""
+    cmds = []
+    if rng.random() < 0.1:
+        g = ["guess", str(inp), *io_opts]
+        if rng.random() < 0.5:
+            g += ["--gyro", rng.choice(["gx,gy,gz", "qx,qy,qz", "x,y,z", "a"])]
+        cmds.append((g + (["--json"] if rng.random() < 0.5 else []), None))
+    if rng.random() < 0.1:
+        c = ["compare", str(inp), str(inp), *io_opts]
+        c += rng.choice([[], ["--align", "world"], ["--delta", _pick(rng, ["1s", "10f", "1e9s"])],
+                         ["--estimate-offset"], ["--align-positions", "se3"], ["--unit", "rad", "--json"]])
+        eo = out.with_name("errors.csv") if rng.random() < 0.5 else None
+        cmds.append((c + (["-o", str(eo)] if eo is not None else []), eo))
+    if rng.random() < 0.08:
+        mo = out.with_name("mean.csv")
+        cmds.append((["mean", str(inp), *io_opts, "--to", rng.choice(["quat", "euler:ZYX:deg", "bad"]), "-o", str(mo)]
+                     + (["--window", _pick(rng, ["0:1", "5:1"])] if rng.random() < 0.3 else []), mo))
+    if rng.random() < 0.08:
+        io = out.with_name("integrated.csv")
+        cols = rng.choice(["qx,qy,qz", "x,y,z", "gx,gy,gz", "qw"])
+        cmds.append((["integrate", str(inp), *io_opts, "-c", cols, "--to", "quat", "-o", str(io)]
+                     + (["--method", rng.choice(["zoh", "midpoint", "rk4", "euler"])] if rng.random() < 0.5 else []),
+                     io))
     return cmds
 
 
