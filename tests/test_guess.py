@@ -305,8 +305,50 @@ def test_quaternion_values_only(tmp_path):
     (["-c", "a,b"], 2, "guess knows conventions for 3, 4 and 9"),
 ])
 def test_usage_errors(tmp_path, args, code, words):
-    pd.DataFrame({"t": T[:5], "a": 1.0, "b": 0.0, "c": 0.0, "d": 0.0, "gx": 0.0, "gy": 0.0, "gz": 0.0}).to_csv(
-        tmp_path / "x.csv", index=False)
+    gyro = {"gx": 0.0, "gy": 0.0, "gz": 0.0} if "--gyro" in args else {}  # else none to find by name
+    pd.DataFrame({"t": T[:5], "a": 1.0, "b": 0.0, "c": 0.0, "d": 0.0, **gyro}).to_csv(tmp_path / "x.csv", index=False)
     cols = [] if "-c" in args else ["-c", "a,b,c,d"]
     res = run(["guess", str(tmp_path / "x.csv")] + cols + args)
     assert res.code == code and len(res.error_lines) == 1 and words in res.err, res.err
+
+
+def test_gyro_columns_found_by_name():
+    """Without --gyro, guess takes the one gyro-like triple of the best rank (issue 26's
+    exports name them many ways).  Planted bug: ranking every name alike makes MicroStrain's
+    scaledGyro and estAngularRate a tie, and the hand-held file undecided."""
+    from rotcli.guessing.gyro_names import find_gyro
+
+    cases = {
+        ("t", "gx", "gy", "gz", "qw", "qx", "qy", "qz"): ("gx", "gy", "gz"),
+        ("Gyr_X", "Gyr_Y", "Gyr_Z", "Acc_X", "Acc_Y", "Acc_Z"): ("Gyr_X", "Gyr_Y", "Gyr_Z"),
+        ("angular_velocity.x", "angular_velocity.y", "angular_velocity.z"):
+            ("angular_velocity.x", "angular_velocity.y", "angular_velocity.z"),
+        ("w_RS_S_x [rad s^-1]", "w_RS_S_y [rad s^-1]", "w_RS_S_z [rad s^-1]", "a_RS_S_x [m s^-2]"):
+            ("w_RS_S_x [rad s^-1]", "w_RS_S_y [rad s^-1]", "w_RS_S_z [rad s^-1]"),
+        ("gyro_rad[0]", "gyro_rad[1]", "gyro_rad[2]"): ("gyro_rad[0]", "gyro_rad[1]", "gyro_rad[2]"),
+        ("gx", "gy", "gz", "gyro_x_bias", "gyro_y_bias", "gyro_z_bias"): ("gx", "gy", "gz"),  # not the bias
+        ("lag_x", "lag_y", "lag_z"): None,  # a bare letter must start the name
+        ("x", "y", "z", "qx", "qy", "qz", "qw"): None,
+        ("gyro_x", "gyro_y"): None,  # no whole triple
+    }
+    for cols, want in cases.items():
+        assert find_gyro(cols)[0] == want, cols
+    path = os.path.join(DATA, "microstrain_airbrakes_xplus_excerpt.csv.gz")
+    res = run(["guess", path, "-c", ",".join(MS_Q), "--json"])
+    assert res.code == 0, res.err
+    assert "gyro columns found by name: scaledGyroX,scaledGyroY,scaledGyroZ (also estAngularRateX" in res.err
+    rep = json.loads(res.out)
+    assert rep["decided"] and rep["options"] == ["-c", ",".join(MS_Q), "--from", "quat:wxyz"]
+    assert (rep["frame"], rep["gyro_unit"]) == ("body", "rad/s")
+
+
+def test_several_gyro_triples_are_not_chosen_between():
+    """Two triples of the same rank (raw and estimated angular rate): guess says so and reports
+    what the values decide; --estimate-offset then needs --gyro."""
+    path = os.path.join(DATA, "microstrain_airbrakes_pad_excerpt.csv.gz")
+    q = "est_quaternion_w,est_quaternion_x,est_quaternion_y,est_quaternion_z"
+    res = run(["guess", path, "-c", q, "--json"])
+    assert res.code == 0, res.err
+    assert "several gyro-like column triples" in res.err and not json.loads(res.out)["decided"]
+    res = run(["guess", path, "-c", q, "--estimate-offset"])
+    assert res.code == 2 and "no gyro columns found by name; --estimate-offset needs --gyro" in res.err

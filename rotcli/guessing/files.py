@@ -60,6 +60,7 @@ class GuessJob:
     max_rows: int = MAX_ROWS
     read: ReadOptions = field(default_factory=ReadOptions)
     quiet: bool = False
+    find_gyro: bool = True  # without ``gyro``: gyro columns found by name (rotcli/guessing/gyro_names.py)
 
     def __post_init__(self):
         put = object.__setattr__
@@ -81,11 +82,8 @@ class GuessJob:
             put(self, "ref_from", parse_spec(str(self.ref_from)).text)
         if (self.ref_columns or self.ref_from) and self.ref is None:
             raise RotcliUsageError("--ref-columns and --ref-from go with --ref FILE", option="--ref")
-        if self.from_spec is not None and not self.gyro and self.ref is None:
-            raise RotcliUsageError("--from checks one convention against --gyro GX,GY,GZ or --ref FILE; give one",
-                                   option="--from")
-        if self.estimate_offset and not self.gyro and self.ref is None:
-            raise RotcliUsageError("--estimate-offset needs --gyro or --ref", option="--estimate-offset")
+        if not self.find_gyro:
+            self.require_gyro_or_ref()
         put(self, "offset_range", float(exact_seconds(self.offset_range, "--offset-range")))
         if not self.offset_range > 0:
             raise RotcliUsageError("--offset-range: give a positive number of seconds", option="--offset-range")
@@ -93,6 +91,14 @@ class GuessJob:
             put(self, "rate", float(exact_seconds(self.rate, "--rate", hertz=True)))
         if int(self.max_rows) < 10:
             raise RotcliUsageError("max_rows: at least 10", option="--max-rows")
+
+    def require_gyro_or_ref(self, where: str = "") -> None:
+        """--from and --estimate-offset need a gyro (given, or found by name) or --ref."""
+        if self.from_spec is not None and not self.gyro and self.ref is None:
+            raise RotcliUsageError(f"{where}--from checks one convention against --gyro GX,GY,GZ or --ref FILE; "
+                                   "give one", option="--from")
+        if self.estimate_offset and not self.gyro and self.ref is None:
+            raise RotcliUsageError(f"{where}--estimate-offset needs --gyro or --ref", option="--estimate-offset")
 
 
 @dataclass(frozen=True)
@@ -110,6 +116,7 @@ class _Read:
     values: dict  # column -> float64 (n,)
     seconds: np.ndarray  # float64 (n,) absolute seconds (NaN where none)
     spec: str | None = None  # the group's spec (the reference's)
+    extra: tuple = ()  # the gyro columns read (given, or found by name)
 
 
 def _read(path, read: ReadOptions, columns, from_spec, extra, time, time_unit, rate, say, tell, what,
@@ -118,6 +125,13 @@ def _read(path, read: ReadOptions, columns, from_spec, extra, time, time_unit, r
     with open_table(path, read) as src:
         if tell:
             say_renamed(src, say)
+        if extra == "find":  # no --gyro: a triple found by name, if exactly one stands out
+            from .gyro_names import find_gyro
+
+            found, note = find_gyro(src.columns, exclude=tuple(columns))
+            if note and tell:
+                say(f"{src.name}: {note}")
+            extra, need_time = (found or ()), need_time or found is not None
         extra = tuple(resolve_names(src, extra, "--gyro")) if extra else ()
         for c in extra:
             if c not in src.columns:
@@ -155,7 +169,7 @@ def _read(path, read: ReadOptions, columns, from_spec, extra, time, time_unit, r
         values = {c: _floats(table.column(c)) for c in rot + list(extra)}
         for w in src.warnings:
             say(w)
-        return _Read(src.name, tuple(rot), values, secs, g.spec.text)
+        return _Read(src.name, tuple(rot), values, secs, g.spec.text, extra)
 
 
 def _floats(col) -> np.ndarray:
@@ -200,8 +214,12 @@ def guess_file(input, job: GuessJob, *, on_note=None) -> GuessResult:
 
     say = Notes(on_note)
     tell = not job.quiet
-    main = _read(input, job.read, job.columns, job.from_spec, job.gyro, job.time, job.time_unit, job.rate,
+    gyro = job.gyro or ("find" if job.find_gyro else ())
+    main = _read(input, job.read, job.columns, job.from_spec, gyro, job.time, job.time_unit, job.rate,
                  say, tell, "guess", need_time=bool(job.gyro) or job.ref is not None)
+    if not job.gyro and main.extra:
+        job = dataclasses.replace(job, gyro=",".join(main.extra))
+    job.require_gyro_or_ref(f"{main.name}: no gyro columns found by name; ")
     given = Candidate(main.columns, job.from_spec, job.invert, job.axes) if job.from_spec else None
     ref = None
     if job.ref is not None:
