@@ -86,5 +86,28 @@ def _quoted_or(repl: bytes):
 def collapse_blanks(block: bytes) -> bytes:
     """Runs of blanks and tabs -> one space, none at line starts and ends; quoted cells kept."""
     if b'"' not in block:
-        return _EDGES.sub(b"", _RUNS.sub(b" ", block))
+        return _collapse_plain(block)
     return _Q_EDGES.sub(_quoted_or(b""), _Q_RUNS.sub(_quoted_or(b" "), block))
+
+
+def _collapse_plain(block: bytes) -> bytes:
+    """collapse_blanks of a block without quotes, as ``_EDGES.sub(b"", _RUNS.sub(b" ", block))``
+    does it, with bytes.replace: a regex substitution per blank took 10 s for a 160 MB TUM
+    file whose blanks are all single spaces already (then nothing here copies the block)."""
+    if b"\t" in block:
+        block = block.replace(b"\t", b" ")
+    while b"  " in block:
+        block = block.replace(b"  ", b" ")
+    if b"\n " in block:  # a line's leading blank (the regex's ^ follows a \n only)
+        block = block.replace(b"\n ", b"\n")
+    if b" \r\n" in block:  # a trailing one, before \r\n or \n (in this order: the regex does not
+        block = block.replace(b" \r\n", b"\r\n")  # strip the blank that " \r \n" -> " \r\n" leaves)
+    if b" \n" in block:
+        block = block.replace(b" \n", b"\n")
+    if block.startswith(b" "):
+        block = block[1:]
+    if block.endswith(b" "):
+        block = block[:-1]
+    elif block.endswith(b" \r"):
+        block = block[:-2] + b"\r"
+    return block
