@@ -279,3 +279,28 @@ def test_kitti_without_times(tmp_path):
     k = tmp_path / "poses.txt"
     np.savetxt(k, np.tile([1, 0, 0, 0.1, 0, 1, 0, 0.2, 0, 0, 1, 0.3], (20, 1)), fmt="%g")
     _one_error(run(["compare", f"{k}:kitti", f"{k}:kitti"]), 2, "KITTI", "--times-input")
+
+
+def test_plot_draws_the_errors_it_reports(pair, tmp_path):
+    """--plot's SVG, read back with tests/svgread.py: the first panel's curve is the per-row
+    angle error that -o writes (every vertex a row, every row within a pixel of the line), on
+    REF's time from its first row.  Planted bug: the curve drawn with its x shifted by half
+    a step puts its vertices off the rows' times."""
+    pytest.importorskip("matplotlib")
+    import xml.etree.ElementTree as ET
+
+    from svgread import SVG, Panel, _fit, check_curve
+
+    _, ref, est, (tr, *_), _ = pair
+    svg, rows = tmp_path / "errors.svg", tmp_path / "rows.csv"
+    res = run(["compare", ref, est, "--plot", svg, "-o", rows, "-q"])
+    assert res.code == 0, res.err
+    table = _rows(rows)
+    angle = next(c for c in table if c.startswith("angle"))
+    root = ET.parse(svg).getroot()
+    top = [Panel(g) for g in root.find(SVG + "g") if (g.get("id") or "").startswith("axes_")][0]
+    a, b = _fit(top.xticks)  # its own x axis (the histogram beside it counts rows)
+    top.x_data, top.x_svg = (lambda x: a * np.asarray(x) + b), (lambda v: (np.asarray(v) - b) / a)
+    colour = dict(top.legend)[next(lbl for lbl, _ in top.legend if lbl.startswith("angle"))]
+    t = table[next(iter(table))]  # REF's time column, first
+    check_curve(top, top.lines[colour], t - t[0], table[angle])
