@@ -179,3 +179,23 @@ def test_no_merge_conflict_markers():
     bad = [f for f in files if os.path.isfile(os.path.join(top, f))
            and marker.search(open(os.path.join(top, f), encoding="utf-8", errors="replace").read())]
     assert bad == []
+
+
+def test_no_private_name_is_imported_across_packages():
+    """Issue 23: a module imports only public names from another part of the package (the
+    private ones may change without notice).  Planted bug: resampling importing
+    conversion.tables._position_plan again fails this."""
+    bad = []
+    for mod, path in _modules():
+        tree = ast.parse(open(path, encoding="utf-8").read())
+        part = mod.split(".")[1] if "." in mod else ""
+        parts = mod.split(".")
+        package = parts if path.endswith("__init__.py") else parts[:-1]
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.level >= 1:
+                target = package[: len(package) - node.level + 1] + (node.module.split(".") if node.module else [])
+                other = target[1] if len(target) > 1 else ""
+                for alias in node.names:
+                    if alias.name.startswith("_") and not alias.name.startswith("__") and other != part:
+                        bad.append(f"{mod}: {'.'.join(target)}.{alias.name}")
+    assert bad == []

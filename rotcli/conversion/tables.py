@@ -119,7 +119,7 @@ class TableConverter:
                                         unwrap=_unwrapper(gdst) if unwrap else None))
         self.input_columns = list(input_columns)
         self.output_columns = self._layout()
-        self.positions = _position_plan(positions, frame, self.reference, [",".join(p.columns) for p in self.plans],
+        self.positions = position_plan(positions, frame, self.reference, [",".join(p.columns) for p in self.plans],
                                         self.input_columns, self.numeric_columns)
 
     def _layout(self) -> list[str]:
@@ -300,7 +300,7 @@ def _float_column(batch, name):
     return float_column_to_numpy(batch.column(name))
 
 
-def _position_plan(positions, frame, reference, labels, names, rotation_columns) -> list:
+def position_plan(positions, frame, reference, labels, names, rotation_columns) -> list:
     """The position triples the frame moves ([] when it moves none); usage errors name --position."""
     from ..reference.positions import check_positions, moves
 

@@ -177,9 +177,9 @@ def resample_table(
     for c in by_cols:
         if c not in names:
             raise RotcliUsageError(f"--by column {c!r} is not in the table", option="--by")
-    from ..conversion.tables import _position_plan
+    from ..conversion.tables import position_plan
 
-    plans.positions = _position_plan(positions, frame, plans.reference, [",".join(c for c in g[0] if c) for g in plans.groups],
+    plans.positions = position_plan(positions, frame, plans.reference, [",".join(c for c in g[0] if c) for g in plans.groups],
                                      [n for n in names if n not in by_cols and n != time], plans.owned)
     from ..io.timecols import output_columns, parse_time_option, resolve
 
