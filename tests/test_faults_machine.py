@@ -275,3 +275,30 @@ def test_closed_stdout_ends_quietly(tmp_path):
         assert p.returncode == 0, err
         assert err == ""
         assert len(lines) == 3 and lines[0].replace("\t", ",") == "t,Z1,Y2,X3"
+
+
+def test_kernel_build_failure_in_fk_and_compare_falls_back(monkeypatch, opencl, fresh_contexts):
+    """Forward kinematics and compare's sync kernel follow every verb's rule (Converter.on_device):
+    a kernel that does not build gives the NumPy reference's numbers on the default device and
+    an error on a named one.  Planted bug: FK using the converter's context directly (as it
+    did) raises the build error instead of falling back."""
+    import rotcli
+
+    b = rotcli.read_bvh(os.path.join(os.path.dirname(__file__), "data", "bvh_mocapbank_20tab_test.bvh"))
+    want = rotcli.forward_kinematics(b, device="numpy")
+    rng = np.random.default_rng(34)
+    t = np.arange(1500) * 0.01
+    q = Rotation.from_rotvec(np.outer(t, [0.3, -0.2, 0.5])).as_quat(scalar_first=True)
+    qe = (Rotation.from_quat(q, scalar_first=True) * Rotation.from_rotvec(rng.normal(scale=0.01, size=(1500, 3)))
+          ).as_quat(scalar_first=True)
+    stats = rotcli.compare(t, q, t + 0.003, qe, device="numpy").stats["angle"]
+    _broken_kernels(monkeypatch)
+    got = rotcli.forward_kinematics(b, device=None)
+    assert np.abs(got.rotations - want.rotations).max() < 1e-12
+    assert np.abs(got.positions - want.positions).max() < 1e-9
+    fell = rotcli.compare(t, q, t + 0.003, qe, device=None).stats["angle"]
+    assert all(abs(fell[k] - stats[k]) <= 1e-12 * max(1.0, abs(stats[k])) for k in ("rmse", "mean", "max"))
+    for call in (lambda: rotcli.forward_kinematics(b, device=opencl.index),
+                 lambda: rotcli.compare(t, q, t + 0.003, qe, device=opencl.index)):
+        with pytest.raises(RotcliError, match="--device numpy"):
+            call()

@@ -221,18 +221,11 @@ def _context(device, converter):
         from ..conversion.arrays import Converter
 
         converter = Converter(device, "double")
-    ctx = getattr(converter, "_ctx", None)
-    if ctx is None or ctx.precision != "double":
+    if converter.precision != "double":
         return None
     from ..engine.clean import CLEAN
-    from ..engine.program import KernelBuildError
 
-    try:
-        ctx.kernel_of(CLEAN)
-    except KernelBuildError as exc:
-        converter.fall_back(exc)  # an error when the device was named, else NumPy with a note
-        return None
-    return ctx
+    return converter.on_device(lambda ctx: (ctx.kernel_of(CLEAN), ctx)[1])
 
 
 def moving_mean(times, quats, kind: str = "mean", size=3, device: str = "numpy", converter=None) -> np.ndarray:

@@ -260,12 +260,17 @@ def _engine(device, precision, rows: int):
         return sync_errors
     from ..conversion.arrays import open_converter
 
-    ctx = open_converter(device, precision, rows=rows)._ctx
-    if ctx is None:
+    conv = open_converter(device, precision, rows=rows)
+    if conv.choice.is_numpy:
         return sync_errors
-    from ..engine.compare import sync_errors_cl
 
-    return lambda *args: sync_errors_cl(ctx, *args)
+    def on_device(*args):
+        from ..engine.compare import sync_errors_cl
+
+        got = conv.on_device(lambda ctx: sync_errors_cl(ctx, *args))  # a build failure: NumPy, as every verb
+        return got if got is not None else sync_errors(*args)
+
+    return on_device
 
 
 def _synced_errors(run, synced, tau, rq, error_frame, win, align, up, windowed):

@@ -174,6 +174,21 @@ class Converter:
         self.choice = Choice(None, None)
         self._note(f"note: {label}: {exc}; using the NumPy reference path instead")
 
+    def on_device(self, call):
+        """``call(ctx)`` on this converter's OpenCL context: its result, or None without a
+        context or when the kernel does not build (then :meth:`fall_back`: an error for a
+        named device, else the NumPy reference from now on, with a note).  Every verb's
+        kernels run through here, so the rule is the same for all of them."""
+        if self._ctx is None:
+            return None
+        from ..engine.program import KernelBuildError
+
+        try:
+            return call(self._ctx)
+        except KernelBuildError as exc:
+            self.fall_back(exc)
+            return None
+
     def convert_array(self, a, src: Spec, dst: Spec, positive: bool = False, out=None, status=None,
                       frame=None, ref_quats=None):
         """One fused conversion: returns :class:`ConvertResult` (no sign continuity).
@@ -210,13 +225,11 @@ class Converter:
                 a = a.astype(self.dtype)
         if self._ctx is not None:
             from ..engine.convert import convert_cl
-            from ..engine.program import KernelBuildError
 
-            try:
-                return convert_cl(self._ctx, a, src, dst, positive=positive, out=out, status=status,
-                                  frame=frame, ref=ref_quats)
-            except KernelBuildError as exc:
-                self.fall_back(exc)
+            got = self.on_device(lambda ctx: convert_cl(ctx, a, src, dst, positive=positive, out=out,
+                                                        status=status, frame=frame, ref=ref_quats))
+            if got is not None:
+                return got
         a = np.ascontiguousarray(a, dtype=self.dtype)
         return ref.convert(a, src, dst, positive=positive, frame=frame, ref=ref_quats)
 

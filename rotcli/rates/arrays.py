@@ -19,7 +19,7 @@ from ..reference import interp_rates
 from ..resampling.arrays import EXTRAPOLATE, METHODS, prepare_keys
 from ..specs import Spec, parse_spec
 from ..timebase import as_time_array, check_choice, order_track
-from .samples import check_options, derive, get_converter, row_steps, time_scale, to_quats, unit_factor
+from .samples import check_options, derive, engine_rates, get_converter, row_steps, time_scale, to_quats, unit_factor
 
 
 def _rates(order, times, rotations, spec, frame, unit, max_gap, time_unit, new_times, method,
@@ -87,15 +87,9 @@ def _curve_rates(order, t, scale, rotations, src, frame, max_gap, new_times, met
 
 
 def _curve_eval(seg, idx, tc, span, method, frame, conv):
-    ctx = getattr(conv, "_ctx", None)
-    if ctx is not None:
-        from ..engine.program import KernelBuildError
-        from ..engine.rates import curve_cl
-
-        try:
-            return curve_cl(ctx, seg, idx, tc, span, method, frame)
-        except KernelBuildError as exc:
-            conv.fall_back(exc)
+    got = conv.on_device(lambda ctx: engine_rates().curve_cl(ctx, seg, idx, tc, span, method, frame))
+    if got is not None:
+        return got
     vel, acc = interp_rates.evaluate(seg[idx], tc, span, method, frame)
     return vel.astype(conv.dtype, copy=False), acc.astype(conv.dtype, copy=False)
 

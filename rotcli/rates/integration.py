@@ -17,7 +17,7 @@ from ..errors import RotcliUsageError
 from ..reference import rates as ref
 from ..specs import parse_spec
 from ..timebase import check_choice
-from .samples import get_converter, row_steps, time_scale, unit_factor
+from .samples import engine_rates, get_converter, row_steps, time_scale, unit_factor
 
 METHODS = ref.METHODS
 _QUAT = parse_spec("quat")
@@ -68,15 +68,9 @@ def _samples(times, omega, bias, unit, time_unit):
 
 
 def _scan(theta, q0, frame, conv):
-    ctx = getattr(conv, "_ctx", None)
-    if ctx is not None:
-        from ..engine.program import KernelBuildError
-        from ..engine.rates import integrate_cl
-
-        try:
-            return integrate_cl(ctx, theta, q0, frame)
-        except KernelBuildError as exc:
-            conv.fall_back(exc)
+    got = conv.on_device(lambda ctx: engine_rates().integrate_cl(ctx, theta, q0, frame))
+    if got is not None:
+        return got
     th = theta.astype(conv.dtype, copy=False)
     return ref.apply_initial(q0.astype(conv.dtype), ref.prefix_products(ref.increments(th), frame), frame)
 

@@ -89,15 +89,9 @@ def derive(q: np.ndarray, valid: np.ndarray, dt: np.ndarray, order: int, frame: 
     conn = ref.connected_steps(dt[: n - 1], valid, max_gap)
     left, right = ref.run_reach(conn, n)
     lo, hi = ref.windows(left, right, order)
-    ctx = getattr(conv, "_ctx", None)
-    if ctx is not None:
-        from ..engine.program import KernelBuildError
-        from ..engine.rates import derive_cl
-
-        try:
-            return derive_cl(ctx, q, dt, lo, hi, order, frame)
-        except KernelBuildError as exc:
-            conv.fall_back(exc)
+    got = conv.on_device(lambda ctx: engine_rates().derive_cl(ctx, q, dt, lo, hi, order, frame))
+    if got is not None:
+        return got
     with np.errstate(invalid="ignore"):
         return ref.differentiate(q.astype(conv.dtype, copy=False), dt.astype(conv.dtype), lo, hi, order, frame)
 
@@ -191,3 +185,10 @@ class RateStream:
         self._first_row += keep
         self._done = end - keep
         return out * self.factor if self.factor != 1.0 else out
+
+
+def engine_rates():
+    """rotcli.engine.rates, imported on the device path only (kernels/rates.cl's calls)."""
+    from ..engine import rates
+
+    return rates

@@ -113,20 +113,19 @@ def _from_quat(q: np.ndarray, dst: Spec, conv, frame=None, ref_quats=None) -> np
 
 def _evaluate(rel_keys, q_keys, rel_new, method, extrapolate, max_gap, conv, is_sorted):
     """Aligned keys -> (m, 4) quaternions, on the converter's device."""
-    ctx = getattr(conv, "_ctx", None)
     mode = "nan" if extrapolate == "nan" else "clamp"
-    if ctx is None:
-        out = ref.resample_quat(rel_keys, q_keys, rel_new, method, mode, max_gap)
-        return out.astype(conv.dtype, copy=False)
-    from ..engine.program import KernelBuildError
-    from ..engine.resample import prepare_track, resample_cl
 
-    try:
-        track = prepare_track(ctx, rel_keys, q_keys, method, max_gap)
-        return resample_cl(ctx, track, rel_new, mode, is_sorted=is_sorted)
-    except KernelBuildError as exc:
-        conv.fall_back(exc)  # an error when the device was named, else NumPy with a note
-        return _evaluate(rel_keys, q_keys, rel_new, method, extrapolate, max_gap, conv, is_sorted)
+    def on(ctx):
+        from ..engine.resample import prepare_track, resample_cl
+
+        return resample_cl(ctx, prepare_track(ctx, rel_keys, q_keys, method, max_gap), rel_new, mode,
+                           is_sorted=is_sorted)
+
+    got = conv.on_device(on)
+    if got is not None:
+        return got
+    out = ref.resample_quat(rel_keys, q_keys, rel_new, method, mode, max_gap)
+    return out.astype(conv.dtype, copy=False)
 
 
 def resample(

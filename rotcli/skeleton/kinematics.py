@@ -203,12 +203,16 @@ def _forward_any(skel, values, device, precision, chunk):
         from ..conversion.arrays import Converter
 
         conv = Converter(device, precision)
-        ctx = conv._ctx
-        if ctx is not None:
+
+        def on(ctx):
             from ..engine.fk import forward_cl
 
             itab, offs = node_table(skel)
             return forward_cl(ctx, values, itab, offs, chunk_frames=chunk)
+
+        got = conv.on_device(on)  # a kernel that does not build: NumPy with a note, as every verb
+        if got is not None:
+            return got
         if conv.precision == "single":
             values = values.astype(np.float32).astype(np.float64)
     n = values.shape[0]
