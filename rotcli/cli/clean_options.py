@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import click
 
+from .options import apply_options
+
 _KEYS = ("smooth", "despike", "fill", "clean_max_gap", "mark", "tare", "up")
 
 
@@ -38,9 +40,7 @@ def clean_options(max_gap: bool = True):
             click.option("--up", default="z", show_default=True, metavar="AXIS",
                          help="The up axis of --tare ...:heading: x, y, z (signed) or X,Y,Z."),
         ]
-        for opt in reversed(opts):
-            f = opt(f)
-        return f
+        return apply_options(f, opts)
 
     return decorate
 

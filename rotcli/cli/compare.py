@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 from .io_options import input_options, read_options_from, write_options_from
-from .options import CONTEXT_SETTINGS, SPEC, debug_option, engine_options, note
+from .options import CONTEXT_SETTINGS, SPEC, apply_options, debug_option, engine_options, note
 
 _UNITS = click.Choice(["s", "ms", "us", "ns"])
 
@@ -28,8 +28,7 @@ def _side_options(f):
             click.option(f"--{side}-skip-rows", f"{side}_skip_rows", type=click.IntRange(min=0), default=None,
                          metavar="N", help=f"Lines skipped at the top of {up} (default: --skip-rows)."),
         ]
-        for o in reversed(opts):
-            f = o(f)
+        f = apply_options(f, opts)
     return f
 
 
@@ -45,9 +44,7 @@ def _output_options(f):
                      help="printf-style format for ERRORS' floats (default: the shortest exact text)."),
         click.option("--overwrite", is_flag=True, help="Replace ERRORS and the --plot FILE if they exist."),
     ]
-    for o in reversed(opts):
-        f = o(f)
-    return f
+    return apply_options(f, opts)
 
 
 @click.command("compare", context_settings=CONTEXT_SETTINGS)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import click
 
+from .options import apply_options
+
 
 def dataset_options(f):
     """--jobs, --scheduler, --fail-fast (used when INPUT... is several files, a folder or a glob)."""
@@ -17,9 +19,7 @@ def dataset_options(f):
         click.option("--fail-fast", is_flag=True,
                      help="Many inputs: stop at the first file that fails (default: write the others)."),
     ]
-    for o in reversed(opts):
-        f = o(f)
-    return f
+    return apply_options(f, opts)
 
 
 def run_if_dataset(verb: str, inputs, kwargs: dict, job) -> bool:

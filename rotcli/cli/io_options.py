@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import click
 
+from .options import apply_options
+
 _FORMATS = ["csv", "tsv", "txt", "parquet", "bvh", "tum", "kitti", "euroc"]
 _INPUT_FORMATS = _FORMATS
 
@@ -58,9 +60,7 @@ def input_options(f):
                      help="KITTI poses (--input-format kitti): their times file, one time in seconds "
                      "per line, read as the column 'timestamp'."),
     ]
-    for o in reversed(opts):
-        f = o(f)
-    return f
+    return apply_options(f, opts)
 
 
 def output_options(f):
@@ -77,9 +77,7 @@ def output_options(f):
                      "text that reads back to the same number)."),
         click.option("--overwrite", is_flag=True, help="Replace OUTPUT if it exists."),
     ]
-    for o in reversed(opts):
-        f = o(f)
-    return f
+    return apply_options(f, opts)
 
 
 def read_options_from(kwargs: dict):
@@ -124,9 +122,7 @@ def layout_options(f):
         click.option("--times-output", metavar="FILE", default=None,
                      help="KITTI output: write the times (seconds, one a line) to FILE."),
     ]
-    for o in reversed(opts):
-        f = o(f)
-    return f
+    return apply_options(f, opts)
 
 
 def time_options(f):

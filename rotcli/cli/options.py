@@ -28,6 +28,13 @@ class SpecParam(click.ParamType):
 SPEC = SpecParam()
 
 
+
+def apply_options(f, opts):
+    """``f`` decorated with the click options ``opts``, the first listed shown first in --help."""
+    for opt in reversed(opts):
+        f = opt(f)
+    return f
+
 def column_groups(columns, out_columns, from_spec):
     """(groups of -c, groups of --out-columns), checking that -c comes with --from."""
     from ..io.columns import split_columns  # rotcli.io: not at start-up (rotcli --help, devices)
@@ -95,6 +102,4 @@ def frame_options(f):
         click.option("--drop-reference", is_flag=True,
                      help="With --relative-to: leave the reference group out of the output."),
     ]
-    for opt in reversed(opts):
-        f = opt(f)
-    return f
+    return apply_options(f, opts)

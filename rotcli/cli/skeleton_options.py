@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import click
 
+from .options import apply_options
+
 _NAMES = ("world", "local", "positions", "end_sites", "joints", "skeleton", "bvh_order", "position_scale",
           "position_unit")
 
@@ -38,9 +40,7 @@ def skeleton_options(f):
                      help="Positions into unit TO (mm, cm, m, in) from FROM (default: BVH cm, TUM/KITTI/EuRoC m; "
                      "a table: say FROM)."),
     ]
-    for o in reversed(opts):
-        f = o(f)
-    return f
+    return apply_options(f, opts)
 
 
 def skeleton_from(kwargs: dict):
