@@ -199,3 +199,19 @@ def test_no_private_name_is_imported_across_packages():
                     if alias.name.startswith("_") and not alias.name.startswith("__") and other != part:
                         bad.append(f"{mod}: {'.'.join(target)}.{alias.name}")
     assert bad == []
+
+
+def test_help_imports_no_numerics():
+    """`rotcli --help` and each command's --help import no numpy, pyarrow, pyopencl or pandas
+    (the merge of issue 24's plot changes brought numpy in at start-up through cli/plot.py).
+    Planted bug: cli/plot.py importing conversion.arrays at the top fails this."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from rotcli.cli.main import cli\n"
+            "for args in (['--help'], ['plot', '--help'], ['convert', '--help'], ['compare', '--help']):\n"
+            "    cli.main(args, prog_name='rotcli', standalone_mode=False)\n"
+            "print(sorted({'numpy', 'pyarrow', 'pyopencl', 'pandas'} & set(sys.modules)))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=os.path.dirname(ROOT), env={**os.environ, "PYTHONPATH": os.path.dirname(ROOT)})
+    assert out.stdout.strip().splitlines()[-1] == "[]"

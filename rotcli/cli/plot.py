@@ -7,7 +7,6 @@ import os
 import click
 
 from .io_options import input_options, read_options_from
-from ..conversion.arrays import device_named
 from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine_options, make_converter, note
 
 
@@ -81,6 +80,8 @@ def plot(input, output, overwrite, time_col, time_unit, from_spec, columns, show
     col_groups, _ = column_groups(columns, (), from_spec)
     # a named device is set up (and checked) at once; the default waits for the row count,
     # so that a small file never starts OpenCL (see make_converter)
+    from ..conversion.arrays import device_named  # numpy: not at start-up (rotcli --help)
+
     if device_named(device):
         conv = make_converter(device, precision, quiet)
     else:
