@@ -131,6 +131,9 @@ class OutputPlan:
             return bvh_positions(self.source, groups, frame, relative_to)
         if self.layout is not None:
             return [(0, tuple(self.pose.positions))]
+        known = getattr(self.source, "known_positions", None)  # a BVH's world positions (--global --positions)
+        if known is not None and self.source.position_triples:
+            return known(groups, frame, relative_to)
         if getattr(self.source, "hierarchy_text", None) is not None and relative_to is None:
             from .bvh_writer import bvh_positions  # a BVH's own position channels, as a table
 

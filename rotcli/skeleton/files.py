@@ -143,20 +143,27 @@ def _bvh_then_world(input, output, job, opts, on_note, progress, again):
     with tempfile.TemporaryDirectory(prefix="rotcli-skel-") as d:
         tmp = os.path.join(d, "stage.bvh")
         say, relay = _notes(on_note, tmp, input)
-        inner = _without(job, to_spec=None, out_columns=(), position=(), unwrap=None,
+        inner = _without(job, to_spec=None, position=(), unwrap=None, **_WORLD_STAGE_OFF,
                          write=dataclasses.replace(job.write, format="bvh", overwrite=True))
         again(input, tmp, inner, on_note=relay, progress=progress)
-        convert_file(tmp, output, _convert_job(job, opts, to=job.to_spec or "quat"), on_note=relay)
+        world = {name: getattr(job, name) for name in _WORLD_STAGE_OFF}
+        convert_file(tmp, output, _convert_job(job, opts, to=job.to_spec or "quat", **world), on_note=relay)
     return FileResult(tuple(say.lines))
 
 
-def _convert_job(job, opts, *, to, time=None, read=None):
+# resample --global: the frame options and the rates act on the world rotations, as in convert --global, so
+# they run in the convert stage after forward kinematics, not on the resampled BVH's local channels
+_WORLD_STAGE_OFF = {"axes": None, "pre": (), "post": (), "invert": False, "relative_to": None,
+                    "drop_reference": False, "angvel": None, "angacc": None, "out_columns": ()}
+
+
+def _convert_job(job, opts, *, to, time=None, read=None, **world):
     from ..conversion.files import ConvertJob
 
     return ConvertJob(to_spec=to, device=job.device, precision=job.precision, unwrap=job.unwrap, quiet=job.quiet,
                       write=job.write, read=read or dataclasses.replace(job.read, format=None), time=time,
                       position=job.position if opts.skeleton else (), skeleton=opts,
-                      from_spec=job.from_spec if opts.skeleton else None)
+                      from_spec=job.from_spec if opts.skeleton else None, **world)
 
 
 def _resample_then(input, output, job, opts, on_note, progress, again):

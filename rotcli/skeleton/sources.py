@@ -92,6 +92,25 @@ class WorldSource(_Wrapped):
             tell(f"{inner.name}: world rotations of {len(self.rot_names)} joint(s)"
                  + (f" and positions of {len(pos)} node(s)" if pos else "") + " (forward kinematics, --global)")
 
+    def known_positions(self, groups, frame, relative_to) -> list:
+        """--positions under a frame or --relative-to: (group index, (x, y, z)) per node, so that
+        the world positions follow the frame as the world rotations do (rotcli/reference/positions.py).
+        A joint's triple goes with its own rotation group; an End Site's with its parent's, whose
+        world rotation it shares.  --invert and --relative-to need that rotation: an End Site whose
+        parent joint is not written is a usage error then."""
+        index = {g.columns[0]: gi for gi, g in enumerate(groups)}
+        pairs = []
+        for i, cols in zip(self.picked, self.position_triples):
+            node = i if not self.skel.nodes[i].end else self.skel.nodes[i].parent
+            gi = index.get(f"{self.skel.nodes[node].name}_qw")
+            if gi is None and (relative_to is not None or (frame is not None and frame.invert)):
+                option = "--relative-to" if relative_to is not None else "--invert"
+                raise RotcliUsageError(
+                    f"{option} with --positions: {self.skel.nodes[i].name} turns with joint "
+                    f"{self.skel.nodes[node].name}, which is not written; add it to --joints", option=option)
+            pairs.append((gi, cols))
+        return pairs
+
     def keep_header_text(self, wopts) -> None:
         """The columns are new: no header text of the input's."""
 
