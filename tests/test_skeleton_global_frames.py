@@ -126,3 +126,23 @@ def test_resample_global_rates_are_of_the_world_rotations(tmp_path, bases):
     w = got[["LeftElbow_wx", "LeftElbow_wy", "LeftElbow_wz"]].to_numpy()[1:-1]
     assert np.abs(want).max() > 1.0
     np.testing.assert_allclose(w, want, rtol=0, atol=1e-9 * np.abs(want).max())
+
+
+def test_resample_global_cleans_the_world_rotations(tmp_path, bases):
+    """resample --global --smooth mean:5 --despike: the same as convert's clean stage run on the
+    resampled world rotations (planted: the clean options left on the local channels, before
+    forward kinematics: off by 1e-3 and more)."""
+    staged = tmp_path / "world.csv"
+    assert run(["resample", BVH, "--global", "--rate", "60", "--to", "quat", "-o", str(staged), "-q"]).code == 0
+    one = tmp_path / "one.csv"
+    r = run(["resample", BVH, "--global", "--rate", "60", "--to", "quat", "--smooth", "mean:5", "--despike", "2000",
+             "-o", str(one), "-q"])
+    assert r.code == 0, r.err
+    two = tmp_path / "two.csv"
+    r = run(["convert", str(staged), "--to", "quat", "--smooth", "mean:5", "--despike", "2000", "-o", str(two), "-q"])
+    assert r.code == 0, r.err
+    a, b = pd.read_csv(one), pd.read_csv(two)
+    q = [c for c in a.columns if c[-3:-1] == "_q"]
+    assert list(a.columns) == list(b.columns) and len(a) == len(b) > 400
+    assert np.abs(a[q].to_numpy() - pd.read_csv(staged)[q].to_numpy()).max() > 1e-3  # it smoothed
+    np.testing.assert_allclose(a[q].to_numpy(), b[q].to_numpy(), rtol=0, atol=1e-14)

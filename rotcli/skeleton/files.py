@@ -154,7 +154,7 @@ def _bvh_then_world(input, output, job, opts, on_note, progress, again):
 # resample --global: the frame options and the rates act on the world rotations, as in convert --global, so
 # they run in the convert stage after forward kinematics, not on the resampled BVH's local channels
 _WORLD_STAGE_OFF = {"axes": None, "pre": (), "post": (), "invert": False, "relative_to": None,
-                    "drop_reference": False, "angvel": None, "angacc": None, "out_columns": ()}
+                    "drop_reference": False, "angvel": None, "angacc": None, "out_columns": (), "clean": None}
 
 
 def _convert_job(job, opts, *, to, time=None, read=None, **world):
