@@ -41,18 +41,30 @@ def evidence(values: dict, columns) -> Evidence:
 
 
 def _quaternions(a, cols, ev: Evidence) -> None:
-    norm = np.linalg.norm(a, axis=1)
+    with np.errstate(all="ignore"):  # scaled by each row's largest entry: 1e300 does not overflow
+        big = np.abs(a).max(axis=1)
+        scaled = np.linalg.norm(a / big[:, None], axis=1)
+        norm = np.where(big > 0, big * scaled, 0.0)
+        unit = a / (big * scaled)[:, None]  # as rotcli normalises them; rows of zeros drop out
     off = np.abs(norm - 1.0)
+    fine = off < 1e-3
     if np.quantile(off, 0.99) < 1e-3:
-        ev.findings.append(f"unit quaternions: norms {norm.min():.6g} to {norm.max():.6g}")
+        unit = unit[fine]  # the few rows that are not unit are not quaternions: they decide nothing
+        rest = "" if fine.all() else (f"; {np.count_nonzero(~fine)} of {len(off)} rows are not (norms "
+                                      f"{norm[~fine].min():.4g} to {norm[~fine].max():.4g})")
+        ev.findings.append(f"unit quaternions: norms {norm[fine].min():.6g} to {norm[fine].max():.6g}{rest}")
     else:
         ev.findings.append(f"not unit quaternions: norms {norm.min():.4g} to {norm.max():.4g} "
                            "(rotcli normalises them; check that these columns are a quaternion)")
-    ms = np.mean(a * a, axis=0)
+    unit = unit[np.isfinite(unit).all(axis=1)]
+    if unit.shape[0] == 0:
+        ev.cannot.append("scalar first or last: no row is a quaternion (every row is zero)")
+        return
+    ms = np.mean(unit * unit, axis=0)  # of the normalised rows: one wild row cannot decide it
     k = int(np.argmax(ms))
     ev.findings.append(f"largest mean square: {cols[k]!r} ({ms[k]:.3g}; "
                        + ", ".join(f"{c} {m:.3g}" for c, m in zip(cols, ms)) + ")")
-    one_sign = [c for c, col in zip(cols, a.T) if (col >= 0).all() or (col <= 0).all()]
+    one_sign = [c for c, col in zip(cols, unit.T) if (col >= 0).all() or (col <= 0).all()]
     if len(one_sign) == 1:
         ev.findings.append(f"{one_sign[0]!r} never changes sign while the others do: the scalar of an exporter "
                            "that forces w >= 0, most likely")
@@ -65,12 +77,14 @@ def _quaternions(a, cols, ev: Evidence) -> None:
 
 def _matrices(a, cols, ev: Evidence) -> None:
     m = a.reshape(-1, 3, 3)
-    err = np.abs(m @ np.swapaxes(m, 1, 2) - np.eye(3)).max(axis=(1, 2))
-    det = np.linalg.det(m)
+    with np.errstate(all="ignore"):  # huge entries overflow: those rows are simply not rotations
+        err = np.abs(m @ np.swapaxes(m, 1, 2) - np.eye(3)).max(axis=(1, 2))
+        det = np.linalg.det(m)
+    err = np.where(np.isfinite(err) & np.isfinite(det), err, np.inf)
     if np.quantile(err, 0.99) < 1e-3 and (det > 0).all():
         ev.findings.append(f"orthonormal matrices, det +1 (largest error of R R^T - I: {err.max():.3g})")
     else:
-        bad = int(np.count_nonzero((err >= 1e-3) | (det <= 0)))
+        bad = int(np.count_nonzero(~(err < 1e-3) | ~(det > 0)))
         ev.findings.append(f"{bad} of {m.shape[0]} rows are not rotation matrices (R R^T - I up to "
                            f"{err.max():.3g}, det {det.min():.3g} to {det.max():.3g})")
     ev.cannot.append("row- against column-major (matrix:row or matrix:col): the transpose of a rotation "
@@ -79,7 +93,8 @@ def _matrices(a, cols, ev: Evidence) -> None:
 
 def _angles(a, cols, ev: Evidence) -> None:
     big = float(np.abs(a).max())
-    steps = np.abs(np.diff(a, axis=0))
+    with np.errstate(all="ignore"):  # -1e308 to 1e308 overflows: no step of a turn there
+        steps = np.abs(np.diff(a, axis=0))
     wraps_deg = [(c, int(np.count_nonzero(np.abs(s - 360.0) < 36.0))) for c, s in zip(cols, steps.T)]
     wraps_rad = [(c, int(np.count_nonzero(np.abs(s - TURN) < 0.2 * np.pi))) for c, s in zip(cols, steps.T)]
     if any(n for _, n in wraps_deg) and big <= 360.5:
