@@ -10,6 +10,7 @@ The Python API (nothing heavy is imported until it is used)::
     q3 = rotcli.convert(quats, "quat", "quat", frame=f)
     rotcli.convert_file("in.csv", "poses.tum", rotcli.ConvertJob())        # any format to any
     rotcli.resample_file("walk.bvh", "walk30.bvh", rotcli.ResampleJob(rate=30))
+    rotcli.plot_file("walk.csv", "walk.svg", rotcli.PlotJob(shown="euler:ZYX:deg"))
     w = rotcli.angular_velocity(times, quats, frame="body")                 # docs/rates.md
     q4 = rotcli.integrate(times, gyro, frame="body", method="midpoint")
     res = rotcli.compare(t_ref, q_ref, t_est, q_est, align="world", delta="1s")  # docs/compare.md
@@ -71,6 +72,8 @@ __all__ = [
     "CleanOptions",
     "MeanJob",
     "mean_file",
+    "plot_file",
+    "PlotJob",
     "__version__",
 ]
 
@@ -105,6 +108,8 @@ _WHERE = {
     "parse_spec": ("specs", "parse_spec"),
     "list_devices": ("engine.device", "list_devices"),
     "RotcliError": ("errors", "RotcliError"),
+    "plot_file": ("plot.files", "plot_file"),
+    "PlotJob": ("plot.files", "PlotJob"),
     # docs/skeleton.md
     "Skeleton": ("skeleton.hierarchy", "Skeleton"),
     "Bvh": ("skeleton.hierarchy", "Bvh"),

@@ -22,7 +22,7 @@ ALLOWED = {
     "io": {"errors", "specs", "timebase"},
     "rates": {"conversion", "resampling", "engine", "reference", "frames", "specs", "errors", "timebase", "io"},
     "comparison": {"resampling", "conversion", "plot", "io", "engine", "reference", "specs", "errors", "timebase"},
-    "plot": {"conversion", "reference", "specs", "errors", "io", "timebase"},
+    "plot": {"conversion", "skeleton", "reference", "specs", "errors", "io", "timebase"},  # plot --global
     "skeleton": {"conversion", "engine", "reference", "specs", "errors", "io", "timebase"},
     "clean": {"resampling", "conversion", "engine", "reference", "specs", "errors", "io", "timebase"},
     "datasets": {"errors", "io", "conversion", "resampling"},

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import os
-
 import click
 
 from .io_options import input_options, read_options_from
-from .options import CONTEXT_SETTINGS, SPEC, column_groups, debug_option, engine_options, make_converter, note
+from .options import CONTEXT_SETTINGS, SPEC, debug_option, engine_options, note
 
 
 @click.command("plot", context_settings=CONTEXT_SETTINGS)
@@ -61,88 +59,9 @@ def plot(input, output, overwrite, time_col, time_unit, from_spec, columns, show
       rotcli plot imu.csv --from quat:xyzw -c qx,qy,qz,qw --as speed -o speed.pdf
       rotcli plot walk.bvh --global --joints LeftKnee --as euler:ZXY:deg -o knee.png
     """
-    from ..errors import RotcliUsageError
-    from ..plot.data import parse_shown
-    from ..plot.figure import FORMATS, import_matplotlib
+    from ..plot.files import PlotJob, plot_file  # numpy: not at start-up (rotcli --help)
 
-    import_matplotlib()  # before any work: say at once what to install
-    path = output or _default_output(input)
-    fmt = FORMATS.get(os.path.splitext(path)[1].lower())
-    if fmt is None:
-        raise RotcliUsageError(f"-o {path}: give a file name ending in .png, .svg or .pdf", option="--output")
-    from ..plot.data import compare_source
-
-    compared = [compare_source(c)[0] for c in compare]
-    _check_output(path, overwrite, [input, *compared])
-    if "-" in compared:
-        raise RotcliUsageError("--compare -: stdin can only be INPUT", option="--compare")
-    view = parse_shown(shown)
-    col_groups, _ = column_groups(columns, (), from_spec)
-    # a named device is set up (and checked) at once; the default waits for the row count,
-    # so that a small file never starts OpenCL (see make_converter)
-    from ..conversion.arrays import device_named  # numpy: not at start-up (rotcli --help)
-
-    if device_named(device):
-        conv = make_converter(device, precision, quiet)
-    else:
-        def conv(rows):
-            return make_converter(device, precision, quiet, rows=rows)
-
-    from ..io.atomic import AtomicFile
-    from ..plot.data import prepare
-    from ..plot.figure import render
-
-    ropts = read_options_from(io_kwargs)
-    if joints and not world:
-        raise RotcliUsageError("--joints applies with --global", option="--joints")
-    import contextlib
-
-    from ..skeleton.files import WorldTable
-    from ..skeleton.options import SkeletonOptions
-
-    world_opts = SkeletonOptions(world=True, joints=joints) if world else None
-    with WorldTable(input, world_opts, ropts, device, precision) if world else contextlib.nullcontext(input) as source:
-        data = prepare(source, ropts if not world else type(ropts)(format="parquet"), conv, col_groups=col_groups,
-                       from_spec=from_spec, shown=view, time_col=time_col, time_unit=time_unit, compare=compare,
-                       unwrap=not no_unwrap)
-        data.notes = [line.replace(source, input) for line in data.notes]
-        data.source = input if world else data.source
-    if not quiet:
-        for line in data.notes:
-            note(line)
-    with AtomicFile(path) as f:
-        render(data, f, fmt)
-    if not quiet:
-        note(f"wrote {path} ({len(data.groups)} group{'s' if len(data.groups) != 1 else ''}, "
-             f"{data.rows:,d} rows)")
-
-
-def _default_output(input: str) -> str:
-    from ..errors import RotcliUsageError
-
-    if input == "-":
-        raise RotcliUsageError("reading stdin: give the output file with -o FILE.png", option="--output")
-    base = os.path.basename(input)
-    if base.lower().endswith(".gz"):
-        base = base[:-3]
-    return os.path.splitext(base)[0] + ".png"
-
-
-def _check_output(path: str, overwrite: bool, inputs) -> None:
-    """Refuse a directory, an input file, or an existing file without --overwrite."""
-    from ..errors import RotcliUsageError
-
-    if os.path.isdir(path):
-        raise RotcliUsageError(f"output {path} is a directory; give a file name", option="--output")
-    if not os.path.exists(path):
-        return
-    for src in inputs:
-        if src not in (None, "-"):
-            try:
-                same = os.path.samefile(src, path)
-            except OSError:
-                same = False
-            if same:
-                raise RotcliUsageError(f"output {path} is an input file; write to another file", option="--output")
-    if not overwrite:
-        raise RotcliUsageError(f"output {path} exists; pass --overwrite to replace it", option="--overwrite")
+    job = PlotJob(time=time_col, time_unit=time_unit, from_spec=from_spec, columns=columns, shown=shown,
+                  compare=compare, unwrap=not no_unwrap, world=world, joints=joints, device=device,
+                  precision=precision, read=read_options_from(io_kwargs), overwrite=overwrite, quiet=quiet)
+    plot_file(input, output, job, on_note=note)
