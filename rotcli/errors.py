@@ -6,7 +6,25 @@ status 1; :class:`RotcliUsageError` (a bad option or spec string) exits with 2.
 
 
 class RotcliError(Exception):
-    """A data or runtime error (exit status 1)."""
+    """A data or runtime error (exit status 1): the message is one line for people.
+
+    Its subclass ``rotcli.errors.RotcliUsageError`` (also a ``ValueError``) is a bad option,
+    spec string or argument (exit status 2), with the option it names in ``.option``.
+
+    Attributes
+    ----------
+    exit_code : int
+        The CLI's exit status: 1 (2 for a usage error).
+
+    Examples
+    --------
+    >>> import rotcli
+    >>> try:
+    ...     rotcli.parse_spec("euler:ZZZ")
+    ... except rotcli.RotcliError as exc:
+    ...     print(type(exc).__name__, exc.exit_code, str(exc)[:44])
+    RotcliUsageError 2 invalid rotation spec 'euler:ZZZ' (...
+    """
 
     exit_code = 1
 

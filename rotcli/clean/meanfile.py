@@ -26,9 +26,28 @@ _QUAT = parse_spec("quat")
 
 @dataclass(frozen=True)
 class MeanJob(RotationOptions):
-    """``rotcli mean``: the shared :class:`RotationOptions` (groups, frames, --to), ``by``
-    ('a,b' or names), ``window`` ('START:END', time column units), ``weights`` (a column),
-    ``time``/``time_unit`` (the time column of ``window``)."""
+    """What ``rotcli mean`` does, checked once when it is made (frozen, picklable).
+
+    Attributes
+    ----------
+    from_spec, to_spec, columns, out_columns, axes, pre, post, ...
+        The shared rotation options (groups, frames, ``--to``), as in :class:`rotcli.ConvertJob`.
+    by : tuple of str or None
+        The track columns ('a,b' or names): one output row per track.
+    window : str or None
+        'START:END' in the time column's units: the rows averaged.
+    weights : str or None
+        A column of weights.
+    time, time_unit : str or None
+        The time column of ``window``.
+
+    Examples
+    --------
+    >>> import rotcli
+    >>> job = rotcli.MeanJob(to_spec="quat", by="subject,trial")
+    >>> job.by, str(job.to_spec)
+    (('subject', 'trial'), 'quat:wxyz')
+    """
 
     by: Sequence[str] | str | None = None
     window: str | None = None

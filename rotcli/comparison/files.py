@@ -21,14 +21,40 @@ from .reading import SideOptions, match_groups, read_side, split_format
 
 @dataclass(frozen=True)
 class CompareJob:
-    """A comparison: how to read each side (``ref``, ``est``: :class:`SideOptions`), and
-    the options of :func:`rotcli.compare` (``max_dt``, ``time_offset``, ``estimate_offset``,
-    ``offset_range``, ``error_frame``, ``axes_error``, ``unit``, ``delta``, ``pairs``,
-    ``align``, ``up``, ``align_window`` ('START:END' in REF's time unit), ``align_positions``);
-    ``keep_est``: the per-row table holds EST's interpolated (aligned) quaternion;
-    ``device``/``precision``: where the sync and per-row errors run (kernels/compare.cl;
-    None: the default device, NumPy for a small job);
-    ``write``: how the per-row table is written; ``quiet``: no notes."""
+    """What ``rotcli compare`` does, checked once when it is made (frozen, picklable).
+
+    Attributes
+    ----------
+    ref, est : rotcli.comparison.reading.SideOptions
+        How to read each side: ``read``, ``columns`` (with ``from_spec``), ``time``,
+        ``time_unit``, ``position``.
+    max_dt, time_offset, estimate_offset, offset_range, error_frame, axes_error, unit, delta, \
+pairs, align, up, align_positions
+        The options of :func:`rotcli.compare`.
+    align_window : str or tuple or None
+        'START:END' in REF's time unit: the rows the alignment is fitted on.
+    keep_est : bool
+        The per-row table holds EST's interpolated (aligned) quaternion.
+    device, precision : str
+        Where the sync and per-row errors run (kernels/compare.cl; None: the default
+        device, NumPy for a small job).
+    write : rotcli.io.WriteOptions
+        How the per-row table is written.
+    quiet : bool
+        No notes.
+
+    Raises
+    ------
+    rotcli.errors.RotcliUsageError
+        Fields that do not parse or do not fit together.
+
+    Examples
+    --------
+    >>> import rotcli
+    >>> job = rotcli.CompareJob(align="world", delta="1s")
+    >>> job.align, job.error_frame, job.unit
+    ('world', 'body', 'deg')
+    """
 
     ref: SideOptions = field(default_factory=SideOptions)
     est: SideOptions = field(default_factory=SideOptions)

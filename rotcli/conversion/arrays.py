@@ -118,11 +118,39 @@ def _handed_on(items: list):
 
 
 class Converter:
-    """Converts arrays between specs on one device.
+    """Converts arrays between specs on one device; reuse one for many calls.
 
-    ``device``: as ``--device`` (None: ``ROTCLI_DEVICE`` or the default device).
-    ``precision``: auto, double or single.  ``notes`` collects one-line messages for
-    stderr (NumPy fallback, no fp64).
+    Parameters
+    ----------
+    device : str, optional
+        As ``--device``: 'P:D', 'cpu', 'gpu', part of a name, or 'numpy' (None:
+        ``ROTCLI_DEVICE`` or the default device).
+    precision : {'auto', 'double', 'single'}, optional
+        auto: double where the device has fp64.
+
+    Attributes
+    ----------
+    notes : list of str
+        One-line messages for stderr (NumPy fallback, no fp64).
+    device_label : str
+        The device chosen, in words.
+
+    Raises
+    ------
+    rotcli.RotcliError
+        A device named that cannot be used.
+
+    Examples
+    --------
+    >>> import numpy as np, rotcli
+    >>> conv = rotcli.Converter(device="numpy")
+    >>> conv.device_label
+    'numpy (NumPy reference, no OpenCL)'
+    >>> m = rotcli.convert([[1.0, 0, 0, 0]], "quat", "matrix", converter=conv)
+    >>> m.reshape(3, 3)
+    array([[1., 0., 0.],
+           [0., 1., 0.],
+           [0., 0., 1.]])
     """
 
     def __init__(self, device: str | None = None, precision: str = "auto"):

@@ -113,9 +113,44 @@ class RotationOptions:
 
 @dataclass(frozen=True)
 class ConvertJob(RotationOptions):
-    """A conversion: the shared :class:`RotationOptions`, and ``keep_input``, ``sign`` (keep,
-    positive, continuous), ``strict``, ``time``/``time_unit`` (TUM/KITTI/EuRoC output, and the
-    times of ``angvel``/``angacc``), ``by``/``max_gap`` (seconds; the tracks and gaps of the rates)."""
+    """What ``rotcli convert`` does, checked once when it is made (frozen, picklable).
+
+    Attributes
+    ----------
+    from_spec, to_spec, columns, out_columns, device, precision, axes, pre, post, invert, \
+relative_to, drop_reference, unwrap, position, times_output, skeleton, read, write, quiet, \
+clean, angvel, angacc
+        The shared :class:`RotationOptions` (``to_spec`` is needed unless the output is a
+        BVH or a pose layout).
+    keep_input : bool
+        Keep the input columns beside the output ones.
+    sign : {None, 'keep', 'positive', 'continuous'}
+        Quaternion output signs (as :func:`rotcli.convert`).
+    strict : bool
+        Stop at the first row that is not a rotation.
+    time, time_unit : str or None
+        The time column and unit (TUM/KITTI/EuRoC output, and the times of the rates).
+    by : tuple of str or None
+        The track columns of ``angvel``/``angacc`` ('a,b' or names).
+    max_gap : float or str or None
+        Seconds: the gaps of the rates and of ``clean.fill``.
+
+    Raises
+    ------
+    rotcli.errors.RotcliUsageError
+        Fields that do not parse or do not fit together; ``.option`` names the CLI option.
+
+    Examples
+    --------
+    >>> import rotcli
+    >>> job = rotcli.ConvertJob(from_spec="quat", columns=["qw,qx,qy,qz"], to_spec="euler:ZYX:deg")
+    >>> job.columns, str(job.to_spec)
+    ((('qw', 'qx', 'qy', 'qz'),), 'euler:ZYX:deg')
+    >>> rotcli.ConvertJob(to_spec="quat", by="track")
+    Traceback (most recent call last):
+    ...
+    rotcli.errors.RotcliUsageError: convert's --by says where the tracks of --angvel/--angacc are; give one of those
+    """
 
     keep_input: bool = False
     sign: str | None = None

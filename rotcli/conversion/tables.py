@@ -338,16 +338,45 @@ def convert_table(
     drop_reference: bool = False,
     positions=(),
 ):
-    """Convert the rotation groups of a table: a pandas DataFrame, a pyarrow Table, a polars
-    DataFrame or any object with the Arrow PyCapsule stream interface (rotcli.io.tablekinds).
+    """Convert the rotation groups of a table, other columns unchanged and in place.
 
-    ``columns``: one list of column names per group, in the order of ``from_``; when
-    omitted the groups are found from the column names (as the CLI does).  Returns the
-    same container type, other columns unchanged and in place.  ``unwrap``: continuous
-    Euler, rotation-vector or axis-angle output (see rotcli.reference.unwrap).  ``frame``,
-    ``relative_to``, ``drop_reference``: as ``--axes/--pre/--post/--invert``
-    (:class:`rotcli.Frame`), ``--relative-to`` and ``--drop-reference`` (docs/frames.md);
-    ``positions``: (group index, (x, y, z)) per position triple, moved with the frame.
+    Parameters
+    ----------
+    data : table
+        A pandas DataFrame, a pyarrow Table, a polars DataFrame or any object with the Arrow
+        PyCapsule stream interface (rotcli.io.tablekinds).
+    from_, to : str or Spec
+        The input spec (None: found from the column names, with the groups) and output spec.
+    columns, out_columns : list of list of str, optional
+        One list of column names per group, in the order of ``from_`` (default: found from
+        the names, as the CLI does), and the output names (default: from the input's).
+    keep_input : bool, optional
+        Keep the input columns beside the output ones.
+    device, precision, converter, sign, strict
+        As in :func:`rotcli.convert`.
+    unwrap : bool, optional
+        Continuous Euler, rotation-vector or axis-angle output (rotcli.reference.unwrap).
+    frame, relative_to, drop_reference
+        As ``--axes/--pre/--post/--invert`` (:class:`rotcli.Frame`), ``--relative-to`` and
+        ``--drop-reference`` (docs/frames.md).
+    positions : sequence, optional
+        (group index, (x, y, z)) per position triple, moved with the frame.
+
+    Returns
+    -------
+    table
+        The same container type as ``data``.
+
+    Examples
+    --------
+    >>> import pandas as pd, rotcli
+    >>> df = pd.DataFrame({"t": [0.0, 0.1], "qw": [1.0, 0.0], "qx": [0.0, 1.0], "qy": [0.0, 0.0],
+    ...                    "qz": [0.0, 0.0]})
+    >>> out = rotcli.convert_table(df, "quat", "euler:ZYX:deg", columns=[["qw", "qx", "qy", "qz"]])
+    >>> out.round(6)
+         t  Z1_deg  Y2_deg  X3_deg
+    0  0.0     0.0     0.0     0.0
+    1  0.1     0.0     0.0   180.0
     """
     import pyarrow as pa
 
@@ -402,13 +431,44 @@ def convert(data, from_, to, *, device=None, precision="auto", sign=None, strict
             frame=None):
     """Convert rotations from one spec to another.
 
-    ``frame``: a :class:`rotcli.Frame` (``Frame.build(axes=..., pre=[...], post=[...],
-    invert=...)``, docs/frames.md) applied in the same pass.
+    Parameters
+    ----------
+    data : array_like or table
+        An (n, k) array-like in the spec ``from_``, or a table (pandas, pyarrow, polars, any
+        Arrow PyCapsule stream: rotcli.io.tablekinds) whose columns are the rotation columns
+        in the order of ``from_``.  For tables with other columns use :func:`rotcli.convert_table`.
+    from_, to : str or Spec
+        The input and output specs (``'quat'``, ``'euler:ZYX:deg'``, ``'matrix'``, ...).
+    device, precision : str, optional
+        As ``--device`` / ``--precision``; ``converter`` reuses a :class:`rotcli.Converter`.
+    sign : {None, 'keep', 'positive', 'continuous'}, optional
+        Quaternion output signs: keep (the default for quaternion input), positive (w >= 0),
+        continuous (the default otherwise: no flips between consecutive rows).
+    strict : bool, optional
+        Raise at the first row that is not a rotation.
+    frame : rotcli.Frame, optional
+        ``Frame.build(axes=..., pre=[...], post=[...], invert=...)`` (docs/frames.md),
+        applied in the same pass.
 
-    ``data``: an (n, k) array-like (returns an ndarray), or a table (pandas, pyarrow,
-    polars, any Arrow PyCapsule stream: rotcli.io.tablekinds) whose columns are the rotation columns in the order of ``from_`` (returns the
-    same kind, with the output spec's standard column names).  For tables with other
-    columns use :func:`rotcli.convert_table`.
+    Returns
+    -------
+    ndarray or table
+        (n, k') float64 in the spec ``to``; for a table, the same kind with the output spec's
+        standard column names.
+
+    Raises
+    ------
+    rotcli.errors.RotcliUsageError
+        A spec that does not parse, or a table whose column count does not fit ``from_``.
+
+    Examples
+    --------
+    >>> import numpy as np, rotcli
+    >>> q = [[np.cos(np.pi / 4), 0, 0, np.sin(np.pi / 4)]]        # 90 deg about z, w first
+    >>> np.round(rotcli.convert(q, "quat", "euler:ZYX:deg"), 6)
+    array([[90.,  0.,  0.]])
+    >>> np.round(rotcli.convert(q, "quat", "rotvec"), 6)
+    array([[0.      , 0.      , 1.570796]])
     """
     src = parse_spec(from_, "from_")
     dst = parse_spec(to, "to")

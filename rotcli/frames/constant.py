@@ -151,7 +151,28 @@ _IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 
 @dataclass(frozen=True)
 class Frame:
-    """q -> L q R, then conjugated when ``invert``: see the module notes."""
+    """A change of frame applied to every rotation: q -> L q R, then conjugated when
+    ``invert`` (rotcli.frames.constant's module notes; docs/frames.md).  Make one with
+    :meth:`Frame.build` from the options ``--axes``, ``--pre``, ``--post``, ``--invert``.
+
+    Parameters
+    ----------
+    left, right : tuple of 4 float
+        The unit quaternions L and R (wxyz).
+    invert : bool
+        Conjugate after the products (R^-1).
+    handed : float
+        det(P) of ``--axes`` (-1 for a handedness change): positions take P itself.
+
+    Examples
+    --------
+    >>> import numpy as np, rotcli
+    >>> f = rotcli.Frame.build(pre=["euler:ZYX:deg=90,0,0"])
+    >>> np.round(f.left, 6)
+    array([0.707107, 0.      , 0.      , 0.707107])
+    >>> np.round(rotcli.convert([[1.0, 0, 0, 0]], "quat", "euler:ZYX:deg", frame=f), 6)
+    array([[90.,  0.,  0.]])
+    """
 
     left: tuple = (1.0, 0.0, 0.0, 0.0)
     right: tuple = (1.0, 0.0, 0.0, 0.0)

@@ -36,12 +36,36 @@ def _one_group(value, option: str) -> tuple:
 
 @dataclass(frozen=True)
 class GuessJob:
-    """What ``rotcli guess`` does: ``columns`` (one group, 'a,b,c'; None: found by name),
-    ``from_spec`` with ``invert``/``axes`` (a consistency check of that one convention),
-    ``gyro`` ('GX,GY,GZ'), ``ref`` (a file in a known convention: ``ref_columns``, ``ref_from``),
-    ``time``/``time_unit`` (resample's rules; ``rate`` Hz when the file has no time column),
-    ``estimate_offset`` within ``offset_range`` s, ``axes_candidates`` (every --axes preset too),
-    ``max_rows`` (rows the candidates are evaluated on), ``read``, ``quiet``."""
+    """What ``rotcli guess`` does, checked once when it is made (frozen, picklable).
+
+    Attributes
+    ----------
+    columns : tuple of str
+        The one rotation group ('a,b,c'; empty: found by name).
+    from_spec, invert, axes
+        A convention to check for consistency (instead of guessing one).
+    gyro : tuple of str or None
+        The gyro columns ('GX,GY,GZ'); ``find_gyro``: found by name when not given.
+    ref, ref_columns, ref_from
+        A reference file in a known convention, its columns and spec.
+    time, time_unit, rate
+        The time column and unit (resample's rules); ``rate`` Hz when there is none.
+    estimate_offset, offset_range
+        Estimate a time offset within ``offset_range`` seconds.
+    axes_candidates : bool
+        Every ``--axes`` preset is a candidate too.
+    max_rows : int
+        The rows the candidates are evaluated on.
+    read, quiet
+        How the input is read; no notes.
+
+    Examples
+    --------
+    >>> import rotcli
+    >>> job = rotcli.GuessJob(columns="qw,qx,qy,qz", gyro="gx,gy,gz")
+    >>> job.columns, job.gyro
+    (('qw', 'qx', 'qy', 'qz'), ('gx', 'gy', 'gz'))
+    """
 
     columns: Sequence | str = ()
     from_spec: str | None = None

@@ -160,7 +160,7 @@ def plot_file(input, output, job: PlotJob, *, on_note=None) -> PlotResult:
     >>> out = os.path.join(tmp, "track.svg")
     >>> res = rotcli.plot_file("sample_data/imu.csv", out, rotcli.PlotJob(shown="speed"))
     >>> res.groups, res.rows
-    (('q',), 600)
+    (('group 1',), 601)
     >>> open(out, "rb").read(5)
     b'<?xml'
     """

@@ -40,11 +40,39 @@ def _floats(text, option: str, n: int) -> tuple[float, ...] | None:
 
 @dataclass(frozen=True)
 class IntegrateJob:
-    """An integration: ``columns`` the three angular velocity columns ('gx,gy,gz'), ``frame``
-    body|world, ``unit`` rad|deg (per second), ``to_spec`` the output representation,
-    ``initial`` 'SPEC=VALUES' or ``initial_from`` a file (its first rotation), ``method``
-    zoh|midpoint|magnus4 (rk4: magnus4), ``bias`` 'bx,by,bz' (in ``unit``), ``time``/``time_unit``
-    (found as resample finds them), ``max_gap`` (seconds), ``out_columns`` the output names."""
+    """What ``rotcli integrate`` does, checked once when it is made (frozen, picklable).
+
+    Attributes
+    ----------
+    columns : tuple of str
+        The three angular velocity columns ('gx,gy,gz').
+    to_spec : Spec
+        The output representation.
+    frame : {'body', 'world'}
+    unit : {'rad', 'deg'}
+        Of the angular velocity, per second.
+    method : {'zoh', 'midpoint', 'magnus4'}
+        rk4 is magnus4.
+    initial, initial_from : str or None
+        The first orientation: 'SPEC=VALUES', or a file (its first rotation).
+    bias : str or sequence of float or None
+        'bx,by,bz' in ``unit``, subtracted.
+    time, time_unit : str or None
+        The time column and unit (found as resample finds them).
+    max_gap : float or str or None
+        Seconds: a longer step holds the rotation.
+    out_columns : tuple of str
+        The output names.
+    device, precision, read, write, quiet
+        As in :class:`rotcli.ConvertJob`.
+
+    Examples
+    --------
+    >>> import rotcli
+    >>> job = rotcli.IntegrateJob(columns="gx,gy,gz", to_spec="quat", unit="deg")
+    >>> job.columns, str(job.to_spec), job.method
+    (('gx', 'gy', 'gz'), 'quat:wxyz', 'midpoint')
+    """
 
     columns: Sequence[str] | str = ()
     to_spec: Spec | str | None = None

@@ -41,12 +41,50 @@ def _angle_units(given) -> tuple:
 
 @dataclass(frozen=True)
 class ResampleJob(RotationOptions):
-    """A resampling: the shared :class:`RotationOptions`, the output times (exactly one of
-    ``rate`` (Hz), ``step`` (seconds) or ``times`` ('FILE[:COL]'), from ``start`` to ``end``),
-    ``time`` (the time column; None: found), ``time_unit``, ``method`` (slerp, squad),
-    ``extrapolate``, ``by`` ('a,b' or names), ``max_gap`` (seconds), ``max_samples``,
-    ``angle_units`` ('[COL=]deg|rad|none' each), ``sort`` and ``dedupe``; ``stream``: None
-    streams a sorted input from 128 MiB, True at any size, False never (resampling/streaming.py)."""
+    """What ``rotcli resample`` does, checked once when it is made (frozen, picklable).
+
+    Attributes
+    ----------
+    from_spec, to_spec, columns, out_columns, axes, pre, post, ...
+        The shared :class:`RotationOptions`, as in :class:`rotcli.ConvertJob`.
+    rate, step, times
+        The output times, exactly one: ``rate`` (Hz), ``step`` (seconds) or ``times``
+        ('FILE[:COL]'), from ``start`` to ``end``.
+    time, time_unit : str or None
+        The time column (None: found) and its unit.
+    method : {'squad', 'slerp'}
+    extrapolate : {'error', 'clamp', 'nan'}
+        What output times outside the keys get.
+    by : tuple of str or None
+        The track columns ('a,b' or names).
+    max_gap : float or str or None
+        Seconds: output times inside a longer gap are NaN.
+    max_samples : int or None
+        The most output rows allowed.
+    angle_units : tuple of (str, str)
+        '[COL=]deg|rad|none' each: the units of angle columns that are interpolated.
+    sort, dedupe
+        Accept unsorted / repeated input times.
+    stream : bool or None
+        None streams a sorted input from 128 MiB, True at any size, False never
+        (resampling/streaming.py).
+
+    Raises
+    ------
+    rotcli.errors.RotcliUsageError
+        Not exactly one of ``rate``, ``step``, ``times``; fields that do not parse.
+
+    Examples
+    --------
+    >>> import rotcli
+    >>> job = rotcli.ResampleJob(rate=30, by="robot,run")
+    >>> job.by, job.method
+    (('robot', 'run'), 'squad')
+    >>> rotcli.ResampleJob(rate=30, step=0.1)
+    Traceback (most recent call last):
+    ...
+    rotcli.errors.RotcliUsageError: ...exactly one of --rate HZ, --step DT or --times FILE[:COL] (got --rate and --step)
+    """
 
     time: str | None = None
     rate: str | float | None = None
