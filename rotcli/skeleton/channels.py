@@ -59,6 +59,11 @@ def rewrite_orders(bvh: Bvh, orders, unwrap: bool = True, near=None) -> Bvh:
         (the original's first frame when rewriting back: whole turns and the Euler branch
         come back as written); default: the conversion's own angles at the first frame.
 
+    Returns
+    -------
+    Bvh
+        A new Bvh (the input is unchanged).
+
     Examples
     --------
     >>> import numpy as np, rotcli
@@ -137,6 +142,19 @@ def scale_positions(bvh: Bvh, factor=None, *, unit: str | None = None, from_unit
     ``factor`` (positive), or ``unit`` with the file's ``from_unit`` (mm, cm, m, in: BVH does not
     say its unit).  A zero OFFSET keeps its text; others are written as the shortest text of the
     double nearest to the exact decimal product (5.8867 cm is 0.058867 m).  Rotations are unchanged.
+
+    Parameters
+    ----------
+    bvh : Bvh
+    factor : float, optional
+        Positive; or give ``unit`` and ``from_unit``.
+    unit, from_unit : {'mm', 'cm', 'm', 'in'}, optional
+        The output unit and the file's (BVH does not say its unit).
+
+    Returns
+    -------
+    Bvh
+        A new Bvh (the input is unchanged).
 
     Examples
     --------

@@ -55,6 +55,20 @@ class Node:
 class Skeleton:
     """The hierarchy of a BVH file; see the module docstring.
 
+    Parameters
+    ----------
+    nodes : list of Node
+        Joints and End Sites in file order (each with its name, parent, OFFSET and channels).
+    text : str
+        The HIERARCHY text as written (kept for writing).
+
+    Attributes
+    ----------
+    joint_names : list of str
+        The joints (no End Sites), in file order.
+    nchannels : int
+        The channels of a frame.
+
     Examples
     --------
     >>> from rotcli.skeleton import Skeleton
@@ -224,9 +238,27 @@ def replace_tokens(line: str, keyword: str, new: list) -> str:
 
 @dataclasses.dataclass
 class Bvh:
-    """A skeleton and its frames: ``values`` (frames, channels) float64 in the skeleton's
-    channel order (degrees, file units), ``frame_time`` in seconds (exact), ``frame_time_text``
-    as written; ``notes``: what an operation reports (joints kept from a template, ...)."""
+    """A skeleton and its frames, as :func:`rotcli.read_bvh` returns them.
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    values : ndarray (frames, channels)
+        float64 in the skeleton's channel order (degrees, file units).
+    frame_time : fractions.Fraction
+        Seconds, exact.
+    frame_time_text : str
+        As written.
+    notes : list of str
+        What an operation reports (joints kept from a template, ...).
+
+    Examples
+    --------
+    >>> import rotcli
+    >>> b = rotcli.read_bvh("tests/data/bvh_mocapbank_20tab_test.bvh")
+    >>> b.frames, b.frame_time, b.times()[:3]
+    (455, Fraction(33333, 1000000), array([0.      , 0.033333, 0.066666]))
+    """
 
     skeleton: Skeleton
     values: np.ndarray
@@ -258,6 +290,22 @@ class Bvh:
 
 def read_bvh(path: str, chunk_rows: int = 262144) -> Bvh:
     """A BVH file: its :class:`Skeleton` and frames (float64), read by rotcli.io.bvh.
+
+    Parameters
+    ----------
+    path : str
+        The BVH file.
+    chunk_rows : int, optional
+        Frames read per batch.
+
+    Returns
+    -------
+    Bvh
+
+    Raises
+    ------
+    rotcli.RotcliError
+        A file that is not a BVH, or whose frames do not match its channels (one line, the row).
 
     Examples
     --------

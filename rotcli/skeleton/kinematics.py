@@ -295,6 +295,11 @@ def inverse(motion, rotations, positions=None, *, fill=None, unwrap: bool = True
         A frame the first output frame's angles stay nearest to (default: a Bvh's first frame),
         so that whole turns of the input (a root at 270 degrees) come back as written.
 
+    Returns
+    -------
+    ndarray (frames, channels)
+        float64 channel values in the skeleton's channel order (degrees, file units).
+
     Examples
     --------
     >>> import numpy as np, rotcli

@@ -32,6 +32,24 @@ def to_table(bvh: Bvh, *, to: str = "bvh", space: str = "local", positions: bool
     ``to``: any rotcli spec, or ``'bvh'``: Euler angles in degrees in each joint's own channel
     order (a local hinge: its own channels; a world rotation: three).
 
+    Parameters
+    ----------
+    bvh : Bvh
+    to : str, optional
+        The rotations' spec, or 'bvh'.
+    space : {'local', 'global'}, optional
+        Each joint's rotation relative to its parent, or in the world.
+    positions, end_sites : bool, optional
+        Each joint's world position (and each End Site's).
+    joints : list of str, optional
+        Only these joints (default: all).
+    device, precision : str, optional
+        Where forward kinematics runs (default: NumPy, double).
+
+    Returns
+    -------
+    pyarrow.Table
+
     Examples
     --------
     >>> import rotcli
@@ -196,6 +214,11 @@ def from_table(table, template: Bvh, *, from_: str = "bvh", space: str = "local"
         The time column giving Frame Time (None or absent: the template's).
     unwrap : bool
         Continuous angles, the first frame nearest to the template's first frame.
+
+    Returns
+    -------
+    Bvh
+        ``template``'s skeleton with the table's frames (``notes``: the joints kept from it).
 
     Examples
     --------
