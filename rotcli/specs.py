@@ -114,7 +114,34 @@ class Spec:
 
 
 def parse_spec(text: str, option: str | None = None) -> Spec:
-    """Parse a spec string; raise :class:`RotcliUsageError` listing the valid forms."""
+    """Parse a spec string (``'quat:xyzw'``, ``'euler:ZYX:deg'``, ``'matrix'``, ...).
+
+    Parameters
+    ----------
+    text : str or Spec
+        One of the forms of ``VALID_FORMS`` (a Spec is returned as it is).
+    option : str, optional
+        The option named in the error message (``'--from'``).
+
+    Returns
+    -------
+    Spec
+        Its ``kind``, ``layout``, ``degrees`` and ``ncols``; ``str()`` gives the full form.
+
+    Raises
+    ------
+    rotcli.errors.RotcliUsageError
+        A text that is no spec; the message lists the valid forms.
+
+    Examples
+    --------
+    >>> import rotcli
+    >>> s = rotcli.parse_spec("euler:ZYX:deg")
+    >>> s.kind, s.layout, s.degrees, s.ncols, str(s)
+    ('euler', 'ZYX', True, 3, 'euler:ZYX:deg')
+    >>> str(rotcli.parse_spec("quat"))
+    'quat:wxyz'
+    """
     if isinstance(text, Spec):
         return text
     where = f"{option}: " if option else ""

@@ -1,6 +1,6 @@
 """The public API's docstrings (issue 23): every name of ``rotcli._WHERE`` has a numpydoc
 docstring (a summary line; Parameters and Returns for a function, Parameters or Attributes
-for a class; Examples) and its examples run as doctests, from the repository root (the
+for a class; Examples, none skipped) and its examples run as doctests, from the repository root (the
 file-level examples read sample_data/ and write into a temporary folder).
 
 Planted bug caught: deleting the Examples section of ``rotcli.convert`` (rotcli/conversion/
@@ -44,10 +44,12 @@ def test_public_name_has_numpydoc_sections(name):
     if inspect.isclass(obj):
         want = ["Examples"] + ([] if have & {"Parameters", "Attributes"} else ["Parameters or Attributes"])
     else:
-        want = ["Parameters", "Returns", "Examples"]
+        takes = inspect.signature(obj).parameters
+        want = (["Parameters"] if takes else []) + ["Returns", "Examples"]
     missing = [s for s in want if s not in have]
     assert not missing, f"rotcli.{name}: numpydoc sections missing: {missing}"
     assert _runnable(doc), f"rotcli.{name}: its Examples section has no example that runs"
+    assert "+SKIP" not in doc, f"rotcli.{name}: a skipped example (make it run: sample_data/, tempfile)"
 
 
 def test_examples_run(monkeypatch):

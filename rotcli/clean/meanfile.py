@@ -88,11 +88,28 @@ def mean_file(input, output, job: MeanJob, *, on_note=None) -> FileResult:
     row per track, written to ``output``; the spread (rms and max angle from the mean) of
     each is a note.
 
+    Parameters
+    ----------
+    input, output : str
+        Paths ('-': stdin, stdout) in any table format (``job.read``, ``job.write``).
+    job : MeanJob
+    on_note : callable, optional
+        Hears each note as it arises (the CLI: stderr).
+
+    Returns
+    -------
+    FileResult
+        The notes, in order (each track's spread among them).
+
     Examples
     --------
-    >>> import rotcli
-    >>> job = rotcli.MeanJob(to_spec="quat", by="subject")
-    >>> rotcli.mean_file("imu.csv", "means.csv", job)  # doctest: +SKIP
+    >>> import os, tempfile, rotcli
+    >>> out = os.path.join(tempfile.mkdtemp(), "means.csv")
+    >>> res = rotcli.mean_file("sample_data/trials.csv", out, rotcli.MeanJob(to_spec="quat", by="subject"))
+    >>> [line[:10] for line in open(out).read().splitlines()]
+    ['subject,qw', 's01,0.9763', 's02,0.9725']
+    >>> res.notes[1]
+    'sample_data/trials.csv: subject=s01: group qw,qx,qy,qz: mean of 300 row(s); spread rms 33.1263 deg, max 50.6141 deg'
     """
     import pyarrow as pa
 

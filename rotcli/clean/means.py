@@ -116,10 +116,32 @@ def rotation_mean(quats, weights=None, times=None, window=None,
 
 
 def track_means(labels, quats, weights=None, times=None, window=None) -> list:
-    """:func:`rotation_mean` of each track of a split (``--by``): a list of (label, mean,
-    rms, max, count), tracks in the order of their first row.  ``labels``: (n,) the
-    track of each row, sortable scalars (for several ``--by`` columns, one code per
-    combination, such as ``pandas.factorize`` of their tuples)."""
+    """:func:`rotation_mean` of each track of a split (``--by``).
+
+    Parameters
+    ----------
+    labels : array_like, shape (n,)
+        The track of each row, sortable scalars (for several ``--by`` columns, one code per
+        combination, such as ``pandas.factorize`` of their tuples).
+    quats : array_like, shape (n, 4)
+        Unit quaternions (w, x, y, z).
+    weights, times, window : optional
+        As in :func:`rotation_mean`, per row.
+
+    Returns
+    -------
+    list of tuple
+        (label, mean, rms, max, count) per track, in the order of their first row.
+
+    Examples
+    --------
+    >>> import numpy as np, rotcli
+    >>> a = np.array([0.0, 0.2, 1.0, 1.2])             # z angles (rad), two tracks
+    >>> q = np.column_stack([np.cos(a / 2), 0 * a, 0 * a, np.sin(a / 2)])
+    >>> out = rotcli.track_means(["b", "b", "a", "a"], q)
+    >>> [(lab, round(float(2 * np.arctan2(m[3], m[0])), 6), n) for lab, m, rms, mx, n in out]
+    [('b', 0.1, 2), ('a', 1.1, 2)]
+    """
     lab = np.asarray(labels)
     q = np.asarray(quats, dtype=np.float64)
     if lab.shape[0] != q.shape[0]:
@@ -273,6 +295,11 @@ class MovingMean:
     """:func:`moving_mean` in chunks: :meth:`push` each chunk's (times, quats) and get the
     rows whose window is complete; :meth:`finish` gives the rest.  The concatenated output
     is byte-identical to :func:`moving_mean` of the whole track, for any chunk sizes.
+
+    Parameters
+    ----------
+    kind, size, device, converter
+        As in :func:`moving_mean`.
 
     Examples
     --------

@@ -78,7 +78,28 @@ def _positive_seconds(value, option: str) -> float:
 @dataclass(frozen=True)
 class CleanOptions:
     """``--smooth``, ``--despike``, ``--fill``/``--max-gap``, ``--mark``, ``--tare``/``--up``
-    (docs/clean.md).  ``max_gap`` in seconds; in ``resample`` it is the verb's own ``--max-gap``.
+    (docs/clean.md), checked when made; a job's ``clean`` field.
+
+    Parameters
+    ----------
+    smooth : str, optional
+        'lowpass:HZ[:ORDER]', 'mean:N' or 'gaussian:SECONDS' (``--smooth``).
+    despike : float or str, optional
+        DEG_PER_S: a row both neighbours reach faster than this while they agree with each
+        other becomes NaN (``--despike``).
+    fill : {'slerp', 'squad'}, optional
+        Interpolate missing and rejected rows, up to ``max_gap`` (``--fill``).
+    max_gap : float or str, optional
+        Seconds; in ``resample`` it is the verb's own ``--max-gap``.
+    mark : bool, optional
+        A column per group (PREFIXmark): key, filled, rejected or gap (``--mark``).
+    tare, up : str, optional
+        'START:END[:world|body|heading]' (``--tare``) and the up axis of heading.
+
+    Attributes
+    ----------
+    smoothing : tuple or None
+        ``smooth`` parsed: (kind, size).
 
     Examples
     --------

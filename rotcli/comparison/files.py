@@ -169,9 +169,13 @@ def compare_files(ref, est, job: CompareJob, *, output=None, plot=None, on_note=
 
     Examples
     --------
-    >>> import rotcli
-    >>> res = rotcli.compare_files("gt.txt:tum", "est.txt:tum", rotcli.CompareJob(align="world"))  # doctest: +SKIP
-    >>> res.groups[0].result.stats["angle"]["rmse"]  # doctest: +SKIP
+    >>> import os, tempfile, rotcli
+    >>> est = os.path.join(tempfile.mkdtemp(), "est.csv")
+    >>> _ = rotcli.resample_file("sample_data/poses.csv", est, rotcli.ResampleJob(rate=10, method="slerp"))
+    >>> res = rotcli.compare_files("sample_data/poses.csv", est, rotcli.CompareJob())
+    >>> g = res.groups[0]
+    >>> g.name, g.result.stats["angle"]["count"], round(g.result.stats["angle"]["max"], 3)
+    ('group 1', 251, 0.473)
     """
     if ref == "-" and est == "-":
         raise RotcliUsageError("REF and EST cannot both be stdin ('-')", option="EST")

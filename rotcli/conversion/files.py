@@ -231,9 +231,11 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
 
     Examples
     --------
-    >>> import rotcli
-    >>> job = rotcli.ConvertJob(to_spec="euler:ZYX:deg")
-    >>> rotcli.convert_file("in.csv", "out.csv", job)  # doctest: +SKIP
+    >>> import os, tempfile, rotcli
+    >>> out = os.path.join(tempfile.mkdtemp(), "euler.csv")
+    >>> res = rotcli.convert_file("sample_data/poses.csv", out, rotcli.ConvertJob(to_spec="euler:ZYX:deg"))
+    >>> res.notes, open(out).readline().rstrip()
+    (('sample_data/poses.csv: found 1 rotation group: quat:xyzw [qx, qy, qz, qw]',), 't,Z1_deg,Y2_deg,X3_deg')
     """
     if job.skeleton is not None:  # --global, --skeleton, --bvh-order, ... (rotcli/skeleton/options.py)
         done = job.skeleton.route("convert", input, output, job, on_note=on_note, progress=progress,

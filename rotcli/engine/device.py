@@ -222,6 +222,22 @@ def _default_index(found) -> int | None:
 
 
 def list_devices() -> list[DeviceInfo]:
+    """The OpenCL devices found (what ``rotcli devices`` lists), in the order of ``--device P:D``.
+
+    Returns
+    -------
+    list of DeviceInfo
+        Each with ``index`` ('P:D'), ``platform``, ``name``, ``type`` ('GPU', 'CPU', ...),
+        ``fp64``, ``default`` (the device used without ``--device``) and the sizes; empty
+        without pyopencl or a platform (rotcli then runs on NumPy).
+
+    Examples
+    --------
+    >>> import rotcli
+    >>> devices = rotcli.list_devices()
+    >>> all(d.index.count(":") == 1 for d in devices), sum(d.default for d in devices) <= 1
+    (True, True)
+    """
     return [info for info, _ in opencl_devices()]
 
 

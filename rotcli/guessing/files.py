@@ -227,12 +227,31 @@ def _seconds(table, time_col, src, time_unit, rate, n, tell, main=True) -> np.nd
 def guess_file(input, job: GuessJob, *, on_note=None) -> GuessResult:
     """Guess the convention of the rotation group of ``input`` (see docs/guess.md).
 
+    With a gyro (``job.gyro``, or found by name) or a reference file (``job.ref``) the
+    candidates are ranked against it; without either, only what the values alone decide.
+
+    Parameters
+    ----------
+    input : str
+        A path in any input format (``job.read``).
+    job : GuessJob
+    on_note : callable, optional
+        Hears each note as it arises (the CLI: stderr).
+
+    Returns
+    -------
+    GuessResult
+        ``report`` (the dict ``rotcli guess --json`` prints: ``decided``, ``options``,
+        ``candidates``, ``findings``, ...) and ``notes``.
+
     Examples
     --------
     >>> import rotcli
-    >>> job = rotcli.GuessJob(columns="qx,qy,qz,qw", gyro="gx,gy,gz")
-    >>> rotcli.guess_file("imu.csv", job).report["options"]  # doctest: +SKIP
-    ['-c', 'qx,qy,qz,qw', '--from', 'quat:xyzw']
+    >>> res = rotcli.guess_file("sample_data/imu.csv", rotcli.GuessJob())
+    >>> res.report["mode"], res.report["columns"], res.report["decided"]
+    ('data', ['qw', 'qx', 'qy', 'qz'], False)
+    >>> res.report["findings"][0]
+    'unit quaternions: norms 1 to 1'
     """
     from .report import build_report
 

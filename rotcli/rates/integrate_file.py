@@ -162,11 +162,33 @@ def integrate_file(input, output, job: IntegrateJob, *, on_note=None, progress=N
     ``max_gap`` hold the rotation, rows without a sample are NaN, and one warning gives the
     counts.
 
+    Parameters
+    ----------
+    input, output : str
+        Paths ('-': stdin, stdout) in any table format (``job.read``, ``job.write``).
+    job : IntegrateJob
+    on_note : callable, optional
+        Hears each note as it arises (the CLI: stderr).
+    progress : object, optional
+        ``update(rows)`` and ``close()``.
+
+    Returns
+    -------
+    FileResult
+        The notes, in order.
+
     Examples
     --------
-    >>> import rotcli
-    >>> job = rotcli.IntegrateJob(columns="gx,gy,gz", to_spec="quat", unit="deg")
-    >>> rotcli.integrate_file("imu.csv", "orientation.csv", job)  # doctest: +SKIP
+    >>> import os, tempfile, rotcli
+    >>> tmp = tempfile.mkdtemp()
+    >>> gyro, out = os.path.join(tmp, "gyro.csv"), os.path.join(tmp, "yaw.csv")
+    >>> with open(gyro, "w") as f:                    # 90 deg/s about z for 1 s
+    ...     _ = f.write("t,gx,gy,gz\\n" + "".join(f"{i / 10},0,0,90\\n" for i in range(11)))
+    >>> job = rotcli.IntegrateJob(columns="gx,gy,gz", to_spec="euler:ZYX:deg", unit="deg")
+    >>> _ = rotcli.integrate_file(gyro, out, job)
+    >>> import numpy as np
+    >>> np.round(np.loadtxt(out, delimiter=",", skiprows=1)[[5, 10], 4], 6)   # yaw at 0.5 s and 1 s
+    array([45., 90.])
     """
     from ..conversion.arrays import open_converter
     from ..io.arrays import float_column_to_numpy, numpy_to_arrow

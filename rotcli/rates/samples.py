@@ -111,6 +111,15 @@ class RateStream:
     arrived (all but the last 3 so far); ``finish()`` returns the rest.  Joined, they are
     byte-identical to one call on the whole track, whatever the chunk sizes.
 
+    Parameters
+    ----------
+    order : {1, 2}
+        Velocity or acceleration.
+    frame, unit, spec, max_gap, time_unit, device, precision, converter
+        As in :func:`rotcli.angular_velocity`; ``time_unit`` is the unit of the times pushed.
+    where : str, optional
+        A prefix for error messages (a file or group name).
+
     Examples
     --------
     >>> import numpy as np, rotcli

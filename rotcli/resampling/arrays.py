@@ -148,23 +148,42 @@ def resample(
 ):
     """Rotations at ``new_times`` interpolated from keys (``times``, ``rotations``).
 
-    ``rotations``: (n, k) array in the spec ``from_`` (any SPEC-1 spec; a scipy
-    ``Rotation`` is accepted as well).  Returns an (m, k') ndarray in the spec ``to``
-    (default ``from_``), in the converter's precision, in the order of ``new_times``
-    (any order; sorted is fastest).
+    Parameters
+    ----------
+    times, new_times : array_like, shape (n,) and (m,)
+        Key times, and output times in any order (sorted is fastest), in one unit.
+    rotations : array_like (n, k) or scipy Rotation
+        The keys in the spec ``from_`` (any SPEC-1 spec).
+    method : {'squad', 'slerp'}
+        squad is C1 (the default).
+    from_, to : str or Spec
+        The keys' spec and the output's (default ``from_``).
+    extrapolate : {'error', 'clamp', 'nan'}
+        What output times outside [first key, last key] get: raise, the end key, NaN.
+    max_gap : float, optional
+        Output times strictly inside a longer gap between keys (units of ``times``) are NaN.
+    device, precision, converter
+        As ``--device`` / ``--precision``, or a :class:`rotcli.Converter` to reuse.
+    sort, dedupe
+        Accept unsorted / repeated input times (:func:`rotcli.timebase.order_track`).
+    where : str
+        A prefix for error messages (a file or group name).
+    frame : rotcli.Frame, optional
+        Applied to the result (it commutes with slerp and squad; docs/frames.md).
 
-    ``method``: "squad" (C1, the default) or "slerp".
-    ``extrapolate``: what output times outside [first key, last key] get: "error" (raise),
-    "clamp" (the end key) or "nan".
-    ``max_gap``: output times strictly inside a gap between keys longer than this (in the
-    units of ``times``) are NaN.
-    ``sort`` / ``dedupe``: accept unsorted / repeated input times (see :func:`order_track`).
-    ``device``, ``precision``: as ``--device`` / ``--precision``; ``converter`` reuses a
-    :class:`rotcli.Converter` (and its device) instead.
-    ``where``: a prefix for error messages (a file or group name).
-    ``frame``: a :class:`rotcli.Frame` (axes, pre/post, invert; docs/frames.md) applied
-    to the result (it commutes with slerp and squad, so it is the same as applying it
-    to the keys).
+    Returns
+    -------
+    ndarray (m, k')
+        In the spec ``to``, the converter's precision, the order of ``new_times``.
+
+    Examples
+    --------
+    >>> import numpy as np, rotcli
+    >>> q = rotcli.convert([[0.0, 0, 0], [90.0, 0, 0]], "euler:ZYX:deg", "quat")
+    >>> out = rotcli.resample([0.0, 1.0], q, [0.25, 0.5], method="slerp", to="euler:ZYX:deg")
+    >>> np.round(out, 6)
+    array([[22.5,  0. ,  0. ],
+           [45. ,  0. ,  0. ]])
     """
     check_choice(method, METHODS, "--method")
     check_choice(extrapolate, EXTRAPOLATE, "--extrapolate")

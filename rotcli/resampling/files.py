@@ -158,9 +158,12 @@ def resample_file(input, output, job: ResampleJob, *, on_note=None, progress=Non
 
     Examples
     --------
-    >>> import rotcli
-    >>> job = rotcli.ResampleJob(time="t", rate=100)
-    >>> rotcli.resample_file("track.csv", "track_100hz.csv", job)  # doctest: +SKIP
+    >>> import os, tempfile, rotcli
+    >>> out = os.path.join(tempfile.mkdtemp(), "poses10.csv")
+    >>> _ = rotcli.resample_file("sample_data/poses.csv", out, rotcli.ResampleJob(time="t", rate=10))
+    >>> lines = open(out).read().splitlines()
+    >>> len(lines), lines[0], lines[2][:4]          # 5 s of keys at 10 Hz: 51 rows
+    (52, 't,qx,qy,qz,qw', '0.1,')
     """
     if job.skeleton is not None:  # --global, --skeleton, --bvh-order, ... (rotcli/skeleton/options.py)
         done = job.skeleton.route("resample", input, output, job, on_note=on_note, progress=progress,

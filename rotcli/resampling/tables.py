@@ -143,6 +143,34 @@ def resample_table(
     ``inDegrees=yes``: 'deg'); ``on_note(message)``: a guessed unit (docs/resampling.md; default: as ``on_warning``).
     ``clean``: :class:`rotcli.CleanOptions` on each new grid, after the frame (docs/clean.md).
     ``rates``: a :class:`rotcli.rates.resampled.CurveRates` (--angvel/--angacc: the curve's rates).
+
+    Parameters
+    ----------
+    data : table
+        pandas, pyarrow, polars or any Arrow PyCapsule stream.
+    time : str
+        The time column.
+    new_times, rate, step, start, end, groups, to, out_columns, by, ...
+        As described above.
+
+    Returns
+    -------
+    table
+        The same container type as ``data``: one row per output time and track.
+
+    Examples
+    --------
+    >>> import pandas as pd, rotcli
+    >>> df = pd.DataFrame({"t": [0.0, 1.0], "id": [7, 7], "qw": [1.0, 0.0], "qx": [0.0, 0.0],
+    ...                    "qy": [0.0, 0.0], "qz": [0.0, 1.0]})       # 0 and 180 deg about z
+    >>> out = rotcli.resample_table(df, "t", rate=4, method="slerp", device="numpy")
+    >>> out.round(6)
+          t  id        qw   qx   qy        qz
+    0  0.00   7  1.000000  0.0  0.0  0.000000
+    1  0.25   7  0.923880  0.0  0.0  0.382683
+    2  0.50   7  0.707107  0.0  0.0  0.707107
+    3  0.75   7  0.382683  0.0  0.0  0.923880
+    4  1.00   7  0.000000  0.0  0.0  1.000000
     """
     import pyarrow as pa
 
