@@ -53,8 +53,11 @@ def test_public_name_has_numpydoc_sections(name):
 
 
 def test_examples_run(monkeypatch):
-    """Every public name's examples, as doctests (one test: the imports are shared)."""
+    """Every public name's examples, as doctests (one test: the imports are shared), as a user
+    runs them: from the repository root, with the default small-job rule (the suite's
+    ROTCLI_SMALL_JOB_ROWS=0 would start OpenCL for each tiny example)."""
     monkeypatch.chdir(ROOT)
+    monkeypatch.delenv("ROTCLI_SMALL_JOB_ROWS", raising=False)
     finder = doctest.DocTestFinder(recurse=False)
     runner = doctest.DocTestRunner(optionflags=FLAGS)
     failed, ran = [], 0
