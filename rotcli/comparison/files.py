@@ -21,14 +21,40 @@ from .reading import SideOptions, match_groups, read_side, split_format
 
 @dataclass(frozen=True)
 class CompareJob:
-    """A comparison: how to read each side (``ref``, ``est``: :class:`SideOptions`), and
-    the options of :func:`rotcli.compare` (``max_dt``, ``time_offset``, ``estimate_offset``,
-    ``offset_range``, ``error_frame``, ``axes_error``, ``unit``, ``delta``, ``pairs``,
-    ``align``, ``up``, ``align_window`` ('START:END' in REF's time unit), ``align_positions``);
-    ``keep_est``: the per-row table holds EST's interpolated (aligned) quaternion;
-    ``device``/``precision``: where the sync and per-row errors run (kernels/compare.cl;
-    None: the default device, NumPy for a small job);
-    ``write``: how the per-row table is written; ``quiet``: no notes."""
+    """What ``rotcli compare`` does, checked once when it is made (frozen, picklable).
+
+    Attributes
+    ----------
+    ref, est : rotcli.comparison.reading.SideOptions
+        How to read each side: ``read``, ``columns`` (with ``from_spec``), ``time``,
+        ``time_unit``, ``position``.
+    max_dt, time_offset, estimate_offset, offset_range, error_frame, axes_error, unit, delta, \
+pairs, align, up, align_positions
+        The options of :func:`rotcli.compare`.
+    align_window : str or tuple or None
+        'START:END' in REF's time unit: the rows the alignment is fitted on.
+    keep_est : bool
+        The per-row table holds EST's interpolated (aligned) quaternion.
+    device, precision : str
+        Where the sync and per-row errors run (kernels/compare.cl; None: the default
+        device, NumPy for a small job).
+    write : rotcli.io.WriteOptions
+        How the per-row table is written.
+    quiet : bool
+        No notes.
+
+    Raises
+    ------
+    rotcli.errors.RotcliUsageError
+        Fields that do not parse or do not fit together.
+
+    Examples
+    --------
+    >>> import rotcli
+    >>> job = rotcli.CompareJob(align="world", delta="1s")
+    >>> job.align, job.error_frame, job.unit
+    ('world', 'body', 'deg')
+    """
 
     ref: SideOptions = field(default_factory=SideOptions)
     est: SideOptions = field(default_factory=SideOptions)
@@ -143,9 +169,13 @@ def compare_files(ref, est, job: CompareJob, *, output=None, plot=None, on_note=
 
     Examples
     --------
-    >>> import rotcli
-    >>> res = rotcli.compare_files("gt.txt:tum", "est.txt:tum", rotcli.CompareJob(align="world"))  # doctest: +SKIP
-    >>> res.groups[0].result.stats["angle"]["rmse"]  # doctest: +SKIP
+    >>> import os, tempfile, rotcli
+    >>> est = os.path.join(tempfile.mkdtemp(), "est.csv")
+    >>> _ = rotcli.resample_file("sample_data/poses.csv", est, rotcli.ResampleJob(rate=10, method="slerp"))
+    >>> res = rotcli.compare_files("sample_data/poses.csv", est, rotcli.CompareJob())
+    >>> g = res.groups[0]
+    >>> g.name, g.result.stats["angle"]["count"], round(g.result.stats["angle"]["max"], 3)
+    ('group 1', 251, 0.473)
     """
     if ref == "-" and est == "-":
         raise RotcliUsageError("REF and EST cannot both be stdin ('-')", option="EST")

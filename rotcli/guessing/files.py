@@ -36,12 +36,36 @@ def _one_group(value, option: str) -> tuple:
 
 @dataclass(frozen=True)
 class GuessJob:
-    """What ``rotcli guess`` does: ``columns`` (one group, 'a,b,c'; None: found by name),
-    ``from_spec`` with ``invert``/``axes`` (a consistency check of that one convention),
-    ``gyro`` ('GX,GY,GZ'), ``ref`` (a file in a known convention: ``ref_columns``, ``ref_from``),
-    ``time``/``time_unit`` (resample's rules; ``rate`` Hz when the file has no time column),
-    ``estimate_offset`` within ``offset_range`` s, ``axes_candidates`` (every --axes preset too),
-    ``max_rows`` (rows the candidates are evaluated on), ``read``, ``quiet``."""
+    """What ``rotcli guess`` does, checked once when it is made (frozen, picklable).
+
+    Attributes
+    ----------
+    columns : tuple of str
+        The one rotation group ('a,b,c'; empty: found by name).
+    from_spec, invert, axes
+        A convention to check for consistency (instead of guessing one).
+    gyro : tuple of str or None
+        The gyro columns ('GX,GY,GZ'); ``find_gyro``: found by name when not given.
+    ref, ref_columns, ref_from
+        A reference file in a known convention, its columns and spec.
+    time, time_unit, rate
+        The time column and unit (resample's rules); ``rate`` Hz when there is none.
+    estimate_offset, offset_range
+        Estimate a time offset within ``offset_range`` seconds.
+    axes_candidates : bool
+        Every ``--axes`` preset is a candidate too.
+    max_rows : int
+        The rows the candidates are evaluated on.
+    read, quiet
+        How the input is read; no notes.
+
+    Examples
+    --------
+    >>> import rotcli
+    >>> job = rotcli.GuessJob(columns="qw,qx,qy,qz", gyro="gx,gy,gz")
+    >>> job.columns, job.gyro
+    (('qw', 'qx', 'qy', 'qz'), ('gx', 'gy', 'gz'))
+    """
 
     columns: Sequence | str = ()
     from_spec: str | None = None
@@ -203,12 +227,31 @@ def _seconds(table, time_col, src, time_unit, rate, n, tell, main=True) -> np.nd
 def guess_file(input, job: GuessJob, *, on_note=None) -> GuessResult:
     """Guess the convention of the rotation group of ``input`` (see docs/guess.md).
 
+    With a gyro (``job.gyro``, or found by name) or a reference file (``job.ref``) the
+    candidates are ranked against it; without either, only what the values alone decide.
+
+    Parameters
+    ----------
+    input : str
+        A path in any input format (``job.read``).
+    job : GuessJob
+    on_note : callable, optional
+        Hears each note as it arises (the CLI: stderr).
+
+    Returns
+    -------
+    GuessResult
+        ``report`` (the dict ``rotcli guess --json`` prints: ``decided``, ``options``,
+        ``candidates``, ``findings``, ...) and ``notes``.
+
     Examples
     --------
     >>> import rotcli
-    >>> job = rotcli.GuessJob(columns="qx,qy,qz,qw", gyro="gx,gy,gz")
-    >>> rotcli.guess_file("imu.csv", job).report["options"]  # doctest: +SKIP
-    ['-c', 'qx,qy,qz,qw', '--from', 'quat:xyzw']
+    >>> res = rotcli.guess_file("sample_data/imu.csv", rotcli.GuessJob())
+    >>> res.report["mode"], res.report["columns"], res.report["decided"]
+    ('data', ['qw', 'qx', 'qy', 'qz'], False)
+    >>> res.report["findings"][0]
+    'unit quaternions: norms 1 to 1'
     """
     from .report import build_report
 
