@@ -234,8 +234,12 @@ TEXT_MUTATIONS = [m_flip, m_truncate, m_insert, m_delete_bytes, m_drop_column, m
 
 
 def m_parquet_table(rng, data):
-    """Column-level damage written back as valid Parquet."""
-    t = pq.read_table(pa.BufferReader(data))
+    """Column-level damage written back as valid Parquet (an earlier byte flip can leave a file that
+    pyarrow cannot read here: then it goes to rotcli as it is)."""
+    try:
+        t = pq.read_table(pa.BufferReader(data))
+    except (pa.ArrowException, OSError, ValueError):
+        return data
     names = t.column_names
     k = rng.randrange(len(names))
     choice = rng.randrange(5)
