@@ -47,7 +47,8 @@ def column_groups(columns, out_columns, from_spec):
 
 
 def make_converter(device, precision, quiet: bool, rows: int | None = None):
-    """A Converter whose notes go to stderr (rotcli.conversion.arrays.open_converter)."""
+    """A Converter whose notes go to stderr (rotcli.conversion.arrays.open_converter);
+    ``device``: as --device, or a rotcli.Backend (then ``precision`` is its own)."""
     from ..conversion.arrays import open_converter  # numpy and the engine: only when converting
 
     return open_converter(device, precision, None if quiet else note, rows=rows)

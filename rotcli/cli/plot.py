@@ -80,13 +80,14 @@ def plot(input, output, overwrite, time_col, time_unit, from_spec, columns, show
     col_groups, _ = column_groups(columns, (), from_spec)
     # a named device is set up (and checked) at once; the default waits for the row count,
     # so that a small file never starts OpenCL (see make_converter)
-    from ..conversion.arrays import device_named  # numpy: not at start-up (rotcli --help)
+    from ..engine.backend import Backend
 
-    if device_named(device):
-        conv = make_converter(device, precision, quiet)
+    backend = Backend(device, precision)
+    if backend.named:
+        conv = make_converter(backend, precision, quiet)
     else:
         def conv(rows):
-            return make_converter(device, precision, quiet, rows=rows)
+            return make_converter(backend, precision, quiet, rows=rows)
 
     from ..io.atomic import AtomicFile
     from ..plot.data import prepare

@@ -7,12 +7,11 @@ chunk after chunk, carrying the quaternion sign across chunks for ``--sign conti
 
 from __future__ import annotations
 
-import itertools
-import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..engine.backend import SMALL_JOB_ROWS, Backend  # noqa: F401 - SMALL_JOB_ROWS: its old home
 from ..engine.device import Choice
 from ..errors import InvalidRowsError, RotcliError, RotcliUsageError
 from ..reference import convert as ref
@@ -49,40 +48,13 @@ class Track:
     first_invalid: list = field(default_factory=list)
 
 
-# Below this many rows in a whole job, the CLI converts with the NumPy reference unless a
-# device is named: pyopencl's import, the context and a cached program's load (~0.15 s)
-# cost more than the reference's math (1-3.5 us a row), and a job that small never waits
-# for a kernel build.  Measured in benchmarks/e2e.py (docs/benchmarks.md).
-SMALL_JOB_ROWS = 20_000
-
-
-def small_job_rows() -> int:
-    """SMALL_JOB_ROWS, or ``ROTCLI_SMALL_JOB_ROWS`` where set (0: always the device)."""
-    v = os.environ.get("ROTCLI_SMALL_JOB_ROWS", "").strip()
-    if not v:
-        return SMALL_JOB_ROWS
-    try:
-        return max(0, int(v))
-    except ValueError:
-        raise RotcliUsageError(
-            f"ROTCLI_SMALL_JOB_ROWS={v!r}: give a whole number of rows (0: always use the OpenCL device)"
-        ) from None
-
-
-def device_named(device) -> bool:
-    """Whether a device was chosen (``device``, as --device, or ``ROTCLI_DEVICE``)."""
-    return bool(str(device or "").strip() or os.environ.get("ROTCLI_DEVICE", "").strip())
-
-
-def open_converter(device, precision: str = "auto", on_note=None, rows: int | None = None) -> "Converter":
+def open_converter(backend, precision: str = "auto", on_note=None, rows: int | None = None) -> "Converter":
     """A Converter whose notes (NumPy fallback, no fp64, kernel builds) go to ``on_note``.
 
-    ``rows``: the whole input's row count when it is known to be small; below
-    small_job_rows(), with no device named, the NumPy reference does the work (OpenCL's
-    import, context and program load cost more than the math: docs/benchmarks.md)."""
-    if rows is not None and rows < small_job_rows() and not device_named(device):
-        device = "numpy"
-    converter = Converter(device, precision)
+    ``backend``: a :class:`rotcli.Backend` (or a device, as ``--device``, with ``precision``).
+    ``rows``: the whole input's row count when it is known to be small; the backend's
+    small-job rule (:meth:`Backend.sized`) may then give the NumPy reference the work."""
+    converter = Converter(Backend.of(backend, precision).sized(rows))
     if on_note is not None:
         for line in converter.notes:
             on_note(line)
@@ -90,68 +62,35 @@ def open_converter(device, precision: str = "auto", on_note=None, rows: int | No
     return converter
 
 
-def job_rows(src, batches):
-    """(rows, batches): the whole input's row count where it is below small_job_rows()
-    (else None), decided from the input alone, never from how it is chunked (issue 30:
-    the first chunk of ``--chunk-rows 7`` looked like a big job, so the output's last
-    digits depended on the chunk size).  Parquet: the row count in its metadata; text:
-    chunks are read ahead until the threshold is reached or the input ends (at most
-    small_job_rows() rows wait).  ``batches``: what to iterate instead of the ones given."""
-    limit = small_job_rows()
-    known = getattr(src, "num_rows", None)
-    if known is not None:
-        return (known if known < limit else None), batches
-    head, rows = [], 0
-    for batch in batches:
-        head.append(batch)
-        rows += batch.num_rows
-        if rows >= limit:
-            return None, itertools.chain(_handed_on(head), batches)
-    return rows, _handed_on(head)
-
-
-def _handed_on(items: list):
-    """Yield the items of ``items``, emptying the list as it goes: each batch read ahead is
-    freed once it is written, not held to the end of the run (issue 29: peak memory)."""
-    while items:
-        yield items.pop(0)
-
-
 class Converter:
     """Converts arrays between specs on one device.
 
-    ``device``: as ``--device`` (None: ``ROTCLI_DEVICE`` or the default device).
-    ``precision``: auto, double or single.  ``notes`` collects one-line messages for
-    stderr (NumPy fallback, no fp64).
+    ``device``: a :class:`rotcli.Backend`, or as ``--device`` (None: ``ROTCLI_DEVICE`` or the
+    default device) with ``precision`` (auto, double or single).  ``notes`` collects one-line
+    messages for stderr (NumPy fallback, no fp64).
     """
 
-    def __init__(self, device: str | None = None, precision: str = "auto"):
-        from ..engine.device import choose_device, environment_notes, resolve_precision
-
+    def __init__(self, device: "str | Backend | None" = None, precision: str = "auto"):
+        self.backend = Backend.of(device, precision)
         self.notes: list[str] = []
         # called with each note that arises after construction (a fallback to NumPy)
         self.on_note = None
-        self.explicit = device_named(device)
-        self.choice = choose_device(device)
-        if self.choice.note:
-            self.notes.append(self.choice.note)
-        if not self.choice.is_numpy:
-            self.notes.extend(environment_notes())
-        fp64 = True if self.choice.is_numpy else self.choice.info.fp64
-        self.precision, warn = resolve_precision(precision, fp64)
-        if warn:
-            self.notes.append(warn)
+        self.choice, notes, self.precision = self.backend.choose()
+        self.notes.extend(notes)
         self.dtype = np.dtype(np.float64 if self.precision == "double" else np.float32)
         self._ctx = None
         if not self.choice.is_numpy:
-            from ..engine.context import get_context
-
             try:
-                self._ctx = get_context(self.choice, self.precision)
+                self._ctx = self.backend.context(self.choice, self.precision)
             except RotcliError as exc:
                 self.fall_back(exc)
             else:
                 self._ctx.on_build = self._note
+
+    @property
+    def explicit(self) -> bool:
+        """Whether the device was asked for by name (:attr:`Backend.named`)."""
+        return self.backend.named
 
     def _note(self, msg: str) -> None:
         """A note that arises after construction: to ``on_note`` (stderr in the CLI), else kept."""
@@ -168,7 +107,7 @@ class Converter:
         """The OpenCL device failed (kernel build, context): use NumPy, unless the
         device was asked for by name, where the failure is an error."""
         label = self.choice.label
-        if self.explicit:
+        if self.backend.named:
             raise RotcliError(f"{label}: {exc}; use --device numpy for the NumPy reference path") from None
         self._ctx = None
         self.choice = Choice(None, None)

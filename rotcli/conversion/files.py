@@ -17,7 +17,8 @@ from ..io import ReadOptions, WriteOptions, find_groups, open_table, split_colum
 from ..io.layouts import OutputPlan
 from ..io.readahead import read_ahead
 from ..specs import Spec, parse_spec
-from .arrays import device_named, job_rows, open_converter
+from ..engine.backend import Backend
+from .arrays import open_converter
 from .tables import TableConverter
 
 
@@ -101,8 +102,9 @@ class RotationOptions:
         put(self, "rates", rate_options(self.angvel, self.angacc))
 
     @property
-    def device_named(self) -> bool:
-        return device_named(self.device)
+    def backend(self) -> Backend:
+        """The device and precision (:class:`rotcli.Backend`: the small-job rule, the fallback)."""
+        return Backend(self.device, self.precision)
 
     def output_plan(self, output, **checks) -> OutputPlan:
         """The output side for ``output`` (usage errors where an option does not fit its layout)."""
@@ -221,7 +223,7 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
                                option="--to")
     # A named device is set up (and checked) first; the default waits for the first
     # chunks, so that a small input never starts OpenCL (see open_converter)
-    converter = open_converter(job.device, job.precision, tell) if job.device_named else None
+    converter = open_converter(job.backend, on_note=tell) if job.backend.named else None
     with open_table(input, job.read) as src:
         if job.skeleton is not None:
             src, job = job.skeleton.source(src, job, plan, tell)
@@ -274,13 +276,13 @@ def _stages(src, table_converter, groups, plan, job, rate_names, say, tell) -> t
 
 def _stream(src, sink, table_converter, job, tell, progress, stage=None, rates=None) -> None:
     """Every batch of ``src`` through ``table_converter`` into ``sink``; with no device named,
-    the device is chosen once the input's row count says whether it is small (job_rows).
+    the device is chosen once the input's row count says whether it is small (Backend.input_rows).
     ``stage``: the clean options' (rotcli.clean.files.ConvertStage), between the two;
     ``rates``: the rate columns (rotcli.rates.files.ConvertRates), of the cleaned rotations."""
     batches = read_ahead(src.batches(numeric=table_converter.numeric_columns))
     if table_converter.converter is None:
-        rows, batches = job_rows(src, batches)
-        table_converter.converter = open_converter(job.device, job.precision, tell, rows=rows)
+        rows, batches = job.backend.input_rows(src, batches)
+        table_converter.converter = open_converter(job.backend, on_note=tell, rows=rows)
     wrote = False
     if stage is not None:
         for item in stage.cleaned(batches, progress):

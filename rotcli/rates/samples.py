@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from ..conversion.arrays import Converter
+from ..engine.backend import Backend
 from ..errors import RotcliUsageError
 from ..reference import rates as ref
 from ..resampling.arrays import rotation_rows
@@ -28,10 +29,10 @@ def get_converter(device=None, precision: str = "auto", converter=None) -> Conve
     """``converter``, else one Converter per (device, precision) for the process."""
     if converter is not None:
         return converter
-    key = (device, precision)
-    if key not in _converters:
-        _converters[key] = Converter(device, precision)
-    return _converters[key]
+    backend = Backend.of(device, precision)
+    if backend.key not in _converters:
+        _converters[backend.key] = Converter(backend)
+    return _converters[backend.key]
 
 
 def unit_factor(unit: str) -> float:

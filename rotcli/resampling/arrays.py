@@ -24,11 +24,11 @@ Times
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..engine.backend import Backend
 from ..errors import RotcliError, RotcliUsageError
 from ..reference import resample as ref
 from ..specs import Spec, parse_spec
@@ -55,15 +55,17 @@ def rotation_rows(rotations, spec: Spec, where: str = "") -> np.ndarray:
 
 
 def _converter(device, precision, converter=None):
+    """``converter``, else one Converter per :class:`rotcli.Backend` (``device``: a Backend, or
+    as ``--device`` with ``precision``) for the process."""
     if converter is not None:
         return converter
     from ..conversion.arrays import Converter
 
-    key = (device if device is not None else os.environ.get("ROTCLI_DEVICE"), precision)
-    conv = _converters.get(key)
+    backend = Backend.of(device, precision)
+    conv = _converters.get(backend.key)
     if conv is None:
-        conv = Converter(device, precision)
-        _converters[key] = conv
+        conv = Converter(backend)
+        _converters[backend.key] = conv
     return conv
 
 
@@ -159,7 +161,8 @@ def resample(
     ``max_gap``: output times strictly inside a gap between keys longer than this (in the
     units of ``times``) are NaN.
     ``sort`` / ``dedupe``: accept unsorted / repeated input times (see :func:`order_track`).
-    ``device``, ``precision``: as ``--device`` / ``--precision``; ``converter`` reuses a
+    ``device``, ``precision``: as ``--device`` / ``--precision`` (or ``device`` a
+    :class:`rotcli.Backend`: the device and precision in one); ``converter`` reuses a
     :class:`rotcli.Converter` (and its device) instead.
     ``where``: a prefix for error messages (a file or group name).
     ``frame``: a :class:`rotcli.Frame` (axes, pre/post, invert; docs/frames.md) applied

@@ -147,7 +147,7 @@ def resample_file(input, output, job: ResampleJob, *, on_note=None, progress=Non
                 "the output", option=job.rates[0].option)
     # A named device is set up (and checked) first; the default waits for the row count, so
     # that a small input never starts OpenCL nor waits for a kernel build (as convert)
-    converter = open_converter(job.device, job.precision, tell) if job.device_named else None
+    converter = open_converter(job.backend, on_note=tell) if job.backend.named else None
     new_times = read_times(job.times, job.time, job.read, say) if job.times else None
     with open_table(input, job.read) as src:
         if job.skeleton is not None:
@@ -265,7 +265,7 @@ def _resample_whole(table, src, plan, job, source: _SourcePlan, new_times, conve
             plan.pose.time_unit = unit
     table = infer_types(table, [c for c in texts if c != label])
     if converter is None:
-        converter = open_converter(job.device, job.precision, tell, rows=table.num_rows)
+        converter = open_converter(job.backend, on_note=tell, rows=table.num_rows)
     integer = values is not None and values.values.dtype.kind == "i"
     own = new_times
     new_times = times_in(own, unit, integer) if own is not None else None

@@ -118,7 +118,7 @@ class Stream:
         self.text = src.format != "parquet"
         names = list(src.columns)
         self.names = names
-        self.conv = converter or open_converter(job.device, job.precision, tell, rows=scan.rows)
+        self.conv = converter or open_converter(job.backend, on_note=tell, rows=scan.rows)
         from ..specs import parse_spec
 
         to = self.plan.dst(job.to_spec)

@@ -342,7 +342,7 @@ def _write_joint_table(b, table, time, output, job, opts, layout, inputs) -> Non
 
 
 def _small() -> int:
-    from ..conversion.arrays import small_job_rows
+    from ..engine.backend import small_job_rows
 
     return small_job_rows()
 

@@ -16,6 +16,7 @@ import dataclasses
 
 import numpy as np
 
+from ..engine.backend import Backend
 from ..errors import RotcliUsageError
 from ..io.position_units import declared_position_unit, scale_positions
 from .channels import BVH_UNIT, POSE_UNIT
@@ -128,14 +129,8 @@ class WorldSource(_Wrapped):
 def _fk_device(device, frames):
     """The forward kinematics' engine, chosen once from the input (never from its chunking):
     the one named, else NumPy for a file under the small-job size (no OpenCL start for a small
-    file, as conversions), else the default device."""
-    from ..conversion.arrays import device_named, small_job_rows
-
-    if device_named(device):
-        return device
-    if frames is not None and frames < small_job_rows():
-        return "numpy"
-    return device
+    file, as conversions), else the default device (:meth:`rotcli.Backend.sized`)."""
+    return Backend(device).sized(frames).device
 
 
 class ScaledSource(_Wrapped):
