@@ -239,7 +239,7 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
 
             out_columns, rate_names = split_out_columns(out_columns, groups, plan.dst(job.to_spec), job.rates)
         table_converter = TableConverter(
-            src.columns, [(g.columns, g.spec, g.prefix) for g in groups], plan.dst(job.to_spec),
+            src.columns, groups, plan.dst(job.to_spec),
             out_columns=out_columns, converter=converter, sign=job.sign,
             strict=job.strict, keep_input=job.keep_input, source_name=src.name, unwrap=plan.unwrap,
             frame=job.frame, relative_to=job.relative_to, drop_reference=job.drop_reference,

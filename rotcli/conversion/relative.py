@@ -23,16 +23,19 @@ from __future__ import annotations
 from typing import Sequence
 
 from ..errors import RotcliUsageError
+from ..io.groups import RotationGroup
 from ..specs import parse_spec
 
 QUAT = parse_spec("quat")
 _SEPARATORS = "_.:-/ "
 
 
-def reference_index(groups: Sequence[tuple[Sequence[str], str]], name: str,
+def reference_index(groups: Sequence, name: str,
                     option: str = "--relative-to") -> int:
     """Index of the group called ``name``: by its prefix (with or without the trailing
-    separator, 'Hips_' or 'Hips') or by its first column.  ``groups``: (columns, prefix)."""
+    separator, 'Hips_' or 'Hips') or by its first column.  ``groups``: each a
+    :class:`rotcli.io.RotationGroup`, or a (columns, prefix) pair."""
+    groups = [(g.columns, g.prefix) if isinstance(g, RotationGroup) else g for g in groups]
     if len(groups) < 2:
         raise RotcliUsageError(
             f"{option} {name}: needs at least two rotation groups (found {len(groups)}); "

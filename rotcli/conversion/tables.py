@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import RotcliUsageError
 from ..io.arrays import float_column_to_numpy, numpy_to_arrow
+from ..io.groups import RotationGroup
 from ..io.tablekinds import arrow_table, is_table
 from ..specs import Spec, parse_spec
 from .arrays import Converter, Track, convert_array
@@ -53,7 +54,7 @@ class TableConverter:
     def __init__(
         self,
         input_columns: Sequence[str],
-        groups: Sequence[tuple[Sequence[str], Spec, str]],
+        groups: Sequence[RotationGroup],
         dst: Spec,
         out_columns: Sequence[Sequence[str]] | None = None,
         converter: Converter | None = None,
@@ -67,7 +68,8 @@ class TableConverter:
         drop_reference: bool = False,
         positions: Sequence = (),
     ):
-        """``groups``: (columns, input spec, prefix) per group, in order.  ``converter``
+        """``groups``: a :class:`rotcli.io.RotationGroup` per group (columns, input spec,
+        prefix), in order.  ``converter``
         may be set later (before the first batch); None then means the default device.
 
         ``dst``: the output spec of every group; None keeps each group's own spec and its
@@ -84,7 +86,7 @@ class TableConverter:
         if relative_to is not None:
             from .relative import reference_index
 
-            self.reference = reference_index([(g[0], g[2]) for g in groups], relative_to)
+            self.reference = reference_index(groups, relative_to)
         elif drop_reference:
             raise RotcliUsageError("--drop-reference needs --relative-to", option="--drop-reference")
         self.drop_reference = bool(drop_reference)
@@ -100,7 +102,8 @@ class TableConverter:
                 option="--out-columns",
             )
         self.plans: list[GroupPlan] = []
-        for gi, (cols, src, prefix) in enumerate(groups):
+        for gi, group in enumerate(groups):
+            cols, src, prefix = group.columns, group.spec, group.prefix
             gdst = dst or src
             if out_columns:
                 names = tuple(out_columns[gi])
@@ -357,20 +360,17 @@ def convert_table(
     table, back = arrow_table(data, "convert_table")
     names = list(table.column_names)
     src = parse_spec(from_, "from_") if from_ is not None else None
-    if columns:
-        from ..io import group_from_columns
+    if columns and src is None:
+        raise RotcliUsageError("convert_table with columns= needs from_= as well")
+    from ..io.columns import TableColumns, find_groups
 
-        if src is None:
-            raise RotcliUsageError("convert_table with columns= needs from_= as well")
-        groups = [group_from_columns(list(c), src, names, "table") for c in columns]
-    else:
-        from ..io import discover_groups
-
-        groups = discover_groups(names, src)
+    # the one group finder, with its checks (the names as its messages have always said them)
+    groups = find_groups(TableColumns(names, "table" if columns else "input"), [list(c) for c in columns or ()],
+                         src, tell=False)
     conv = converter or Converter(device, precision)
     tc = TableConverter(
         names,
-        [(g.columns, g.spec, g.prefix) for g in groups],
+        groups,
         dst,
         out_columns=out_columns,
         converter=conv,

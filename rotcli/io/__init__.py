@@ -3,7 +3,8 @@ finding rotation columns, and atomic output.  pyarrow is imported only when a fi
 
 from .columns import (describe_groups, find_groups, group_from_columns, name_conflict, resolve_names, resolve_time,
                       split_columns)
-from .discover import Group, derive_prefix, discover_groups
+from .discover import derive_prefix, discover_groups
+from .groups import Group, RotationGroup
 from .numeric import infer_types
 from .options import ReadOptions, WriteOptions
 from .inputs import open_table
@@ -12,6 +13,7 @@ from .writer import TableSink, open_output
 
 __all__ = [
     "Group",
+    "RotationGroup",
     "ReadOptions",
     "TableSink",
     "TableSource",
@@ -19,6 +21,7 @@ __all__ = [
     "derive_prefix",
     "describe_groups",
     "discover_groups",
+    "find_groups",
     "group_from_columns",
     "name_conflict",
     "infer_types",

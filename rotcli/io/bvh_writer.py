@@ -18,7 +18,7 @@ from fractions import Fraction
 
 from ..errors import RotcliError, RotcliUsageError
 from ..specs import parse_spec
-from .discover import Group
+from .groups import RotationGroup
 from .writer import TableSink
 
 
@@ -62,7 +62,7 @@ def refuse_hinges_under_a_frame(source, frame, relative_to) -> None:
         option=option.split("/")[0])
 
 
-def bvh_groups(source, hinges: bool = False) -> list[Group]:
+def bvh_groups(source, hinges: bool = False) -> list[RotationGroup]:
     """One rotation group per joint with three rotation channels, in its channel order.
 
     ``hinges``: also joints with one or two rotation channels, as Euler groups whose absent
@@ -77,10 +77,10 @@ def bvh_groups(source, hinges: bool = False) -> list[Group]:
                 continue
             rest = "".join(a for a in "XYZ" if a not in axes)
             cols = tuple(f"{j.name}_{a}rotation" for a in axes) + (None,) * len(rest)
-            groups.append(Group(cols, parse_spec(f"euler:{axes + rest}:deg"), f"{j.name}_"))
+            groups.append(RotationGroup(cols, parse_spec(f"euler:{axes + rest}:deg"), f"{j.name}_"))
             continue
         cols = tuple(f"{j.name}_{a}rotation" for a in order)
-        groups.append(Group(cols, parse_spec(f"euler:{order}:deg"), f"{j.name}_"))
+        groups.append(RotationGroup(cols, parse_spec(f"euler:{order}:deg"), f"{j.name}_"))
     return groups
 
 

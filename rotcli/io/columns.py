@@ -6,12 +6,13 @@ from __future__ import annotations
 import difflib
 from typing import Sequence
 
-from ..errors import RotcliUsageError
+from ..errors import RotcliError, RotcliUsageError
 from ..specs import Spec
-from .discover import Group, _candidates, _list, derive_prefix, discover_groups
+from .discover import _candidates, _list, derive_prefix, discover_groups
+from .groups import RotationGroup
 
 
-def describe_groups(groups: Sequence[Group], source_name: str) -> str:
+def describe_groups(groups: Sequence[RotationGroup], source_name: str) -> str:
     """One stderr line saying which rotation columns were found."""
     n = len(groups)
     shown = groups if n <= 8 else groups[:3]  # a BVH skeleton has dozens: name a few, count the rest
@@ -26,7 +27,7 @@ def describe_groups(groups: Sequence[Group], source_name: str) -> str:
 
 
 def group_from_columns(columns: Sequence[str], spec: Spec, available: Sequence[str],
-                       source_name: str = "input") -> Group:
+                       source_name: str = "input") -> RotationGroup:
     """A group for explicit ``-c`` columns: checked against ``spec`` and the file's columns."""
     cols = [str(c).strip() for c in columns]
     if len(cols) != spec.ncols:
@@ -48,7 +49,7 @@ def group_from_columns(columns: Sequence[str], spec: Spec, available: Sequence[s
             sugg = f"; did you mean {', '.join(repr(x) for x in near)}?" if near else \
                 f"; the columns are: {_list(avail)}"
             raise RotcliUsageError(f"{source_name}: no column {c!r}{sugg}", option="--columns")
-    return Group(tuple(cols), spec, derive_prefix(cols))
+    return RotationGroup(tuple(cols), spec, derive_prefix(cols))
 
 
 def name_conflict(columns: Sequence[str], spec: Spec) -> str | None:
@@ -84,8 +85,32 @@ def split_columns(values, option):
     return groups
 
 
+class TableColumns:
+    """The column names of a table in memory as :func:`find_groups` reads an open input: the
+    Python API's tables (convert_table, resample_table) go through the same finder and
+    checks as files.  ``name``: what messages call the table."""
+
+    renamed: dict = {}
+
+    def __init__(self, columns: Sequence[str], name: str = "table"):
+        self.columns = [str(c) for c in columns]
+        self.name = name
+
+    def check_unique(self, columns: Sequence[str]) -> None:
+        """As :meth:`rotcli.io.TableSource.check_unique`: a rotation column whose name the
+        table holds more than once is refused."""
+        for c in columns:
+            where = [str(i + 1) for i, n in enumerate(self.columns) if n == c]
+            if len(where) > 1:
+                raise RotcliError(
+                    f"{self.name}: column name {c!r} appears {len(where)} times in the header "
+                    f"(columns {', '.join(where)}), so it is not clear which one holds the rotation; "
+                    "rename the columns of the table so that each is unique"
+                )
+
+
 def find_groups(src, columns, from_spec: Spec | None, candidates: Sequence[str] | None = None, *,
-                on_note=None, tell: bool = True) -> list[Group]:
+                on_note=None, tell: bool = True) -> list[RotationGroup]:
     """The rotation groups of an open input ``src``: the given ``columns`` (one list per group,
     checked against ``from_spec`` and the file; ``on_note`` hears where their names contradict
     ``from_spec``), else the groups discovered among ``candidates`` (default: every column),

@@ -31,6 +31,7 @@ from typing import Sequence
 
 from ..errors import RotcliError
 from ..specs import Spec
+from .groups import RotationGroup
 
 _SEP = r"[\s_.\-:/]"
 _QTAGS = {"q", "quat", "quaternion", "quaternions", "orientation", "orient", "ori", "rotation", "rot",
@@ -51,14 +52,6 @@ _OURS = {  # rotcli's default output names (specs.default_suffixes) for 3/4-colu
 }
 _RPY = {"roll": "x", "bank": "x", "pitch": "y", "elevation": "y", "yaw": "z", "heading": "z",
         "azimuth": "z"}
-
-
-@dataclass
-class Group:
-    columns: tuple[str, ...]  # in the order of spec's columns
-    spec: Spec
-    prefix: str  # common prefix, for default output names (prefix + spec.default_suffixes())
-    by_position: bool = False  # a bare x,y,z,w block, found by its place in the file
 
 
 @dataclass
@@ -366,7 +359,7 @@ def _headerless(columns) -> bool:
     return bool(columns) and all(str(c) == str(k) for k, c in enumerate(columns))
 
 
-def discover_groups(columns: Sequence[str], from_spec: Spec | None = None, source_name: str = "input") -> list[Group]:
+def discover_groups(columns: Sequence[str], from_spec: Spec | None = None, source_name: str = "input") -> list[RotationGroup]:
     """The rotation groups in ``columns``; see the module docstring for what is recognised."""
     cands = _candidates(columns)
     hint = "pass -c/--columns (one group's columns, in --from order) and --from"
@@ -375,13 +368,13 @@ def discover_groups(columns: Sequence[str], from_spec: Spec | None = None, sourc
         for c in cands:
             cols = _ordered(c, from_spec)
             if cols is not None:
-                groups.append(Group(cols, from_spec, derive_prefix(list(c.columns)), c.by_position))
+                groups.append(RotationGroup(cols, from_spec, derive_prefix(list(c.columns)), c.by_position))
         groups = _no_overlap(groups)
         rpy = [c for c in cands if c.kind == "rpy"]
         if not groups and rpy and from_spec.kind == "euler":
             raise RotcliError(_rpy_refusal(rpy[0], from_spec, source_name))
         if not groups and _headerless(columns) and len(columns) == from_spec.ncols:
-            groups = [Group(tuple(columns), from_spec, "")]
+            groups = [RotationGroup(tuple(columns), from_spec, "")]
         if not groups:
             found = "; ".join(_label(c) for c in cands) or "none"
             raise RotcliError(
@@ -408,7 +401,7 @@ def discover_groups(columns: Sequence[str], from_spec: Spec | None = None, sourc
             f"{source_name}: the columns could hold several representations: "
             + "; ".join(_label(c) for c in top) + f"; {hint}"
         )
-    groups = [Group(_ordered(c, _natural_spec(c)), _natural_spec(c), derive_prefix(list(c.columns)), c.by_position)
+    groups = [RotationGroup(_ordered(c, _natural_spec(c)), _natural_spec(c), derive_prefix(list(c.columns)), c.by_position)
               for c in top]
     # Each group keeps its own spec (two Euler groups named Z1,Y2,X3 and x1,y2,z3 are two
     # sequences): forcing one spec on all would read some of them in the wrong order.
@@ -430,7 +423,7 @@ def _rpy_refusal(c: _Cand, spec: Spec, source_name: str) -> str:
             "angles, as Sensor Logger on iOS writes them: --from euler:ZXY -c yaw,pitch,roll)")
 
 
-def _no_overlap(groups: list[Group]) -> list[Group]:
+def _no_overlap(groups: list[RotationGroup]) -> list[RotationGroup]:
     used: set = set()
     out = []
     for g in groups:

@@ -227,18 +227,18 @@ def _main_groups(src, req, col_groups, from_spec):
 
 def _compare_groups(src, req, main: _Read):
     """For each of INPUT's groups, the same group in a --compare file (or None)."""
-    from ..io import Group, derive_prefix, discover_groups
+    from ..io import RotationGroup, derive_prefix, find_groups
 
     have = set(src.columns)
     found = None
     out, notes = [], []
     for g in main.groups:
         if set(g.columns) <= have:  # the same columns: the same representation
-            out.append(Group(tuple(g.columns), g.spec, g.prefix))
+            out.append(RotationGroup(g.columns, g.spec, g.prefix))
             continue
         if found is None:
             try:
-                found = discover_groups([c for c in src.columns if c not in req.parts], None, source_name=src.name)
+                found = find_groups(src, (), None, [c for c in src.columns if c not in req.parts], tell=False)
             except RotcliError:
                 found = []
         name = g.prefix or derive_prefix(list(g.columns))

@@ -44,15 +44,15 @@ class CurveRates:
             if plans.drop_reference and gi == plans.reference:
                 continue
             given = self.given[gi] if self.given else None
-            self.names[gi] = rate_names(g[4], self.rates, given)
+            self.names[gi] = rate_names(g.prefix, self.rates, given)
             if len(self.names[gi]) != 3 * len(self.rates):
-                raise RotcliUsageError(f"--out-columns: the rate columns of {','.join(c for c in g[0] if c)} need "
+                raise RotcliUsageError(f"--out-columns: the rate columns of {g.label} need "
                                        f"{3 * len(self.rates)} names", option="--out-columns")
 
     def layout(self, out_names, plans) -> list:
         """The output columns with each group's rate columns after its own."""
         self._bind(plans)
-        after = {[n for n in plans.groups[gi][3] if n is not None][-1]: names for gi, names in self.names.items()}
+        after = {[n for n in plans.groups[gi].out_names if n is not None][-1]: names for gi, names in self.names.items()}
         return place(out_names, after)
 
     def track(self, tt, nt, inputs, plans, conv, method, extrapolate, gap, where) -> dict:
@@ -61,12 +61,12 @@ class CurveRates:
         self._bind(plans)
         out = {}
         nt = np.asarray(nt)
-        for gi, ((cols, src, _, _, _), vals) in enumerate(zip(plans.groups, inputs)):
+        for gi, (group, vals) in enumerate(zip(plans.groups, inputs)):
             if gi not in self.names:
                 continue
-            res = conv.convert_array(vals, src, QUAT, frame=plans.frame)
+            res = conv.convert_array(vals, group.spec, QUAT, frame=plans.frame)
             q = np.asarray(res.values, dtype=np.float64)
-            gw = where + (f"group {','.join(c for c in cols if c)}: " if len(plans.groups) > 1 else "")
+            gw = where + (f"group {group.label}: " if len(plans.groups) > 1 else "")
             for r, opt in enumerate(self.rates):
                 v = _curve_rates(opt.order, tt, self.scale, q, QUAT, opt.frame, gap, nt, method, extrapolate,
                                  False, None, conv, gw)

@@ -213,10 +213,10 @@ def _plan_source(src, plan, job, say, tell) -> _SourcePlan:
             "rotation group(s); give it once per group",
             option="--out-columns",
         )
-    specs = [(list(g.columns), g.spec, out_groups[i] if out_groups else None, g.prefix)
+    specs = [dataclasses.replace(g, out_names=tuple(out_groups[i]) if out_groups else None)
              for i, g in enumerate(groups)]
     if job.relative_to is not None:  # a bad name fails before any output is opened
-        reference_index([(g.columns, g.prefix) for g in groups], job.relative_to)
+        reference_index(groups, job.relative_to)
     rotation_columns = [c for g in groups for c in g.columns if c is not None]
     linear, units = _bvh_columns(src, rotation_columns)  # positions: always linear, as floats
     units.update(dict(job.angle_units))

@@ -6,13 +6,14 @@ from __future__ import annotations
 from typing import Sequence
 
 from ..errors import RotcliUsageError
+from ..io.columns import TableColumns, find_groups
+from ..io.discover import derive_prefix
+from ..io.groups import RotationGroup
 from ..specs import parse_spec
 
 
 def group_prefix(cols: Sequence[str]) -> str:
     """The group's name prefix for default output names (as rotcli.io derives it)."""
-    from ..io import derive_prefix
-
     return derive_prefix(list(cols))
 
 
@@ -20,7 +21,7 @@ class Plans:
     """The groups of a resample and what the track loop needs of them."""
 
     def __init__(self):
-        self.groups = []  # (columns, src, dst, out_names, prefix)
+        self.groups: list[RotationGroup] = []  # planned: out_spec and out_names set
         self.owned = set()
         self.unwrap = False
         self.frame = None  # rotcli.Frame
@@ -33,11 +34,8 @@ class Plans:
 
 def plan_groups(names, groups, dst, out_columns, time) -> Plans:
     plans = Plans()
-    if groups is None:
-        from ..io import discover_groups
-
-        found = discover_groups([n for n in names if n != time], None)
-        groups = [(g.columns, g.spec, None, g.prefix) for g in found]
+    if groups is None:  # the one group finder, with its checks
+        groups = find_groups(TableColumns(names, "input"), (), None, [n for n in names if n != time], tell=False)
     if out_columns is not None and len(out_columns) != len(groups):
         raise RotcliUsageError(
             f"--out-columns was given {len(out_columns)} time(s) but there are {len(groups)} rotation "
@@ -45,10 +43,8 @@ def plan_groups(names, groups, dst, out_columns, time) -> Plans:
             option="--out-columns",
         )
     for gi, g in enumerate(groups):
-        cols = tuple(g[0])
-        src = parse_spec(g[1], "--from")
-        given = g[2] if len(g) > 2 else None
-        prefix = g[3] if len(g) > 3 else group_prefix(cols)
+        g = as_group(g)
+        cols, src, given, prefix = g.columns, g.spec, g.out_names, g.prefix
         if out_columns is not None:
             given = out_columns[gi]
         if None in cols and (given is not None or (dst is not None and dst != src) or src.kind != "euler"):
@@ -81,22 +77,33 @@ def plan_groups(names, groups, dst, out_columns, time) -> Plans:
             out_names = cols
         else:
             out_names = tuple(prefix + s for s in gdst.default_suffixes())
-        plans.groups.append((cols, src, gdst, out_names, prefix))
+        plans.groups.append(g.planned(gdst, out_names))
     return plans
+
+
+def as_group(g) -> RotationGroup:
+    """A group of resample_table's ``groups``: a :class:`rotcli.io.RotationGroup` (its
+    ``out_names``, where set, are the output names), or the tuple (columns, spec[, out_names
+    [, prefix]]) of the public API (default prefix: the columns')."""
+    if isinstance(g, RotationGroup):
+        return RotationGroup(g.columns, parse_spec(g.spec, "--from"), g.prefix, g.by_position, out_names=g.out_names)
+    cols = tuple(g[0])
+    prefix = g[3] if len(g) > 3 else group_prefix(cols)
+    return RotationGroup(cols, parse_spec(g[1], "--from"), prefix, out_names=g[2] if len(g) > 2 else None)
 
 
 def output_layout(names, plans: Plans) -> list[str]:
     # a group written under its own names keeps each column where it stood in the input
-    same = {c for gi, g in enumerate(plans.groups) if tuple(g[3]) == tuple(g[0])
-            and not (plans.drop_reference and gi == plans.reference) for c in g[0]}
-    first = {g[0][0]: g for gi, g in enumerate(plans.groups)
-             if not set(g[0]) <= same and not (plans.drop_reference and gi == plans.reference)}
+    same = {c for gi, g in enumerate(plans.groups) if g.out_names == g.columns
+            and not (plans.drop_reference and gi == plans.reference) for c in g.columns}
+    first = {g.columns[0]: g for gi, g in enumerate(plans.groups)
+             if not set(g.columns) <= same and not (plans.drop_reference and gi == plans.reference)}
     out = []
     for c in names:
         if c in same:
             out.append(c)
         elif c in first:
-            out.extend(first[c][3])
+            out.extend(first[c].out_names)
         elif c not in plans.owned:
             out.append(c)
     if len(set(out)) != len(out):

@@ -213,18 +213,18 @@ class Stream:
         plans, job, time = self.plans, self.job, self.source.time
         kind = track.kind
         res = {time: nt}
-        for g, (cols, src, gdst, out_names, _) in zip(track.groups, plans.groups):
+        for g, group in zip(track.groups, plans.groups):
             rel_k, q, _, _ = g.window
             quats = _evaluate(rel_k, q, relative(nt, g.origin, kind), job.method, job.extrapolate, self.gap,
                               self.conv, True)
-            g.out = _from_quat(quats, gdst, self.conv, plans.frame)
+            g.out = _from_quat(quats, group.out_spec, self.conv, plans.frame)
         rel_n = relative(nt, track.first, kind)
         idx, frac = ref.find_segments(rel_rows, rel_n)
         outside = (frac < 0) | (frac > 1)
         frac = np.clip(frac, 0.0, 1.0)
         prev = np.where(frac >= 1.0, idx + 1, idx)
-        for g, (cols, src, gdst, out_names, _) in zip(track.groups, plans.groups):
-            out = g.out
+        for g, group in zip(track.groups, plans.groups):
+            out, src, gdst, out_names = g.out, group.spec, group.out_spec, group.out_names
             if gdst == src and src.kind == "euler" and plans.frame is None:
                 out, _ = keys_as_given(out, g.vals, idx, frac, outside, 1e-12 * (360.0 if src.degrees else 6.3))
             for j, name in enumerate(out_names):

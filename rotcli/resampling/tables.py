@@ -159,8 +159,8 @@ def resample_table(
     dst = parse_spec(to, "--to") if to is not None else None
     plans = plan_groups(names, groups, dst, out_columns, time)
     if unwrap:
-        for _, _, gdst, _, _ in plans.groups:
-            check_unwrap_spec(gdst)
+        for g in plans.groups:
+            check_unwrap_spec(g.out_spec)
     plans.unwrap = bool(unwrap)
     if not plans.groups:
         raise RotcliUsageError("no rotation group to resample: give the columns with -c/--columns", option="--columns")
@@ -169,7 +169,7 @@ def resample_table(
     if relative_to is not None:
         from ..conversion.relative import reference_index
 
-        plans.reference = reference_index([(g[0], g[4]) for g in plans.groups], relative_to)
+        plans.reference = reference_index(plans.groups, relative_to)
         plans.drop_reference = bool(drop_reference)
     elif drop_reference:
         raise RotcliUsageError("--drop-reference needs --relative-to", option="--drop-reference")
@@ -179,7 +179,7 @@ def resample_table(
             raise RotcliUsageError(f"--by column {c!r} is not in the table", option="--by")
     from ..conversion.tables import position_plan
 
-    plans.positions = position_plan(positions, frame, plans.reference, [",".join(c for c in g[0] if c) for g in plans.groups],
+    plans.positions = position_plan(positions, frame, plans.reference, [g.label for g in plans.groups],
                                      [n for n in names if n not in by_cols and n != time], plans.owned)
     from ..io.timecols import output_columns, parse_time_option, resolve
 
@@ -267,7 +267,7 @@ def resample_table(
              f"across them; --max-gap {10 * med:.3g} leaves them NaN")
     out_names = output_layout(names, plans)
     if plans.clean is not None:  # --mark: each group's mark column after its outputs
-        out_names = plans.clean.mark_layout(out_names, [(g[4], g[3]) for g in plans.groups])
+        out_names = plans.clean.mark_layout(out_names, [(g.prefix, g.out_names) for g in plans.groups])
     if rates is not None:
         out_names = rates.layout(out_names, plans)
     cols = {}
@@ -318,32 +318,32 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
     # the positions need the rotations before the frame with --invert or --relative-to
     need_q = bool(plans.positions) and (relative or plans.frame.invert)
     outs, inputs = [], []
-    for cols, src, gdst, out_names, _ in plans.groups:
-        vals = np.empty((rows.shape[0], len(cols)), dtype=np.float64)
-        for j, c in enumerate(cols):
+    for g in plans.groups:
+        vals = np.empty((rows.shape[0], len(g.columns)), dtype=np.float64)
+        for j, c in enumerate(g.columns):
             vals[:, j] = _float_values(table.column(c), rows) if c is not None else 0.0
-        gw = where + (f"group {','.join(c for c in cols if c)}: " if len(plans.groups) > 1 else "")
-        outs.append(_resample_sorted_track(tt, vals, nt, src, gdst, method, extrapolate, gap, conv, gw,
+        gw = where + (f"group {g.label}: " if len(plans.groups) > 1 else "")
+        outs.append(_resample_sorted_track(tt, vals, nt, g.spec, g.out_spec, method, extrapolate, gap, conv, gw,
                                            what="output time", frame=plans.frame,
                                            raw=relative or need_q or plans.clean is not None))
         inputs.append(vals)
     quats = list(outs)
     if plans.clean is not None:  # frame, then clean, then the output spec (docs/clean.md)
         outs, marks = plans.clean.on_grid(outs, nt, plans.clean_scale, conv, plans.frame, where, plans.say)
-        outs = [_from_quat(q, g[2], conv) for q, g in zip(outs, plans.groups)]
+        outs = [_from_quat(q, g.out_spec, conv) for q, g in zip(outs, plans.groups)]
         if plans.clean.mark:
-            res.update((f"{g[4]}mark", m) for g, m in zip(plans.groups, marks))
+            res.update((f"{g.prefix}mark", m) for g, m in zip(plans.groups, marks))
     elif need_q and not relative:
-        outs = [_from_quat(q, g[2], conv, plans.frame) for q, g in zip(outs, plans.groups)]
+        outs = [_from_quat(q, g.out_spec, conv, plans.frame) for q, g in zip(outs, plans.groups)]
     if relative:  # rotcli/conversion/relative.py: on the resampled rotations
         from ..conversion.relative import finish_relative
 
-        outs = finish_relative(outs, plans.reference, plans.frame, [g[2] for g in plans.groups],
+        outs = finish_relative(outs, plans.reference, plans.frame, [g.out_spec for g in plans.groups],
                                lambda q, d, f, r: _from_quat(q, d, conv, f, r), plans.drop_reference)
     if plans.rates is not None:
         res.update(plans.rates.track(tt, nt, inputs, plans, conv, method, extrapolate, gap, where))
     idx, frac, prev, outside, rel_k = _segments(tt, nt, kind)
-    for (cols, src, gdst, out_names, _), out, vals in zip(plans.groups, outs, inputs):
+    for (src, gdst, out_names), out, vals in zip([(g.spec, g.out_spec, g.out_names) for g in plans.groups], outs, inputs):
         if out is None:  # the dropped reference
             continue
         given = None

@@ -90,8 +90,8 @@ class _Track:
         tt = self.times[0] if len(self.times) == 1 else np.concatenate(self.times)
         n = tt.shape[0]
         rel_rows = relative(tt, self.first, self.kind)
-        for g, spec in zip(self.groups, self.run.plans.groups):
-            self._keys(g, spec, table, tt)
+        for g, group in zip(self.groups, self.run.plans.groups):
+            self._keys(g, group, table, tt)
         if final:
             self._check_keys()
         piece = self.run.window_rows
@@ -117,8 +117,8 @@ class _Track:
         self.tables, self.times, self.held = [table], [tt], tt.shape[0]
         self.next_at = max(self.run.window_rows, 2 * self.held)
 
-    def _keys(self, g, spec, table, tt) -> None:
-        cols, src = spec[0], spec[1]
+    def _keys(self, g, group, table, tt) -> None:
+        cols, src = group.columns, group.spec
         vals = np.empty((tt.shape[0], len(cols)), dtype=np.float64)
         for j, c in enumerate(cols):
             vals[:, j] = _float_values(table.column(c), None) if c is not None else 0.0
@@ -173,8 +173,8 @@ class _Track:
         """prepare_keys' checks, on the whole track: 2 keys at least, and (--extrapolate error)
         every output time inside the keys."""
         run = self.run
-        for g, (cols, *_rest) in zip(self.groups, run.plans.groups):
-            gw = self.where + (f"group {','.join(c for c in cols if c)}: " if len(run.plans.groups) > 1 else "")
+        for g, group in zip(self.groups, run.plans.groups):
+            gw = self.where + (f"group {group.label}: " if len(run.plans.groups) > 1 else "")
             if g.keys < 2:
                 note = f" ({self.rows - g.keys} row(s) have no valid rotation and are not keys)" if g.keys < self.rows else ""
                 raise RotcliError(f"{gw}resampling needs at least 2 keys (rows with a time and a valid rotation), "
