@@ -71,7 +71,7 @@ class TrackTimes:
     row's, and in the column's own units; increasing over the whole stream."""
 
     def __init__(self, src, first_batch, time, time_unit, tell):
-        from ..resampling.files import default_time_column, pick_time
+        from ..io.timecols import default_time_column, pick_time
 
         self.name = src.name
         label, unit, values = pick_time(first_batch, default_time_column(src, time), src.name, time_unit,

@@ -78,7 +78,7 @@ def mean_file(input, output, job: MeanJob, *, on_note=None) -> FileResult:
     import pyarrow as pa
 
     from ..io.writer import open_output
-    from ..resampling.files import default_time_column, pick_time
+    from ..io.timecols import default_time_column, pick_time
 
     say = Notes(on_note)
     tell = say.if_not(job.quiet)

@@ -3,7 +3,7 @@ arrays, its times in their own unit, and its positions.
 
 Built on the readers of convert and resample: :func:`rotcli.io.open_table` (every input
 format, ``FILE:FORMAT`` as plot's ``--compare``), :func:`rotcli.io.find_groups` (``-c`` or
-discovery), and resample's :func:`rotcli.resampling.files.pick_time` (``--time`` or the
+discovery), and the verbs' :func:`rotcli.io.timecols.pick_time` (``--time`` or the
 column `rotcli info` names, its unit from ``--time-unit``, the format, the name or the
 values).  Positions are the layout's own (TUM, KITTI, EuRoC) or ``--ref-position`` /
 ``--est-position`` columns.
@@ -80,7 +80,7 @@ def read_side(path: str, side: SideOptions, label: str, on_note=None, quiet: boo
     """Read REF or EST (``label``) from ``path`` ('-': stdin; ``FILE:FORMAT``)."""
     from ..io.arrays import float_column_to_numpy
     from ..io.timecols import parse_time_option, time_candidates
-    from ..resampling.files import default_time_column, pick_time
+    from ..io.timecols import default_time_column, pick_time
 
     say = on_note or (lambda line: None)
     path, fmt = split_format(path)

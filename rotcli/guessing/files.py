@@ -19,7 +19,7 @@ from ..errors import RotcliError, RotcliUsageError
 from ..io import ReadOptions, find_groups, infer_types, open_table, resolve_names, split_columns
 from ..io.budget import WholeFile
 from ..io.timecols import time_candidates
-from ..resampling.files import default_time_column, pick_time
+from ..io.timecols import default_time_column, pick_time
 from ..specs import parse_spec
 from ..timebase import seconds as exact_seconds, unit_seconds
 from .candidates import Candidate

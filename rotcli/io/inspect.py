@@ -5,10 +5,10 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from ..errors import RotcliError
+from ..errors import RotcliError, RotcliUsageError
 from .discover import _candidates, _FAMILY, _label, _natural_spec, derive_prefix, discover_groups
 from .numeric import text_type_name
-from .timecols import _is_iso as is_iso, choose, describe, time_candidates, to_seconds_scale
+from .timecols import ColumnView, _is_iso as is_iso, describe, pick_time, time_candidates, to_seconds_scale
 
 # Two gap rules, on purpose: `info` counts every step over 1.5 median steps (one dropped
 # frame is a gap worth knowing about); `plot` draws a band and breaks its speed line, and
@@ -289,8 +289,11 @@ def inspect_table(src) -> dict:
                      "itself)")
     import pyarrow as pa
 
-    tv = choose(cols, lambda c: pa.chunked_array(tvals[c], type=tvals[c][0].type) if tvals.get(c)
-                else pa.array([], pa.string()))
+    try:  # the time column as every verb picks it (timecols.pick_time)
+        _, _, tv = pick_time(ColumnView(cols, lambda c: pa.chunked_array(tvals[c], type=tvals[c][0].type)
+                                        if tvals.get(c) else pa.array([], pa.string())), None, src.name)
+    except RotcliUsageError:
+        tv = None
     if tv is not None:
         report["time"] = time_stats(tv.col.label, tv.values, tv.unit, tv.why)
         report["time"]["kind"] = tv.kind

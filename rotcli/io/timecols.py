@@ -297,6 +297,41 @@ def describe(tv: TimeValues) -> str:
     return f"{tv.col.label} ({tv.unit}: {tv.why})"
 
 
+class ColumnView:
+    """What :func:`pick_time` reads of a table (``column_names``, ``column(name)``) over a list
+    of names and a getter: the raw chunks plot and `rotcli info` have read."""
+
+    def __init__(self, names: Sequence[str], get: Callable):
+        self.column_names = list(names)
+        self.column = get
+
+
+def pick_time(table, time_col, source_name: str, time_unit=None, own_unit=None, tell=None):
+    """The time column of a table read whole: (its label, its unit, its values or None).
+
+    The one rule for every verb (resample, rates, clean, mean, compare, guess, plot, `rotcli
+    info`).  ``table``: a pyarrow Table or a :class:`ColumnView`.  ``time_col`` None: the one
+    :func:`choose` finds (``tell`` hears which; none is a usage error); given: that column or
+    SECS+NSECS (:func:`parse_time_option`; values None where it holds no times).  Its unit:
+    ``time_unit``, else the format's ``own_unit``, else the one its name or values say, else
+    seconds; secs+nsecs and ISO text are int64 ns whatever ``time_unit`` (as resample_table)."""
+    if time_col is None:
+        values = choose(table.column_names, table.column)
+        if values is None:
+            raise RotcliUsageError(f"{source_name}: no time column recognised (see `rotcli info`); give --time COL",
+                                   option="--time")
+        if tell is not None:
+            tell(f"{source_name}: time column {describe(values)}"
+                 + (f", --time-unit {time_unit} given" if time_unit and values.kind == "number" else ""))
+    else:
+        values = resolve(parse_time_option(time_col, table.column_names, source_name), table.column)
+    label = values.col.label if values is not None else time_col
+    found = values.unit if values is not None and values.kind == "number" else None
+    if values is not None and values.kind != "number":
+        return label, "ns", values
+    return label, time_unit or own_unit or found or "s", values
+
+
 def to_seconds_scale(unit: str) -> float:
     return 1.0 / SCALE[unit]
 

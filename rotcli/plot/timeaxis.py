@@ -61,7 +61,7 @@ def resolve_time(req: TimeRequest, columns, raw: dict, rotation_columns):
     """(rotcli.io.timecols.TimeValues or None, a note or None) from the raw chunks read."""
     import pyarrow as pa
 
-    from ..io.timecols import choose, resolve
+    from ..io.timecols import ColumnView, pick_time
 
     def get(name):
         chunks = raw.get(name)
@@ -73,13 +73,14 @@ def resolve_time(req: TimeRequest, columns, raw: dict, rotation_columns):
         return None, None
     if req.explicit:
         tc = req.candidates[0]
-        tv = resolve(tc, get)
+        _, _, tv = pick_time(ColumnView(columns, get), tc.label, req.source)
         if tv is None:
             _raise_not_times(req.source, tc, get)
         return tv, None
     rot = set(rotation_columns)
-    tv = choose([c for c in columns if c not in rot], get)
-    if tv is None:
+    try:  # the one rule of every verb (io/timecols.py)
+        _, _, tv = pick_time(ColumnView([c for c in columns if c not in rot], get), None, req.source)
+    except RotcliUsageError:  # none usable: a note, and the row number
         names = ", ".join(repr(tc.label) for tc in req.candidates[:3])
         return None, (f"note: {req.source}: {names} {'is' if len(req.candidates) == 1 else 'are'} not usable "
                       "times (not numbers, or not increasing); the x axis is the row number (give --time COL)")

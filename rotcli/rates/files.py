@@ -38,26 +38,24 @@ def split_out_columns(out_groups, groups, dst, rates):
 def find_time(src, first, time, time_unit):
     """(TimeCol, unit) of the input's time column as resample finds it: ``--time``, else the
     format's own, else the one `rotcli info` names, chosen on the first batch; None if none."""
-    from ..io.timecols import choose, default_time_column, parse_time_option, resolve
+    from ..io.timecols import default_time_column, parse_time_option, pick_time
 
     own_unit = getattr(src, "time_unit", None)
     name = default_time_column(src, time)  # --time, else the format's own (BVH: time; TUM, EuRoC)
-    if name is not None:
-        tc = parse_time_option(name, first.column_names, src.name)
-        values = resolve(tc, first.column)
-    else:
-        values = choose(first.column_names, first.column)
-        if values is None:
-            return None, None
-        tc = values.col
+    try:
+        _, unit, values = pick_time(first, name, src.name, time_unit, own_unit)
+    except RotcliUsageError:
+        if name is not None:
+            raise
+        return None, None  # no time column recognised
     if values is None:  # numbers with empty cells (their rows get NaN rates), else a data error
         from ..io.timecols import unit_from_name, unit_from_values
 
+        tc = parse_time_option(name, first.column_names, src.name)
         v = _times_with_gaps(tc, first, f"{src.name}: ")
         found = unit_from_name(tc.parts[0]) or unit_from_values(v[np.isfinite(v)])[0]
         return tc, time_unit or own_unit or found
-    found = values.unit if values.kind == "number" else "ns"
-    return tc, (time_unit or own_unit or found) if values.kind == "number" else "ns"
+    return values.col, unit
 
 
 def exact_text(tc, unit, first) -> bool:

@@ -143,7 +143,7 @@ def integrate_file(input, output, job: IntegrateJob, *, on_note=None, progress=N
     from ..conversion.arrays import open_converter
     from ..io.arrays import float_column_to_numpy, numpy_to_arrow
     from ..io.layouts import OutputPlan
-    from ..resampling.files import pick_time
+    from ..io.timecols import pick_time
     from ..timebase import seconds, unit_seconds
     from .files import batch_times, exact_text
     from .integration import integrate

@@ -20,8 +20,9 @@ from ..conversion.relative import reference_index
 from ..errors import RotcliError, RotcliUsageError
 from ..io import find_groups, infer_types, open_table, resolve_names, resolve_time
 from ..io.budget import WholeFile, output_bound
-from ..io.timecols import (OwnTimes, choose, default_time_column, describe, own_unit, parse_time_option, resolve,
+from ..io.timecols import (OwnTimes, choose, default_time_column, own_unit, parse_time_option, resolve,
                            time_candidates, times_in)
+from ..io.timecols import pick_time  # noqa: F401 - the one rule (io/timecols.py); importable here as before
 from ..timebase import MAX_SAMPLES, check_time_base, exact, seconds
 from .streaming import plan_stream
 from .tables import require_rows, resample_table
@@ -226,29 +227,6 @@ def _plan_source(src, plan, job, say, tell) -> _SourcePlan:
     declared = getattr(getattr(src, "header", None), "angle_unit", None)
     return _SourcePlan(time_col, by_cols, own_unit, list(time_parts), groups, specs, positions, rotation_columns, linear,
                        units, declared, rate_names)
-
-
-def pick_time(table, time_col, source_name: str, time_unit, own_unit, tell=None):
-    """The time column of a table read whole: (its label, its unit, its values or None).
-
-    ``time_col`` None: the one `rotcli info` names (``tell`` hears which); its unit: ``time_unit``,
-    else the format's ``own_unit``, else the one its name or values say, else seconds;
-    secs+nsecs and ISO text are int64 ns whatever ``time_unit`` (as resample_table)."""
-    if time_col is None:
-        values = choose(table.column_names, table.column)
-        if values is None:
-            raise RotcliUsageError(f"{source_name}: no time column recognised (see `rotcli info`); give --time COL",
-                                   option="--time")
-        if tell is not None:
-            tell(f"{source_name}: time column {describe(values)}"
-                 + (f", --time-unit {time_unit} given" if time_unit and values.kind == "number" else ""))
-    else:
-        values = resolve(parse_time_option(time_col, table.column_names, source_name), table.column)
-    label = values.col.label if values is not None else time_col
-    found = values.unit if values is not None and values.kind == "number" else None
-    if values is not None and values.kind != "number":
-        return label, "ns", values
-    return label, time_unit or own_unit or found or "s", values
 
 
 def _resample_whole(table, src, plan, job, source: _SourcePlan, new_times, converter, say, tell):

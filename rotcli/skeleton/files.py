@@ -208,7 +208,7 @@ def _table_with_template(input, output, job, opts, on_note):
 def _read_table(input, job, template):
     """(the table, its time column or None, the input's name); text columns as numbers where they are."""
     from ..io import infer_types, open_table
-    from ..io.timecols import choose
+    from ..io.timecols import pick_time
 
     with open_table(input, job.read) as src:
         if getattr(src, "hierarchy_text", None) is not None:  # pragma: no cover - checked before
@@ -220,8 +220,11 @@ def _read_table(input, job, template):
         if "time" in table.column_names:
             time = "time"
         else:
-            found = choose(table.column_names, table.column)
-            time = found.col.label if found is not None and found.kind == "number" else None
+            try:
+                label, _, found = pick_time(table, None, name)
+            except RotcliUsageError:  # none: the rows are the frames
+                label, found = None, None
+            time = label if found is not None and found.kind == "number" else None
     elif time not in table.column_names:
         raise RotcliUsageError(f"{name}: --time column {time!r} is not a column", option="--time")
     return table, time, name
