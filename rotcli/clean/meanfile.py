@@ -16,6 +16,7 @@ from ..conversion.files import FileResult, Notes, RotationOptions
 from ..conversion.tables import default_out_names
 from ..errors import RotcliError, RotcliUsageError
 from ..io import find_groups, open_table, resolve_names
+from ..io.columns import check_out_columns, check_out_names
 from ..io.budget import WholeFile
 from ..specs import parse_spec
 from .means import rotation_mean
@@ -106,10 +107,8 @@ def mean_file(input, output, job: MeanJob, *, on_note=None) -> FileResult:
         w = table.column(job.weights).to_numpy(zero_copy_only=False).astype(np.float64) if job.weights else None
         labels, first = _labels(table, by)
         conv = open_converter(job.device, job.precision, tell, rows=table.num_rows)
+        check_out_columns(job.out_columns or None, len(groups))
         out_names = job.out_columns or [None] * len(groups)
-        if len(out_names) != len(groups):
-            raise RotcliUsageError(f"--out-columns was given {len(out_names)} time(s) but there are {len(groups)} "
-                                   "rotation group(s)", option="--out-columns")
         cols = {c: table.column(c).take(pa.array(first)) for c in by}
         for g, names in zip(groups, out_names):
             vals = np.column_stack([table.column(c).to_numpy(zero_copy_only=False) for c in g.columns])
@@ -127,9 +126,7 @@ def mean_file(input, output, job: MeanJob, *, on_note=None) -> FileResult:
             means = np.array([r[1] for r in res])
             out = np.asarray(conv.convert_array(means, _QUAT, dst).values, dtype=np.float64)
             names = names or default_out_names(g.prefix, dst)
-            if len(names) != dst.ncols:
-                raise RotcliUsageError(f"--out-columns {','.join(names)}: {dst.text} has {dst.ncols} columns",
-                                       option="--out-columns")
+            check_out_names(names, dst, got=False)
             for j, name in enumerate(names):
                 cols[name] = pa.array(out[:, j])
             for track, _, rms, mx, n in res:

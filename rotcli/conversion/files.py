@@ -19,6 +19,7 @@ from ..io.readahead import read_ahead
 from ..specs import Spec, parse_spec
 from ..engine.backend import Backend
 from .arrays import open_converter
+from .relative import check_relative
 from .tables import TableConverter
 
 
@@ -41,11 +42,6 @@ def build_frame(axes, pre, post, invert):
     from ..frames import Frame  # only when a frame is asked for: not on every run's path
 
     return Frame.build(axes=axes, pre=list(pre), post=list(post), invert=invert)
-
-
-def check_relative(relative_to, drop_reference) -> None:
-    if drop_reference and relative_to is None:
-        raise RotcliUsageError("--drop-reference needs --relative-to", option="--drop-reference")
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,12 @@ QUAT = parse_spec("quat")
 _SEPARATORS = "_.:-/ "
 
 
+def check_relative(relative_to, drop_reference) -> None:
+    """The one check of ``--drop-reference``: it needs ``--relative-to``."""
+    if drop_reference and relative_to is None:
+        raise RotcliUsageError("--drop-reference needs --relative-to", option="--drop-reference")
+
+
 def reference_index(groups: Sequence, name: str,
                     option: str = "--relative-to") -> int:
     """Index of the group called ``name``: by its prefix (with or without the trailing

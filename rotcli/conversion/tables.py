@@ -15,10 +15,12 @@ import numpy as np
 
 from ..errors import RotcliUsageError
 from ..io.arrays import float_column_to_numpy, numpy_to_arrow
+from ..io.columns import check_out_columns, check_out_names
 from ..io.groups import RotationGroup
 from ..io.tablekinds import arrow_table, is_table
 from ..specs import Spec, parse_spec
 from .arrays import Converter, Track, convert_array
+from .relative import check_relative, reference_index
 
 _QUAT = parse_spec("quat")
 
@@ -83,36 +85,23 @@ class TableConverter:
         self.converter = converter
         self.frame = frame
         self.reference = None
+        check_relative(relative_to, drop_reference)
         if relative_to is not None:
-            from .relative import reference_index
-
             self.reference = reference_index(groups, relative_to)
-        elif drop_reference:
-            raise RotcliUsageError("--drop-reference needs --relative-to", option="--drop-reference")
         self.drop_reference = bool(drop_reference)
         self.dst = dst
         self.sign = sign
         self.strict = strict
         self.keep_input = keep_input
         self.source_name = source_name
-        if out_columns and len(out_columns) != len(groups):
-            raise RotcliUsageError(
-                f"--out-columns was given {len(out_columns)} time(s) but there are {len(groups)} "
-                "rotation group(s); give it once per group, in the order of --columns",
-                option="--out-columns",
-            )
+        check_out_columns(out_columns or None, len(groups), "; give it once per group, in the order of --columns")
         self.plans: list[GroupPlan] = []
         for gi, group in enumerate(groups):
             cols, src, prefix = group.columns, group.spec, group.prefix
             gdst = dst or src
             if out_columns:
                 names = tuple(out_columns[gi])
-                if len(names) != gdst.ncols:
-                    raise RotcliUsageError(
-                        f"--out-columns {','.join(names)}: {gdst.text} has {gdst.ncols} columns "
-                        f"({', '.join(gdst.default_suffixes())}), got {len(names)}",
-                        option="--out-columns",
-                    )
+                check_out_names(names, gdst, suffixes=True)
             else:
                 # the input's own names where the output has its layout (as resample does:
                 # --axes/--pre/--sign with quat:xyzw in and out keeps head_rot_x..w, issue 33)

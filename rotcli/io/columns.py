@@ -74,6 +74,24 @@ def name_conflict(columns: Sequence[str], spec: Spec) -> str | None:
             f"as {taken}, but its name says {named}{fit}")
 
 
+def check_out_columns(out_columns, n_groups: int, hint: str = "") -> None:
+    """The one check that ``--out-columns`` is given once per rotation group (None: not given).
+    ``hint``: the message's ending, as each verb has always said it."""
+    if out_columns is not None and len(out_columns) != n_groups:
+        raise RotcliUsageError(f"--out-columns was given {len(out_columns)} time(s) but there are {n_groups} "
+                               f"rotation group(s){hint}", option="--out-columns")
+
+
+def check_out_names(names, spec: Spec, suffixes: bool = False, got: bool = True) -> None:
+    """The one check that one group's ``--out-columns`` names the output spec's columns
+    (the message as each verb has always said it: ``suffixes`` lists the spec's standard
+    suffixes (convert), ``got`` says how many were given (not: mean))."""
+    if len(names) != spec.ncols:
+        shown = f" ({', '.join(spec.default_suffixes())})" if suffixes else ""
+        raise RotcliUsageError(f"--out-columns {','.join(names)}: {spec.text} has {spec.ncols} columns{shown}"
+                               + (f", got {len(names)}" if got else ""), option="--out-columns")
+
+
 def split_columns(values, option):
     """('a,b,c', 'd,e,f') -> [['a','b','c'], ['d','e','f']] for repeated -c options."""
     groups = []

@@ -19,6 +19,7 @@ from ..conversion.files import FileResult, Notes, RotationOptions, NoProgress, s
 from ..conversion.relative import reference_index
 from ..errors import RotcliError, RotcliUsageError
 from ..io import find_groups, infer_types, open_table, resolve_names, resolve_time
+from ..io.columns import check_out_columns
 from ..io.budget import WholeFile, output_bound
 from ..io.timecols import (OwnTimes, choose, default_time_column, own_unit, parse_time_option, resolve,
                            time_candidates, times_in)
@@ -208,12 +209,7 @@ def _plan_source(src, plan, job, say, tell) -> _SourcePlan:
         from ..rates.files import split_out_columns
 
         out_groups, rate_names = split_out_columns(out_groups, groups, plan.dst(job.to_spec), job.rates)
-    if out_groups and len(out_groups) != len(groups):
-        raise RotcliUsageError(
-            f"--out-columns was given {len(out_groups)} time(s) but there are {len(groups)} "
-            "rotation group(s); give it once per group",
-            option="--out-columns",
-        )
+    check_out_columns(out_groups or None, len(groups), "; give it once per group")
     specs = [dataclasses.replace(g, out_names=tuple(out_groups[i]) if out_groups else None)
              for i, g in enumerate(groups)]
     if job.relative_to is not None:  # a bad name fails before any output is opened

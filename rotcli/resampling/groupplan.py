@@ -6,7 +6,7 @@ from __future__ import annotations
 from typing import Sequence
 
 from ..errors import RotcliUsageError
-from ..io.columns import TableColumns, find_groups
+from ..io.columns import TableColumns, check_out_columns, check_out_names, find_groups
 from ..io.discover import derive_prefix
 from ..io.groups import RotationGroup
 from ..specs import parse_spec
@@ -36,12 +36,7 @@ def plan_groups(names, groups, dst, out_columns, time) -> Plans:
     plans = Plans()
     if groups is None:  # the one group finder, with its checks
         groups = find_groups(TableColumns(names, "input"), (), None, [n for n in names if n != time], tell=False)
-    if out_columns is not None and len(out_columns) != len(groups):
-        raise RotcliUsageError(
-            f"--out-columns was given {len(out_columns)} time(s) but there are {len(groups)} rotation "
-            "group(s); give it once per group, in the order of --columns",
-            option="--out-columns",
-        )
+    check_out_columns(out_columns, len(groups), "; give it once per group, in the order of --columns")
     for gi, g in enumerate(groups):
         g = as_group(g)
         cols, src, given, prefix = g.columns, g.spec, g.out_names, g.prefix
@@ -68,11 +63,7 @@ def plan_groups(names, groups, dst, out_columns, time) -> Plans:
         gdst = dst or src
         if given is not None:
             out_names = tuple(given)
-            if len(out_names) != gdst.ncols:
-                raise RotcliUsageError(
-                    f"--out-columns {','.join(out_names)}: {gdst.text} has {gdst.ncols} columns, got {len(out_names)}",
-                    option="--out-columns",
-                )
+            check_out_names(out_names, gdst)
         elif gdst == src or gdst.text == src.text:
             out_names = cols
         else:

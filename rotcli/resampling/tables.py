@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..conversion.relative import check_relative, reference_index
 from ..errors import RotcliError, RotcliUsageError
 from ..io.tablekinds import arrow_table
 from ..reference import resample as ref
@@ -166,13 +167,10 @@ def resample_table(
         raise RotcliUsageError("no rotation group to resample: give the columns with -c/--columns", option="--columns")
     plans.frame, plans.rates = frame, rates
     plans.clean = clean.for_grid(relative_to) if clean is not None else None  # rotcli.CleanOptions
+    check_relative(relative_to, drop_reference)
     if relative_to is not None:
-        from ..conversion.relative import reference_index
-
         plans.reference = reference_index(plans.groups, relative_to)
         plans.drop_reference = bool(drop_reference)
-    elif drop_reference:
-        raise RotcliUsageError("--drop-reference needs --relative-to", option="--drop-reference")
     by_cols = [by] if isinstance(by, str) else list(by or [])
     for c in by_cols:
         if c not in names:
