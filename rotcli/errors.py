@@ -2,7 +2,13 @@
 
 The CLI turns :class:`RotcliError` into one ``Error: ...`` line on stderr and exit
 status 1; :class:`RotcliUsageError` (a bad option or spec string) exits with 2.
+
+A job's checks (``ConvertJob``, ``ResampleJob``) raise usage errors that carry the job's
+``field`` (``time_unit``); ``rotcli/cli/fields.py`` is the one table that turns a field into
+its option name (``--time-unit``).
 """
+
+from contextlib import contextmanager
 
 
 class RotcliError(Exception):
@@ -16,9 +22,21 @@ class RotcliUsageError(RotcliError, ValueError):
 
     exit_code = 2
 
-    def __init__(self, message, option=None):
+    def __init__(self, message, option=None, field=None):
         super().__init__(message)
         self.option = option
+        self.field = field  # the job field it is about, in the library's words (cli/fields.py)
+
+
+@contextmanager
+def about(field: str):
+    """Usage errors raised inside name the job field ``field`` (unless they name one)."""
+    try:
+        yield
+    except RotcliUsageError as exc:
+        if exc.field is None:
+            exc.field = field
+        raise
 
 
 class InvalidRowsError(RotcliError):

@@ -243,11 +243,15 @@ def _run(argv, debug) -> int:
         _echo_err("Error: interrupted")
         code = 130
     except Exception as exc:  # noqa: BLE001 - the one boundary where every error is reported
-        from ..errors import RotcliError
+        from ..errors import RotcliError, RotcliUsageError
 
         if debug:
             raise
         if isinstance(exc, RotcliError):
+            if isinstance(exc, RotcliUsageError):
+                from .fields import option_of
+
+                exc.option = option_of(exc)  # a job's field -> its option (the one table)
             click.echo(f"Error: {_one_line(exc)}", err=True)
             code = exc.exit_code
         elif isinstance(exc, MemoryError):

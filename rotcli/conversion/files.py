@@ -12,7 +12,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
-from ..errors import RotcliUsageError
+from ..errors import RotcliUsageError, about
 from ..io import ReadOptions, WriteOptions, find_groups, open_table, split_columns
 from ..io.layouts import OutputPlan
 from ..io.readahead import read_ahead
@@ -82,16 +82,20 @@ class RotationOptions:
 
     def __post_init__(self):
         put = object.__setattr__
-        put(self, "from_spec", _spec(self.from_spec, "--from"))
-        put(self, "to_spec", _spec(self.to_spec, "--to"))
-        put(self, "columns", _column_lists(self.columns, "--columns"))
-        put(self, "out_columns", _column_lists(self.out_columns, "--out-columns"))
+        for name, option in (("from_spec", "--from"), ("to_spec", "--to")):
+            with about(name):
+                put(self, name, _spec(getattr(self, name), option))
+        for name, option in (("columns", "--columns"), ("out_columns", "--out-columns")):
+            with about(name):
+                put(self, name, _column_lists(getattr(self, name), option))
         if self.columns and self.from_spec is None:
-            raise RotcliUsageError("-c/--columns needs --from to say what the columns hold", option="--from")
+            raise RotcliUsageError("-c/--columns needs --from to say what the columns hold", option="--from",
+                                   field="from_spec")
         put(self, "pre", tuple(self.pre))
         put(self, "post", tuple(self.post))
         put(self, "position", tuple(self.position))
-        check_relative(self.relative_to, self.drop_reference)
+        with about("drop_reference"):
+            check_relative(self.relative_to, self.drop_reference)
         put(self, "frame", build_frame(self.axes, self.pre, self.post, self.invert))
         from ..rates.options import rate_options  # --angvel/--angacc (docs/rates.md)
 
@@ -130,10 +134,10 @@ class ConvertJob(RotationOptions):
         filling = self.clean is not None and self.clean.fill is not None
         if self.by and not self.rates:
             raise RotcliUsageError("convert's --by says where the tracks of --angvel/--angacc are; give one of those",
-                                   option="--by")
+                                   option="--by", field="by")
         if self.max_gap is not None and not (self.rates or filling):
             raise RotcliUsageError("convert's --max-gap says where the gaps of --angvel/--angacc or --fill are; "
-                                   "give one of those", option="--max-gap")
+                                   "give one of those", option="--max-gap", field="max_gap")
 
 
 @dataclass(frozen=True)

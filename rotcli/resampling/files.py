@@ -17,7 +17,7 @@ from typing import Sequence
 from ..conversion.arrays import open_converter
 from ..conversion.files import FileResult, Notes, RotationOptions, NoProgress, say_renamed
 from ..conversion.relative import reference_index
-from ..errors import RotcliError, RotcliUsageError
+from ..errors import RotcliError, RotcliUsageError, about
 from ..io import find_groups, infer_types, open_table, resolve_names, resolve_time
 from ..io.columns import check_out_columns
 from ..io.budget import WholeFile, output_bound
@@ -68,16 +68,19 @@ class ResampleJob(RotationOptions):
     stream: bool | None = None
 
     def __post_init__(self):
-        check_time_base(self.rate, self.step, self.times, forms=("--rate HZ", "--step DT", "--times FILE[:COL]"))
-        for value, option in ((self.rate, "--rate"), (self.step, "--step"), (self.max_gap, "--max-gap")):
-            if value is not None:  # absurd values are refused before the input is read
-                seconds(value, option, hertz=option == "--rate")
+        with about("rate"):
+            check_time_base(self.rate, self.step, self.times, forms=("--rate HZ", "--step DT", "--times FILE[:COL]"))
+        for name, option in (("rate", "--rate"), ("step", "--step"), ("max_gap", "--max-gap")):
+            if getattr(self, name) is not None:  # absurd values are refused before the input is read
+                with about(name):
+                    seconds(getattr(self, name), option, hertz=option == "--rate")
         super().__post_init__()
         by = self.by.split(",") if isinstance(self.by, str) else self.by
         object.__setattr__(self, "by", tuple(c.strip() for c in by) if by else None)
         units = self.angle_units
         if not (units and isinstance(units[0], tuple)):
-            units = _angle_units(units)
+            with about("angle_units"):
+                units = _angle_units(units)
         object.__setattr__(self, "angle_units", units)
 
 
