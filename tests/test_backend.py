@@ -102,3 +102,16 @@ def test_no_other_module_decides():
                         and rel != "skeleton/files.py":
                     bad.append(rel)
     assert bad == []
+
+
+def test_the_numpy_fallback_is_the_backends(monkeypatch):
+    """A failed device falls back to NumPy with a note, unless it was named (then an error).
+    Planted bug: fallback_note testing `self.device` instead of `named` lets ROTCLI_DEVICE's
+    device fall back silently and fails the last case."""
+    monkeypatch.delenv("ROTCLI_DEVICE", raising=False)
+    assert Backend().fallback_note("0:0 X", "boom") == "note: 0:0 X: boom; using the NumPy reference path instead"
+    with pytest.raises(rotcli.RotcliError, match=r"^0:0 X: boom; use --device numpy for the NumPy reference path$"):
+        Backend("0:0").fallback_note("0:0 X", "boom")
+    monkeypatch.setenv("ROTCLI_DEVICE", "0:0")
+    with pytest.raises(rotcli.RotcliError):
+        Backend().fallback_note("0:0 X", "boom")

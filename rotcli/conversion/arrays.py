@@ -106,12 +106,10 @@ class Converter:
     def fall_back(self, exc: RotcliError) -> None:
         """The OpenCL device failed (kernel build, context): use NumPy, unless the
         device was asked for by name, where the failure is an error."""
-        label = self.choice.label
-        if self.backend.named:
-            raise RotcliError(f"{label}: {exc}; use --device numpy for the NumPy reference path") from None
+        note = self.backend.fallback_note(self.choice.label, exc)  # an error for a named device
         self._ctx = None
         self.choice = Choice(None, None)
-        self._note(f"note: {label}: {exc}; using the NumPy reference path instead")
+        self._note(note)
 
     def on_device(self, call):
         """``call(ctx)`` on this converter's OpenCL context: its result, or None without a

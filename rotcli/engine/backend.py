@@ -1,5 +1,5 @@
-"""The engine's policy in one value: which device, which precision, and when a job is small
-enough for the NumPy reference (issue 23).
+"""The engine's policy in one value: which device, which precision, when a job is small
+enough for the NumPy reference, and whether a failed device falls back to it (issue 23).
 
 A :class:`Backend` is frozen and picklable, so a job carries one to a worker process.
 :class:`rotcli.Converter` and the resampler take one; nothing else decides whether the user
@@ -19,7 +19,7 @@ import itertools
 import os
 from dataclasses import dataclass, replace
 
-from ..errors import RotcliUsageError
+from ..errors import RotcliError, RotcliUsageError
 
 # Below this many rows in a whole job, the CLI converts with the NumPy reference unless a
 # device is named: pyopencl's import, the context and a cached program's load (~0.15 s)
@@ -113,6 +113,14 @@ class Backend:
         if warn:
             notes.append(warn)
         return choice, notes, precision
+
+    def fallback_note(self, label: str, exc) -> str:
+        """The NumPy fallback after the device ``label`` failed with ``exc`` (a kernel build,
+        the context): the note that says so, or, where the device was asked for by name, the
+        error (RotcliError)."""
+        if self.named:
+            raise RotcliError(f"{label}: {exc}; use --device numpy for the NumPy reference path") from None
+        return f"note: {label}: {exc}; using the NumPy reference path instead"
 
     @staticmethod
     def context(choice, precision: str):
