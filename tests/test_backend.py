@@ -115,3 +115,11 @@ def test_the_numpy_fallback_is_the_backends(monkeypatch):
     monkeypatch.setenv("ROTCLI_DEVICE", "0:0")
     with pytest.raises(rotcli.RotcliError):
         Backend().fallback_note("0:0 X", "boom")
+
+
+def test_is_numpy(monkeypatch):
+    monkeypatch.delenv("ROTCLI_DEVICE", raising=False)
+    assert Backend("numpy").is_numpy and Backend(" NumPy ").is_numpy
+    assert not Backend().is_numpy and not Backend("0:0").is_numpy
+    monkeypatch.setenv("ROTCLI_DEVICE", "numpy")
+    assert Backend().is_numpy and not Backend("0:0").is_numpy

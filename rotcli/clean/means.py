@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..engine.backend import Backend
 from ..errors import RotcliError, RotcliUsageError
 from .common import _top_eigvec, as_quats, as_times, chordal_mean, spread, window_rows
 
@@ -216,7 +217,7 @@ def _window_means(t, q, ok, rows, lo, hi, kind, size, ctx=None) -> np.ndarray:
 def _context(device, converter):
     """The OpenCL context (double precision) of ``device``/``converter``, or None for NumPy."""
     if converter is None:
-        if device == "numpy":
+        if Backend(device).is_numpy:
             return None
         from ..conversion.arrays import Converter
 

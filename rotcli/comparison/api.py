@@ -9,6 +9,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from ..engine.backend import Backend
 from ..errors import RotcliError, RotcliUsageError
 from ..timebase import exact
 from . import align as al
@@ -256,7 +257,7 @@ def _engine(device, precision, rows: int):
     device named)."""
     from ..reference.compare import sync_errors
 
-    if str(device or "").lower() == "numpy":
+    if Backend(device).is_numpy:
         return sync_errors
     from ..conversion.arrays import open_converter
 

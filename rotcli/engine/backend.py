@@ -65,6 +65,13 @@ class Backend:
         return bool(str(self.device or "").strip() or os.environ.get("ROTCLI_DEVICE", "").strip())
 
     @property
+    def is_numpy(self) -> bool:
+        """Whether the NumPy reference is asked for ('numpy', as --device or ROTCLI_DEVICE):
+        no OpenCL device is looked for."""
+        wanted = str(self.device or "").strip() or os.environ.get("ROTCLI_DEVICE", "").strip()
+        return wanted.lower() == "numpy"
+
+    @property
     def key(self) -> tuple:
         """What a process-wide cache of devices is keyed on (``ROTCLI_DEVICE`` resolved)."""
         return (self.device if self.device is not None else os.environ.get("ROTCLI_DEVICE"), self.precision)

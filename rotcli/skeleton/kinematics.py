@@ -20,6 +20,7 @@ import dataclasses
 
 import numpy as np
 
+from ..engine.backend import Backend
 from ..errors import RotcliUsageError
 from ..reference.convert import from_quat, quat_multiply
 from ..specs import parse_spec
@@ -199,7 +200,7 @@ def forward(motion, values=None, *, joints=None, end_sites: bool = False, positi
 
 
 def _forward_any(skel, values, device, precision, chunk):
-    if str(device or "").lower() != "numpy":
+    if not Backend(device).is_numpy:
         from ..conversion.arrays import Converter
 
         conv = Converter(device, precision)
