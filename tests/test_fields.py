@@ -65,3 +65,27 @@ def test_messages_people_see_are_unchanged():
                                "--times FILE[:COL] (got --rate and --step)"]
     res = run(["convert", SAMPLE_CSV, "--to", "quat", "--drop-reference"])
     assert res.code == 2 and res.error_lines == ["Error: --drop-reference needs --relative-to"]
+
+
+def test_each_rule_is_written_once():
+    """The option rules of issue 23 live in one function each (io/columns.py check_out_columns
+    and check_out_names, conversion/relative.py check_relative, timebase.check_time_base).
+    Planted bug: resample_table raising its own '--drop-reference needs --relative-to' again
+    fails this."""
+    import os
+    import re
+
+    root = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "rotcli")
+    rules = {r"out-columns was given": "io/columns.py", r"needs --relative-to": "conversion/relative.py",
+             r"columns\{shown\}": "io/columns.py", r"give (the output times with )?exactly one of": "timebase.py"}
+    where: dict = {}
+    for dirpath, _, files in os.walk(root):
+        for f in files:
+            if f.endswith(".py"):
+                rel = os.path.relpath(os.path.join(dirpath, f), root).replace(os.sep, "/")
+                code = "\n".join(ln for ln in open(os.path.join(dirpath, f), encoding="utf-8").read().splitlines()
+                                 if re.search(r"RotcliUsageError\(|^\s*f?\"", ln))
+                for rule in rules:
+                    if re.search(rule, code):
+                        where.setdefault(rule, set()).add(rel)
+    assert where == {rule: {home} for rule, home in rules.items()}
