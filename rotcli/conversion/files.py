@@ -12,12 +12,14 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
-from ..errors import RotcliUsageError
+from ..errors import RotcliUsageError, about
 from ..io import ReadOptions, WriteOptions, find_groups, open_table, split_columns
 from ..io.layouts import OutputPlan
 from ..io.readahead import read_ahead
 from ..specs import Spec, parse_spec
-from .arrays import device_named, job_rows, open_converter
+from ..engine.backend import Backend
+from .arrays import open_converter
+from .relative import check_relative
 from .tables import TableConverter
 
 
@@ -40,11 +42,6 @@ def build_frame(axes, pre, post, invert):
     from ..frames import Frame  # only when a frame is asked for: not on every run's path
 
     return Frame.build(axes=axes, pre=list(pre), post=list(post), invert=invert)
-
-
-def check_relative(relative_to, drop_reference) -> None:
-    if drop_reference and relative_to is None:
-        raise RotcliUsageError("--drop-reference needs --relative-to", option="--drop-reference")
 
 
 @dataclass(frozen=True)
@@ -85,24 +82,29 @@ class RotationOptions:
 
     def __post_init__(self):
         put = object.__setattr__
-        put(self, "from_spec", _spec(self.from_spec, "--from"))
-        put(self, "to_spec", _spec(self.to_spec, "--to"))
-        put(self, "columns", _column_lists(self.columns, "--columns"))
-        put(self, "out_columns", _column_lists(self.out_columns, "--out-columns"))
+        for name, option in (("from_spec", "--from"), ("to_spec", "--to")):
+            with about(name):
+                put(self, name, _spec(getattr(self, name), option))
+        for name, option in (("columns", "--columns"), ("out_columns", "--out-columns")):
+            with about(name):
+                put(self, name, _column_lists(getattr(self, name), option))
         if self.columns and self.from_spec is None:
-            raise RotcliUsageError("-c/--columns needs --from to say what the columns hold", option="--from")
+            raise RotcliUsageError("-c/--columns needs --from to say what the columns hold", option="--from",
+                                   field="from_spec")
         put(self, "pre", tuple(self.pre))
         put(self, "post", tuple(self.post))
         put(self, "position", tuple(self.position))
-        check_relative(self.relative_to, self.drop_reference)
+        with about("drop_reference"):
+            check_relative(self.relative_to, self.drop_reference)
         put(self, "frame", build_frame(self.axes, self.pre, self.post, self.invert))
         from ..rates.options import rate_options  # --angvel/--angacc (docs/rates.md)
 
         put(self, "rates", rate_options(self.angvel, self.angacc))
 
     @property
-    def device_named(self) -> bool:
-        return device_named(self.device)
+    def backend(self) -> Backend:
+        """The device and precision (:class:`rotcli.Backend`: the small-job rule, the fallback)."""
+        return Backend(self.device, self.precision)
 
     def output_plan(self, output, **checks) -> OutputPlan:
         """The output side for ``output`` (usage errors where an option does not fit its layout)."""
@@ -167,10 +169,10 @@ clean, angvel, angacc
         filling = self.clean is not None and self.clean.fill is not None
         if self.by and not self.rates:
             raise RotcliUsageError("convert's --by says where the tracks of --angvel/--angacc are; give one of those",
-                                   option="--by")
+                                   option="--by", field="by")
         if self.max_gap is not None and not (self.rates or filling):
             raise RotcliUsageError("convert's --max-gap says where the gaps of --angvel/--angacc or --fill are; "
-                                   "give one of those", option="--max-gap")
+                                   "give one of those", option="--max-gap", field="max_gap")
 
 
 @dataclass(frozen=True)
@@ -258,7 +260,7 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
                                option="--to")
     # A named device is set up (and checked) first; the default waits for the first
     # chunks, so that a small input never starts OpenCL (see open_converter)
-    converter = open_converter(job.device, job.precision, tell) if job.device_named else None
+    converter = open_converter(job.backend, on_note=tell) if job.backend.named else None
     with open_table(input, job.read) as src:
         if job.skeleton is not None:
             src, job = job.skeleton.source(src, job, plan, tell)
@@ -274,7 +276,7 @@ def convert_file(input, output, job: ConvertJob, *, on_note=None, progress=None)
 
             out_columns, rate_names = split_out_columns(out_columns, groups, plan.dst(job.to_spec), job.rates)
         table_converter = TableConverter(
-            src.columns, [(g.columns, g.spec, g.prefix) for g in groups], plan.dst(job.to_spec),
+            src.columns, groups, plan.dst(job.to_spec),
             out_columns=out_columns, converter=converter, sign=job.sign,
             strict=job.strict, keep_input=job.keep_input, source_name=src.name, unwrap=plan.unwrap,
             frame=job.frame, relative_to=job.relative_to, drop_reference=job.drop_reference,
@@ -311,13 +313,13 @@ def _stages(src, table_converter, groups, plan, job, rate_names, say, tell) -> t
 
 def _stream(src, sink, table_converter, job, tell, progress, stage=None, rates=None) -> None:
     """Every batch of ``src`` through ``table_converter`` into ``sink``; with no device named,
-    the device is chosen once the input's row count says whether it is small (job_rows).
+    the device is chosen once the input's row count says whether it is small (Backend.input_rows).
     ``stage``: the clean options' (rotcli.clean.files.ConvertStage), between the two;
     ``rates``: the rate columns (rotcli.rates.files.ConvertRates), of the cleaned rotations."""
     batches = read_ahead(src.batches(numeric=table_converter.numeric_columns))
     if table_converter.converter is None:
-        rows, batches = job_rows(src, batches)
-        table_converter.converter = open_converter(job.device, job.precision, tell, rows=rows)
+        rows, batches = job.backend.input_rows(src, batches)
+        table_converter.converter = open_converter(job.backend, on_note=tell, rows=rows)
     wrote = False
     if stage is not None:
         for item in stage.cleaned(batches, progress):

@@ -15,9 +15,12 @@ import numpy as np
 
 from ..errors import RotcliUsageError
 from ..io.arrays import float_column_to_numpy, numpy_to_arrow
+from ..io.columns import check_out_columns, check_out_names
+from ..io.groups import RotationGroup
 from ..io.tablekinds import arrow_table, is_table
 from ..specs import Spec, parse_spec
 from .arrays import Converter, Track, convert_array
+from .relative import check_relative, reference_index
 
 _QUAT = parse_spec("quat")
 
@@ -53,7 +56,7 @@ class TableConverter:
     def __init__(
         self,
         input_columns: Sequence[str],
-        groups: Sequence[tuple[Sequence[str], Spec, str]],
+        groups: Sequence[RotationGroup],
         dst: Spec,
         out_columns: Sequence[Sequence[str]] | None = None,
         converter: Converter | None = None,
@@ -67,7 +70,8 @@ class TableConverter:
         drop_reference: bool = False,
         positions: Sequence = (),
     ):
-        """``groups``: (columns, input spec, prefix) per group, in order.  ``converter``
+        """``groups``: a :class:`rotcli.io.RotationGroup` per group (columns, input spec,
+        prefix), in order.  ``converter``
         may be set later (before the first batch); None then means the default device.
 
         ``dst``: the output spec of every group; None keeps each group's own spec and its
@@ -81,35 +85,23 @@ class TableConverter:
         self.converter = converter
         self.frame = frame
         self.reference = None
+        check_relative(relative_to, drop_reference)
         if relative_to is not None:
-            from .relative import reference_index
-
-            self.reference = reference_index([(g[0], g[2]) for g in groups], relative_to)
-        elif drop_reference:
-            raise RotcliUsageError("--drop-reference needs --relative-to", option="--drop-reference")
+            self.reference = reference_index(groups, relative_to)
         self.drop_reference = bool(drop_reference)
         self.dst = dst
         self.sign = sign
         self.strict = strict
         self.keep_input = keep_input
         self.source_name = source_name
-        if out_columns and len(out_columns) != len(groups):
-            raise RotcliUsageError(
-                f"--out-columns was given {len(out_columns)} time(s) but there are {len(groups)} "
-                "rotation group(s); give it once per group, in the order of --columns",
-                option="--out-columns",
-            )
+        check_out_columns(out_columns or None, len(groups), "; give it once per group, in the order of --columns")
         self.plans: list[GroupPlan] = []
-        for gi, (cols, src, prefix) in enumerate(groups):
+        for gi, group in enumerate(groups):
+            cols, src, prefix = group.columns, group.spec, group.prefix
             gdst = dst or src
             if out_columns:
                 names = tuple(out_columns[gi])
-                if len(names) != gdst.ncols:
-                    raise RotcliUsageError(
-                        f"--out-columns {','.join(names)}: {gdst.text} has {gdst.ncols} columns "
-                        f"({', '.join(gdst.default_suffixes())}), got {len(names)}",
-                        option="--out-columns",
-                    )
+                check_out_names(names, gdst, suffixes=True)
             else:
                 # the input's own names where the output has its layout (as resample does:
                 # --axes/--pre/--sign with quat:xyzw in and out keeps head_rot_x..w, issue 33)
@@ -386,20 +378,17 @@ def convert_table(
     table, back = arrow_table(data, "convert_table")
     names = list(table.column_names)
     src = parse_spec(from_, "from_") if from_ is not None else None
-    if columns:
-        from ..io import group_from_columns
+    if columns and src is None:
+        raise RotcliUsageError("convert_table with columns= needs from_= as well")
+    from ..io.columns import TableColumns, find_groups
 
-        if src is None:
-            raise RotcliUsageError("convert_table with columns= needs from_= as well")
-        groups = [group_from_columns(list(c), src, names, "table") for c in columns]
-    else:
-        from ..io import discover_groups
-
-        groups = discover_groups(names, src)
+    # the one group finder, with its checks (the names as its messages have always said them)
+    groups = find_groups(TableColumns(names, "table" if columns else "input"), [list(c) for c in columns or ()],
+                         src, tell=False)
     conv = converter or Converter(device, precision)
     tc = TableConverter(
         names,
-        [(g.columns, g.spec, g.prefix) for g in groups],
+        groups,
         dst,
         out_columns=out_columns,
         converter=conv,

@@ -11,7 +11,8 @@ import os
 from dataclasses import dataclass, field, replace
 from typing import Sequence
 
-from ..conversion.arrays import device_named, open_converter
+from ..conversion.arrays import open_converter
+from ..engine.backend import Backend
 from ..conversion.files import Notes
 from ..errors import RotcliUsageError
 from ..io import ReadOptions, split_columns
@@ -177,11 +178,12 @@ def plot_file(input, output, job: PlotJob, *, on_note=None) -> PlotResult:
     tell = say.if_not(job.quiet)
     # a named device is set up (and checked) at once; the default waits for the row count,
     # so that a small file never starts OpenCL (see open_converter)
-    if device_named(job.device):
-        conv = open_converter(job.device, job.precision, tell)
+    backend = Backend(job.device, job.precision)
+    if backend.named:
+        conv = open_converter(backend, job.precision, tell)
     else:
         def conv(rows):
-            return open_converter(job.device, job.precision, tell, rows=rows)
+            return open_converter(backend, job.precision, tell, rows=rows)
     world = SkeletonOptions(world=True, joints=job.joints) if job.world else None
     with WorldTable(input, world, job.read, job.device, job.precision) if world \
             else contextlib.nullcontext(input) as source:

@@ -24,11 +24,11 @@ Times
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..engine.backend import Backend
 from ..errors import RotcliError, RotcliUsageError
 from ..reference import resample as ref
 from ..specs import Spec, parse_spec
@@ -55,15 +55,17 @@ def rotation_rows(rotations, spec: Spec, where: str = "") -> np.ndarray:
 
 
 def _converter(device, precision, converter=None):
+    """``converter``, else one Converter per :class:`rotcli.Backend` (``device``: a Backend, or
+    as ``--device`` with ``precision``) for the process."""
     if converter is not None:
         return converter
     from ..conversion.arrays import Converter
 
-    key = (device if device is not None else os.environ.get("ROTCLI_DEVICE"), precision)
-    conv = _converters.get(key)
+    backend = Backend.of(device, precision)
+    conv = _converters.get(backend.key)
     if conv is None:
-        conv = Converter(device, precision)
-        _converters[key] = conv
+        conv = Converter(backend)
+        _converters[backend.key] = conv
     return conv
 
 
@@ -163,7 +165,8 @@ def resample(
     max_gap : float, optional
         Output times strictly inside a longer gap between keys (units of ``times``) are NaN.
     device, precision, converter
-        As ``--device`` / ``--precision``, or a :class:`rotcli.Converter` to reuse.
+        As ``--device`` / ``--precision`` (or ``device`` a :class:`rotcli.Backend`: the device and
+        precision in one), or a :class:`rotcli.Converter` to reuse (and its device).
     sort, dedupe
         Accept unsorted / repeated input times (:func:`rotcli.timebase.order_track`).
     where : str

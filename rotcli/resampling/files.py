@@ -17,11 +17,13 @@ from typing import Sequence
 from ..conversion.arrays import open_converter
 from ..conversion.files import FileResult, Notes, RotationOptions, NoProgress, say_renamed
 from ..conversion.relative import reference_index
-from ..errors import RotcliError, RotcliUsageError
+from ..errors import RotcliError, RotcliUsageError, about
 from ..io import find_groups, infer_types, open_table, resolve_names, resolve_time
+from ..io.columns import check_out_columns
 from ..io.budget import WholeFile, output_bound
-from ..io.timecols import (OwnTimes, choose, default_time_column, describe, own_unit, parse_time_option, resolve,
+from ..io.timecols import (OwnTimes, choose, default_time_column, own_unit, parse_time_option, resolve,
                            time_candidates, times_in)
+from ..io.timecols import pick_time  # noqa: F401 - the one rule (io/timecols.py); importable here as before
 from ..timebase import MAX_SAMPLES, check_time_base, exact, seconds
 from .streaming import plan_stream
 from .tables import require_rows, resample_table
@@ -104,16 +106,19 @@ class ResampleJob(RotationOptions):
     stream: bool | None = None
 
     def __post_init__(self):
-        check_time_base(self.rate, self.step, self.times, forms=("--rate HZ", "--step DT", "--times FILE[:COL]"))
-        for value, option in ((self.rate, "--rate"), (self.step, "--step"), (self.max_gap, "--max-gap")):
-            if value is not None:  # absurd values are refused before the input is read
-                seconds(value, option, hertz=option == "--rate")
+        with about("rate"):
+            check_time_base(self.rate, self.step, self.times, forms=("--rate HZ", "--step DT", "--times FILE[:COL]"))
+        for name, option in (("rate", "--rate"), ("step", "--step"), ("max_gap", "--max-gap")):
+            if getattr(self, name) is not None:  # absurd values are refused before the input is read
+                with about(name):
+                    seconds(getattr(self, name), option, hertz=option == "--rate")
         super().__post_init__()
         by = self.by.split(",") if isinstance(self.by, str) else self.by
         object.__setattr__(self, "by", tuple(c.strip() for c in by) if by else None)
         units = self.angle_units
         if not (units and isinstance(units[0], tuple)):
-            units = _angle_units(units)
+            with about("angle_units"):
+                units = _angle_units(units)
         object.__setattr__(self, "angle_units", units)
 
 
@@ -188,7 +193,7 @@ def resample_file(input, output, job: ResampleJob, *, on_note=None, progress=Non
                 "the output", option=job.rates[0].option)
     # A named device is set up (and checked) first; the default waits for the row count, so
     # that a small input never starts OpenCL nor waits for a kernel build (as convert)
-    converter = open_converter(job.device, job.precision, tell) if job.device_named else None
+    converter = open_converter(job.backend, on_note=tell) if job.backend.named else None
     new_times = read_times(job.times, job.time, job.read, say) if job.times else None
     with open_table(input, job.read) as src:
         if job.skeleton is not None:
@@ -248,16 +253,11 @@ def _plan_source(src, plan, job, say, tell) -> _SourcePlan:
         from ..rates.files import split_out_columns
 
         out_groups, rate_names = split_out_columns(out_groups, groups, plan.dst(job.to_spec), job.rates)
-    if out_groups and len(out_groups) != len(groups):
-        raise RotcliUsageError(
-            f"--out-columns was given {len(out_groups)} time(s) but there are {len(groups)} "
-            "rotation group(s); give it once per group",
-            option="--out-columns",
-        )
-    specs = [(list(g.columns), g.spec, out_groups[i] if out_groups else None, g.prefix)
+    check_out_columns(out_groups or None, len(groups), "; give it once per group")
+    specs = [dataclasses.replace(g, out_names=tuple(out_groups[i]) if out_groups else None)
              for i, g in enumerate(groups)]
     if job.relative_to is not None:  # a bad name fails before any output is opened
-        reference_index([(g.columns, g.prefix) for g in groups], job.relative_to)
+        reference_index(groups, job.relative_to)
     rotation_columns = [c for g in groups for c in g.columns if c is not None]
     linear, units = _bvh_columns(src, rotation_columns)  # positions: always linear, as floats
     units.update(dict(job.angle_units))
@@ -267,29 +267,6 @@ def _plan_source(src, plan, job, say, tell) -> _SourcePlan:
     declared = getattr(getattr(src, "header", None), "angle_unit", None)
     return _SourcePlan(time_col, by_cols, own_unit, list(time_parts), groups, specs, positions, rotation_columns, linear,
                        units, declared, rate_names)
-
-
-def pick_time(table, time_col, source_name: str, time_unit, own_unit, tell=None):
-    """The time column of a table read whole: (its label, its unit, its values or None).
-
-    ``time_col`` None: the one `rotcli info` names (``tell`` hears which); its unit: ``time_unit``,
-    else the format's ``own_unit``, else the one its name or values say, else seconds;
-    secs+nsecs and ISO text are int64 ns whatever ``time_unit`` (as resample_table)."""
-    if time_col is None:
-        values = choose(table.column_names, table.column)
-        if values is None:
-            raise RotcliUsageError(f"{source_name}: no time column recognised (see `rotcli info`); give --time COL",
-                                   option="--time")
-        if tell is not None:
-            tell(f"{source_name}: time column {describe(values)}"
-                 + (f", --time-unit {time_unit} given" if time_unit and values.kind == "number" else ""))
-    else:
-        values = resolve(parse_time_option(time_col, table.column_names, source_name), table.column)
-    label = values.col.label if values is not None else time_col
-    found = values.unit if values is not None and values.kind == "number" else None
-    if values is not None and values.kind != "number":
-        return label, "ns", values
-    return label, time_unit or own_unit or found or "s", values
 
 
 def _resample_whole(table, src, plan, job, source: _SourcePlan, new_times, converter, say, tell):
@@ -306,7 +283,7 @@ def _resample_whole(table, src, plan, job, source: _SourcePlan, new_times, conve
             plan.pose.time_unit = unit
     table = infer_types(table, [c for c in texts if c != label])
     if converter is None:
-        converter = open_converter(job.device, job.precision, tell, rows=table.num_rows)
+        converter = open_converter(job.backend, on_note=tell, rows=table.num_rows)
     integer = values is not None and values.values.dtype.kind == "i"
     own = new_times
     new_times = times_in(own, unit, integer) if own is not None else None
