@@ -43,10 +43,36 @@ def small_job_rows() -> int:
 
 @dataclass(frozen=True)
 class Backend:
-    """Where the math runs.
+    """Where the math runs: the device asked for, the precision, the small-job rule and the
+    NumPy fallback, in one frozen, picklable value.
 
-    ``device``: as ``--device`` (None: ``ROTCLI_DEVICE`` or the default device; 'numpy': the
-    NumPy reference).  ``precision``: auto, double or single."""
+    Parameters
+    ----------
+    device : str, optional
+        As ``--device``: 'P:D', 'cpu', 'gpu', part of a name, or 'numpy' for the NumPy
+        reference (None: ``ROTCLI_DEVICE``, else the default device).
+    precision : {'auto', 'double', 'single'}, optional
+        auto: double where the device has fp64.
+
+    Attributes
+    ----------
+    named : bool
+        Whether a device was asked for (``device`` or ``ROTCLI_DEVICE``): then it is always
+        used, and a device that fails is an error instead of a fallback to NumPy.
+    is_numpy : bool
+        Whether the NumPy reference is asked for.
+
+    Examples
+    --------
+    >>> import rotcli
+    >>> b = rotcli.Backend("numpy", "double")
+    >>> b.named, b.is_numpy
+    (True, True)
+    >>> rotcli.Converter(b).device_label
+    'numpy (NumPy reference, no OpenCL)'
+    >>> rotcli.Backend(None).sized(100).device   # a small job without a named device: NumPy
+    'numpy'
+    """
 
     device: str | None = None
     precision: str = "auto"

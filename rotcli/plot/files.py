@@ -11,8 +11,7 @@ import os
 from dataclasses import dataclass, field, replace
 from typing import Sequence
 
-from ..conversion.arrays import open_converter
-from ..engine.backend import Backend
+from ..conversion.arrays import Backend, open_converter  # the engine's Backend, as conversion uses it
 from ..conversion.files import Notes
 from ..errors import RotcliUsageError
 from ..io import ReadOptions, split_columns
