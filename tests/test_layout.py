@@ -27,7 +27,7 @@ ALLOWED = {
     "clean": {"resampling", "conversion", "engine", "reference", "specs", "errors", "io", "timebase"},
     "datasets": {"errors", "io", "conversion", "resampling"},
     "guessing": {"rates", "comparison", "conversion", "resampling", "frames", "reference", "specs", "errors", "io",
-                 "timebase"},  # runs convert_file / resample_file
+                 "timebase", "engine"},  # runs convert_file / resample_file
 }
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 from .io_options import input_options, read_options_from
-from .options import CONTEXT_SETTINGS, SPEC, debug_option, note
+from .options import CONTEXT_SETTINGS, SPEC, debug_option, engine_options, note
 
 
 @click.command("guess", context_settings=CONTEXT_SETTINGS)
@@ -36,10 +36,11 @@ from .options import CONTEXT_SETTINGS, SPEC, debug_option, note
 @click.option("--rate", metavar="HZ", default=None, help="Evenly spaced rows at HZ, for a file without a time column.")
 @click.option("--json", "as_json", is_flag=True, help="Print the answer as JSON.")
 @input_options
+@engine_options
 @click.option("-q", "--quiet", is_flag=True, help="No notes on stderr.")
 @debug_option
 def guess(input, columns, gyro, ref, ref_columns, ref_from, from_spec, invert, axes, axes_candidates,
-          estimate_offset, offset_range, time_col, time_unit, rate, as_json, quiet, **io_kwargs):
+          estimate_offset, offset_range, time_col, time_unit, rate, as_json, quiet, device, precision, **io_kwargs):
     """Guess the convention of INPUT's rotation columns from the data.
 
     With --gyro, each candidate convention (4 columns: scalar first or last, and the
@@ -63,7 +64,7 @@ def guess(input, columns, gyro, ref, ref_columns, ref_from, from_spec, invert, a
     job = GuessJob(columns=columns or (), from_spec=from_spec, invert=invert, axes=axes, gyro=gyro, ref=ref,
                    ref_columns=ref_columns or (), ref_from=ref_from, time=time_col, time_unit=time_unit, rate=rate,
                    estimate_offset=estimate_offset, offset_range=offset_range, axes_candidates=axes_candidates,
-                   read=read_options_from(io_kwargs), quiet=quiet)
+                   device=device, precision=precision, read=read_options_from(io_kwargs), quiet=quiet)
     result = guess_file(input, job, on_note=note)
     if as_json:
         import json

@@ -41,7 +41,8 @@ class GuessJob:
     ``gyro`` ('GX,GY,GZ'), ``ref`` (a file in a known convention: ``ref_columns``, ``ref_from``),
     ``time``/``time_unit`` (resample's rules; ``rate`` Hz when the file has no time column),
     ``estimate_offset`` within ``offset_range`` s, ``axes_candidates`` (every --axes preset too),
-    ``max_rows`` (rows the candidates are evaluated on), ``read``, ``quiet``."""
+    ``max_rows`` (rows the candidates are evaluated on in NumPy), ``device``/``precision`` (as
+    convert's: the OpenCL device that evaluates them on every row), ``read``, ``quiet``."""
 
     columns: Sequence | str = ()
     from_spec: str | None = None
@@ -58,6 +59,8 @@ class GuessJob:
     offset_range: float | str = 1.0
     axes_candidates: bool = False
     max_rows: int = MAX_ROWS
+    device: str | None = None  # as --device: kernels/guess.cl on every row (None: the default device)
+    precision: str = "auto"
     read: ReadOptions = field(default_factory=ReadOptions)
     quiet: bool = False
     find_gyro: bool = True  # without ``gyro``: gyro columns found by name (rotcli/guessing/gyro_names.py)
@@ -226,5 +229,5 @@ def guess_file(input, job: GuessJob, *, on_note=None) -> GuessResult:
         ref_read = dataclasses.replace(job.read, format=None, times_file=None)
         ref = _read(job.ref, ref_read, job.ref_columns, job.ref_from, (), None, None, None, say, tell,
                     "--ref-columns for the reference's group")
-    report = build_report(main, ref, job, given)
+    report = build_report(main, ref, job, given, on_note=say if tell else None)
     return GuessResult(report, tuple(say.lines))

@@ -22,6 +22,7 @@ import numpy as np
 
 from ..errors import RotcliError
 from .candidates import Candidate, candidate_quats, candidates_for, merge_equivalent
+from .fused import device_fits
 from .gyro import Gyro, coarse_offsets, fit_candidate, refine_offset, speed_offset, track_at
 
 MIN_MARGIN = 1.5
@@ -101,31 +102,54 @@ def conventions(values: dict, columns, rows, *, given=None, axes_presets=()):
 
 
 def rank_gyro(seconds, values: dict, columns, gyro: Gyro, *, given: Candidate | None = None, axes_presets=(),
-              estimate_offset=False, offset_range=1.0, max_rows=MAX_ROWS) -> Ranking:
-    """Every convention of ``columns`` against the gyro, in both frames and units, ranked."""
+              estimate_offset=False, offset_range=1.0, max_rows=MAX_ROWS, converter=None) -> Ranking:
+    """Every convention of ``columns`` against the gyro, in both frames and units, ranked.
+
+    ``converter`` on an OpenCL device: the fits are made on every row by kernels/guess.cl
+    (rotcli.guessing.fused); else, and with ``estimate_offset`` for the offsets' search, in
+    NumPy on :func:`evaluation_rows`."""
     rows, segment = evaluation_rows(seconds.shape[0], max_rows)
     t = seconds[rows]
-    gyro = gyro.within(t, segment, offset_range if estimate_offset else 0.0)
-    fits = []
+    near = gyro.within(t, segment, offset_range if estimate_offset else 0.0)
     convs = conventions(values, columns, rows, given=given, axes_presets=axes_presets)
     usable = [k for k, (_, _, valid) in enumerate(convs) if np.count_nonzero(valid) >= 3]
+    fits = everywhere = None
+    if not estimate_offset:
+        fits = everywhere = device_fits(converter, seconds, values, columns, convs, usable, gyro,
+                                        dict.fromkeys(usable, 0.0))
+    if fits is None:
+        fits = _sampled_fits(convs, usable, t, segment, near, estimate_offset, offset_range)
+        if estimate_offset:  # the offsets found on the evaluation rows, the fits again on every row
+            everywhere = device_fits(converter, seconds, values, columns, convs, sorted({f.group for f in fits}),
+                                     gyro, {f.group: f.offset for f in fits})
+            fits = fits if everywhere is None else everywhere
+    if everywhere is not None:
+        t, segment, near, rows = seconds, None, gyro, np.arange(seconds.shape[0])
+    fits = [f for f in fits if np.isfinite(f.residual)]
+    if not fits:
+        raise RotcliError("no candidate has 3 rows where the rotation and the gyro overlap in time; "
+                          "check the time columns and --estimate-offset's range")
+    fits.sort(key=lambda f: f.residual)
+    entries = [Entry(convs[f.group][0], f.residual, f.frame, f.unit, f.bias, f.offset, f.scale, f.rows) for f in fits]
+    return decide("gyro", entries, gyro_spread(near, entries[0], t, segment), rows.shape[0])
+
+
+def _sampled_fits(convs, usable, t, segment, gyro, estimate_offset, offset_range):
+    """The NumPy fits of the conventions ``usable`` on the evaluation rows ``t``, their
+    offsets searched with ``estimate_offset`` (finite residuals only)."""
     offsets = dict.fromkeys(usable, 0.0)
     if estimate_offset and usable:
         coarse, corr = coarse_offsets(t, [convs[k][1] for k in usable], gyro, offset_range)
         offsets = dict(zip(usable, coarse))
         for j in np.argsort(-corr)[:SHORTLIST]:  # the best-correlated: the exact search of compare
             offsets[usable[j]] = speed_offset(t, convs[usable[j]][1], gyro, offset_range=offset_range)
+    fits = []
     for k in usable:
         fits += fit_candidate(k, t, convs[k][1], segment, gyro, float(offsets[k]))
     fits = [f for f in fits if np.isfinite(f.residual)]
     if estimate_offset and fits:  # the leaders' offsets again, from |g - b| with their own bias
         fits = _refine_offsets(fits, convs, t, segment, gyro, offset_range)
-    if not fits:
-        raise RotcliError("no candidate has 3 rows where the rotation and the gyro overlap in time; "
-                          "check the time columns and --estimate-offset's range")
-    fits.sort(key=lambda f: f.residual)
-    entries = [Entry(convs[f.group][0], f.residual, f.frame, f.unit, f.bias, f.offset, f.scale, f.rows) for f in fits]
-    return decide("gyro", entries, gyro_spread(gyro, entries[0], t, segment), rows.shape[0])
+    return fits
 
 
 def _refine_offsets(fits, convs, t, segment, gyro, offset_range, leaders: int = 3):

@@ -32,7 +32,7 @@ def _track(main):
     return t[0], t - t[0], {c: main.values[c][idx] for c in main.columns}
 
 
-def build_report(main, ref, job, given) -> dict:
+def build_report(main, ref, job, given, on_note=None) -> dict:
     from ..frames import AXES_PRESETS
 
     origin, t, values = _track(main)
@@ -52,7 +52,10 @@ def build_report(main, ref, job, given) -> dict:
     if job.gyro:
         gv = np.stack([main.values[c] for c in job.gyro], axis=1)
         gyro = make_gyro(main.seconds - origin, gv, main.name)
-        ranking = rank_gyro(t, values, main.columns, gyro, **common)
+        from ..conversion.arrays import open_converter
+
+        conv = open_converter(job.device, job.precision, on_note, rows=t.shape[0])
+        ranking = rank_gyro(t, values, main.columns, gyro, converter=conv, **common)
         return _ranked(ranking, given, unit=None, what=f"gyro {','.join(job.gyro)}")
     ev = evidence(values, main.columns)
     return {"decided": False, "mode": "data", "options": [], "frame": None, "gyro_unit": None, "bias": None,
