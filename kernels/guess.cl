@@ -1,32 +1,34 @@
 /* guess.cl - rotcli guess: every candidate convention of one family against a gyro, on
- * all rows, in one launch (rotcli/engine/guess.py; the NumPy reference is
- * rotcli/guessing/gyro.py: rates, track_at and _fit; docs/guess.md).
+ * all rows (rotcli/engine/guess.py; the NumPy reference is rotcli/guessing/gyro.py: rates,
+ * track_at and _fit; docs/guess.md).
  *
- * NDRange (groups * ls, C): dimension 1 is the candidate (uniform in a work-group), and
- * each work-item takes SPAN gyro samples j = group * ls * SPAN + s * ls + lid.  For a
- * sample, the host gives the track interval k (t_k <= tau_j < t_k+1, tau_j the gyro's
- * time plus the offset; -1: outside the track) and the fraction h (0 where tau_j is t_k
- * exactly, as np.interp).  The work-item:
- *   1. converts the rows of k's (and k+1's) window from the file's values to a unit
- *      quaternion by the candidate's rule (cand_quat: a 4 x 4 map of the four columns,
- *      or Euler angles / a rotation vector on three of them, then the --axes/--invert
- *      map M, normalised), as rotcli.comparison.sync.to_quat and Frame.apply;
- *   2. differentiates as rates.cl's derive (the windows lo/hi of
- *      rotcli.reference.rates.windows, from the host): the body rate, and the world rate
- *      R(q_k) w_b;
- *   3. interpolates rows k and k+1 linearly at h, and adds the sample to its sums
- *      (in double where the device has fp64: ACC_DOUBLE):
+ * One work-item per ROWS consecutive track rows r0 .. r1-1 and the gyro samples whose track
+ * interval k (t_k <= tau_j < t_k+1, tau the gyro's time plus the offset) lies there (the
+ * host drops the samples outside the track and gives each item its range, sstart).  Once
+ * per item, for all candidates: the rows' rate windows (rotcli.reference.rates.windows:
+ * lo/hi from the host, the Lagrange weights of derive in rates.cl) and, for three
+ * columns, the half-angle sines and cosines of every value in both units (every Euler
+ * sequence shares them: the axis only says which component takes the sine).  Then for
+ * each candidate in turn:
+ *   1. each row's unit quaternion by the candidate's rule: a 4 x 4 map M of the four
+ *      columns (order, --invert, --axes) normalised, or Euler angles / a rotation vector
+ *      on three of them followed by M (rotcli.comparison.sync.to_quat, Frame.apply);
+ *   2. each row's body rate (derive of rates.cl) and world rate R(q) w_b;
+ *   3. for each sample, rows k and k+1 interpolated at the fraction h (0 where tau is
+ *      t_k exactly, as np.interp), added to the sums (in double where the device has
+ *      fp64: ACC_DOUBLE):
  *        0: n, 1-3: sum g, then per frame f (body 0, world 1) at 4 + 13 f:
  *        +0..2 sum w, +3 sum |w|^2, +4 sum g.w, +5..7 sum r, +8 sum |r|^2 (r = g - w,
- *        rad/s), +9..11 sum r, +12 sum |r|^2 (r = g - (180/pi) w, deg/s).
- * The work-group adds its work-items' sums in local memory; the host adds the groups'
- * and fits bias, residual and scale (rotcli/guessing/fused.py).
+ *        rad/s), +9..11 sum r, +12 sum |r|^2 (r = g - (180/pi) w, deg/s),
+ *      written to partial[item][candidate] for the host to add up and fit
+ *      (rotcli/guessing/fused.py).
  */
 #include "rotmath.h"
 
-#ifndef SPAN
-#define SPAN 16
+#ifndef ROWS
+#define ROWS 128 /* track rows per work-item */
 #endif
+#define QROWS (ROWS + 5) /* and the two on either side their windows reach, and one more */
 #define NSUM 30
 #define REACH 3
 #define KIND_LINEAR 0 /* four columns: q = M v */
@@ -43,8 +45,7 @@ typedef float acc_t;
 #endif
 
 typedef struct {
-    int kind, k, c0, c1, c2, a0, a1, a2, ext;
-    real sc;
+    int kind, c0, c1, c2, a0, a1, a2, ext, unit, framed;
     real m[16];
 } cand_t;
 
@@ -79,66 +80,6 @@ INLINE qv rotvec_to_quat(real tx, real ty, real tz)
     return r;
 }
 
-/* Row i's unit quaternion under candidate c. */
-INLINE qv cand_quat(__global const real *v, int i, const cand_t *c)
-{
-    __global const real *p = v + (size_t)i * c->k;
-    qv q;
-    if (c->kind == KIND_LINEAR) {
-        q.w = p[0]; q.x = p[1]; q.y = p[2]; q.z = p[3];
-    } else if (c->kind == KIND_EULER) {
-        const qv qa = qaxis(c->a0, p[c->c0] * c->sc);
-        const qv qb = qaxis(c->a1, p[c->c1] * c->sc);
-        const qv qc = qaxis(c->a2, p[c->c2] * c->sc);
-        q = c->ext ? qmul(qc, qmul(qb, qa)) : qmul(qmul(qa, qb), qc);
-    } else {
-        q = rotvec_to_quat(p[c->c0] * c->sc, p[c->c1] * c->sc, p[c->c2] * c->sc);
-    }
-    q = qmap(c, q);
-    const real s = K(1.0) / SQRT(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
-    q.w *= s; q.x *= s; q.y *= s; q.z *= s;
-    return q;
-}
-
-/* Body and world rate of row i (derive of rates.cl, order 1); 0 where i has no window. */
-INLINE int rate_at(__global const real *v, __global const real *dt, __global const char *lo,
-                   __global const char *hi, int i, const cand_t *c, real wb[3], real ww[3])
-{
-    const int a = lo[i], b = hi[i];
-    if (a == b) return 0;
-    real s[2 * REACH + 1];
-    s[REACH] = K(0.0);
-    real acc = K(0.0);
-    for (int k = 1; k <= b; k++) { acc = acc + dt[i + k - 1]; s[REACH + k] = acc; }
-    acc = K(0.0);
-    for (int k = 1; k <= -a; k++) { acc = acc + dt[i - k]; s[REACH - k] = -acc; }
-    const qv qi = cand_quat(v, i, c);
-    const qv qc = qconj(qi);
-    real ox = K(0.0), oy = K(0.0), oz = K(0.0);
-    for (int k = a; k <= b; k++) {
-        if (k == 0) continue;
-        const real sk = s[REACH + k];
-        real c0 = K(1.0), den = sk;
-        for (int j = a; j <= b; j++) {
-            if (j == 0 || j == k) continue;
-            const real sj = s[REACH + j];
-            c0 = -sj * c0;
-            den = den * (sk - sj);
-        }
-        const real wk = c0 / den;
-        qv r = qmul(qc, cand_quat(v, i + k, c));
-        if (r.w < K(0.0)) { r.w = -r.w; r.x = -r.x; r.y = -r.y; r.z = -r.z; }
-        const real f = K(2.0) * acos_over_sin(vmin(r.w, K(1.0))) * wk;
-        ox += f * r.x; oy += f * r.y; oz += f * r.z;
-    }
-    wb[0] = ox; wb[1] = oy; wb[2] = oz;
-    qv u;
-    u.w = K(0.0); u.x = ox; u.y = oy; u.z = oz;
-    u = qmul(qmul(qi, u), qc);
-    ww[0] = u.x; ww[1] = u.y; ww[2] = u.z;
-    return 1;
-}
-
 INLINE void add_frame(acc_t *a, const real *g, const real *w)
 {
     const acc_t g0 = g[0], g1 = g[1], g2 = g[2];
@@ -154,65 +95,157 @@ INLINE void add_frame(acc_t *a, const real *g, const real *w)
     a[12] += r0 * r0 + r1 * r1 + r2 * r2;
 }
 
-/* The sample's track rates (body wb, world ww) at k + h; 0 where there are none. */
-INLINE int rates_at(__global const real *v, __global const real *dt, __global const char *lo,
-                    __global const char *hi, int k, real h, const cand_t *c, real wb[3], real ww[3])
+
+INLINE qv axis_q(int axis, real c, real s)
 {
-    if (!rate_at(v, dt, lo, hi, k, c, wb, ww)) return 0;
-    if (h != K(0.0)) {
-        real b1[3], w1[3];
-        if (!rate_at(v, dt, lo, hi, k + 1, c, b1, w1)) return 0;
-        for (int q = 0; q < 3; q++) {
-            wb[q] = wb[q] + (b1[q] - wb[q]) * h;
-            ww[q] = ww[q] + (w1[q] - ww[q]) * h;
-        }
-    }
-    const real t = wb[0] + wb[1] + wb[2] + ww[0] + ww[1] + ww[2];
-    return !NOTFIN(t);
+    qv q;
+    q.w = c;
+    q.x = axis == 0 ? s : K(0.0);
+    q.y = axis == 1 ? s : K(0.0);
+    q.z = axis == 2 ? s : K(0.0);
+    return q;
 }
 
-/* vals: (n, k) the family's columns; dt: (n,) steps; lo, hi: (n,) windows; gk, gh: (m,)
- * interval and fraction of each gyro sample; g: (m, 3) gyro; ci: (C, 9) kind, k, columns
- * c0..c2, Euler axes a0..a2, extrinsic; cr: (C, 17) scale, M; partial: (C, groups, NSUM). */
-__kernel void fit_family(__global const real *vals, __global const real *dt, __global const char *lo,
-                         __global const char *hi, __global const int *gk, __global const real *gh,
-                         __global const real *g, const int m, __global const int *ci,
-                         __global const real *cr, __global acc_t *partial, __local acc_t *loc)
+/* vals: (n, k) the family's columns (k = 3 or 4); dt: (n,) steps; lo, hi: (n,) windows;
+ * gk, gh, g: the gyro samples inside the track (interval, fraction, (m, 3) values), in
+ * time order; sstart: (items + 1,) each item's first sample; ci: (C, 9) kind, columns
+ * c0..c2, Euler axes a0..a2, extrinsic, unit; cm: (C, 16) M; sc0, sc1: the two units'
+ * angle scales; partial: (items of this launch, C, NSUM).  Items p0 .. p0 + items - 1. */
+__kernel void fit_family(__global const real *vals, const int k, __global const real *dt,
+                         __global const char *lo, __global const char *hi, const int n,
+                         __global const int *gk, __global const real *gh, __global const real *g,
+                         __global const int *sstart, const int p0, const int items,
+                         __global const int *ci, __global const real *cm, const int ncand,
+                         const real sc0, const real sc1, __global acc_t *partial)
 {
-    const int lid = (int)get_local_id(0);
-    const int ls = (int)get_local_size(0);
-    const int grp = (int)get_group_id(0);
-    const int ngroups = (int)get_num_groups(0);
-    const int cidx = (int)get_global_id(1);
-    cand_t c;
-    __global const int *pi = ci + 9 * (size_t)cidx;
-    c.kind = pi[0]; c.k = pi[1]; c.c0 = pi[2]; c.c1 = pi[3]; c.c2 = pi[4];
-    c.a0 = pi[5]; c.a1 = pi[6]; c.a2 = pi[7]; c.ext = pi[8];
-    __global const real *pr = cr + 17 * (size_t)cidx;
-    c.sc = pr[0];
-    for (int q = 0; q < 16; q++) c.m[q] = pr[1 + q];
+    const int it = (int)get_global_id(0);
+    if (it >= items) return;
+    const int p = p0 + it;
+    const int r0 = p * ROWS;
+    const int r1 = min(r0 + ROWS, n);
+    const int re = min(r1, n - 1);          /* rates for rows r0 .. re */
+    const int q0 = max(r0 - 2, 0);
+    const int q1 = min(re + 2, n - 1);      /* quaternions for rows q0 .. q1 */
+    const int j0 = sstart[p], j1 = sstart[p + 1];
 
-    acc_t a[NSUM];
-    for (int q = 0; q < NSUM; q++) a[q] = (acc_t)0;
-    const int base = grp * ls * SPAN + lid;
-    for (int s = 0; s < SPAN; s++) {
-        const int j = base + s * ls;
-        if (j >= m) break;
-        const int k = gk[j];
-        if (k < 0) continue;
-        real wb[3], ww[3];
-        if (!rates_at(vals, dt, lo, hi, k, gh[j], &c, wb, ww)) continue;
-        const real gj[3] = {g[3 * (size_t)j], g[3 * (size_t)j + 1], g[3 * (size_t)j + 2]};
-        a[0] += (acc_t)1;
-        a[1] += gj[0]; a[2] += gj[1]; a[3] += gj[2];
-        add_frame(a + 4, gj, wb);
-        add_frame(a + 17, gj, ww);
+    /* the rows' windows: up to two neighbours (offset, weight) each */
+    char no[ROWS + 1][2];
+    real nw[ROWS + 1][2];
+    for (int r = r0; r <= re; r++) {
+        const int a = lo[r], b = hi[r], i = r - r0;
+        no[i][0] = no[i][1] = 0;
+        nw[i][0] = nw[i][1] = K(0.0);
+        if (a == b) continue;
+        real s[2 * REACH + 1];
+        s[REACH] = K(0.0);
+        real acc = K(0.0);
+        for (int e = 1; e <= b; e++) { acc = acc + dt[r + e - 1]; s[REACH + e] = acc; }
+        acc = K(0.0);
+        for (int e = 1; e <= -a; e++) { acc = acc + dt[r - e]; s[REACH - e] = -acc; }
+        int used = 0;
+        for (int e = a; e <= b; e++) {
+            if (e == 0) continue;
+            const real se = s[REACH + e];
+            real c0 = K(1.0), den = se;
+            for (int f = a; f <= b; f++) {
+                if (f == 0 || f == e) continue;
+                const real sf = s[REACH + f];
+                c0 = -sf * c0;
+                den = den * (se - sf);
+            }
+            no[i][used] = (char)e;
+            nw[i][used] = c0 / den;
+            used++;
+        }
     }
-    for (int q = 0; q < NSUM; q++) loc[lid * NSUM + q] = a[q];
-    barrier(CLK_LOCAL_MEM_FENCE);
-    for (int q = lid; q < NSUM; q += ls) {
-        acc_t t = (acc_t)0;
-        for (int i = 0; i < ls; i++) t += loc[i * NSUM + q];
-        partial[((size_t)cidx * ngroups + grp) * NSUM + q] = t;
+    /* three columns: the half angles' cosines and sines, both units, every row */
+    real hc[QROWS][6], hs[QROWS][6];
+    if (k == 3) {
+        for (int r = q0; r <= q1; r++) {
+            for (int col = 0; col < 3; col++) {
+                const real v = vals[(size_t)r * 3 + col];
+                real c;
+                hs[r - q0][col] = SINCOS(v * sc0 * K(0.5), &c);
+                hc[r - q0][col] = c;
+                hs[r - q0][3 + col] = SINCOS(v * sc1 * K(0.5), &c);
+                hc[r - q0][3 + col] = c;
+            }
+        }
+    }
+    for (int cand = 0; cand < ncand; cand++) {
+        cand_t c;
+        __global const int *pi = ci + 9 * (size_t)cand;
+        c.kind = pi[0]; c.c0 = pi[1]; c.c1 = pi[2]; c.c2 = pi[3];
+        c.a0 = pi[4]; c.a1 = pi[5]; c.a2 = pi[6]; c.ext = pi[7]; c.unit = pi[8];
+        c.framed = 0;
+        for (int e = 0; e < 16; e++) {
+            c.m[e] = cm[16 * (size_t)cand + e];
+            c.framed |= c.m[e] != ((e % 5) == 0 ? K(1.0) : K(0.0)); /* M is not the identity */
+        }
+        qv q[QROWS];
+        for (int r = q0; r <= q1; r++) {
+            qv x;
+            if (c.kind == KIND_LINEAR) {
+                __global const real *pv = vals + (size_t)r * 4;
+                x.w = pv[0]; x.x = pv[1]; x.y = pv[2]; x.z = pv[3];
+            } else if (c.kind == KIND_EULER) {
+                const int u = 3 * c.unit, i = r - q0;
+                const qv qa = axis_q(c.a0, hc[i][u + c.c0], hs[i][u + c.c0]);
+                const qv qb = axis_q(c.a1, hc[i][u + c.c1], hs[i][u + c.c1]);
+                const qv qc = axis_q(c.a2, hc[i][u + c.c2], hs[i][u + c.c2]);
+                x = c.ext ? qmul(qc, qmul(qb, qa)) : qmul(qmul(qa, qb), qc);
+            } else {
+                __global const real *pv = vals + (size_t)r * 3;
+                const real sc = c.unit ? sc1 : sc0;
+                x = rotvec_to_quat(pv[c.c0] * sc, pv[c.c1] * sc, pv[c.c2] * sc);
+            }
+            if (c.framed) x = qmap(&c, x);
+            if (c.kind == KIND_LINEAR) { /* products of unit quaternions are unit to rounding */
+                const real f = K(1.0) / SQRT(x.w * x.w + x.x * x.x + x.y * x.y + x.z * x.z);
+                x.w *= f; x.x *= f; x.y *= f; x.z *= f;
+            }
+            q[r - q0] = x;
+        }
+        real wr[ROWS + 1][6];
+        for (int r = r0; r <= re; r++) {
+            const int i = r - r0;
+            const qv qi = q[r - q0], qcj = qconj(qi);
+            real ox = K(0.0), oy = K(0.0), oz = K(0.0);
+            for (int e = 0; e < 2; e++) {
+                if (no[i][e] == 0) continue;
+                qv d = qmul(qcj, q[r + no[i][e] - q0]);
+                if (d.w < K(0.0)) { d.w = -d.w; d.x = -d.x; d.y = -d.y; d.z = -d.z; }
+                const real f = K(2.0) * acos_over_sin(vmin(d.w, K(1.0))) * nw[i][e];
+                ox += f * d.x; oy += f * d.y; oz += f * d.z;
+            }
+            /* R(q) w = w + 2 q.w (v x w) + 2 v x (v x w), v the vector part (reference/rates.py rotate) */
+            const real tx = K(2.0) * (qi.y * oz - qi.z * oy), ty = K(2.0) * (qi.z * ox - qi.x * oz),
+                       tz = K(2.0) * (qi.x * oy - qi.y * ox);
+            qv u;
+            u.x = ox + qi.w * tx + (qi.y * tz - qi.z * ty);
+            u.y = oy + qi.w * ty + (qi.z * tx - qi.x * tz);
+            u.z = oz + qi.w * tz + (qi.x * ty - qi.y * tx);
+            const real bad = no[i][0] == 0 ? (real)(NAN) : K(0.0); /* no window: no rate */
+            wr[i][0] = ox + bad; wr[i][1] = oy + bad; wr[i][2] = oz + bad;
+            wr[i][3] = u.x + bad; wr[i][4] = u.y + bad; wr[i][5] = u.z + bad;
+        }
+        acc_t a[NSUM];
+        for (int e = 0; e < NSUM; e++) a[e] = (acc_t)0;
+        for (int j = j0; j < j1; j++) {
+            const int i = gk[j] - r0;
+            const real h = gh[j];
+            real w[6];
+            for (int e = 0; e < 6; e++) w[e] = wr[i][e];
+            if (h != K(0.0))
+                for (int e = 0; e < 6; e++) w[e] = w[e] + (wr[i + 1][e] - w[e]) * h;
+            if (NOTFIN(w[0] + w[1] + w[2] + w[3] + w[4] + w[5])) continue;
+            const real gj[3] = {g[3 * (size_t)j], g[3 * (size_t)j + 1], g[3 * (size_t)j + 2]};
+            a[0] += (acc_t)1;
+            a[1] += gj[0]; a[2] += gj[1]; a[3] += gj[2];
+            add_frame(a + 4, gj, w);
+            add_frame(a + 17, gj, w + 3);
+        }
+        __global acc_t *out = partial + ((size_t)it * ncand + cand) * NSUM;
+        for (int e = 0; e < NSUM; e++) out[e] = a[e];
     }
 }

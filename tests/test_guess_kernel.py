@@ -7,9 +7,9 @@ Agreement measured here (1,500 rows; relative to each fit's residual): double ab
 single about 5e-6 (the rates in float, the sums in double).  Tolerances: 1e-10 and 1e-4.
 
 Planted bugs these tests caught (each put in, run, taken out):
-- the world rate as R^T w_b in guess.cl (``qmul(qmul(qc, u), qi)``): all ten cases of
+- the world rate as R^T w_b in guess.cl (``ox - qi.w * tx`` ...): all ten cases of
   test_kernel_fits_equal_the_reference and test_all_rows_on_the_device_same_decision failed.
-- the fraction h ignored in rates_at (each gyro sample given the rate of the track row
+- the fraction h ignored in fit_family (each gyro sample given the rate of the track row
   before it): the six interleaved cases and test_cli_device_and_numpy_agree failed.
 """
 

@@ -33,23 +33,22 @@ def _frame_matrix(cand) -> np.ndarray:
     return np.eye(4) if f is None else f.matrix
 
 
-def _descriptor(cand, columns) -> tuple[list, list]:
-    """(9 ints, 17 reals) of kernels/guess.cl for one candidate of the family ``columns``."""
+SCALES = (1.0, np.pi / 180.0)  # the kernel's two angle units (rad, deg)
+
+
+def _descriptor(cand, columns) -> tuple[list, np.ndarray]:
+    """(9 ints, the 4 x 4 map M) of kernels/guess.cl for one candidate of the family ``columns``."""
     spec = parse_spec(cand.spec)
     m = _frame_matrix(cand)
     idx = [columns.index(c) for c in cand.columns]
-    if spec.kind in ("quat", "matrix"):
-        if spec.kind == "quat":  # the candidate's columns in its order, then its layout
-            m = m @ (_XYZW if spec.layout == "xyzw" else np.eye(4)) @ np.eye(4)[idx]
-        else:
-            m = m @ (_CONJ if spec.layout == "col" else np.eye(4))
-        ints = [_KIND["linear"], 4, 0, 1, 2, 0, 0, 0, 0]
-        scale = 1.0
-    else:
-        axes = spec.euler_axes if spec.kind == "euler" else (0, 1, 2)
-        ints = [_KIND[spec.kind], 3, *idx, *axes, int(spec.extrinsic)]
-        scale = float(spec.angle_scale)
-    return ints, [scale, *m.reshape(16)]
+    if spec.kind == "quat":  # the candidate's columns in its order, then its layout
+        return [_KIND["linear"], 0, 1, 2, 0, 0, 0, 0, 0], m @ (_XYZW if spec.layout == "xyzw" else np.eye(4)) @ \
+            np.eye(4)[idx]
+    if spec.kind == "matrix":  # the family's values: the quaternions of the row-major reading
+        return [_KIND["linear"], 0, 1, 2, 0, 0, 0, 0, 0], m @ (_CONJ if spec.layout == "col" else np.eye(4))
+    axes = spec.euler_axes if spec.kind == "euler" else (0, 1, 2)
+    unit = SCALES.index(float(spec.angle_scale))
+    return [_KIND[spec.kind], *idx, *axes, int(spec.extrinsic), unit], m
 
 
 def family(values: dict, columns, cands, converter):
@@ -65,7 +64,8 @@ def family(values: dict, columns, cands, converter):
         valid = np.isfinite(vals).all(axis=1)
     vals = np.where(valid[:, None], vals, 0.0)
     desc = [_descriptor(c, tuple(columns)) for c in cands]
-    return vals, np.array([d[0] for d in desc], dtype=np.int32), np.array([d[1] for d in desc]), valid
+    return (vals, np.array([d[0] for d in desc], dtype=np.int32), np.array([d[1].reshape(16) for d in desc]),
+            valid)
 
 
 def windows(seconds: np.ndarray, valid: np.ndarray):
@@ -123,7 +123,7 @@ def device_fits(converter, seconds, values: dict, columns, convs, groups, gyro: 
         return None
     from ..engine.guess import fit_sums_cl
 
-    vals, ci, cr, valid = family(values, columns, [convs[k][0][0] for k in groups], converter)
+    vals, ci, cm, valid = family(values, columns, [convs[k][0][0] for k in groups], converter)
     dt, lo, hi = windows(seconds, valid)
     by_offset: dict = {}
     for i, k in enumerate(groups):
@@ -131,8 +131,10 @@ def device_fits(converter, seconds, values: dict, columns, convs, groups, gyro: 
     found: dict = {}
     for d, sel in by_offset.items():
         gk, gh = gyro_map(seconds, gyro.seconds + d)
-        sums = converter.on_device(lambda ctx, sel=sel, gk=gk, gh=gh: fit_sums_cl(
-            ctx, vals, dt, lo, hi, gk, gh, gyro.values, ci[sel], cr[sel]))
+        inside = gk >= 0
+        gk, gh, gv = gk[inside], gh[inside], gyro.values[inside]
+        sums = converter.on_device(lambda ctx, sel=sel, gk=gk, gh=gh, gv=gv: fit_sums_cl(
+            ctx, vals, dt, lo, hi, gk, gh, gv, ci[sel], cm[sel], SCALES))
         if sums is None:
             return None
         for i, row in zip(sel, sums):
