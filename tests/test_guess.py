@@ -204,11 +204,11 @@ def test_ref_with_an_offset(tmp_path):
 # ----------------------------------------------------------------------------- real exports
 
 
-def _scipy_residuals(df, qcols, gcols):
+def _scipy_residuals(df, qcols, gcols, tscale=1e-9):
     """Hand check, independent of rotcli: the body/world rate log(R_i^-1 R_i+1)/dt (scipy) of each
     order and conjugate against the mean of the two gyro samples at the quaternion rows'
-    neighbours (interpolated), after a mean bias; RMS."""
-    t = (df["timestamp"].to_numpy(np.int64) - int(df["timestamp"].iloc[0])) * 1e-9
+    neighbours (interpolated), after a mean bias; RMS.  ``tscale``: seconds per timestamp unit."""
+    t = (df["timestamp"].to_numpy(np.int64) - int(df["timestamp"].iloc[0])) * tscale
     q = df[qcols].to_numpy()
     ok = np.isfinite(q).all(axis=1)
     g = df[gcols].to_numpy()
@@ -245,6 +245,27 @@ def test_real_microstrain_handheld():
     assert rep["decided"] and rep["options"] == ["-c", ",".join(MS_Q), "--from", "quat:wxyz"]
     assert (rep["frame"], rep["gyro_unit"]) == ("body", "rad/s") and rep["margin"] > 3
     assert abs(rep["scale"] - 1.0) < 0.05
+
+
+@pytest.mark.parametrize("gyro_cols", ["gyro_rad[0],gyro_rad[1],gyro_rad[2]", "rollspeed,pitchspeed,yawspeed"])
+def test_real_px4_attitude_beside_sensor_combined(gyro_cols):
+    """A real PX4 log (tests/data, pyulog's sample.ulg, BSD-3-Clause): vehicle_attitude's q beside
+    sensor_combined's raw gyro on the rows between, and beside the attitude's own rates on its
+    rows.  Hand checked from PX4's messages (VehicleAttitude.msg: q is the rotation from the FRD
+    body frame to the NED earth frame, w first; SensorCombined.msg: gyro_rad in the FRD body frame,
+    rad/s), so quat:wxyz, no --invert, body frame, rad/s; the scipy residuals rank it first by 3x."""
+    path = os.path.join(DATA, "px4_pyulog_sample_attitude_gyro.csv.gz")
+    q = ["q[0]", "q[1]", "q[2]", "q[3]"]
+    hand = _scipy_residuals(pd.read_csv(path), q, gyro_cols.split(","), tscale=1e-6)
+    ranked = sorted(hand, key=hand.get)
+    assert ranked[0] == ("wxyz", False, "body") and hand[ranked[1]] > 3 * hand[ranked[0]]
+    res = run(["guess", path, "-c", ",".join(q), "--gyro", gyro_cols, "--time", "timestamp", "--time-unit", "us",
+               "--json", "-q"])
+    assert res.code == 0, res.err
+    rep = json.loads(res.out)
+    assert rep["decided"] and rep["options"] == ["-c", ",".join(q), "--from", "quat:wxyz"]
+    assert (rep["frame"], rep["gyro_unit"]) == ("body", "rad/s") and rep["margin"] > 3
+    assert abs(rep["scale"] - 1.0) < 0.05 and rep["offset_s"] == 0.0
 
 
 def test_real_rocket_on_the_pad_is_undecided():
