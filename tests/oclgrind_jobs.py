@@ -109,7 +109,7 @@ def jobs():
             t, q, t_new, method=m, converter=c), "quat"))
         out.append((f"{method} unsorted, --extrapolate nan, --max-gap", lambda c, m=method: resample(
             t, q, t_odd, method=m, extrapolate="nan", max_gap=0.015, converter=c), "quat"))
-    return out + rate_jobs() + fk_jobs() + clean_jobs() + compare_jobs()
+    return out + rate_jobs() + fk_jobs() + clean_jobs() + compare_jobs() + guess_jobs()
 
 
 def compare_jobs():
@@ -139,6 +139,51 @@ def compare_jobs():
             return np.concatenate([est, err])
 
         out.append((f"compare sync and errors, {'world' if world else 'body'} frame, A and B", job, "quat"))
+    return out
+
+
+class Fits(NamedTuple):
+    """The "spec" of a guess job: (4 C, 6) fits (residual, bias, scale, rows); residuals and
+    biases agree to ``tol`` of the residual, scales to ``tol``, rows exactly."""
+    tol: float
+
+
+GUESS_ROWS = 131  # one work-item of kernels/guess.cl's 128 rows, and a second of three
+
+
+def guess_jobs():
+    """guess's fits on the device (kernels/guess.cl) against rotcli.guessing.gyro.fit_candidate:
+    the quaternion family with an --axes preset and the three-column family (every Euler
+    sequence and rotation vector: the shared half angles), a zero row (no rotation) in the
+    first, the gyro between the rows, 3.7 ms late, some samples outside the track."""
+    sys.path.insert(0, os.path.join(ROOT, "tests"))
+    from guess_util import columns_for, gyro, rotation, written
+    from rotcli.guessing.gyro import fit_candidate, make_gyro
+    from rotcli.guessing.ranking import conventions
+
+    t = np.cumsum(np.random.default_rng(26).uniform(0.005, 0.015, GUESS_ROWS))
+    tg = np.concatenate([[t[0] - 0.01], t[:-1] + 0.0037, [t[-1] + 0.01]])
+    g = make_gyro(tg, gyro(tg, "world", "rad/s", (0.01, -0.02, 0.005), 0.0, 0.01), "oclgrind")
+    out = []
+    for convention, presets in (("quat:xyzw", ("enu-to-ned",)), ("euler:ZYX:deg", ())):
+        cols = columns_for(convention)
+        vals = written(rotation(t), convention)
+        if convention.startswith("quat"):
+            vals[50] = 0.0
+        values = {c: vals[:, i] for i, c in enumerate(cols)}
+
+        def job(c, values=values, cols=cols, presets=presets):
+            from rotcli.guessing.fused import device_fits
+
+            convs = conventions(values, cols, np.arange(GUESS_ROWS), axes_presets=presets)
+            groups = list(range(len(convs)))
+            if c._ctx is None:
+                fits = [f for k in groups for f in fit_candidate(k, t, convs[k][1], None, g, 0.002)]
+            else:
+                fits = device_fits(c, t, values, cols, convs, groups, g, dict.fromkeys(groups, 0.002))
+            return np.array([[f.residual, *f.bias, f.scale, f.rows] for f in fits])
+
+        out.append((f"guess {convention} family{' with ' + presets[0] if presets else ''}", job, Fits(1e-10)))
     return out
 
 

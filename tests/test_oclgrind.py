@@ -30,7 +30,9 @@ coning track with uneven steps, NaN rows and a gap (tests/oclgrind_jobs.py, rate
 integrate's scan on enough steps that it recurses on its block totals at both sizes.
 Forward kinematics (kernels/fk.cl) runs on 299 frames of a skeleton with hinges, position
 channels on a non-root joint and End Sites, in dispatches of 100; the moving chordal mean's
-window sums (kernels/clean.cl) box and gaussian, whole and streamed, with NaN rows.
+window sums (kernels/clean.cl) box and gaussian, whole and streamed, with NaN rows; guess's
+fits (kernels/guess.cl) of the quaternion family with an --axes preset and of every Euler
+sequence and rotation vector, over two work-items, a zero row, the gyro between the rows.
 """
 
 from __future__ import annotations
@@ -135,7 +137,8 @@ def test_oclgrind_reports_nothing(runs, ls):
     local memory"; the results stay right, Oclgrind runs work-items in turn), scan_block
     storing without `if (e < m)` and derive without `if (i >= n) return;` ("Invalid
     write" / "Invalid read"); fk.cl without `if (f >= n) return;` and clean.cl's
-    window_sums without `if (r >= m) return;` ("Invalid read")."""
+    window_sums without `if (r >= m) return;` ("Invalid read"); guess.cl's fit_family without
+    `if (it >= items) return;` ("Invalid read")."""
     saved, err = runs[ls]
     assert err.strip() == "", err[:3000]
     unified, vw, cvw, used_ls = saved["(device)"]
@@ -202,6 +205,11 @@ def test_results_agree_with_the_numpy_reference(runs, reference, ls, name):
         if spec.bitwise:
             assert got.tobytes() == want.tobytes()
         assert oracle.quat_angle(got[ok], want[ok]).max(initial=0) <= spec.tol
+        return
+    if isinstance(spec, oclgrind_jobs.Fits):  # guess: (4 C, 6) residual, bias, scale, rows
+        assert np.array_equal(got[:, 5], want[:, 5]) and want[:, 5].min() > 100
+        assert (np.abs(got[:, :4] - want[:, :4]) <= spec.tol * want[:, :1]).all()
+        assert (np.abs(got[:, 4] - want[:, 4]) <= spec.tol).all()
         return
     if name.startswith("convert"):  # values, then the status column
         assert np.array_equal(got[:, -1], want[:, -1]), "status differs"
