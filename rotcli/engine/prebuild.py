@@ -15,6 +15,7 @@ from .clean import CLEAN
 from .compare import COMPARE
 from .convert import conversion_program, relative_program
 from .fk import FK
+from .guess import guess_program
 from .rates import RATES
 from .resample import RESAMPLING
 
@@ -25,11 +26,11 @@ _ONE_SPEC = {"euler": "euler:ZYX"}
 def programs(ctx: DeviceContext) -> list[ProgramRef]:
     """Every program a job may build on ``ctx``: the conversions, the --relative-to
     passes, resampling, the angular rates, forward kinematics, compare's sync and errors,
-    then (in double) the clean package's window sums."""
+    guess's fits, then (in double) the clean package's window sums."""
     specs = [parse_spec(_ONE_SPEC.get(k, k)) for k in KIND_CODES]
     refs = [conversion_program(ctx, s, d) for s in specs for d in specs]
     refs += [relative_program(ctx, d) for d in specs]
-    refs += [RESAMPLING, RATES, FK, COMPARE]
+    refs += [RESAMPLING, RATES, FK, COMPARE, guess_program(ctx)]
     if ctx.precision == "double":  # the moving chordal mean's window sums: double only
         refs.append(CLEAN)
     return refs

@@ -3,7 +3,8 @@
 The rotation group comes from ``-c`` or the column names (``find_groups``, as convert), the
 time column by resample's rules (``pick_time``; ``rate`` where a file has none), the gyro
 from ``gyro`` and the reference from its own file by the same rules.  The file is read
-whole; the candidates are evaluated on at most ``max_rows`` of its rows (rotcli.guessing.ranking).
+whole; the candidates are evaluated on every row on an OpenCL device (rotcli.guessing.fused), else in
+NumPy on at most ``max_rows`` of its rows (rotcli.guessing.ranking).
 """
 
 from __future__ import annotations
@@ -157,7 +158,7 @@ def _read(path, read: ReadOptions, columns, from_spec, extra, time, time_unit, r
         g = groups[0]
         rot = [c for c in g.columns if c is not None]
         src.guard = WholeFile(src, "guess", "guess a part of it (e.g. head -n 200000 FILE > part.csv): "
-                              "guess evaluates at most 20,000 rows anyway")
+                              "a few minutes of motion decide as well as the whole")
         table = src.read_all(numeric=rot + list(extra))
         texts = [c for c in parts if c in table.column_names and c not in rot]
         others = [c for c in table.column_names if c not in rot and c not in extra and c not in texts]
