@@ -9,6 +9,9 @@ single about 5e-6 (the rates in float, the sums in double).  Tolerances: 1e-10 a
 Planted bugs these tests caught (each put in, run, taken out):
 - the world rate as R^T w_b in guess.cl (``ox - qi.w * tx`` ...): all ten cases of
   test_kernel_fits_equal_the_reference and test_all_rows_on_the_device_same_decision failed.
+- quaternions not divided by their largest component on the host (rotcli/guessing/fused.py,
+  family): rows 1e20 and 1e-20 times a rotation overflowed and underflowed in single
+  precision, and both quaternion cases in single failed.
 - the fraction h ignored in fit_family (each gyro sample given the rate of the track row
   before it): the six interleaved cases and test_cli_device_and_numpy_agree failed.
 """
@@ -46,6 +49,9 @@ def _track(convention, interleaved):
     them (every gyro sample interpolated) 3.7 ms later, world frame, with bias and noise."""
     cols = columns_for(convention)
     vals = written(rotation(T), convention)
+    if convention.startswith("quat"):  # quaternions far from unit size are rotations too
+        vals[700] *= 1e20
+        vals[701] *= 1e-20
     tg = T + 0.0037 if interleaved else T
     g = gyro(tg, "world", "rad/s", (0.01, -0.02, 0.005), 0.0, 0.01)
     return {c: vals[:, i] for i, c in enumerate(cols)}, cols, make_gyro(tg, g, "k")

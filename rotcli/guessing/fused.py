@@ -58,8 +58,11 @@ def family(values: dict, columns, cands, converter):
     if vals.shape[1] == 9:
         res = converter.convert_array(vals, "matrix:row", "quat")
         vals, valid = np.asarray(res.values, dtype=np.float64), ~np.asarray(res.invalid)
-    elif vals.shape[1] == 4:
-        valid = np.isfinite(vals).all(axis=1) & (np.max(np.abs(vals), axis=1) > 0)
+    elif vals.shape[1] == 4:  # rows as rotcli.comparison.sync.to_quat takes them, divided by their
+        with np.errstate(all="ignore"):  # largest component (1e20 stays a rotation in single precision)
+            nrm = np.sqrt(np.einsum("ij,ij->i", vals, vals))
+            valid = np.isfinite(nrm) & (nrm > 0)
+            vals = vals / np.where(valid, np.max(np.abs(vals), axis=1), 1.0)[:, None]
     else:
         valid = np.isfinite(vals).all(axis=1)
     vals = np.where(valid[:, None], vals, 0.0)
