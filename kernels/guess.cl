@@ -13,7 +13,8 @@
  *   1. each row's unit quaternion by the candidate's rule: a 4 x 4 map M of the four
  *      columns (order, --invert, --axes) normalised, or Euler angles / a rotation vector
  *      on three of them followed by M (rotcli.comparison.sync.to_quat, Frame.apply);
- *   2. each row's body rate (derive of rates.cl) and world rate R(q) w_b;
+ *   2. each row's body rate (derive of rates.cl, each step's log shared by the rows on
+ *      either side of it) and world rate R(q) w_b;
  *   3. for each sample, rows k and k+1 interpolated at the fraction h (0 where tau is
  *      t_k exactly, as np.interp), added to the sums (in double where the device has
  *      fp64: ACC_DOUBLE):
@@ -206,17 +207,35 @@ __kernel void fit_family(__global const real *vals, const int k, __global const 
             }
             q[r - q0] = x;
         }
+        /* each step's rotation vector 2 log(q_r^-1 q_r+1), the short way: the +1 node of row r
+         * and, negated, the -1 node of row r+1 (log of the conjugate) */
+        real lf[QROWS][3];
+        for (int r = q0; r < q1; r++) {
+            qv d = qmul(qconj(q[r - q0]), q[r + 1 - q0]);
+            if (d.w < K(0.0)) { d.w = -d.w; d.x = -d.x; d.y = -d.y; d.z = -d.z; }
+            const real f = K(2.0) * acos_over_sin(vmin(d.w, K(1.0)));
+            lf[r - q0][0] = f * d.x; lf[r - q0][1] = f * d.y; lf[r - q0][2] = f * d.z;
+        }
         real wr[ROWS + 1][6];
         for (int r = r0; r <= re; r++) {
             const int i = r - r0;
             const qv qi = q[r - q0], qcj = qconj(qi);
             real ox = K(0.0), oy = K(0.0), oz = K(0.0);
             for (int e = 0; e < 2; e++) {
-                if (no[i][e] == 0) continue;
-                qv d = qmul(qcj, q[r + no[i][e] - q0]);
-                if (d.w < K(0.0)) { d.w = -d.w; d.x = -d.x; d.y = -d.y; d.z = -d.z; }
-                const real f = K(2.0) * acos_over_sin(vmin(d.w, K(1.0))) * nw[i][e];
-                ox += f * d.x; oy += f * d.y; oz += f * d.z;
+                const int off = no[i][e];
+                if (off == 0) continue;
+                real vx, vy, vz;
+                if (off == 1 || off == -1) {
+                    const int l = off == 1 ? r - q0 : r - 1 - q0;
+                    const real sgn = off == 1 ? K(1.0) : K(-1.0);
+                    vx = sgn * lf[l][0]; vy = sgn * lf[l][1]; vz = sgn * lf[l][2];
+                } else { /* two rows away: a window at the end of a run */
+                    qv d = qmul(qcj, q[r + off - q0]);
+                    if (d.w < K(0.0)) { d.w = -d.w; d.x = -d.x; d.y = -d.y; d.z = -d.z; }
+                    const real f = K(2.0) * acos_over_sin(vmin(d.w, K(1.0)));
+                    vx = f * d.x; vy = f * d.y; vz = f * d.z;
+                }
+                ox += nw[i][e] * vx; oy += nw[i][e] * vy; oz += nw[i][e] * vz;
             }
             /* R(q) w = w + 2 q.w (v x w) + 2 v x (v x w), v the vector part (reference/rates.py rotate) */
             const real tx = K(2.0) * (qi.y * oz - qi.z * oy), ty = K(2.0) * (qi.z * ox - qi.x * oz),
