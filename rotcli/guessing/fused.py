@@ -1,5 +1,6 @@
-"""Every candidate of a family against the gyro on all rows, in one kernel launch
-(kernels/guess.cl through rotcli.engine.guess; docs/guess.md, "Speed").
+"""Every candidate of a family against the gyro on all rows, in one kernel launch (up to
+262,144 rows and 64 candidates; kernels/guess.cl through rotcli.engine.guess; docs/guess.md,
+"Speed: the kernel").
 
 The host prepares what is the same for every candidate: the family's columns, which rows
 hold a rotation (the same for every candidate of a family), each row's rate window
@@ -52,7 +53,7 @@ def _descriptor(cand, columns) -> tuple[list, np.ndarray]:
 
 
 def family(values: dict, columns, cands, converter):
-    """(values (n, k) float64, descriptors (C, 9) and (C, 17), valid rows) of the candidates
+    """(values (n, k) float64, descriptors (C, 9) and maps (C, 16), valid rows) of the candidates
     ``cands`` of the family ``columns`` (9 columns: the quaternions of the row-major reading)."""
     vals = np.stack([np.asarray(values[c], dtype=np.float64) for c in columns], axis=1)
     if vals.shape[1] == 9:
