@@ -153,8 +153,8 @@ GUESS_ROWS = 131  # one work-item of kernels/guess.cl's 128 rows, and a second o
 
 def guess_jobs():
     """guess's fits on the device (kernels/guess.cl) against rotcli.guessing.gyro.fit_candidate:
-    the quaternion family with an --axes preset and the three-column family (every Euler
-    sequence and rotation vector: the shared half angles), a zero row (no rotation) in the
+    the quaternion family with an --axes preset and nine of the three-column family (Euler
+    sequences sharing the half angles, a rotation vector), a zero row (no rotation) in the
     first, the gyro between the rows, 3.7 ms late, some samples outside the track."""
     sys.path.insert(0, os.path.join(ROOT, "tests"))
     from guess_util import columns_for, gyro, rotation, written
@@ -176,7 +176,9 @@ def guess_jobs():
             from rotcli.guessing.fused import device_fits
 
             convs = conventions(values, cols, np.arange(GUESS_ROWS), axes_presets=presets)
-            groups = list(range(len(convs)))
+            # every sixth of the three-column conventions (both units, intrinsic and
+            # extrinsic, proper and Tait-Bryan) and a rotation vector: the simulator's time
+            groups = sorted(set(range(0, len(convs), 6 if len(cols) == 3 else 1)) | {len(convs) - 1})
             if c._ctx is None:
                 fits = [f for k in groups for f in fit_candidate(k, t, convs[k][1], None, g, 0.002)]
             else:

@@ -31,8 +31,8 @@ integrate's scan on enough steps that it recurses on its block totals at both si
 Forward kinematics (kernels/fk.cl) runs on 299 frames of a skeleton with hinges, position
 channels on a non-root joint and End Sites, in dispatches of 100; the moving chordal mean's
 window sums (kernels/clean.cl) box and gaussian, whole and streamed, with NaN rows; guess's
-fits (kernels/guess.cl) of the quaternion family with an --axes preset and of every Euler
-sequence and rotation vector, over two work-items, a zero row, the gyro between the rows.
+fits (kernels/guess.cl) of the quaternion family with an --axes preset and of nine Euler
+sequences and a rotation vector, over two work-items, a zero row, the gyro between the rows.
 """
 
 from __future__ import annotations
