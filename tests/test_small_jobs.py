@@ -98,7 +98,8 @@ def test_devices_build_builds_every_program_it_lists(tmp_path, opencl, monkeypat
 
     conv = Converter(opencl.index, "double")
     jobs = prebuild.program_jobs(conv._ctx)
-    assert len(jobs) == len(KIND_CODES) ** 2 + len(KIND_CODES) + 5  # pairs, --relative-to, resampling, rates, fk, compare, clean (double)
+    # pairs, --relative-to, resampling, rates, fk, compare, guess, clean (double)
+    assert len(jobs) == len(KIND_CODES) ** 2 + len(KIND_CODES) + 6
     # three of them, in-process (the whole list is the slow test below)
     every = prebuild.program_jobs
     monkeypatch.setattr(prebuild, "program_jobs", lambda ctx: every(ctx)[:3])
@@ -115,7 +116,7 @@ def test_devices_build_all_in_a_fresh_process(opencl):
 
     res = run_process(["devices", "--build", "--device", opencl.index, "--precision", "double"], timeout=1800)
     assert res.code == 0, res.err
-    assert f"built {len(KIND_CODES) ** 2 + len(KIND_CODES) + 4} OpenCL programs for {opencl.index}" in res.out.decode()
+    assert f"built {len(KIND_CODES) ** 2 + len(KIND_CODES) + 6} OpenCL programs for {opencl.index}" in res.out.decode()
 
 
 # --- the compute-free paths of a small job: exactly what pyarrow.compute would give ----
