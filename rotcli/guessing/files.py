@@ -3,7 +3,8 @@
 The rotation group comes from ``-c`` or the column names (``find_groups``, as convert), the
 time column by resample's rules (``pick_time``; ``rate`` where a file has none), the gyro
 from ``gyro`` and the reference from its own file by the same rules.  The file is read
-whole; the candidates are evaluated on at most ``max_rows`` of its rows (rotcli.guessing.ranking).
+whole; the candidates are evaluated on every row on an OpenCL device (rotcli.guessing.fused), else in
+NumPy on at most ``max_rows`` of its rows (rotcli.guessing.ranking).
 """
 
 from __future__ import annotations
@@ -55,7 +56,9 @@ class GuessJob:
     axes_candidates : bool
         Every ``--axes`` preset is a candidate too.
     max_rows : int
-        The rows the candidates are evaluated on.
+        The rows the candidates are evaluated on in NumPy (the reference and the fallback).
+    device, precision
+        As convert's: the OpenCL device that evaluates the candidates on every row.
     read, quiet
         How the input is read; no notes.
 
@@ -82,6 +85,8 @@ class GuessJob:
     offset_range: float | str = 1.0
     axes_candidates: bool = False
     max_rows: int = MAX_ROWS
+    device: str | None = None  # as --device: kernels/guess.cl on every row (None: the default device)
+    precision: str = "auto"
     read: ReadOptions = field(default_factory=ReadOptions)
     quiet: bool = False
     find_gyro: bool = True  # without ``gyro``: gyro columns found by name (rotcli/guessing/gyro_names.py)
@@ -178,7 +183,7 @@ def _read(path, read: ReadOptions, columns, from_spec, extra, time, time_unit, r
         g = groups[0]
         rot = [c for c in g.columns if c is not None]
         src.guard = WholeFile(src, "guess", "guess a part of it (e.g. head -n 200000 FILE > part.csv): "
-                              "guess evaluates at most 20,000 rows anyway")
+                              "a few minutes of motion decide as well as the whole")
         table = src.read_all(numeric=rot + list(extra))
         texts = [c for c in parts if c in table.column_names and c not in rot]
         others = [c for c in table.column_names if c not in rot and c not in extra and c not in texts]
@@ -269,5 +274,5 @@ def guess_file(input, job: GuessJob, *, on_note=None) -> GuessResult:
         ref_read = dataclasses.replace(job.read, format=None, times_file=None)
         ref = _read(job.ref, ref_read, job.ref_columns, job.ref_from, (), None, None, None, say, tell,
                     "--ref-columns for the reference's group")
-    report = build_report(main, ref, job, given)
+    report = build_report(main, ref, job, given, on_note=say if tell else None)
     return GuessResult(report, tuple(say.lines))
