@@ -56,6 +56,22 @@ def int_column_to_numpy(col) -> np.ndarray:
     return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
 
+def bool_column_to_numpy(col) -> np.ndarray:
+    """An Arrow (chunked) boolean array without nulls as a numpy bool array (its bits unpacked)."""
+    chunks = col.chunks if hasattr(col, "chunks") else [col]
+    parts = []
+    for c in chunks:
+        buf = c.buffers()[1]
+        if buf is None or len(c) == 0:
+            parts.append(np.empty(0, dtype=bool))
+            continue
+        bits = np.unpackbits(np.frombuffer(buf, dtype=np.uint8), bitorder="little")
+        parts.append(bits[c.offset: c.offset + len(c)].astype(bool))
+    if not parts:
+        return np.empty(0, dtype=bool)
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
+
 def numpy_to_arrow(arr: np.ndarray):
     """A 1-d float32/float64 numpy array as an Arrow array sharing its memory."""
     import pyarrow as pa

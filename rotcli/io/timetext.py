@@ -177,11 +177,18 @@ def decimal_ns(col, unit: str, *, inexact_only: bool = False):
     import pyarrow as pa
     import pyarrow.compute as pc
 
+    from .arrays import bool_column_to_numpy, int_column_to_numpy
+    from .decimalbytes import plain_decimal_ns
+
     if isinstance(col, pa.ChunkedArray):
         col = col.combine_chunks()
     if not (pa.types.is_string(col.type) or pa.types.is_large_string(col.type)) or len(col) == 0 \
             or col.null_count:
         return None
+    if not inexact_only:  # the common text in one C pass (the same answer; None: not that form)
+        fast = plain_decimal_ns(col, 9 - PLACES[unit])
+        if fast is not None:
+            return fast
     t = pc.utf8_trim_whitespace(col.cast(pa.string()))
     if not pc.all(pc.match_substring_regex(t, _PLAIN)).as_py() or \
             not pc.any(pc.match_substring_regex(t, _DECIMAL)).as_py():
@@ -194,7 +201,7 @@ def decimal_ns(col, unit: str, *, inexact_only: bool = False):
         if pc.all(pc.equal(norm, pc.cast(pc.cast(t, pa.float64()), pa.string()))).as_py():
             return None
     places = 9 - PLACES[unit]  # digits of a ns in this unit
-    neg = pc.starts_with(t, "-").to_numpy(zero_copy_only=False)
+    neg = bool_column_to_numpy(pc.starts_with(t, "-"))
     t = pc.replace_substring_regex(t, r"^[-+]", "")
     parts = pc.split_pattern(pc.binary_join_element_wise(t, ".", ""), ".")  # always 2 parts or more
     whole = pc.list_element(parts, 0)
@@ -203,23 +210,22 @@ def decimal_ns(col, unit: str, *, inexact_only: bool = False):
     whole = pc.if_else(pc.equal(whole, ""), "0", whole)
     if int(pc.max(pc.utf8_length(whole)).as_py()) > 19 - places:
         return None  # does not fit int64 ns: the float path says so
-    w = whole.cast(pa.int64()).to_numpy(zero_copy_only=False)
+    w = int_column_to_numpy(whole.cast(pa.int64()))
     if np.abs(w).max() >= 2 ** 62 // 10 ** places:
         return None
     if digits <= places:
         f = pc.utf8_rpad(frac, width=places, padding="0") if places else frac
-        fv = f.cast(pa.int64()).to_numpy(zero_copy_only=False) if places else np.zeros(len(w), np.int64)
+        fv = int_column_to_numpy(f.cast(pa.int64())) if places else np.zeros(len(w), np.int64)
         v = w * np.int64(10 ** places) + fv
     else:  # finer than 1 ns: exact decimals, half to even (vectorised: the digits as text)
         big = digits + 1
         keep = pc.utf8_rpad(pc.utf8_slice_codeunits(frac, 0, places), width=places, padding="0") if places \
             else None
-        kept = keep.cast(pa.int64()).to_numpy(zero_copy_only=False) if places else np.zeros(len(w), np.int64)
+        kept = int_column_to_numpy(keep.cast(pa.int64())) if places else np.zeros(len(w), np.int64)
         rest = pc.utf8_slice_codeunits(frac, places, big)
         first = pc.utf8_rpad(pc.utf8_slice_codeunits(rest, 0, 1), width=1, padding="0")
-        d0 = first.cast(pa.int64()).to_numpy(zero_copy_only=False)
-        after = pc.match_substring_regex(pc.utf8_slice_codeunits(rest, 1, big), "[1-9]").to_numpy(
-            zero_copy_only=False)
+        d0 = int_column_to_numpy(first.cast(pa.int64()))
+        after = bool_column_to_numpy(pc.match_substring_regex(pc.utf8_slice_codeunits(rest, 1, big), "[1-9]"))
         v = w * np.int64(10 ** places) + kept
         v = v + ((d0 > 5) | ((d0 == 5) & (after | (v % 2 == 1)))).astype(np.int64)
     if np.abs(v).max() >= 2 ** 62:
