@@ -183,9 +183,11 @@ def numeric_times(col) -> np.ndarray | None:
         return int_column_to_numpy(col)
     if pa.types.is_string(col.type):
         t = pc.utf8_trim_whitespace(col)
-        # a failing int64 cast costs a whole pass: skip it when the first cell is no integer
+        # a failing int64 cast costs a whole pass (0.1 s a 262,144-row batch): skip it when the
+        # first cell is no integer, or a cell has a decimal point (which no int64 text has)
         first = next((v for v in t.slice(0, 64).to_pylist() if v), "")
-        for typ in ((pa.int64(), pa.float64()) if first.lstrip("+-").isdigit() else (pa.float64(),)):
+        ints = first.lstrip("+-").isdigit() and not pc.any(pc.match_substring(t, ".")).as_py()
+        for typ in ((pa.int64(), pa.float64()) if ints else (pa.float64(),)):
             try:
                 v = t.cast(typ)
             except (pa.ArrowInvalid, pa.ArrowNotImplementedError):

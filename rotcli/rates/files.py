@@ -62,21 +62,27 @@ def find_time(src, first, time, time_unit):
 
 def exact_text(tc, unit, first) -> bool:
     """Decimal time text that whole nanoseconds hold exactly (``0.02``, TUM's
-    ``1403715524.907143168``): read as int64 ns, so that steps are exact differences.  Decided
-    on the first batch from the text's form (not from whether a double would change it, which
-    can differ from one chunk to the next)."""
+    ``1403715524.907143168``): read as int64 ns, so that steps are exact differences."""
+    return exact_times(tc, unit, first) is not None
+
+
+def exact_times(tc, unit, first):
+    """The first batch's times as exact int64 ns when its text is decimal that whole
+    nanoseconds hold (:func:`exact_text`), else None.  Decided on the first batch from the
+    text's form (not from whether a double would change it, which can differ from one chunk
+    to the next)."""
     from ..io.timetext import PLACES, decimal_ns
 
     if len(tc.parts) != 1 or unit == "ns":
-        return False
+        return None
     col = first.column(tc.parts[0])
     # a sample with finer digits than a ns decides it, without the whole batch's pass (0.5 s a
     # 262,144-row batch): pyarrow writes 0.030000000000000002 for 3 steps of 0.01
     sample = decimal_ns(col.slice(0, 1000), unit) if len(col) > 1000 else None
     if sample is not None and sample[1] > 9 - PLACES[unit]:
-        return False
+        return None
     found = decimal_ns(col, unit)
-    return found is not None and found[1] <= 9 - PLACES[unit]
+    return found[0] if found is not None and found[1] <= 9 - PLACES[unit] else None
 
 
 def batch_times(tc, unit, batch, decimal=None, where=""):
@@ -144,7 +150,7 @@ class ConvertRates:
         for c in self.by:
             if c not in table_converter.input_columns:
                 raise RotcliUsageError(f"--by column {c!r} is not a column", option="--by")
-        self.tcol = self.unit = self.decimal = self.gap_units = None
+        self.tcol = self.unit = self.decimal = self.gap_units = self._first = None
         self.streams = {}  # track label -> [RateStream per (group, option)]
         self.waiting = {}  # track label -> list of row numbers (global) without rates yet
         self.base = 0  # global row number of the first pending row
@@ -163,8 +169,9 @@ class ConvertRates:
         if self.tell is not None and self.time is None:
             self.tell(f"{src.name}: time column {self.tcol.label!r} ({self.unit}) for "
                       f"{' and '.join(r.option for r in self.rates)}; --time COL to choose another")
-        if exact_text(self.tcol, self.unit, first):
-            self.decimal, self.unit = self.unit, "ns"
+        ns = exact_times(self.tcol, self.unit, first)
+        if ns is not None:  # the first batch's times, read once
+            self.decimal, self.unit, self._first = self.unit, "ns", (first, ns)
         if self.max_gap is not None:  # seconds -> the time column's units
             from ..timebase import seconds, unit_seconds
 
@@ -221,8 +228,10 @@ class ConvertRates:
         if len(self.by) == 1:
             import pyarrow.compute as pc
 
+            from ..io.arrays import int_column_to_numpy
+
             enc = pc.dictionary_encode(batch.column(self.by[0])).combine_chunks()
-            codes = enc.indices.fill_null(-1).to_numpy(zero_copy_only=False)
+            codes = int_column_to_numpy(enc.indices.fill_null(-1))
             labels = enc.dictionary.to_pylist() + [None]
             order = np.argsort(codes, kind="stable")
             cut = np.flatnonzero(np.diff(codes[order])) + 1
@@ -236,7 +245,7 @@ class ConvertRates:
             self.streams[label] = [RateStream(order=r.order, frame=r.frame, unit=r.unit, max_gap=self.gap_units,
                                               time_unit=self.unit, converter=self.tc.converter, where=where)
                                    for _ in self.groups for r in self.rates]
-            self.waiting[label] = []
+            self.waiting[label] = _RowQueue()
         return self.streams[label]
 
     def push(self, batch, out, quats=None):
@@ -244,11 +253,15 @@ class ConvertRates:
         all known, with their rate columns (None when there are none yet)."""
         quats = self.group_quats(batch) if quats is None else quats
         n = batch.num_rows
-        t = batch_times(self.tcol, self.unit, batch, self.decimal, self.where)
+        first, self._first = self._first, None
+        t = first[1] if first is not None and first[0] is batch else \
+            batch_times(self.tcol, self.unit, batch, self.decimal, self.where)
         if t.dtype.kind == "f":
             self.nan_times += int(np.count_nonzero(~np.isfinite(t)))
         self._grow(out, n)
-        for label, rows in self._tracks(batch).items():
+        if not self.by:  # one track: the whole batch, not a copy of it
+            self._feed(None, np.arange(self.rows_in, self.rows_in + n), t, quats, final=False)
+        for label, rows in self._tracks(batch).items() if self.by else ():
             self._feed(label, rows + self.rows_in, t[rows], [(q[rows], v[rows]) for q, v in quats], final=False)
         self.rows_in += n
         return self._emit()
@@ -262,7 +275,7 @@ class ConvertRates:
     def _feed(self, label, rows, t, quats, final):
         streams = self._stream(label)
         waiting = self.waiting[label]
-        waiting.extend(rows.tolist())
+        waiting.extend(rows)
         k = 0
         for j, s in enumerate(streams):
             gi, r = divmod(j, len(self.rates))
@@ -273,9 +286,9 @@ class ConvertRates:
                 got = s.push_unit(t, q, v)
             k = got.shape[0]
             if k:
-                at = np.asarray(waiting[:k]) - self.base
+                at = waiting.first(k) - self.base
                 self.values[(gi, r)].rows[at] = got
-        del waiting[:k]
+        waiting.drop(k)
 
     def _grow(self, out, n):
         self.pending.append(out)
@@ -289,12 +302,12 @@ class ConvertRates:
 
         from ..io.arrays import numpy_to_arrow
 
-        held = [w[0] for w in self.waiting.values() if w]
+        held = [w.head() for w in self.waiting.values() if w.n]
         total = sum(t.num_rows for t in self.pending)
         m = (min(held) - self.base) if held else total
         if total - m > HELD_NOTE_ROWS and not self.held_noted and self.tell is not None:
             self.held_noted = True
-            label = next(k for k, w in self.waiting.items() if w and w[0] == min(held))
+            label = next(k for k, w in self.waiting.items() if w.n and w.head() == min(held))
             self.tell(f"note: {self.where}--by track {label!r} waits for its next rows since data row "
                       f"{min(held) + 1}: the {total - m:,} rows after it are held in memory until it has them or "
                       "the file ends (a file in time order streams in bounded memory)")
@@ -340,6 +353,44 @@ class _Rows:
         self.buf = self.buf[m:]
         self.n -= m
         return out
+
+
+class _RowQueue:
+    """The row numbers of a track that wait for their rates, in order: arrays appended at the
+    end, taken from the front (no Python list of a million ints)."""
+
+    def __init__(self):
+        self.parts, self.n = [], 0
+
+    def extend(self, rows: np.ndarray) -> None:
+        if rows.size:
+            self.parts.append(np.asarray(rows, dtype=np.int64))
+            self.n += rows.size
+
+    def head(self) -> int:
+        return int(self.parts[0][0])
+
+    def first(self, k: int) -> np.ndarray:
+        """The first ``k`` rows (k <= n)."""
+        if self.parts[0].size >= k:
+            return self.parts[0][:k]
+        got, size = [], 0
+        for part in self.parts:
+            got.append(part)
+            size += part.size
+            if size >= k:
+                break
+        return np.concatenate(got)[:k]
+
+    def drop(self, k: int) -> None:
+        self.n -= k
+        while k:
+            first = self.parts[0]
+            if first.size > k:
+                self.parts[0] = first[k:]
+                return
+            k -= first.size
+            self.parts.pop(0)
 
 
 def _rows_by_label(labels) -> dict:

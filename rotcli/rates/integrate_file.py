@@ -145,7 +145,7 @@ def integrate_file(input, output, job: IntegrateJob, *, on_note=None, progress=N
     from ..io.layouts import OutputPlan
     from ..resampling.files import pick_time
     from ..timebase import seconds, unit_seconds
-    from .files import batch_times, exact_text
+    from .files import exact_times
     from .integration import integrate
 
     say = Notes(on_note)
@@ -177,8 +177,9 @@ def integrate_file(input, output, job: IntegrateJob, *, on_note=None, progress=N
             if values is None:
                 raise RotcliUsageError(f"{src.name}: --time {label!r} does not hold times", option="--time")
             times = values.values
-            if values.kind == "number" and exact_text(values.col, unit, table):  # exact steps
-                times, unit = batch_times(values.col, unit, table, unit), "ns"
+            ns = exact_times(values.col, unit, table) if values.kind == "number" else None
+            if ns is not None:  # exact steps
+                times, unit = ns, "ns"
             w = np.column_stack([float_column_to_numpy(table.column(c)) for c in cols])
             conv = open_converter(job.device, job.precision, tell, rows=table.num_rows)
             gap = None if job.max_gap is None else float(seconds(job.max_gap, "--max-gap") / unit_seconds(unit))
