@@ -114,3 +114,27 @@ def test_not_plain_text_goes_the_general_way(cells, why):
 def test_epoch_nanoseconds_and_negative_zero():
     got = plain_decimal_ns(pa.array(["1403715524.907143168", "-0.0", "-.5", "5."]), 9)
     assert got[0].tolist() == [1403715524907143168, 0, -500000000, 5000000000] and got[1] == 9
+
+
+def test_the_double_path_and_the_exact_cast_meet_at_2_49_units():
+    """Below 2**49 units the value is the rounded double of the text, above it Arrow's exact
+    decimal cast: around that bound, at epoch magnitudes with nine decimals, and at 16-19
+    significant digits, every value is Decimal's.  Planted bugs: the bound at 2**62 (the
+    double path for epoch ns) and at 2**53 (3-6% of the values at 2**51-2**53 units are a
+    unit off) fail here."""
+    rng = np.random.default_rng(49)
+    near = []
+    for k in range(-2000, 2000, 7):  # N = 2**49 + k units of 1e-9 s, and its negative
+        n = 2 ** 49 + k
+        near += [f"{n // 10**9}.{n % 10**9:09d}", f"-{n // 10**9}.{n % 10**9:09d}"]
+    nine = [f"{w}.{f:09d}" for w, f in zip(rng.integers(10**9, 4 * 10**9, 2000), rng.integers(0, 10**9, 2000))]
+    mid = [f"{w}.{f:09d}" for w, f in zip(rng.integers(2_251_800, 8_000_000, 2000), rng.integers(0, 10**9, 2000))]
+    six = [f"{w}.{f:06d}" for w, f in zip(rng.integers(10**8, 10**10 - 1, 2000), rng.integers(0, 10**6, 2000))]
+    for unit, columns in (("s", (near, nine, mid, six)), ("ms", (six,))):
+        for cells in columns:
+            want = _oracle(cells, unit)
+            got = plain_decimal_ns(pa.array(cells), 9 - PLACES[unit])
+            if want is None:
+                assert got is None
+                continue
+            assert got is not None and got[0].tolist() == want[0] and got[1] == want[1]
