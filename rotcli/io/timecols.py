@@ -251,7 +251,7 @@ def unit_from_values(v: np.ndarray) -> tuple[str, str]:
     mag = float(np.abs(fin.astype(np.float64)).max())
     d = np.diff(fin)
     d = d[d > 0]
-    step = float(np.median(d)) if len(d) else None
+    step = _median(d) if len(d) else None
     for unit, k in (("s", 1), ("ms", 10**3), ("us", 10**6), ("ns", 10**9)):
         # epoch 2000..2040, with a step that is plausible in that unit (ns since boot look like
         # epoch ms by magnitude, but step 1e7 "ms" at a time)
@@ -263,6 +263,15 @@ def unit_from_values(v: np.ndarray) -> tuple[str, str]:
         if step / SCALE[unit] <= 2.0:
             return unit, f"integer steps of {step:.6g}: {unit}"
     return "ns", f"integer steps of {step:.6g}: ns"
+
+
+def _median(d: np.ndarray) -> float:
+    """np.median of finite ``d`` (the same value: the middle one, or the mean of the middle two)
+    without np.median's NaN check, which imports numpy.ma (30 ms of a process)."""
+    n = d.size
+    part = np.partition(d, [(n - 1) // 2, n // 2])
+    lo, hi = part[(n - 1) // 2], part[n // 2]
+    return float(lo) if n % 2 else float(np.mean(np.array([lo, hi])))
 
 
 def increasing_share(v: np.ndarray) -> float:
