@@ -67,3 +67,32 @@ def test_numeric_times_skips_only_an_int_cast_that_must_fail():
     got = numeric_times(pa.array(["0", None, "7"]))
     assert got.dtype == np.float64 and np.isnan(got[1]) and got[2] == 7.0
     assert numeric_times(pa.array(["0", "x"])) is None
+
+
+def test_pending_rates_buffer_against_a_plain_model():
+    """rates.files._Rows (column-major, moved to the front or doubled as rows come and go)
+    against a plain (rows, 3) array model under random adds, puts (runs and scattered rows)
+    and takes.  Planted bug: moving the rows to the front without resetting ``start``
+    fails this."""
+    from rotcli.rates.files import _Rows
+
+    rng = np.random.default_rng(11)
+    rows, model = _Rows(np.float64), np.empty((0, 3))
+    for _ in range(400):
+        k = int(rng.integers(0, 3000))
+        rows.add(k)
+        model = np.vstack([model, np.full((k, 3), np.nan)])
+        if len(model):
+            at = np.sort(rng.choice(len(model), int(rng.integers(1, len(model) + 1)), replace=False))
+            if rng.random() < 0.5:
+                lo = int(rng.integers(0, len(model)))
+                at = np.arange(lo, int(rng.integers(lo, len(model))) + 1)
+            got = rng.random((at.size, 3))
+            rows.put(at, got)
+            model[at] = got
+        m = int(rng.integers(0, len(model) + 1))
+        out = rows.take(m)
+        assert out.shape == (3, m) and all(out[j].flags.c_contiguous for j in range(3))
+        np.testing.assert_array_equal(out.T, model[:m])
+        model = model[m:]
+    assert rows.n == len(model)

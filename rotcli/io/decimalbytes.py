@@ -50,9 +50,10 @@ def plain_decimal_ns(col, places: int):
     digits = int(np.where(has, lengths - 1 - dot, 0).max())
     if digits > places:
         return None  # finer than the unit: decimal_ns rounds half to even
-    whole = np.where(has, dot, lengths) - (raw[offs[:-1] - offs[0]] == _MINUS)
-    if int(whole.max()) > 19 - places:
-        return None  # decimal_ns: does not fit int64 ns
+    if int(lengths.max()) > 19 - places:  # else no cell has that many whole digits
+        whole = np.where(has, dot, lengths) - (raw[offs[:-1] - offs[0]] == _MINUS)
+        if int(whole.max()) > 19 - places:
+            return None  # decimal_ns: does not fit int64 ns (leading zeros count)
     try:
         f = col.cast(pa.float64())
     except (pa.ArrowInvalid, pa.ArrowNotImplementedError):

@@ -287,7 +287,7 @@ class ConvertRates:
             k = got.shape[0]
             if k:
                 at = waiting.first(k) - self.base
-                self.values[(gi, r)].rows[at] = got
+                self.values[(gi, r)].put(at, got)
         waiting.drop(k)
 
     def _grow(self, out, n):
@@ -320,9 +320,9 @@ class ConvertRates:
         for gi_index, gi in enumerate(self.groups):
             names = self.names[gi]
             for r in range(len(self.rates)):
-                v = self.values[(gi_index, r)].take(m)
+                v = self.values[(gi_index, r)].take(m)  # (3, m), each row contiguous
                 for j in range(3):
-                    produced[names[3 * r + j]] = numpy_to_arrow(np.ascontiguousarray(v[:, j]))
+                    produced[names[3 * r + j]] = numpy_to_arrow(v[j])
         self.base += m
         arrays = [produced[c] if c in produced else head.column(c) for c in self.output_columns]
         return pa.table(arrays, names=self.output_columns)
@@ -330,27 +330,40 @@ class ConvertRates:
 
 class _Rows:
     """(rows, 3) rates of the pending rows, NaN until known: appended at the end, taken from
-    the front, grown by doubling (a track that waits for the end of the file holds every row
-    after it: each row is copied a bounded number of times)."""
+    the front.  Held column by column (3, capacity) from ``start``: a take is one copy whose
+    columns are contiguous; the capacity doubles when the rows outgrow it (a track that waits
+    for the end of the file holds every row after it: each row is copied a bounded number of
+    times), and the rows move to the front when half of it is free."""
 
     def __init__(self, dtype):
-        self.buf = np.full((0, 3), np.nan, dtype=dtype)
-        self.n = 0
+        self.buf = np.empty((3, 0), dtype=dtype)
+        self.start = self.n = 0
 
-    @property
-    def rows(self) -> np.ndarray:
-        return self.buf[: self.n]
+    def put(self, at: np.ndarray, got: np.ndarray) -> None:
+        """Rows ``at`` (indices among the pending rows, in order) get their rates ``got`` (k, 3)."""
+        k = at.size
+        if k and int(at[-1]) - int(at[0]) == k - 1:  # one run of rows (a single track): a slice
+            self.buf[:, self.start + int(at[0]): self.start + int(at[0]) + k] = got.T
+        else:
+            self.buf[:, self.start + at] = got.T
 
     def add(self, k: int) -> None:
-        if self.n + k > self.buf.shape[0]:
-            new = np.full((max(2 * (self.n + k), 1024), 3), np.nan, dtype=self.buf.dtype)
-            new[: self.n] = self.buf[: self.n]
-            self.buf = new
+        cap = self.buf.shape[1]
+        if self.start + self.n + k > cap:
+            if 2 * (self.n + k) <= cap:  # room enough once the rows move to the front
+                self.buf[:, : self.n] = self.buf[:, self.start: self.start + self.n]
+            else:
+                new = np.empty((3, max(2 * (self.n + k), 1024)), dtype=self.buf.dtype)
+                new[:, : self.n] = self.buf[:, self.start: self.start + self.n]
+                self.buf = new
+            self.start = 0
+        self.buf[:, self.start + self.n: self.start + self.n + k] = np.nan
         self.n += k
 
     def take(self, m: int) -> np.ndarray:
-        out = self.buf[:m].copy()
-        self.buf = self.buf[m:]
+        """(3, m): the first ``m`` rows' rates, a copy (the buffer is reused)."""
+        out = self.buf[:, self.start: self.start + m].copy()
+        self.start += m
         self.n -= m
         return out
 
