@@ -183,9 +183,11 @@ def numeric_times(col) -> np.ndarray | None:
         return int_column_to_numpy(col)
     if pa.types.is_string(col.type):
         t = pc.utf8_trim_whitespace(col)
-        # a failing int64 cast costs a whole pass: skip it when the first cell is no integer
+        # a failing int64 cast costs a whole pass (0.1 s a 262,144-row batch): skip it when the
+        # first cell is no integer, or a cell has a decimal point (which no int64 text has)
         first = next((v for v in t.slice(0, 64).to_pylist() if v), "")
-        for typ in ((pa.int64(), pa.float64()) if first.lstrip("+-").isdigit() else (pa.float64(),)):
+        ints = first.lstrip("+-").isdigit() and not pc.any(pc.match_substring(t, ".")).as_py()
+        for typ in ((pa.int64(), pa.float64()) if ints else (pa.float64(),)):
             try:
                 v = t.cast(typ)
             except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
@@ -249,7 +251,7 @@ def unit_from_values(v: np.ndarray) -> tuple[str, str]:
     mag = float(np.abs(fin.astype(np.float64)).max())
     d = np.diff(fin)
     d = d[d > 0]
-    step = float(np.median(d)) if len(d) else None
+    step = _median(d) if len(d) else None
     for unit, k in (("s", 1), ("ms", 10**3), ("us", 10**6), ("ns", 10**9)):
         # epoch 2000..2040, with a step that is plausible in that unit (ns since boot look like
         # epoch ms by magnitude, but step 1e7 "ms" at a time)
@@ -261,6 +263,15 @@ def unit_from_values(v: np.ndarray) -> tuple[str, str]:
         if step / SCALE[unit] <= 2.0:
             return unit, f"integer steps of {step:.6g}: {unit}"
     return "ns", f"integer steps of {step:.6g}: ns"
+
+
+def _median(d: np.ndarray) -> float:
+    """np.median of finite ``d`` (the same value: the middle one, or the mean of the middle two)
+    without np.median's NaN check, which imports numpy.ma (30 ms of a process)."""
+    n = d.size
+    part = np.partition(d, [(n - 1) // 2, n // 2])
+    lo, hi = part[(n - 1) // 2], part[n // 2]
+    return float(lo) if n % 2 else float(np.mean(np.array([lo, hi])))
 
 
 def increasing_share(v: np.ndarray) -> float:
