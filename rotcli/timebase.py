@@ -254,6 +254,18 @@ def order_track(t: np.ndarray, sort: bool = False, dedupe: str | None = None, na
     return order
 
 
+def median(v: np.ndarray) -> float:
+    """``float(np.median(v))`` of a 1-d array without NaN, to the bit, without importing
+    numpy.ma (np.median's NaN check does: 10-50 ms of a process, issue 29)."""
+    n = v.shape[0]
+    if n == 0:
+        return float("nan")
+    k = n // 2
+    if n % 2:
+        return float(np.partition(v, k)[k])
+    return float(np.mean(np.partition(v, [k - 1, k])[k - 1:k + 1]))
+
+
 def relative(t: np.ndarray, origin, kind: str) -> np.ndarray:
     """Offsets from ``origin`` as float64; exact integer subtraction for integer times."""
     if kind == "i" and t.dtype.kind == "i":

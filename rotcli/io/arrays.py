@@ -57,12 +57,35 @@ def int_column_to_numpy(col) -> np.ndarray:
 
 
 def numpy_to_arrow(arr: np.ndarray):
-    """A 1-d float32/float64 numpy array as an Arrow array sharing its memory."""
+    """A 1-d float32/float64 (or int64: row numbers, integer times) numpy array as an Arrow
+    array sharing its memory; other dtypes as float64."""
     import pyarrow as pa
 
     arr = np.ascontiguousarray(arr)
-    typ = pa.float64() if arr.dtype == np.float64 else pa.float32() if arr.dtype == np.float32 else None
+    typ = pa.float64() if arr.dtype == np.float64 else pa.float32() if arr.dtype == np.float32 else \
+        pa.int64() if arr.dtype == np.int64 else None
     if typ is None:
         arr = arr.astype(np.float64)
         typ = pa.float64()
     return pa.Array.from_buffers(typ, len(arr), [None, pa.py_buffer(arr)])
+
+
+def arrow_array(arr: np.ndarray):
+    """``pa.array(arr)`` of a 1-d numpy array, zero-copy (and without importing pandas)
+    for float64, float32 and int64; any other dtype through ``pa.array``."""
+    if arr.dtype in (np.float64, np.float32, np.int64):
+        return numpy_to_arrow(arr)
+    import pyarrow as pa
+
+    return pa.array(arr)
+
+
+def take_rows(col, rows: np.ndarray | None):
+    """``col`` (Arrow) at the row numbers ``rows`` (numpy ints); the column itself when
+    ``rows`` is None or every row in order (the whole-file track: no copy)."""
+    if rows is None:
+        return col
+    n = len(col)
+    if rows.shape[0] == n and (n == 0 or (rows[0] == 0 and rows[-1] == n - 1 and bool(np.all(np.diff(rows) == 1)))):
+        return col
+    return col.take(numpy_to_arrow(rows.astype(np.int64, copy=False)))

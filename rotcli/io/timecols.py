@@ -23,6 +23,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..errors import RotcliError, RotcliUsageError
+from ..timebase import median
 
 _WORDS = {"time", "timestamp", "timestamps", "t", "ts", "stamp", "date", "datetime", "%time", "#timestamp", "frame time", "times",
           "time_s", "#time"}
@@ -139,10 +140,11 @@ def _combined(col):
 
 def _is_iso(col) -> bool:
     import pyarrow as pa
-    import pyarrow.compute as pc
 
     if not pa.types.is_string(col.type) or len(col) == 0:
-        return False  # before combining chunks: most columns are numbers
+        return False  # before combining chunks and importing pyarrow.compute: most columns are numbers
+    import pyarrow.compute as pc
+
     col = _combined(col)
     first = next((v for v in col.slice(0, 64).to_pylist() if v and v.strip()), None)
     return bool(first and _ISO.match(first)) and bool(pc.all(pc.match_substring_regex(
@@ -171,12 +173,15 @@ def numeric_times(col) -> np.ndarray | None:
     """A time column's numbers: int64 (exact) or float64; None when it is not numbers.
     (Through the buffers: pyarrow's to_numpy would import pandas, ~0.5 s.)"""
     import pyarrow as pa
-    import pyarrow.compute as pc
 
     from .arrays import float_column_to_numpy, int_column_to_numpy
 
     if isinstance(col, pa.ChunkedArray):
         col = col.combine_chunks()
+    if pa.types.is_floating(col.type):  # no cast: it imports pyarrow.compute (0.1-0.2 s)
+        return float_column_to_numpy(col if col.type == pa.float64() else col.cast(pa.float64()))
+    import pyarrow.compute as pc
+
     if pa.types.is_timestamp(col.type):
         return int_column_to_numpy(pc.cast(pc.cast(col, pa.timestamp("ns")), pa.int64()))
     if pa.types.is_integer(col.type) and col.null_count == 0:
@@ -249,7 +254,7 @@ def unit_from_values(v: np.ndarray) -> tuple[str, str]:
     mag = float(np.abs(fin.astype(np.float64)).max())
     d = np.diff(fin)
     d = d[d > 0]
-    step = float(np.median(d)) if len(d) else None
+    step = median(d) if len(d) else None
     for unit, k in (("s", 1), ("ms", 10**3), ("us", 10**6), ("ns", 10**9)):
         # epoch 2000..2040, with a step that is plausible in that unit (ns since boot look like
         # epoch ms by magnitude, but step 1e7 "ms" at a time)

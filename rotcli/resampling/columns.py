@@ -10,6 +10,8 @@ import re
 
 import numpy as np
 
+from ..timebase import median
+
 _ANGLE_WORDS = {"roll", "pitch", "yaw", "heading", "azimuth", "bank", "bearing", "course", "angle", "euler",
                 "elevation", "tilt"}
 _NOT_ANGLE = {"rate", "rates", "velocity", "vel", "speed", "acc", "accel", "acceleration", "gyro", "dps",
@@ -242,7 +244,7 @@ def long_gap(rel_k: np.ndarray, rel_n: np.ndarray, seconds_per_unit: float, fact
     pos = d[d > 0]
     if pos.size == 0:
         return None
-    med = float(np.median(pos))
+    med = median(pos)
     k = int(np.argmax(d))
     if not d[k] > factor * med:
         return None

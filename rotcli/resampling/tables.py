@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import RotcliError, RotcliUsageError
+from ..io.arrays import arrow_array, float_column_to_numpy, int_column_to_numpy, take_rows
 from ..io.tablekinds import arrow_table
 from ..reference import resample as ref
 from ..reference.unwrap import Unwrapper, check_unwrap_spec
@@ -39,14 +40,14 @@ def _time_column(table, name):
         if col.null_count:
             i = int(np.flatnonzero(col.is_null().to_numpy(zero_copy_only=False))[0])
             raise TimeError(f"time column {name!r}: row {i + 1} has no time", i)
-        return col.cast(pa.int64()).to_numpy(), typ
+        return int_column_to_numpy(col.cast(pa.int64())), typ
     if pa.types.is_integer(typ):
         if col.null_count:
             i = int(np.flatnonzero(col.is_null().to_numpy(zero_copy_only=False))[0])
             raise TimeError(f"time column {name!r}: row {i + 1} has no time", i)
-        return col.cast(pa.int64()).to_numpy(), typ
-    if pa.types.is_floating(typ):
-        return col.cast(pa.float64()).to_numpy(zero_copy_only=False), typ
+        return int_column_to_numpy(col), typ
+    if pa.types.is_floating(typ):  # through the buffers: to_numpy imports pandas (0.4 s, #29)
+        return float_column_to_numpy(col if typ == pa.float64() else col.cast(pa.float64())), typ
     raise TimeError(
         f"time column {name!r} is not numeric (type {typ}); give a column of numbers "
         "(seconds, nanoseconds, ...) with --time"
@@ -281,10 +282,12 @@ def resample_table(
             continue
         parts = [p[name] for p in pieces]
         if isinstance(parts[0], np.ndarray):
-            arr = pa.array(np.concatenate(parts))
-            if name == time:
-                arr = arr.cast(pa.int64()).cast(t_type) if is_ts else arr.cast(t_type, safe=False)
-            elif name in names and pa.types.is_floating(table.column(name).type):
+            arr = arrow_array(parts[0] if len(parts) == 1 else np.concatenate(parts))
+            if name == time:  # a cast only where the type differs: it imports pyarrow.compute
+                arr = arr.cast(pa.int64()).cast(t_type) if is_ts else arr if arr.type == t_type else \
+                    arr.cast(t_type, safe=False)
+            elif name in names and pa.types.is_floating(table.column(name).type) and \
+                    arr.type != table.column(name).type:
                 arr = arr.cast(table.column(name).type, safe=False)
             cols[name] = arr
         else:
@@ -342,7 +345,9 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
                                lambda q, d, f, r: _from_quat(q, d, conv, f, r), plans.drop_reference)
     if plans.rates is not None:
         res.update(plans.rates.track(tt, nt, inputs, plans, conv, method, extrapolate, gap, where))
-    idx, frac, prev, outside, rel_k = _segments(tt, nt, kind)
+    others = [c for c in table.column_names if c != time and c not in plans.owned and c not in time_parts]
+    if others or any(g[2] == g[1] and g[1].kind == "euler" for g in plans.groups):
+        idx, frac, prev, outside, rel_k = _segments(tt, nt, kind)  # 0.15 s at 1e6 samples: only when used
     for (cols, src, gdst, out_names, _), out, vals in zip(plans.groups, outs, inputs):
         if out is None:  # the dropped reference
             continue
@@ -361,9 +366,7 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
                 res[name] = np.ascontiguousarray(out[:, j])
     import pyarrow as pa
 
-    for c in table.column_names:
-        if c == time or c in plans.owned or c in time_parts:
-            continue
+    for c in others:
         col = table.column(c)
         rule = rules.get(c)
         r = None
@@ -394,6 +397,8 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
 def _float_values(col, rows) -> np.ndarray:
     import pyarrow as pa
 
+    if pa.types.is_floating(col.type) or pa.types.is_integer(col.type):  # no pandas import (#29)
+        return float_column_to_numpy(take_rows(col, rows))
     arr = col.take(pa.array(rows)) if rows is not None else col
     try:
         out = arr.to_numpy(zero_copy_only=False)
