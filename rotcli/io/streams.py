@@ -142,8 +142,10 @@ class LineStream(io.RawIOBase):
             raw_whole = whole
             if self._eof and not self._pending and whole and not whole.endswith(b"\n"):
                 self.tail = whole[whole.rfind(b"\n") + 1:].decode("utf-8", errors="replace").rstrip("\r")
+            lines = None  # line ends of raw_whole, counted once
             if whole and self.regular:
                 self._check_regular(whole)
+                lines = self._lines
             if whole and self._transform is not None:
                 n = len(whole)
                 whole = self._transform(whole)
@@ -151,15 +153,22 @@ class LineStream(io.RawIOBase):
                     self.regular = False  # a comment line was dropped
             if raw_whole:
                 self.recent = (self.recent + [(self._line, raw_whole, whole)])[-4:]
-                self._line += raw_whole.count(b"\n")
+                self._line += raw_whole.count(b"\n") if lines is None else lines
             self._out = whole
             if self._eof and not self._carry and not self._pending and not self._out:
                 return
 
     def _check_regular(self, block: bytes) -> None:
-        self._lines = block.count(b"\n")
-        if b'"' in block or b"\n\n" in block or b"\n\r\n" in block or (self._last == b"\n" and block[:1] in b"\r\n"):
-            self.regular = False
+        """Line ends counted, and regular = False at a quote or a blank line (issue 29: with
+        NumPy, not bytes.count and two-byte searches, which took 0.2 s of CPU a 1e6-row CSV
+        on the reader's thread, holding the GIL)."""
+        import numpy as np
+
+        nl = np.frombuffer(block, dtype=np.uint8) == 10
+        self._lines = int(np.count_nonzero(nl))
+        if b'"' in block or (self._last == b"\n" and block[:1] in b"\r\n") or \
+                bool(np.logical_and(nl[1:], nl[:-1]).any()) or (b"\r" in block and b"\n\r\n" in block):
+            self.regular = False  # a quote may hide a line end; "\n\n", "\n\r\n": blank lines
         self._last = block[-1:]
 
     def readinto(self, b):
