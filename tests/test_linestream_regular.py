@@ -65,3 +65,14 @@ def test_stream_line_numbers_through_blocks(monkeypatch):
         assert out == data
         assert s.regular is regular
         assert s._line == 2 + data.count(b"\n")
+
+
+def test_mmap_threshold_above_the_read_blocks():
+    """steady_heap's glibc mmap threshold leaves the text reader's blocks (BLOCK bytes plus
+    the carried part line, and their copies) on the heap, where their pages are reused: at
+    1 MiB each one was mapped and faulted in afresh (220,000 page faults a 1e6-row CSV
+    convert against 132,000).  Planted bug: MMAP_THRESHOLD = 1 << 20 fails this."""
+    from rotcli.io import readahead, streams
+
+    assert readahead.MMAP_THRESHOLD >= 2 * streams.BLOCK
+    assert readahead.MMAP_THRESHOLD <= 4 << 20  # the peak RSS of a 5e6-row convert grew with it

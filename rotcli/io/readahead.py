@@ -60,6 +60,7 @@ def read_ahead(items: Iterable[T], depth: int = 1) -> Iterator[T]:
 
 
 _STEADY = []
+MMAP_THRESHOLD = 2 << 20  # glibc's M_MMAP_THRESHOLD while streaming (steady_heap)
 
 
 def steady_heap() -> None:
@@ -69,7 +70,10 @@ def steady_heap() -> None:
     - glibc raises its mmap threshold each time a large block is freed, so after the first
       chunk every NumPy temporary of a chunk (megabytes each, on the reader's, the main and
       the writer's threads, each with its own arena) came from heaps that keep the memory.
-      The threshold is fixed at 1 MiB (blocks above it are mapped and returned when freed).
+      The threshold is fixed at 2 MiB (blocks above it are mapped and returned when freed).
+      At 1 MiB the text reader's 1 MiB blocks (and their copies) were mapped too, each page
+      faulted in afresh: 220,000 page faults a 1e6-row CSV convert against 132,000, 1.0 s of
+      system time against 0.6 (issue 29), for 10 MB more peak RSS at 5e6 rows.
     - Arrow's buffers go to its jemalloc pool where pyarrow has one and the user has not
       chosen one (ARROW_DEFAULT_MEMORY_POOL): mimalloc, the default, kept more of the freed
       chunks.  Buffers already made stay with the pool that made them.
@@ -86,7 +90,7 @@ def steady_heap() -> None:
         import ctypes
 
         if sys.platform.startswith("linux"):
-            ctypes.CDLL(None).mallopt(-3, 1 << 20)  # M_MMAP_THRESHOLD (also stops its adjustment)
+            ctypes.CDLL(None).mallopt(-3, MMAP_THRESHOLD)  # M_MMAP_THRESHOLD (also stops its adjustment)
     except (OSError, AttributeError, ValueError):
         pass
     if "ARROW_DEFAULT_MEMORY_POOL" not in os.environ:
