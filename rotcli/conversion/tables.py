@@ -8,7 +8,7 @@ sign and row counts of each group across batches, so the CLI can stream a file t
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
@@ -18,6 +18,7 @@ from ..io.arrays import float_column_to_numpy, numpy_to_arrow
 from ..io.tablekinds import arrow_table, is_table
 from ..specs import Spec, parse_spec
 from .arrays import Converter, Track, convert_array
+from .scratch import Scratch
 
 _QUAT = parse_spec("quat")
 
@@ -35,6 +36,7 @@ class GroupPlan:
     dst: Spec | None = None  # the output spec of this group
     unwrap: Unwrapper | None = None  # continuous angles across batches (--unwrap)
     out_track: Track | None = None  # the output pass of cleaned rotations (rotcli.clean)
+    scratch: Scratch = field(default_factory=Scratch)  # rows and outputs reused across chunks (#29)
 
 
 def _unwrapper(dst: Spec):
@@ -217,9 +219,10 @@ class TableConverter:
             else:
                 a, where = self.group_input(batch, p)
                 gimbal = p.track.n_gimbal
+                out, status = p.scratch.outputs(a, p.dst.ncols, self.converter.dtype)
                 res = self.converter.convert_chunk(
                     a, p.src, p.dst, sign=self.sign, strict=self.strict, track=p.track, where=where,
-                    frame=self.frame,
+                    frame=self.frame, out=out, status=status,
                 )
                 vals = res.values
             if p.unwrap is not None:
@@ -233,7 +236,8 @@ class TableConverter:
                     p.track.n_gimbal = gimbal
                 vals = p.unwrap(vals, ok)
             for j, name in enumerate(p.out_names):
-                produced[name] = numpy_to_arrow(vals[:, j])
+                col = vals[:, j]  # copied out: vals may be the group's scratch, reused next chunk
+                produced[name] = numpy_to_arrow(col.copy() if col.flags.c_contiguous else col)
         if self.positions:  # the same frame on the positions (rotcli/frames/positions.py)
             from ..reference.positions import move_positions
 
@@ -256,7 +260,9 @@ class TableConverter:
         """(the group's (n, k) float64 values, the prefix of its messages)."""
         # float64 whatever the precision: the Converter casts, after bringing the
         # scale-free kinds (quaternions, matrices) into single precision's range
-        a = np.empty((batch.num_rows, len(p.columns)), dtype=np.float64)
+        a = p.scratch.rows(batch.num_rows, len(p.columns))
+        if a is None:
+            a = np.empty((batch.num_rows, len(p.columns)), dtype=np.float64)
         for j, c in enumerate(p.columns):
             a[:, j] = _float_column(batch, c)
         where = f"{self.source_name}: " if self.source_name else ""
