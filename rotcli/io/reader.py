@@ -11,6 +11,7 @@ from .options import ReadOptions, format_from_path, normalise_format
 from .streams import LineStream, cr_only_lines, make_transform, open_binary, refuse_binary, short
 from .packed import INNER, Packed, Splitter, detect, header_datatype
 from .textscan import WHITESPACE, Header, delimiter_name, parse_delimiter, scan_header, split_line
+from .utf8cells import check_utf8, text_column
 
 
 _SAMPLE = 1 << 18  # first read; grown while the header region does not fit
@@ -68,6 +69,7 @@ class TableSource:
         self.warnings: list[str] = []  # found while reading (a cut-off last line, skipped lines)
         self.renamed: dict = {}  # de-duplicated column name -> its name in the file
         self._stream = None
+        self._numbers = set()  # columns read as numbers: their UTF-8 checked only where a parse fails
         self._closable = []
         self._started = False
         if opts.chunk_rows is None or int(opts.chunk_rows) < 1:
@@ -233,6 +235,8 @@ class TableSource:
         missing = [c for c in numeric if c not in self.columns]
         if missing:
             raise RotcliError(f"{self.name}: no column {missing[0]!r}")
+        if self.format != "parquet" and self._splitter is None:
+            self._numbers = set(numeric) & set(self.header.names)  # UTF-8 checked only if the parse fails
         reb = _Rebatcher(self.opts.chunk_rows)
         done = 0
         schema = None
@@ -293,7 +297,12 @@ class TableSource:
     def _numeric(self, table, numeric, row_offset):
         for c in numeric:
             i = table.schema.get_field_index(c)
-            arr = parse_float_column(table.column(i), c, self.name, row_offset, where=self.where)
+            try:
+                arr = parse_float_column(table.column(i), c, self.name, row_offset, where=self.where)
+            except Exception:  # a cell not UTF-8 is named as such first (its check was left for now)
+                if c in self._numbers:
+                    check_utf8(table.column(i), c, self.name, self.where, row_offset)
+                raise
             table = table.set_column(i, c, arr)
         return table
 
@@ -374,25 +383,16 @@ class TableSource:
         return f"data row {row}" + (f" (line {line})" if line is not None else "")
 
     def _utf8(self, batch, rows_before: int):
-        """Binary cells -> UTF-8 strings; invalid UTF-8 is an error naming the row and column."""
+        """Binary cells -> UTF-8 strings; invalid UTF-8 is an error naming the row and column.
+        Columns read as numbers are checked only where their parse fails (io/utf8cells.py)."""
         import pyarrow as pa
 
         cols = []
         for name, col in zip(batch.schema.names, batch.columns):
             try:  # the same buffers typed as text, validated (no pyarrow.compute import)
-                text = pa.Array.from_buffers(pa.string(), len(col), col.buffers(), col.null_count, col.offset)
-                text.validate(full=True)
-                cols.append(text)
+                cols.append(text_column(col, check=name not in self._numbers))
             except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
-                for k, v in enumerate(col.to_pylist()):
-                    try:
-                        v.decode("utf-8")
-                    except UnicodeDecodeError as exc:
-                        raise RotcliError(
-                            f"{self.name}: {self.where(rows_before + k + 1)}, column {_clip(name)!r}: "
-                            f"not UTF-8 text (byte 0x{v[exc.start]:02x} at {_clip(repr(v), 60)}); "
-                            "save the file as UTF-8 (iconv -f LATIN1 -t UTF-8)"
-                        ) from None
+                check_utf8(col, name, self.name, self.where, rows_before)
                 raise
         return pa.RecordBatch.from_arrays(cols, names=batch.schema.names)
 
