@@ -109,5 +109,25 @@ def test_parquet_resample_imports_no_pandas(tmp_path):
     np.testing.assert_allclose(np.abs(np.einsum("ij,ij->i", gq, q)), 1.0, rtol=0, atol=1e-12)
 
 
+def test_float_values_of_integer_columns_as_numpy():
+    """The other columns' values as float64, as numpy's astype gives them: int64 beyond
+    2**53 rounded (Arrow's cast refuses those), unsigned, nulls as NaN, rows permuted and
+    whole.  Planted bug: integers through float_column_to_numpy (Arrow's safe cast) fails
+    this with ArrowInvalid."""
+    from rotcli.resampling.tables import _float_values
+
+    rng = np.random.default_rng(2)
+    big = 2**62 + rng.integers(0, 10**6, N)
+    perm = rng.permutation(N)
+    cases = [pa.chunked_array([big[:600], big[600:]]), pa.chunked_array([rng.integers(0, 2**63, N, dtype=np.uint64)]),
+             pa.chunked_array([rng.integers(-5, 5, N).astype(np.int32)]),
+             pa.chunked_array([pa.array([1, None, 3] * 500, pa.int64())])]
+    for col in cases:
+        want = np.array([np.nan if v is None else float(v) for v in col.to_pylist()])  # correctly rounded
+        for rows in (None, np.arange(N), perm):
+            got = _float_values(col, rows)
+            np.testing.assert_array_equal(got, want if rows is None else want[rows])
+
+
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(pytest.main([__file__, "-q"]))

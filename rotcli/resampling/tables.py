@@ -397,8 +397,10 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
 def _float_values(col, rows) -> np.ndarray:
     import pyarrow as pa
 
-    if pa.types.is_floating(col.type) or pa.types.is_integer(col.type):  # no pandas import (#29)
+    if pa.types.is_floating(col.type):  # through the buffers: to_numpy imports pandas (#29)
         return float_column_to_numpy(take_rows(col, rows))
+    if pa.types.is_signed_integer(col.type) and col.null_count == 0:  # as numpy rounds (Arrow's cast
+        return int_column_to_numpy(take_rows(col, rows)).astype(np.float64)  # refuses beyond 2**53)
     arr = col.take(pa.array(rows)) if rows is not None else col
     try:
         out = arr.to_numpy(zero_copy_only=False)
