@@ -42,7 +42,7 @@ def test_convert_angvel_imports_no_pandas_or_numpy_ma(tmp_path):
 def test_median_of_steps_is_numpys():
     """timecols._median (np.partition) is np.median's value, floats and int64 of any size, odd
     and even counts.  Planted bug: the upper middle alone for even counts fails this."""
-    from rotcli.io.timecols import _median
+    from rotcli.timebase import median as _median
 
     rng = np.random.default_rng(7)
     for k in range(600):
