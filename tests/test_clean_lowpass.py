@@ -67,7 +67,9 @@ def test_never_leaves_the_group_and_is_bi_invariant():
     to 1e-12 rad for constant G, H (the charts move with the track, so no frame is special)."""
     n, fs = 9000, 200.0
     t = np.arange(n) / fs
-    q = wander(n, RNG, step=0.01)
+    # its own generator: drawn from the shared RNG, the track depended on which tests ran before it
+    # on the same xdist worker, and a third of the draws wander less than the 1 rad asked below
+    q = wander(n, np.random.default_rng(1), step=0.01)
     out = rotcli.lowpass(t, q, 5.0, 4)
     assert np.abs(np.linalg.norm(out, axis=1) - 1).max() <= 4.5e-16
     g, h = Rotation.random(2, random_state=5)
