@@ -37,8 +37,11 @@ def as_quats(q, where: str = "quats") -> tuple[np.ndarray, np.ndarray]:
     with np.errstate(invalid="ignore", over="ignore"):
         nrm = np.sqrt(np.einsum("ij,ij->i", a, a))
         valid = np.isfinite(nrm) & (nrm > 0)
-    a[valid] /= nrm[valid, None]
-    a[~valid] = np.nan
+    if valid.all():  # the same divisions as a[valid] /= nrm[valid], without the fancy-index copies (5x)
+        a /= nrm[:, None]
+    else:
+        np.divide(a, nrm[:, None], out=a, where=valid[:, None])
+        a[~valid] = np.nan
     return a, valid
 
 
@@ -123,33 +126,43 @@ def _top_eigvec(k: np.ndarray, ref: np.ndarray) -> np.ndarray:
     POWER_TOL (wide windows, ties) are solved by ``numpy.linalg.eigh`` instead; a smoothing
     window of nearby rotations converges in a few steps, about 50x faster than eigh."""
     # every sum written out in a fixed order (no einsum or norm reductions, whose SIMD paths
-    # depend on the arrays' alignment): the same bits for every chunking of a stream
-    flat = k.reshape(k.shape[0], 16)
+    # depend on the arrays' alignment): the same bits for every chunking of a stream.  The
+    # operations are those of the plain expressions (c00 x0 + c01 x1 + c02 x2 + c03 x3, each
+    # product and sum rounded in that order), written into buffers (no temporaries)
+    m = k.shape[0]
+    flat = k.reshape(m, 16)
     c = [[np.ascontiguousarray(flat[:, 4 * max(i, j) + min(i, j)]) for j in range(4)] for i in range(4)]
-
-    def matvec(x):  # x, the result: 4 contiguous columns
-        return [c[i][0] * x[0] + c[i][1] * x[1] + c[i][2] * x[2] + c[i][3] * x[3] for i in range(4)]
-
-    def norm(x):
-        return np.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3])
-
-    v0 = np.array(ref, dtype=np.float64)
-    v0[norm(v0.T) == 0] = (1.0, 0.0, 0.0, 0.0)
-    v = list(np.ascontiguousarray(v0.T))
-    n0 = norm(v)
-    v = [x / n0 for x in v]
+    v = np.ascontiguousarray(np.array(ref, dtype=np.float64).T)  # (4, m): rows x0..x3
+    u, tmp, acc = np.empty_like(v), np.empty(m), np.empty(m)
+    _sumsq(v, acc, tmp)
+    v[:, acc == 0] = np.array([[1.0], [0.0], [0.0], [0.0]])
+    _sumsq(v, acc, tmp)
+    np.sqrt(acc, out=acc)
+    v /= acc
     with np.errstate(invalid="ignore", divide="ignore"):
-        for _ in range(POWER_STEPS):
-            u = matvec(v)
-            nu = norm(u)
-            u = [x / nu for x in u]
-            step = norm([a - b for a, b in zip(u, v)])
-            v = u
-        kv = matvec(v)
+        for it in range(POWER_STEPS):
+            _matvec(c, v, u, tmp)
+            _sumsq(u, acc, tmp)
+            np.sqrt(acc, out=acc)
+            u /= acc
+            if it == POWER_STEPS - 1:  # the last step's length (the bound below)
+                np.subtract(u, v, out=v)
+                _sumsq(v, acc, tmp)
+                step = np.sqrt(acc)
+            u, v = v, u
+        kv = np.empty_like(v)
+        _matvec(c, v, kv, tmp)
         rho = v[0] * kv[0] + v[1] * kv[1] + v[2] * kv[2] + v[3] * kv[3]
         r = (c[0][0] + c[1][1] + c[2][2] + c[3][3] - rho) / rho
-        out = np.stack(v, axis=1)
+        out = np.ascontiguousarray(v.T)
         done = (rho > 0) & (r < 0.5) & (step * r / (1.0 - r) < POWER_TOL) & np.isfinite(out).all(axis=1)
+    return settle_eigvec(k, out, done, ref)
+
+
+def settle_eigvec(k: np.ndarray, out: np.ndarray, done: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """The power iteration's eigenvectors ``out`` (m, 4), the rows not ``done`` solved by
+    ``numpy.linalg.eigh`` of their ``k``, each signed so that its dot product with ``ref`` is >= 0
+    (the end of :func:`_top_eigvec`, and of kernels/clean.cl's window_means)."""
     if not done.all():
         _, vec = np.linalg.eigh(k[~done])
         out[~done] = vec[:, :, -1]
@@ -157,6 +170,24 @@ def _top_eigvec(k: np.ndarray, ref: np.ndarray) -> np.ndarray:
     neg = np.einsum("ij,ij->i", v, ref) < 0
     v[neg] *= -1
     return v
+
+
+def _sumsq(x, out, tmp):
+    """out = x0 x0 + x1 x1 + x2 x2 + x3 x3 (in that order) of the rows of x (4, m)."""
+    np.multiply(x[0], x[0], out=out)
+    for i in (1, 2, 3):
+        np.multiply(x[i], x[i], out=tmp)
+        out += tmp
+
+
+def _matvec(c, x, out, tmp):
+    """out[i] = c[i][0] x0 + c[i][1] x1 + c[i][2] x2 + c[i][3] x3 (in that order)."""
+    for i in range(4):
+        o = out[i]
+        np.multiply(c[i][0], x[0], out=o)
+        for j in (1, 2, 3):
+            np.multiply(c[i][j], x[j], out=tmp)
+            o += tmp
 
 
 def spread(mean: np.ndarray, q: np.ndarray, w: np.ndarray | None = None) -> tuple[float, float]:

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import RotcliError, RotcliUsageError
-from .common import _top_eigvec, as_quats, as_times, chordal_mean, spread, window_rows
+from .common import _top_eigvec, as_quats, as_times, chordal_mean, settle_eigvec, spread, window_rows
 
 GAUSS_TRUNCATE = 4.0
 ROWS_PER_PASS = 65536  # rows of K built at once (memory: 16 doubles a row)
@@ -193,21 +193,24 @@ def _window_means(t, q, ok, rows, lo, hi, kind, size, ctx=None) -> np.ndarray:
     for s in range(0, rows.shape[0], ROWS_PER_PASS):
         r = rows[s:s + ROWS_PER_PASS]
         a, b = lo[s:s + ROWS_PER_PASS], hi[s:s + ROWS_PER_PASS]
-        if ctx is None:
-            k = _window_k(t, q, ok, r, a, b, kind, size)
-        else:
-            from ..engine.clean import window_sums_cl
-
-            k = window_sums_cl(ctx, t, q, ok, r, a, b, kind == "gaussian", size)
         ref = q[r].copy()
         has = ok[r]
         if not has.all():  # a NaN centre row: sign like the window's first valid row
             for m in np.flatnonzero(~has):
                 v = np.flatnonzero(ok[a[m]:b[m]])
                 ref[m] = q[a[m] + v[0]] if v.size else 0.0
-        nothing = np.einsum("ijj->i", k) == 0
-        k[nothing] = np.eye(4)
-        res = _top_eigvec(k, ref)
+        if ctx is None:
+            k = _window_k(t, q, ok, r, a, b, kind, size)
+            nothing = np.einsum("ijj->i", k) == 0
+            k[nothing] = np.eye(4)
+            res = _top_eigvec(k, ref)
+        else:  # the sums and the power iteration in kernels/clean.cl (the same bits), eigh here
+            from ..engine.clean import window_means_cl
+
+            k, vec, done = window_means_cl(ctx, t, q, ok, r, a, b, kind == "gaussian", size, ref)
+            nothing = np.einsum("ijj->i", k) == 0
+            k[nothing] = np.eye(4)
+            res = settle_eigvec(k, vec, done, ref)
         res[nothing] = np.nan
         out[s:s + ROWS_PER_PASS] = res
     return out

@@ -1,7 +1,9 @@
-"""Dispatch of the moving chordal mean's window sums (kernels/clean.cl, docs/clean.md).
+"""Dispatch of the moving chordal mean (kernels/clean.cl, docs/clean.md).
 
-The kernel sums K = sum_j w_j q_j q_j^T over each row's window; the host (rotcli/clean/means.py)
-takes the top eigenvectors.  Double precision only: a single-precision context uses NumPy.
+``window_sums`` sums K = sum_j w_j q_j q_j^T over each row's window; ``window_means`` also runs
+the power iteration of rotcli/clean/common.py on each K (the same bits), and the host
+(rotcli/clean/means.py) solves the rows it did not prove converged with eigh.  Double
+precision only: a single-precision context uses NumPy.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from ..errors import RotcliError
 from .context import DeviceContext, ProgramRef
 
 CLEAN = ProgramRef("clean.cl", "window_sums", 1, (), "clean")
+MEANS = ProgramRef("clean.cl", "window_means", 1, (), "clean")  # the same program
 _TRIU = np.array([[0, 1, 2, 3], [1, 4, 5, 6], [2, 5, 7, 8], [3, 6, 8, 9]])
 
 
@@ -36,3 +39,28 @@ def window_sums_cl(ctx: DeviceContext, t, q, ok, rows, lo, hi, gaussian: bool, s
         raise RotcliError(f"OpenCL error on {ctx.choice.label} while averaging {m} windows: {exc}; "
                           "try --device numpy") from None
     return out[:, _TRIU]
+
+
+def window_means_cl(ctx: DeviceContext, t, q, ok, rows, lo, hi, gaussian: bool, size: float, ref):
+    """((m, 4, 4) window sums K, (m, 4) power-iteration eigenvectors from ``ref`` (m, 4), (m,)
+    whether each converged provably), by the ``window_means`` kernel."""
+    m = rows.shape[0]
+    if m == 0:
+        return np.empty((0, 4, 4)), np.empty((0, 4)), np.empty(0, dtype=bool)
+    out = np.empty((m, 15), dtype=np.float64)
+    i32 = np.int32
+    try:
+        args = (ctx.in_buffer(np.ascontiguousarray(q, dtype=np.float64)),
+                ctx.in_buffer(np.ascontiguousarray(t, dtype=np.float64)),
+                ctx.in_buffer(np.ascontiguousarray(ok, dtype=i32)),
+                ctx.in_buffer(np.ascontiguousarray(rows, dtype=i32)),
+                ctx.in_buffer(np.ascontiguousarray(lo, dtype=i32)), ctx.in_buffer(np.ascontiguousarray(hi, dtype=i32)))
+        b_ref = ctx.in_buffer(np.ascontiguousarray(ref, dtype=np.float64))
+        b_out = ctx.out_buffer(out)
+        ctx.launch(ctx.kernel_of(MEANS), ctx.global_size(m), *args, i32(gaussian), np.float64(size), b_ref, b_out,
+                   i32(m))
+        ctx.read_back(b_out, out)
+    except ctx.cl.Error as exc:
+        raise RotcliError(f"OpenCL error on {ctx.choice.label} while averaging {m} windows: {exc}; "
+                          "try --device numpy") from None
+    return out[:, :10][:, _TRIU], np.ascontiguousarray(out[:, 10:14]), out[:, 14] == 1.0

@@ -183,9 +183,11 @@ def numeric_times(col) -> np.ndarray | None:
         return int_column_to_numpy(col)
     if pa.types.is_string(col.type):
         t = pc.utf8_trim_whitespace(col)
-        # a failing int64 cast costs a whole pass: skip it when the first cell is no integer
-        first = next((v for v in t.slice(0, 64).to_pylist() if v), "")
-        for typ in ((pa.int64(), pa.float64()) if first.lstrip("+-").isdigit() else (pa.float64(),)):
+        # a failing int64 cast costs a whole slow pass (0.8 s on 1e6 rows, more than the float
+        # cast): skip it when one of the first 64 cells is no integer ("0", "0.01", ...)
+        head = [v for v in t.slice(0, 64).to_pylist() if v]
+        whole = bool(head) and all(v.lstrip("+-").isdigit() for v in head)
+        for typ in ((pa.int64(), pa.float64()) if whole else (pa.float64(),)):
             try:
                 v = t.cast(typ)
             except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
