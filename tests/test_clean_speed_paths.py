@@ -40,3 +40,75 @@ def test_device_power_iteration_is_numpys_and_scipys(step, size):
     some = np.arange(0, n, 11)
     sc = np.array([_scipy_box(q, i, size) for i in some])
     assert angle_between(sc, got[some]).max() < 1e-12
+
+
+# ------------------------------------------------------------------------------ --tare streamed
+
+def _csv(path, t, q) -> str:
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    pacsv.write_csv(pa.table({"t": t, "qw": q[:, 0], "qx": q[:, 1], "qy": q[:, 2], "qz": q[:, 3]}), path)
+    return str(path)
+
+
+def _quats(res) -> np.ndarray:
+    import io
+
+    from pyarrow import csv
+
+    assert res.code == 0, res.err
+    tab = csv.read_csv(io.BytesIO(res.out))
+    return np.column_stack([tab.column(c).to_numpy() for c in ("qw", "qx", "qy", "qz")])
+
+
+@pytest.fixture(scope="module")
+def tare_track(tmp_path_factory):
+    n = 3000
+    t = np.arange(n) * 0.01
+    q = wander(n, np.random.default_rng(8), step=0.03)
+    q[[5, 2100, 2999]] = np.nan
+    return t, q, _csv(tmp_path_factory.mktemp("tare") / "t.csv", t, q)
+
+
+@pytest.mark.parametrize("window", ["20:25", "29.5:40"])
+def test_streamed_tare_against_scipy_for_every_chunk_size(tare_track, window):
+    """--tare alone streams once its window is read (rotcli/clean/streamtare.py): a window in
+    the middle of 3,000 rows (the batches before it wait, the later ones stream) and one that
+    ends after the track (everything waits): scipy's Rotation.mean of the window, then M^-1 R,
+    to 1e-12 rad, byte-identical for --chunk-rows 1,024, 1,025, 1,777 and 5,000, on both engines.
+    Planted bug caught: the batches released once the time passes START instead of END (the
+    mean of a part of the window: 0.62 rad off scipy)."""
+    from clirun import run
+
+    t, q, src = tare_track
+    start, end = (float(v) for v in window.split(":"))
+    r = Rotation.from_quat(q[np.isfinite(q).all(axis=1)], scalar_first=True)
+    tv = t[np.isfinite(q).all(axis=1)]
+    m = r[(tv >= start) & (tv <= end)].mean()
+    want = (m.inv() * r).as_quat(scalar_first=True)
+    from conftest import _opencl_device_wanted
+
+    dev = _opencl_device_wanted()
+    outs = set()
+    for device in ("numpy",) + ((str(dev),) if dev is not None else ()):
+        for cs in (1024, 1025, 1777, 5000):
+            res = run(["convert", src, "--to", "quat", "--tare", window, "--chunk-rows", str(cs), "--device", device])
+            got = _quats(res)
+            assert np.isnan(got[[5, 2100, 2999]]).all()
+            ok = np.isfinite(q).all(axis=1)
+            assert angle_between(got[ok], want).max() < 1e-12, (device, cs)
+            outs.add((device, res.out))
+    assert len({o for d, o in outs if d == "numpy"}) == 1 and len({o for d, o in outs if d != "numpy"}) <= 1
+
+
+def test_streamed_tare_window_without_rows_names_the_whole_track(tare_track):
+    """A window between two rows has no rows: the error names the whole track's span, as the
+    whole-track path did (the batches wait to the end).  Planted bug caught: the waiting
+    batches released at END without a valid row in the window (a different error, from a
+    part of the track)."""
+    from clirun import run
+
+    res = run(["convert", tare_track[2], "--to", "quat", "--tare", "10.001:10.009", "--chunk-rows", "1024"])
+    assert res.code == 1 and len(res.error_lines) == 1, res.err
+    assert f"has no rows (the track spans [0.0, {float(tare_track[0][-1])!r}]" in res.error_lines[0], res.err

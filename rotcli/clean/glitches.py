@@ -72,9 +72,11 @@ def despike(times, quats, deg_per_s) -> tuple[np.ndarray, np.ndarray, int, int |
         v, tv = q[rows], t[rows]
         lim = math.radians(limit)
         step = rotation_angle(v[:-1], v[1:]) / np.diff(tv)
-        across = rotation_angle(v[:-2], v[2:]) / (tv[2:] - tv[:-2])
-        glitch = (step[:-1] > lim) & (step[1:] > lim) & (across <= lim)
-        rejected[rows[1:-1][glitch]] = True
+        # the neighbours' agreement only where both steps are too fast (the angle of each
+        # pair is computed row by row: the same bits on any subset)
+        both = np.flatnonzero((step[:-1] > lim) & (step[1:] > lim))
+        across = rotation_angle(v[both], v[both + 2]) / (tv[both + 2] - tv[both])
+        rejected[rows[1:-1][both[across <= lim]]] = True
     q[rejected] = np.nan
     count = int(rejected.sum())
     return q, rejected, count, (int(np.flatnonzero(rejected)[0]) if count else None)

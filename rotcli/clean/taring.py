@@ -103,15 +103,31 @@ def tare(times, quats, window, mode: str = "world", up="z", weights=None):
     >>> np.round(out, 6).tolist()[2], option
     ([0.980067, 0.0, 0.0, 0.198669], '--pre')
     """
-    if mode not in MODES:
-        raise RotcliUsageError(f"--tare ...:{mode}: the mode is one of {', '.join(MODES)}", option="--tare")
+    _check_mode(mode)
     qn, _ = as_quats(quats)  # invalid rows NaN
+    inv = tare_of(times, qn, window, mode, up, weights)
+    return apply_tare(qn, inv, mode), ("--post" if mode == "body" else "--pre"), spec_text(inv)
+
+
+def tare_of(times, qn, window, mode: str = "world", up="z", weights=None) -> np.ndarray:
+    """The inverse of the tare's rotation (M, or H for ``heading``) of the rows ``qn`` (as
+    :func:`rotcli.clean.common.as_quats` gives them) in ``window``: what :func:`apply_tare`
+    applies, and the tare's ``--pre``/``--post`` spec."""
+    _check_mode(mode)
     m, _, _, _ = rotation_mean(qn, weights, times, window, option="--tare")
     if mode == "heading":
         m = heading_of(m, up)
-    inv = quat_conj(m)
+    return quat_conj(m)
+
+
+def _check_mode(mode: str) -> None:
+    if mode not in MODES:
+        raise RotcliUsageError(f"--tare ...:{mode}: the mode is one of {', '.join(MODES)}", option="--tare")
+
+
+def apply_tare(qn: np.ndarray, inv: np.ndarray, mode: str) -> np.ndarray:
+    """R' = inv R (``world``, ``heading``) or R inv (``body``), row by row (any rows of a track:
+    the same bits as the whole track's)."""
     if mode == "body":
-        out = quat_multiply(qn, np.broadcast_to(inv, qn.shape))
-    else:
-        out = quat_multiply(np.broadcast_to(inv, qn.shape), qn)
-    return out, ("--post" if mode == "body" else "--pre"), spec_text(inv)
+        return quat_multiply(qn, np.broadcast_to(inv, qn.shape))
+    return quat_multiply(np.broadcast_to(inv, qn.shape), qn)
