@@ -37,7 +37,7 @@ import numpy as np
 from ..errors import RotcliError, RotcliUsageError
 from ..reference.convert import quat_multiply
 from ..reference.resample import align_keys, quat_conj, quat_exp, quat_log, rotation_angle
-from .common import as_quats, as_times, chordal_mean, scipy_signal, uniform_rate
+from .common import _top_eigvec, as_quats, as_times, chordal_mean, scipy_signal, uniform_rate
 
 OPTION = "--smooth lowpass"
 DECAY = 1e-20  # the transient left at a block's edge, relative to the tangent's size
@@ -161,13 +161,16 @@ def lowpass(times, quats, cutoff, order: int = 2) -> np.ndarray:
     q = align_keys(q_in)
     out = np.empty_like(q)
     block = max(MIN_BLOCK, memory)
-    for s in range(0, n, block):
+    starts = list(range(0, n, block))
+    # every block's centre (chordal_mean of its rows) in one pass: the same sums, and each
+    # row of _top_eigvec is solved on its own, so the same bits as one call per block
+    ks = np.stack([np.einsum("j,ji,jk->ik", np.ones(min(n, s + block) - s), q[s:s + block], q[s:s + block])
+                   for s in starts])
+    centres = _top_eigvec(ks, q[starts])
+    for b, s in enumerate(starts):
         e = min(n, s + block)
         lo, hi = max(0, s - memory), min(n, e + memory)
-        if lo == 0 and hi == n:
-            centre = chordal_mean(q)
-        else:
-            centre = chordal_mean(q[s:e])
+        centre = chordal_mean(q) if lo == 0 and hi == n else centres[b]
         f = _chart_filter(sos, padlen, q, lo, hi, centre)
         out[s:e] = quat_multiply(np.broadcast_to(centre, (e - s, 4)), quat_exp(f[s - lo:e - lo]))
     out /= np.sqrt(np.einsum("ij,ij->i", out, out))[:, None]
