@@ -112,3 +112,20 @@ def test_streamed_tare_window_without_rows_names_the_whole_track(tare_track):
     res = run(["convert", tare_track[2], "--to", "quat", "--tare", "10.001:10.009", "--chunk-rows", "1024"])
     assert res.code == 1 and len(res.error_lines) == 1, res.err
     assert f"has no rows (the track spans [0.0, {float(tare_track[0][-1])!r}]" in res.error_lines[0], res.err
+
+
+def test_streamed_tare_holds_only_its_window_within_the_memory_budget(tare_track, monkeypatch):
+    """With memory for a part of the file only: a window near the start streams the file, a
+    window at its end is refused (one line naming the window's end), as the whole track was.
+    Planted bug caught: the upfront estimate of the whole file kept (the first refused too)."""
+    from clirun import run
+
+    monkeypatch.setenv("ROTCLI_MEMORY_AVAILABLE", "300000")
+    src = tare_track[2]
+    ok = run(["convert", src, "--to", "quat", "--tare", "0:1", "--chunk-rows", "1024"])
+    assert ok.code == 0, ok.err
+    late = run(["convert", src, "--to", "quat", "--tare", "29:30", "--chunk-rows", "1024"])
+    assert late.code == 1 and len(late.error_lines) == 1, late.err
+    assert "(up to the window's end) reads the whole file, over" in late.error_lines[0], late.err
+    whole = run(["convert", src, "--to", "quat", "--tare", "0:1", "--despike", "1e6", "--chunk-rows", "1024"])
+    assert whole.code == 1 and "reads the whole file, about" in whole.err, whole.err

@@ -42,8 +42,8 @@ def streamed_tare(stage, batches, progress, times_of):
     tare (rotcli.clean.files.ConvertStage); ``times_of(batch)``: the first batch's TrackTimes."""
     opts = stage.opts
     start, end, mode = opts.taring
-    guard = WholeFile(stage.src, "convert " + opts.describe(), "a --tare window near the track's start "
-                      "streams the rest of the file; or clean parts of the file")
+    guard = WholeFile(stage.src, "convert " + opts.describe() + " (up to the window's end)",
+                      "a --tare window near the track's start streams the rest of the file", upfront=False)
     times, held, inverses = None, [], None
     for batch in batches:
         if times is None:

@@ -84,13 +84,15 @@ def _mb(n: int) -> str:
 
 
 class WholeFile:
-    """The check for a verb that reads ``src`` whole; call it with each chunk read."""
+    """The check for a verb that reads ``src`` whole; call it with each chunk read.
+    ``upfront=False``: no estimate of the whole file first (a stage that holds only a part
+    of it, as long as it must: the chunks it holds are checked)."""
 
-    def __init__(self, src, verb: str, instead: str):
+    def __init__(self, src, verb: str, instead: str, upfront: bool = True):
         self.src, self.verb, self.instead = src, verb, instead
         self.avail = available()
         self.read = 0
-        est, how = estimate(src)
+        est, how = estimate(src) if upfront else (None, "")
         if est is not None:
             self._check(est, f"about {_mb(est)} {how}")
 
