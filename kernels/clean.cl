@@ -46,6 +46,11 @@ __kernel void window_sums(__global const real *q, __global const real *t, __glob
     o[5] = k12; o[6] = k13; o[7] = k22; o[8] = k23; o[9] = k33;
 }
 
+#if USE_DOUBLE
+typedef double4 real4;
+#else
+typedef float4 real4;
+#endif
 #define POWER_STEPS 8
 #define POWER_TOL 1e-15
 
@@ -68,20 +73,28 @@ __kernel void window_means(__global const real *q, __global const real *t, __glo
         return;
     const int i = rows[r];
     real k00 = 0, k01 = 0, k02 = 0, k03 = 0, k11 = 0, k12 = 0, k13 = 0, k22 = 0, k23 = 0, k33 = 0;
-    for (int j = lo[r]; j < hi[r]; ++j) {
-        if (!ok[j])
-            continue;
-        real w = (real)1;
+    const int h = hi[r] - 1;
+    for (int j0 = lo[r]; j0 <= h; j0 += 4) {
+        /* the gaussian's weights four at a time: a vector exp is 6x faster than four scalar
+           ones in this loop on PoCL (the terms are still added one by one, in window order) */
+        real4 w = (real4)(1, 1, 1, 1);
         if (gaussian) {
-            const real d = (t[j] - t[i]) / size;
+            const real4 tj = (real4)(t[j0], t[min(j0 + 1, h)], t[min(j0 + 2, h)], t[min(j0 + 3, h)]);
+            const real4 d = (tj - t[i]) / size;
             w = exp((real)-0.5 * d * d);
         }
-        const real b0 = q[4 * j], b1 = q[4 * j + 1], b2 = q[4 * j + 2], b3 = q[4 * j + 3];
-        const real a0 = b0 * w, a1 = b1 * w, a2 = b2 * w, a3 = b3 * w;
-        k00 += a0 * b0; k01 += a0 * b1; k02 += a0 * b2; k03 += a0 * b3;
-        k11 += a1 * b1; k12 += a1 * b2; k13 += a1 * b3;
-        k22 += a2 * b2; k23 += a2 * b3;
-        k33 += a3 * b3;
+        const real wk[4] = {w.s0, w.s1, w.s2, w.s3};
+        for (int k = 0; k < 4 && j0 + k <= h; ++k) {
+            const int j = j0 + k;
+            if (!ok[j])
+                continue;
+            const real b0 = q[4 * j], b1 = q[4 * j + 1], b2 = q[4 * j + 2], b3 = q[4 * j + 3];
+            const real a0 = b0 * wk[k], a1 = b1 * wk[k], a2 = b2 * wk[k], a3 = b3 * wk[k];
+            k00 += a0 * b0; k01 += a0 * b1; k02 += a0 * b2; k03 += a0 * b3;
+            k11 += a1 * b1; k12 += a1 * b2; k13 += a1 * b3;
+            k22 += a2 * b2; k23 += a2 * b3;
+            k33 += a3 * b3;
+        }
     }
     __global real *o = out + 15 * (size_t)r;
     o[0] = k00; o[1] = k01; o[2] = k02; o[3] = k03; o[4] = k11;

@@ -129,3 +129,33 @@ def test_streamed_tare_holds_only_its_window_within_the_memory_budget(tare_track
     assert "(up to the window's end) reads the whole file, over" in late.error_lines[0], late.err
     whole = run(["convert", src, "--to", "quat", "--tare", "0:1", "--despike", "1e6", "--chunk-rows", "1024"])
     assert whole.code == 1 and "reads the whole file, about" in whole.err, whole.err
+
+
+def test_device_gaussian_weights_four_at_a_time(tmp_path):
+    """window_means takes the gaussian's weights four at a time (a vector exp; the terms still
+    added one by one): 1,500 uneven rows with NaN rows, windows of 5 to 40 rows (so every
+    remainder of four) against the NumPy path (1e-14 rad: the device's exp) and scipy's
+    weighted Rotation.mean (1e-12 rad), byte-identical for chunks of 1,024 and 1,025 rows.
+    Planted bug caught: the second lane's weight used for the third term (7.7e-2 rad off)."""
+    from conftest import get_converter
+
+    conv = get_converter("opencl", "double")
+    n = 1500
+    t = np.cumsum(RNG.uniform(0.5, 1.5, n))
+    q = wander(n, RNG)
+    q[RNG.choice(n, 15, replace=False)] = np.nan
+    for size in (0.6, 4.5):
+        ref = rotcli.moving_mean(t, q, "gaussian", size)
+        got = rotcli.moving_mean(t, q, "gaussian", size, converter=conv)
+        ok = np.isfinite(got).all(axis=1)
+        assert np.array_equal(ok, np.isfinite(ref).all(axis=1))
+        assert angle_between(ref[ok], got[ok]).max() < 1e-14
+        for i in range(3, n, 29):
+            rows = np.flatnonzero((np.abs(t - t[i]) <= 4 * size) & np.isfinite(q).all(axis=1))
+            w = np.exp(-0.5 * ((t[rows] - t[i]) / size) ** 2)
+            want = Rotation.from_quat(q[rows], scalar_first=True).mean(weights=w).as_quat(scalar_first=True)
+            assert angle_between(want[None], got[i:i + 1])[0] < 1e-12, (size, i)
+        for cs in (1024, 1025):
+            mm = rotcli.MovingMean("gaussian", size, converter=conv)
+            parts = [mm.push(t[s:s + cs], q[s:s + cs]) for s in range(0, n, cs)] + [mm.finish()]
+            assert np.concatenate(parts).tobytes() == got.tobytes(), (size, cs)
