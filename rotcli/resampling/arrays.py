@@ -92,7 +92,7 @@ def _to_quat(values: np.ndarray, src: Spec, conv) -> tuple[np.ndarray, np.ndarra
                 nrm_o[ok] = big[ok] * np.sqrt(np.einsum("ij,ij->i", qs, qs))
                 nrm[odd] = nrm_o
             valid = np.isfinite(nrm) & (nrm > 0)
-        return valid, q[valid] / nrm[valid, None]
+        return valid, (q / nrm[:, None] if valid.all() else q[valid] / nrm[valid, None])
     res = conv.convert_array(np.asarray(values, dtype=np.float64), src, _QUAT)
     valid = ~res.invalid
     q = np.asarray(res.values[valid], dtype=np.float64)
