@@ -103,21 +103,66 @@ def lift(u: np.ndarray) -> np.ndarray:
     return np.where((m != 0)[:, None], (norm + 2 * math.pi * m)[:, None] * unit, u)
 
 
-def _chart_filter(sos, padlen, q, lo, hi, centre):
-    """Filtered rotations of rows lo..hi-1 of aligned q in the chart at ``centre``."""
+GROUP = 64  # blocks of one shape filtered in one call (memory: GROUP x window x 4 doubles)
+
+
+def _charts_filter(sos, padlen, q, geo, blocks):
+    """The filtered tangents of ``blocks`` [(s, e, lo, hi, centre)], all of one window length
+    hi - lo, in one pass each step (every step works row by row, and sosfiltfilt filters
+    each signal on its own: the same bits as one block at a time); (s, e, lo, F) each, or
+    the first distortion (block index in ``blocks``, row, lifted tangent) as the error's."""
     signal = scipy_signal()
-    u = lift(quat_log(quat_multiply(quat_conj(np.broadcast_to(centre, (hi - lo, 4))), q[lo:hi])))
-    step = 2.0 * np.sqrt(np.einsum("ij,ij->i", np.diff(u, axis=0), np.diff(u, axis=0)))
-    geo = rotation_angle(q[lo:hi - 1], q[lo + 1:hi])
-    bad = np.flatnonzero(step > DISTORTION * geo + 1e-9)
-    if bad.size:
-        j = lo + int(bad[0]) + 1
-        raise RotcliError(
-            f"{OPTION}: row {j + 1} is too far from its chart's centre ({math.degrees(2 * np.linalg.norm(u[bad[0] + 1])):.0f}"
-            " degrees about a changing axis) within the filter's memory; raise the cutoff, lower the order, "
-            "or filter shorter pieces of the track"
-        )
-    return signal.sosfiltfilt(sos, u, axis=0, padlen=min(padlen, hi - lo - 1))
+    length = blocks[0][3] - blocks[0][2]
+    idx = np.array([b[2] for b in blocks])[:, None] + np.arange(length)
+    conj = np.stack([quat_conj(np.asarray(b[4])) for b in blocks])
+    u = quat_log(quat_multiply(np.broadcast_to(conj[:, None, :], idx.shape + (4,)), q[idx]))
+    for k in range(len(blocks)):
+        u[k] = lift(u[k])
+    du = np.diff(u, axis=1)
+    step = 2.0 * np.sqrt(np.einsum("...j,...j->...", du, du))
+    bad = step > DISTORTION * geo[idx[:, :-1]] + 1e-9
+    if bad.any():
+        k = int(np.flatnonzero(bad.any(axis=1))[0])
+        i = int(np.flatnonzero(bad[k])[0])
+        return None, (k, blocks[k][2] + i + 1, u[k, i + 1])
+    f = signal.sosfiltfilt(sos, u, axis=1, padlen=min(padlen, length - 1))
+    return f, None
+
+
+def _too_far(j, u):
+    return RotcliError(
+        f"{OPTION}: row {j + 1} is too far from its chart's centre ({math.degrees(2 * np.linalg.norm(u)):.0f}"
+        " degrees about a changing axis) within the filter's memory; raise the cutoff, lower the order, "
+        "or filter shorter pieces of the track"
+    )
+
+
+def _filter_blocks(sos, padlen, q, plan, out):
+    """Every block of ``plan`` [(s, e, lo, hi, centre)] filtered in its chart, written into
+    ``out``; blocks of the same shape go together, a distortion is the first block's error."""
+    geo = rotation_angle(q[:-1], q[1:])
+    shapes: dict = {}
+    for b, item in enumerate(plan):
+        shapes.setdefault((item[3] - item[2], item[0] - item[2], item[1] - item[0]), []).append(b)
+    done, first = [], None
+    for members in shapes.values():
+        for g in range(0, len(members), GROUP):
+            part = members[g:g + GROUP]
+            f, err = _charts_filter(sos, padlen, q, geo, [plan[b] for b in part])
+            if err is not None:  # the error of the first block (in the track's order) that has one
+                here = (part[err[0]],) + err[1:]
+                first = here if first is None or here[0] < first[0] else first
+                continue
+            done.append((part, f))
+    if first is not None:
+        raise _too_far(first[1], first[2])
+    for part, f in done:
+        s0, e0, lo0 = plan[part[0]][:3]
+        cen = np.stack([plan[b][4] for b in part])
+        sel = f[:, s0 - lo0:e0 - lo0]
+        res = quat_multiply(np.broadcast_to(cen[:, None, :], sel.shape[:2] + (4,)), quat_exp(sel))
+        for k, b in enumerate(part):
+            out[plan[b][0]:plan[b][1]] = res[k]
 
 
 def lowpass(times, quats, cutoff, order: int = 2) -> np.ndarray:
@@ -167,12 +212,12 @@ def lowpass(times, quats, cutoff, order: int = 2) -> np.ndarray:
     ks = np.stack([np.einsum("j,ji,jk->ik", np.ones(min(n, s + block) - s), q[s:s + block], q[s:s + block])
                    for s in starts])
     centres = _top_eigvec(ks, q[starts])
+    plan = []
     for b, s in enumerate(starts):
         e = min(n, s + block)
         lo, hi = max(0, s - memory), min(n, e + memory)
-        centre = chordal_mean(q) if lo == 0 and hi == n else centres[b]
-        f = _chart_filter(sos, padlen, q, lo, hi, centre)
-        out[s:e] = quat_multiply(np.broadcast_to(centre, (e - s, 4)), quat_exp(f[s - lo:e - lo]))
+        plan.append((s, e, lo, hi, chordal_mean(q) if lo == 0 and hi == n else centres[b]))
+    _filter_blocks(sos, padlen, q, plan, out)
     out /= np.sqrt(np.einsum("ij,ij->i", out, out))[:, None]
     out[np.einsum("ij,ij->i", out, q_in) < 0] *= -1
     return out
