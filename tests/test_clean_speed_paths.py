@@ -159,3 +159,86 @@ def test_device_gaussian_weights_four_at_a_time(tmp_path):
             mm = rotcli.MovingMean("gaussian", size, converter=conv)
             parts = [mm.push(t[s:s + cs], q[s:s + cs]) for s in range(0, n, cs)] + [mm.finish()]
             assert np.concatenate(parts).tobytes() == got.tobytes(), (size, cs)
+
+
+# ------------------------------------------------------------------------------ --despike streamed
+
+def _oracle_glitches(t, q, limit_deg):
+    """Row i is a glitch when both steps from its nearest valid rows are too fast and the
+    neighbours agree (docs/clean.md), with scipy's rotation angles, row by row."""
+    ok = np.flatnonzero(np.isfinite(q).all(axis=1))
+    r = Rotation.from_quat(q[ok], scalar_first=True)
+    lim = np.radians(limit_deg)
+    out = np.zeros(len(t), dtype=bool)
+    for j in range(1, len(ok) - 1):
+        a, b, c = ok[j - 1], ok[j], ok[j + 1]
+        s1 = (r[j - 1].inv() * r[j]).magnitude() / (t[b] - t[a])
+        s2 = (r[j].inv() * r[j + 1]).magnitude() / (t[c] - t[b])
+        across = (r[j - 1].inv() * r[j + 1]).magnitude() / (t[c] - t[a])
+        out[b] = s1 > lim and s2 > lim and across <= lim
+    return out
+
+
+@pytest.fixture(scope="module")
+def spiky(tmp_path_factory):
+    """3,000 rows, two groups: glitches of 45 to 180 degrees planted in every 7th row (first
+    group) and every 11th (second), NaN rows beside some of them, 30% sign flips."""
+    rng = np.random.default_rng(31)
+    n = 3000
+    t = np.cumsum(rng.uniform(0.008, 0.012, n))
+    groups = []
+    for every, off in ((7, 3), (11, 5)):
+        q = wander(n, rng, step=0.004)
+        rows = np.arange(off, n - 1, every)
+        bad = Rotation.from_rotvec(rng.normal(size=(rows.size, 3)))
+        ang = rng.uniform(np.radians(45), np.pi, rows.size)
+        bad = Rotation.from_rotvec(bad.as_rotvec() / np.linalg.norm(bad.as_rotvec(), axis=1)[:, None] * ang[:, None])
+        q[rows] = (Rotation.from_quat(q[rows], scalar_first=True) * bad).as_quat(scalar_first=True)
+        q[rows[::13] + 1] = np.nan
+        groups.append(q)
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    cols = {"t": t}
+    for prefix, q in zip(("", "b_"), groups):
+        cols.update({f"{prefix}{c}": q[:, j] for j, c in enumerate(("qw", "qx", "qy", "qz"))})
+    path = tmp_path_factory.mktemp("spiky") / "s.csv"
+    pacsv.write_csv(pa.table(cols), path)
+    return t, groups, str(path)
+
+
+def test_streamed_despike_is_the_whole_tracks_for_every_chunk_size(spiky):
+    """--despike alone streams (rotcli/clean/streamspike.py): on two groups with planted
+    glitches and NaN rows beside some, the rejected rows (--mark) are the oracle's (scipy's
+    angles, row by row) exactly, the other rows are the input's rotations (1e-15 rad), the
+    warning counts and names the first glitch, and the output is byte-identical for
+    --chunk-rows 1,024, 1,025, 1,777 and 5,000.  Planted bug caught: a batch's last valid row
+    decided without its right neighbour (a glitch at a chunk's end kept: the outputs of the
+    chunk sizes differ)."""
+    import io
+
+    from pyarrow import csv
+
+    from clirun import run
+
+    t, groups, src = spiky
+    outs = set()
+    for cs in (1024, 1025, 1777, 5000):
+        res = run(["convert", src, "--to", "quat", "--despike", "300", "--mark", "--chunk-rows", str(cs),
+                   "--device", "numpy"])
+        assert res.code == 0, res.err
+        outs.add(res.out)
+    assert len(outs) == 1
+    tab = csv.read_csv(io.BytesIO(res.out))
+    for prefix, q in zip(("", "b_"), groups):
+        want = _oracle_glitches(t, q, 300)
+        marks = np.array(tab.column(f"{prefix}mark").to_pylist())
+        assert np.array_equal(marks == "rejected", want)
+        assert np.array_equal(marks == "gap", ~np.isfinite(q).all(axis=1))
+        got = np.column_stack([tab.column(f"{prefix}{c}").to_numpy() for c in ("qw", "qx", "qy", "qz")])
+        keep = marks == "key"
+        assert np.isnan(got[~keep]).all()
+        assert angle_between(got[keep], q[keep]).max() < 1e-15
+        first = int(np.flatnonzero(want)[0])
+        assert f"{int(want.sum())} row(s) rejected as single-sample glitches (first: row {first + 1}, " \
+               f"time {float(t[first])!r})" in res.err, res.err

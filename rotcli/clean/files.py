@@ -23,6 +23,7 @@ from ..errors import RotcliError, RotcliUsageError
 from ..io.budget import WholeFile
 from ..io.timecols import parse_time_option, resolve, to_seconds_scale
 from .means import MovingMean
+from .streamspike import only_despike, streamed_despike
 from .streamtare import only_tare, streamed_tare
 from .track import TrackResult, clean_track, keep_missing
 
@@ -158,9 +159,10 @@ class ConvertStage:
         batches may be cut differently)."""
         if self.opts.streams:
             yield from self._streamed(batches, progress)
-        elif only_tare(self.opts):  # --tare alone streams once its window is read (streamtare.py)
-            for item in streamed_tare(self, batches, progress,
-                                      lambda b: TrackTimes(self.src, b, self.time, self.time_unit, self.tell)):
+        elif only_tare(self.opts) or only_despike(self.opts):  # streamtare.py, streamspike.py
+            run = streamed_tare if only_tare(self.opts) else streamed_despike
+            for item in run(self, batches, progress,
+                            lambda b: TrackTimes(self.src, b, self.time, self.time_unit, self.tell)):
                 yield Cleaned(*item)
         else:
             yield from self._whole(batches, progress)

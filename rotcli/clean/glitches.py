@@ -68,15 +68,22 @@ def despike(times, quats, deg_per_s) -> tuple[np.ndarray, np.ndarray, int, int |
     t = as_times(times, q.shape[0])
     rows = np.flatnonzero(ok)
     rejected = np.zeros(q.shape[0], dtype=bool)
-    if rows.size >= 3:
-        v, tv = q[rows], t[rows]
-        lim = math.radians(limit)
-        step = rotation_angle(v[:-1], v[1:]) / np.diff(tv)
-        # the neighbours' agreement only where both steps are too fast (the angle of each
-        # pair is computed row by row: the same bits on any subset)
-        both = np.flatnonzero((step[:-1] > lim) & (step[1:] > lim))
-        across = rotation_angle(v[both], v[both + 2]) / (tv[both + 2] - tv[both])
-        rejected[rows[1:-1][both[across <= lim]]] = True
+    rejected[rows[1:-1][glitches(q[rows], t[rows], math.radians(limit))]] = True
     q[rejected] = np.nan
     count = int(rejected.sum())
     return q, rejected, count, (int(np.flatnonzero(rejected)[0]) if count else None)
+
+
+def glitches(v: np.ndarray, tv: np.ndarray, lim: float) -> np.ndarray:
+    """Which of the valid rows v[1:-1] (times tv, in a row: each one's neighbours are the rows
+    beside it) are glitches at ``lim`` rad/s.  Every angle is computed row by row, so any run
+    of the rows (as a stream cuts them, with a neighbour on each side) gives the same bits."""
+    if v.shape[0] < 3:
+        return np.zeros(max(v.shape[0] - 2, 0), dtype=bool)
+    step = rotation_angle(v[:-1], v[1:]) / np.diff(tv)
+    # the neighbours' agreement only where both steps are too fast
+    both = np.flatnonzero((step[:-1] > lim) & (step[1:] > lim))
+    across = rotation_angle(v[both], v[both + 2]) / (tv[both + 2] - tv[both])
+    out = np.zeros(v.shape[0] - 2, dtype=bool)
+    out[both[across <= lim]] = True
+    return out
