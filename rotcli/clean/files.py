@@ -85,7 +85,7 @@ class TrackTimes:
         self.last, self.rows = None, 0
 
     def __call__(self, batch) -> tuple[np.ndarray, np.ndarray]:
-        tv = resolve(parse_time_option(self.label, batch.column_names, self.name), batch.column)
+        tv = resolve(parse_time_option(self.label, batch.column_names, self.name), batch.column, guess_unit=False)
         if tv is None:
             raise RotcliError(f"{self.name}: time column {self.label!r} is not numeric")
         v = tv.values

@@ -212,8 +212,10 @@ class TimeValues:
     # decimal: (its unit, fraction digits)
 
 
-def resolve(tc: TimeCol, get: Callable) -> TimeValues | None:
-    """Values and unit of ``tc``; ``get(name)`` gives a column (arrow).  None: not times."""
+def resolve(tc: TimeCol, get: Callable, guess_unit: bool = True) -> TimeValues | None:
+    """Values and unit of ``tc``; ``get(name)`` gives a column (arrow).  None: not times.
+    ``guess_unit=False``: a caller that knows the unit already (a stream's later chunks) gets
+    the values without the unit from their magnitudes and steps (unit None for numbers)."""
     import pyarrow as pa
 
     if tc.split:
@@ -239,6 +241,8 @@ def resolve(tc: TimeCol, get: Callable) -> TimeValues | None:
     unit = unit_from_name(tc.parts[0])
     if unit is not None:
         return TimeValues(tc, v, unit, "unit from the name", "number")
+    if not guess_unit:  # a median of the steps: 0.1 s a 1e6-row chunk
+        return TimeValues(tc, v, None, "", "number")
     unit, why = unit_from_values(v)
     return TimeValues(tc, v, unit, why, "number")
 
