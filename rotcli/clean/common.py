@@ -161,10 +161,11 @@ def _top_eigvec(k: np.ndarray, ref: np.ndarray) -> np.ndarray:
 
 def settle_eigvec(k: np.ndarray, out: np.ndarray, done: np.ndarray, ref: np.ndarray) -> np.ndarray:
     """The power iteration's eigenvectors ``out`` (m, 4), the rows not ``done`` solved by
-    ``numpy.linalg.eigh`` of their ``k``, each signed so that its dot product with ``ref`` is >= 0
-    (the end of :func:`_top_eigvec`, and of kernels/clean.cl's window_means)."""
+    ``numpy.linalg.eigh`` of their ``k`` (all m matrices, or only those of the rows not done),
+    each signed so that its dot product with ``ref`` is >= 0 (the end of :func:`_top_eigvec`,
+    and of kernels/clean.cl's window_means)."""
     if not done.all():
-        _, vec = np.linalg.eigh(k[~done])
+        _, vec = np.linalg.eigh(k[~done] if k.shape[0] == done.shape[0] else k)
         out[~done] = vec[:, :, -1]
     v = np.ascontiguousarray(out)
     neg = np.einsum("ij,ij->i", v, ref) < 0

@@ -205,12 +205,13 @@ def _window_means(t, q, ok, rows, lo, hi, kind, size, ctx=None) -> np.ndarray:
             k[nothing] = np.eye(4)
             res = _top_eigvec(k, ref)
         else:  # the sums and the power iteration in kernels/clean.cl (the same bits), eigh here
-            from ..engine.clean import window_means_cl
+            from ..engine.clean import symmetric, window_means_cl
 
-            k, vec, done = window_means_cl(ctx, t, q, ok, r, a, b, kind == "gaussian", size, ref)
-            nothing = np.einsum("ijj->i", k) == 0
-            k[nothing] = np.eye(4)
-            res = settle_eigvec(k, vec, done, ref)
+            sums, vec, done = window_means_cl(ctx, t, q, ok, r, a, b, kind == "gaussian", size, ref)
+            # no valid row (a zero trace: the diagonal is >= 0): NaN, whatever eigh would say
+            nothing = (sums[:, 0] == 0) & (sums[:, 4] == 0) & (sums[:, 7] == 0) & (sums[:, 9] == 0)
+            need = ~done & ~nothing  # only these rows' matrices are built, for eigh
+            res = settle_eigvec(symmetric(sums[need]), vec, ~need, ref)
         res[nothing] = np.nan
         out[s:s + ROWS_PER_PASS] = res
     return out

@@ -42,11 +42,12 @@ def window_sums_cl(ctx: DeviceContext, t, q, ok, rows, lo, hi, gaussian: bool, s
 
 
 def window_means_cl(ctx: DeviceContext, t, q, ok, rows, lo, hi, gaussian: bool, size: float, ref):
-    """((m, 4, 4) window sums K, (m, 4) power-iteration eigenvectors from ``ref`` (m, 4), (m,)
-    whether each converged provably), by the ``window_means`` kernel."""
+    """((m, 10) window sums K (:func:`symmetric` makes them matrices), (m, 4) power-iteration
+    eigenvectors from ``ref`` (m, 4), (m,) whether each converged provably), by the
+    ``window_means`` kernel."""
     m = rows.shape[0]
     if m == 0:
-        return np.empty((0, 4, 4)), np.empty((0, 4)), np.empty(0, dtype=bool)
+        return np.empty((0, 10)), np.empty((0, 4)), np.empty(0, dtype=bool)
     out = np.empty((m, 15), dtype=np.float64)
     i32 = np.int32
     try:
@@ -63,4 +64,9 @@ def window_means_cl(ctx: DeviceContext, t, q, ok, rows, lo, hi, gaussian: bool, 
     except ctx.cl.Error as exc:
         raise RotcliError(f"OpenCL error on {ctx.choice.label} while averaging {m} windows: {exc}; "
                           "try --device numpy") from None
-    return out[:, :10][:, _TRIU], np.ascontiguousarray(out[:, 10:14]), out[:, 14] == 1.0
+    return out[:, :10], np.ascontiguousarray(out[:, 10:14]), out[:, 14] == 1.0
+
+
+def symmetric(sums: np.ndarray) -> np.ndarray:
+    """(m, 4, 4) matrices of the kernels' (m, 10) sums (k00 k01 k02 k03 k11 k12 k13 k22 k23 k33)."""
+    return sums[:, _TRIU]
