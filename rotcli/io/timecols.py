@@ -182,17 +182,23 @@ def numeric_times(col) -> np.ndarray | None:
     if pa.types.is_integer(col.type) and col.null_count == 0:
         return int_column_to_numpy(col)
     if pa.types.is_string(col.type):
-        t = pc.utf8_trim_whitespace(col)
+        cells = [v for v in col.slice(0, 64).to_pylist() if v]
         # a failing int64 cast costs a whole slow pass (0.8 s on 1e6 rows, more than the float
         # cast): skip it when one of the first 64 cells is no integer ("0", "0.01", ...)
-        head = [v for v in t.slice(0, 64).to_pylist() if v]
+        head = [v.strip() for v in cells if v.strip()]
         whole = bool(head) and all(v.lstrip("+-").isdigit() for v in head)
+        # Arrow's casts take no blanks: with none around the first cells the column is cast as
+        # read (trimming is a pass as long as the cast), trimmed only where that cast fails
+        trimmed = None if all(v == v.strip() for v in cells) else pc.utf8_trim_whitespace(col)
         for typ in ((pa.int64(), pa.float64()) if whole else (pa.float64(),)):
-            try:
-                v = t.cast(typ)
-            except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
-                continue
-            return int_column_to_numpy(v) if typ == pa.int64() else float_column_to_numpy(v)
+            for t in ((col, None) if trimmed is None else (trimmed,)):
+                if t is None:
+                    t = trimmed = pc.utf8_trim_whitespace(col)
+                try:
+                    v = t.cast(typ)
+                except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
+                    continue
+                return int_column_to_numpy(v) if typ == pa.int64() else float_column_to_numpy(v)
         return None
     if pa.types.is_floating(col.type) or pa.types.is_integer(col.type):
         return float_column_to_numpy(pc.cast(col, pa.float64()))
