@@ -23,6 +23,8 @@ from ..errors import RotcliError, RotcliUsageError
 from ..io.budget import WholeFile
 from ..io.timecols import parse_time_option, resolve, to_seconds_scale
 from .means import MovingMean
+from .streamspike import only_despike, streamed_despike
+from .streamtare import only_tare, streamed_tare
 from .track import TrackResult, clean_track, keep_missing
 
 
@@ -83,7 +85,7 @@ class TrackTimes:
         self.last, self.rows = None, 0
 
     def __call__(self, batch) -> tuple[np.ndarray, np.ndarray]:
-        tv = resolve(parse_time_option(self.label, batch.column_names, self.name), batch.column)
+        tv = resolve(parse_time_option(self.label, batch.column_names, self.name), batch.column, guess_unit=False)
         if tv is None:
             raise RotcliError(f"{self.name}: time column {self.label!r} is not numeric")
         v = tv.values
@@ -157,6 +159,11 @@ class ConvertStage:
         batches may be cut differently)."""
         if self.opts.streams:
             yield from self._streamed(batches, progress)
+        elif only_tare(self.opts) or only_despike(self.opts):  # streamtare.py, streamspike.py
+            run = streamed_tare if only_tare(self.opts) else streamed_despike
+            for item in run(self, batches, progress,
+                            lambda b: TrackTimes(self.src, b, self.time, self.time_unit, self.tell)):
+                yield Cleaned(*item)
         else:
             yield from self._whole(batches, progress)
 

@@ -187,17 +187,25 @@ def numeric_times(col) -> np.ndarray | None:
     if pa.types.is_integer(col.type) and col.null_count == 0:
         return int_column_to_numpy(col)
     if pa.types.is_string(col.type):
-        t = pc.utf8_trim_whitespace(col)
-        # a failing int64 cast costs a whole pass (0.1 s a 262,144-row batch): skip it when the
-        # first cell is no integer, or a cell has a decimal point (which no int64 text has)
-        first = next((v for v in t.slice(0, 64).to_pylist() if v), "")
-        ints = first.lstrip("+-").isdigit() and not pc.any(pc.match_substring(t, ".")).as_py()
-        for typ in ((pa.int64(), pa.float64()) if ints else (pa.float64(),)):
-            try:
-                v = t.cast(typ)
-            except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
-                continue
-            return int_column_to_numpy(v) if typ == pa.int64() else float_column_to_numpy(v)
+        cells = [v for v in col.slice(0, 64).to_pylist() if v]
+        # a failing int64 cast costs a whole slow pass (0.8 s on 1e6 rows, more than the float
+        # cast): skip it when one of the first 64 cells is no integer ("0", "0.01", ...)
+        head = [v.strip() for v in cells if v.strip()]
+        whole = bool(head) and all(v.lstrip("+-").isdigit() for v in head)
+        # ... nor when a later cell has a decimal point, which no int64 text has (one cheap search)
+        whole = whole and not pc.any(pc.match_substring(col, ".")).as_py()
+        # Arrow's casts take no blanks: with none around the first cells the column is cast as
+        # read (trimming is a pass as long as the cast), trimmed only where that cast fails
+        trimmed = None if all(v == v.strip() for v in cells) else pc.utf8_trim_whitespace(col)
+        for typ in ((pa.int64(), pa.float64()) if whole else (pa.float64(),)):
+            for t in ((col, None) if trimmed is None else (trimmed,)):
+                if t is None:
+                    t = trimmed = pc.utf8_trim_whitespace(col)
+                try:
+                    v = t.cast(typ)
+                except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
+                    continue
+                return int_column_to_numpy(v) if typ == pa.int64() else float_column_to_numpy(v)
         return None
     if pa.types.is_floating(col.type) or pa.types.is_integer(col.type):
         return float_column_to_numpy(pc.cast(col, pa.float64()))
@@ -217,8 +225,10 @@ class TimeValues:
     # decimal: (its unit, fraction digits)
 
 
-def resolve(tc: TimeCol, get: Callable) -> TimeValues | None:
-    """Values and unit of ``tc``; ``get(name)`` gives a column (arrow).  None: not times."""
+def resolve(tc: TimeCol, get: Callable, guess_unit: bool = True) -> TimeValues | None:
+    """Values and unit of ``tc``; ``get(name)`` gives a column (arrow).  None: not times.
+    ``guess_unit=False``: a caller that knows the unit already (a stream's later chunks) gets
+    the values without the unit from their magnitudes and steps (unit None for numbers)."""
     import pyarrow as pa
 
     if tc.split:
@@ -244,6 +254,8 @@ def resolve(tc: TimeCol, get: Callable) -> TimeValues | None:
     unit = unit_from_name(tc.parts[0])
     if unit is not None:
         return TimeValues(tc, v, unit, "unit from the name", "number")
+    if not guess_unit:  # a median of the steps: 0.1 s a 1e6-row chunk
+        return TimeValues(tc, v, None, "", "number")
     unit, why = unit_from_values(v)
     return TimeValues(tc, v, unit, why, "number")
 
