@@ -148,9 +148,10 @@ def sample_svg(tmp_path_factory):
 SAMPLE_LINES = (("qw", 3), ("qx", 0), ("qy", 1), ("qz", 2))  # legend label, column of (x, y, z, w)
 
 
-def test_png_from_a_real_process_has_content(tmp_path):
+def test_png_has_each_groups_euler_angles_at_their_pixels(tmp_path):
+    # in-process; a real process plots in test_a_small_plot_never_starts_opencl
     out = tmp_path / "sample.png"
-    r = run_process(["plot", SAMPLE_CSV, "-o", out, "--as", "euler:ZYX:deg"])
+    r = run(["plot", SAMPLE_CSV, "-o", str(out), "--as", "euler:ZYX:deg"])
     assert r.code == 0, r.err
     assert "found 4 rotation groups" in r.err and f"wrote {out}" in r.err
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -158,7 +159,8 @@ def test_png_from_a_real_process_has_content(tmp_path):
     img.verify()  # a complete, uncorrupted PNG
     arr = np.asarray(Image.open(out).convert("RGB"))
     assert arr.shape[1] == 1200 and arr.shape[0] > 1000  # 4 groups stacked
-    colours = np.unique(arr.reshape(-1, 3), axis=0)
+    rgb = arr.astype(np.uint32)
+    colours = np.unique((rgb[..., 0] << 16) | (rgb[..., 1] << 8) | rgb[..., 2])  # 1-d: 4 s faster than axis=0
     assert len(colours) > 200  # lines in several colours, anti-aliased; not a blank page
     ink = (arr.sum(axis=2) < 700).mean()
     assert 0.01 < ink < 0.5

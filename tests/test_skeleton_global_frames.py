@@ -73,8 +73,10 @@ def bases(tmp_path_factory):
     return {verb: _table(d, verb) for verb in ("convert", "resample")}
 
 
-@pytest.mark.parametrize("verb", ["convert", "resample"])
-@pytest.mark.parametrize("case", sorted(CASES))
+# every frame option in convert; in resample (the same convert stage after its BVH resample) the
+# two whose planted bug differed most: --pre (local before world) and --relative-to
+@pytest.mark.parametrize("verb,case", [("convert", c) for c in sorted(CASES)] + [("resample", "pre"),
+                                                                                  ("resample", "relative")])
 def test_world_rotations_and_positions_follow_the_frame(tmp_path, bases, verb, case):
     opts, rot_of, pos_of = CASES[case]
     base = bases[verb]
