@@ -148,3 +148,13 @@ def test_resample_global_cleans_the_world_rotations(tmp_path, bases):
     assert list(a.columns) == list(b.columns) and len(a) == len(b) > 400
     assert np.abs(a[q].to_numpy() - pd.read_csv(staged)[q].to_numpy()).max() > 1e-3  # it smoothed
     np.testing.assert_allclose(a[q].to_numpy(), b[q].to_numpy(), rtol=0, atol=1e-14)
+
+
+def test_an_error_in_the_staged_bvh_names_the_users_file(tmp_path):
+    """resample --global runs in two steps through a temporary BVH; an error raised in the first
+    names the input, never the temporary file (planted: the staging without the rename gave
+    'Error: /tmp/rotcli-skel-.../stage.bvh: frame 1: ...')."""
+    r = run(["resample", BVH, "--global", "--rate", "60", "--max-gap", "0.02", "-o", str(tmp_path / "x.csv")])
+    assert r.code == 1 and not (tmp_path / "x.csv").exists()
+    assert len(r.error_lines) == 1 and r.error_lines[0].startswith(f"Error: {BVH}: frame 1: ")
+    assert "rotcli-skel-" not in r.err and "--max-gap gap" in r.error_lines[0]

@@ -15,11 +15,12 @@ Everything else streams (rotcli/skeleton/sources.py): :func:`route` returns None
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import os
 import tempfile
 
-from ..errors import RotcliUsageError
+from ..errors import RotcliError, RotcliUsageError
 from .channels import BVH_UNIT
 
 _POSES = ("tum", "kitti", "euroc")
@@ -80,6 +81,21 @@ def route(opts, verb, input, output, job, *, on_note=None, progress=None, again=
     return None
 
 
+@contextlib.contextmanager
+def _stage(name, on_note, input):
+    """A temporary file for the first of two runs: (its path, the notes, their relay).  Its
+    notes, and the errors raised while it exists, name ``input`` instead of the temporary path."""
+    with tempfile.TemporaryDirectory(prefix="rotcli-skel-") as d:
+        tmp = os.path.join(d, name)
+        say, relay = _notes(on_note, tmp, input)
+        try:
+            yield tmp, say, relay
+        except RotcliError as exc:
+            if exc.args and isinstance(exc.args[0], str):
+                exc.args = (exc.args[0].replace(tmp, str(input)),) + exc.args[1:]
+            raise
+
+
 def _notes(on_note, tmp, name):
     from ..conversion.files import Notes
 
@@ -96,9 +112,7 @@ def _rewrite_bvh(input, output, job, opts, on_note, progress, again):
     from ..conversion.files import FileResult
     from .hierarchy import read_bvh
 
-    with tempfile.TemporaryDirectory(prefix="rotcli-skel-") as d:
-        tmp = os.path.join(d, "stage.bvh")
-        say, relay = _notes(on_note, tmp, input)
+    with _stage("stage.bvh", on_note, input) as (tmp, say, relay):
         again(input, tmp, _without(job, write=dataclasses.replace(job.write, format="bvh", overwrite=True)),
               on_note=relay, progress=progress)
         b = read_bvh(tmp, job.read.chunk_rows)
@@ -140,9 +154,7 @@ def _bvh_then_world(input, output, job, opts, on_note, progress, again):
     """resample --global: the BVH resampled as a BVH, then its world rotations (convert)."""
     from ..conversion.files import ConvertJob, FileResult, convert_file
 
-    with tempfile.TemporaryDirectory(prefix="rotcli-skel-") as d:
-        tmp = os.path.join(d, "stage.bvh")
-        say, relay = _notes(on_note, tmp, input)
+    with _stage("stage.bvh", on_note, input) as (tmp, say, relay):
         inner = _without(job, to_spec=None, position=(), unwrap=None, **_WORLD_STAGE_OFF,
                          write=dataclasses.replace(job.write, format="bvh", overwrite=True))
         again(input, tmp, inner, on_note=relay, progress=progress)
@@ -171,9 +183,7 @@ def _resample_then(input, output, job, opts, on_note, progress, again):
     converted under the template."""
     from ..conversion.files import FileResult, convert_file
 
-    with tempfile.TemporaryDirectory(prefix="rotcli-skel-") as d:
-        tmp = os.path.join(d, "stage.parquet")
-        say, relay = _notes(on_note, tmp, input)
+    with _stage("stage.parquet", on_note, input) as (tmp, say, relay):
         inner = _without(job, to_spec=None, out_columns=(), unwrap=None,
                          write=dataclasses.replace(job.write, format="parquet", overwrite=True))
         again(input, tmp, inner, on_note=relay, progress=progress)
