@@ -68,6 +68,7 @@ def _write(path, n=300, by=False, times="float", euler=False, seed=4, two=False)
             d.update(aw=q2[:, 0], ax=q2[:, 1], ay=q2[:, 2], az=q2[:, 3])
         d["x"] = rng.standard_normal(m)  # linear
         d["heading"] = rng.uniform(0, 360, m).round(1)  # on the circle, in its own range
+        d["course_deg"] = rng.integers(0, 360, m)  # whole degrees on the circle (an int angle)
         d["seq"] = np.arange(m) * 2 + 7  # a counter (constant step)
         d["mode"] = rng.integers(0, 3, m)  # held
         d["tag"] = pa.array(rng.choice(["a", "b,c", ""], m))  # text, quoted where needed

@@ -294,7 +294,7 @@ def _other(rule, v, idx, frac, stats, track):
         return counter(v, idx, frac)
     rng = stats.track_range(track)
     if kind == "degrees":
-        r = np.floor(_circular(v.astype(np.float64), idx, frac, 360.0, rng) + 0.5)
+        r = np.floor(circular(v.astype(np.float64), idx, frac, 360.0, rng) + 0.5)
         return wrap_like(r, rng, 360.0).astype(np.int64)
     v = v.astype(np.float64, copy=False)
     if kind == "circle":
