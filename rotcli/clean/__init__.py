@@ -4,6 +4,7 @@ moving-mean smoothing, glitch rejection, gap filling with marks, means and tare.
 Array-level functions on unit quaternions (w, x, y, z); the CLI options are CleanOptions (convert, resample) and mean_file.
 """
 
+from . import meanfile
 from .glitches import despike
 from .gaps import MARKS, fill
 from .filtering import lowpass
@@ -14,7 +15,6 @@ from .options import CleanOptions
 
 def __getattr__(name):
     if name in ("MeanJob", "mean_file"):  # the file-level verb (reads files; not at import)
-        from . import meanfile
 
         return getattr(meanfile, name)
     raise AttributeError(name)

@@ -21,8 +21,9 @@ import numpy as np
 
 from ..errors import RotcliError, RotcliUsageError
 from ..io.budget import WholeFile
-from ..io.timecols import parse_time_option, resolve, to_seconds_scale
+from ..io.timecols import parse_time_option, resolve, to_seconds_scale, default_time_column, pick_time
 from .means import MovingMean
+from .others import interpolate_others
 from .streamspike import only_despike, streamed_despike
 from .streamtare import only_tare, streamed_tare
 from .track import TrackResult, clean_track, keep_missing
@@ -73,8 +74,6 @@ class TrackTimes:
     row's, and in the column's own units; increasing over the whole stream."""
 
     def __init__(self, src, first_batch, time, time_unit, tell):
-        from ..io.timecols import default_time_column, pick_time
-
         self.name = src.name
         label, unit, values = pick_time(first_batch, default_time_column(src, time), src.name, time_unit,
                                         getattr(src, "time_unit", None), tell)
@@ -248,8 +247,6 @@ class ConvertStage:
         sizes = [b.num_rows for b in held]
         del held, quats
         if self.opts.fill is not None:
-            from .others import interpolate_others
-
             every = np.logical_and.reduce([r.filled for r in results])
             table = interpolate_others(table, every, ts, self.tc, times.label, self.say)
         start = 0

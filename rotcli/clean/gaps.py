@@ -22,6 +22,7 @@ import math
 import numpy as np
 
 from ..errors import RotcliError, RotcliUsageError
+from ..resampling.arrays import resample
 from .common import as_quats, as_times
 
 MARKS = ("key", "filled", "rejected", "gap")
@@ -63,8 +64,6 @@ def fill(times, quats, method: str = "squad", max_gap=None, rejected=None, devic
     >>> np.round(np.arctan2(out[:3, 3], out[:3, 0]), 12).tolist(), marks.tolist()
     ([0.0, 0.1, 0.2], ['key', 'filled', 'key', 'key', 'gap', 'gap', 'gap', 'key'])
     """
-    from ..resampling.arrays import resample
-
     if max_gap is not None:
         try:
             max_gap = float(max_gap)

@@ -18,6 +18,8 @@ from ..errors import RotcliError, RotcliUsageError
 from ..io import find_groups, open_table, resolve_names
 from ..io.columns import check_out_columns, check_out_names
 from ..io.budget import WholeFile
+from ..io.timecols import default_time_column, pick_time
+from ..io.writer import open_output
 from ..specs import parse_spec
 from .means import rotation_mean
 from .options import parse_tare
@@ -113,9 +115,6 @@ def mean_file(input, output, job: MeanJob, *, on_note=None) -> FileResult:
     'sample_data/trials.csv: subject=s01: group qw,qx,qy,qz: mean of 300 row(s); spread rms 33.1263 deg, max 50.6141 deg'
     """
     import pyarrow as pa
-
-    from ..io.writer import open_output
-    from ..io.timecols import default_time_column, pick_time
 
     say = Notes(on_note)
     tell = say.if_not(job.quiet)

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..conversion.arrays import Converter
 from ..engine.backend import Backend
 from ..errors import RotcliError, RotcliUsageError
 from .common import _top_eigvec, as_quats, as_times, chordal_mean, settle_eigvec, spread, window_rows
@@ -245,7 +246,6 @@ def _context(device, converter):
     if converter is None:
         if Backend(device).is_numpy:
             return None
-        from ..conversion.arrays import Converter
 
         converter = Converter(device, "double")
     if converter.precision != "double":

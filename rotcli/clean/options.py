@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import RotcliUsageError
+from ..specs import parse_spec
 from .means import parse_smooth_mean
 from .taring import MODES, up_axis
 from .track import clean_track
@@ -210,8 +211,6 @@ class CleanOptions:
         for gi, q in enumerate(quats):
             q = np.asarray(q, dtype=np.float64)
             if frame is not None:
-                from ..specs import parse_spec
-
                 quat = parse_spec("quat")
                 q = np.asarray(converter.convert_array(q, quat, quat, frame=frame).values, dtype=np.float64)
             gw = where + (f"group {gi + 1}: " if len(quats) > 1 else "")

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..io.numeric import infer_column
+from ..io.timecols import parse_time_option
 from ..reference.resample import find_segments
 from ..resampling.columns import plan_columns, resample_other
 
@@ -24,7 +25,6 @@ def interpolate_others(table, rows, t_sec, table_converter, time_label, say=None
     if todo.size == 0 or keys.size < 2:
         return table
     rotation = {c for p in table_converter.plans for c in p.columns}
-    from ..io.timecols import parse_time_option
 
     skip = rotation | set(parse_time_option(time_label, table.column_names, "input").parts)
     typed, kinds = {}, {}

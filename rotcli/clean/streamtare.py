@@ -18,7 +18,7 @@ import numpy as np
 
 from ..io.budget import WholeFile
 from .common import as_quats
-from .taring import apply_tare, tare_of
+from .taring import apply_tare, tare_of, spec_text
 
 
 def only_tare(opts) -> bool:
@@ -74,8 +74,6 @@ def _tares(stage, held) -> list:
     for g, where in enumerate(stage.where):
         inv = tare_of(units, np.concatenate([qs[g] for _, _, qs in held]), (start, end), mode, up=opts.up)
         if stage.say is not None:
-            from .taring import spec_text
-
             option = "--post" if mode == "body" else "--pre"
             stage.say(f"note: {where}--tare {opts.tare}: the same tare on the recording's other files is "
                       f"{option} {spec_text(inv)}")

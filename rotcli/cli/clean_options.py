@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import click
 
+from ..errors import RotcliUsageError
 from .options import apply_options
 
 _KEYS = ("smooth", "despike", "fill", "clean_max_gap", "mark", "tare", "up")
@@ -54,8 +55,6 @@ def clean_from(kwargs: dict, max_gap=None):
     up = values.pop("up") or "z"
     if not any(v for v in values.values()):
         if gap is not None:
-            from ..errors import RotcliUsageError
-
             raise RotcliUsageError("--max-gap needs --fill (the gaps it fills)", option="--max-gap")
         return None
     from ..clean.options import CleanOptions

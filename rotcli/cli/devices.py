@@ -7,6 +7,7 @@ import time
 
 import click
 
+from ..errors import RotcliError
 from .options import CONTEXT_SETTINGS, debug_option, engine_options, note
 
 
@@ -89,7 +90,6 @@ def _build(device, precision):
     """Build (or load from the caches) every program of one device and precision."""
     from ..conversion.arrays import Converter
     from ..engine.prebuild import build_all, programs, uncached
-    from ..errors import RotcliError
 
     conv = Converter(device, precision)
     for line in conv.notes:

@@ -14,6 +14,7 @@ import sys
 import click
 
 from .. import __version__
+from ..errors import RotcliError, RotcliUsageError
 from .options import CONTEXT_SETTINGS
 
 
@@ -243,7 +244,6 @@ def _run(argv, debug) -> int:
         _echo_err("Error: interrupted")
         code = 130
     except Exception as exc:  # noqa: BLE001 - the one boundary where every error is reported
-        from ..errors import RotcliError, RotcliUsageError
 
         if debug:
             raise

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from ..errors import RotcliUsageError
 from .io_options import input_options, output_options, read_options_from, write_options_from
 from .options import CONTEXT_SETTINGS, SPEC, debug_option, engine_options, frame_options, note
 
@@ -40,7 +41,6 @@ def mean(input_path, to_spec, from_spec, columns, out_columns, by, window, weigh
       rotcli mean trials.csv --by subject,trial --window 0:2 --to euler:ZYX:deg -o means.csv
     """
     from ..clean.meanfile import MeanJob, mean_file
-    from ..errors import RotcliUsageError
 
     if relative_to is not None or drop_reference:
         raise RotcliUsageError("mean does not take --relative-to", option="--relative-to")

@@ -9,8 +9,10 @@ from fractions import Fraction
 
 import numpy as np
 
+from ..conversion.arrays import open_converter
 from ..engine.backend import Backend
 from ..errors import RotcliError, RotcliUsageError
+from ..reference.compare import sync_errors
 from ..timebase import exact
 from . import align as al
 from . import metrics as mx
@@ -255,11 +257,8 @@ def _engine(device, precision, rows: int):
     """The sync-and-errors pass: kernels/compare.cl on an OpenCL device, else the NumPy
     reference (``device`` "numpy", or the small-job rule of rotcli.conversion.arrays with no
     device named)."""
-    from ..reference.compare import sync_errors
-
     if Backend(device).is_numpy:
         return sync_errors
-    from ..conversion.arrays import open_converter
 
     conv = open_converter(device, precision, rows=rows)
     if conv.choice.is_numpy:

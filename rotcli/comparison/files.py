@@ -13,10 +13,14 @@ from dataclasses import dataclass, field
 from ..conversion.files import Notes
 from ..errors import RotcliError, RotcliUsageError
 from ..io import WriteOptions
+from ..io.options import output_layout
+from ..specs import parse_spec
+from ..timebase import exact, seconds
 from . import align as al
 from . import metrics as mx
 from .api import UNITS, CompareResult, compare, parse_delta
 from .reading import SideOptions, match_groups, read_side, split_format
+from .report import plot_errors, write_rows
 
 
 @dataclass(frozen=True)
@@ -91,15 +95,12 @@ pairs, align, up, align_positions
             except RotcliUsageError:
                 raise RotcliUsageError(f"--delta {self.delta!r}: give seconds (1s, 0.5) or samples (10f)",
                                        option="--delta") from None
-        from ..timebase import exact, seconds
 
         exact(self.time_offset, "--time-offset")
         seconds(self.offset_range, "--offset-range")
         if self.max_dt is not None:
             seconds(self.max_dt, "--max-dt")
         if self.axes_error is not None:
-            from ..specs import parse_spec
-
             try:
                 parse_spec(f"euler:{self.axes_error}")
             except RotcliUsageError:
@@ -180,8 +181,6 @@ def compare_files(ref, est, job: CompareJob, *, output=None, plot=None, on_note=
     if ref == "-" and est == "-":
         raise RotcliUsageError("REF and EST cannot both be stdin ('-')", option="EST")
     if output is not None:
-        from ..io.options import output_layout
-
         if output_layout(output, job.write.format) is not None:
             raise RotcliUsageError(f"-o {output}: the per-row errors are a table; write CSV, TSV, text or "
                                    "Parquet (e.g. -o errors.csv)", option="--output")
@@ -220,12 +219,8 @@ def compare_files(ref, est, job: CompareJob, *, output=None, plot=None, on_note=
     result = CompareFileResult(r.name, e.name, r.time_column, r.unit, e.unit, tuple(out))
     paths = [split_format(p)[0] for p in (ref, est)]  # -o and --plot may not replace an input
     if output is not None:
-        from .report import write_rows
-
         write_rows(output, result, r, dataclasses.replace(job.write), job.keep_est, paths)
     if plot is not None:
-        from .report import plot_errors
-
         plot_errors(plot, result, job.write.overwrite, paths)
     return dataclasses.replace(result, notes=tuple(say.lines))
 

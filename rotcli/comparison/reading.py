@@ -19,6 +19,9 @@ import numpy as np
 
 from ..errors import RotcliError, RotcliUsageError
 from ..io import ReadOptions, find_groups, infer_types, open_table, resolve_names, resolve_time, split_columns
+from ..io.arrays import float_column_to_numpy
+from ..io.timecols import default_time_column, parse_time_option, pick_time, time_candidates
+from ..plot.data import compare_source
 from ..specs import Spec, parse_spec
 
 
@@ -71,17 +74,11 @@ class Side:
 
 def split_format(path: str) -> tuple[str, str | None]:
     """``FILE[:FORMAT]`` as plot's ``--compare`` reads it."""
-    from ..plot.data import compare_source
-
     return compare_source(path)
 
 
 def read_side(path: str, side: SideOptions, label: str, on_note=None, quiet: bool = False) -> Side:
     """Read REF or EST (``label``) from ``path`` ('-': stdin; ``FILE:FORMAT``)."""
-    from ..io.arrays import float_column_to_numpy
-    from ..io.timecols import parse_time_option, time_candidates
-    from ..io.timecols import default_time_column, pick_time
-
     say = on_note or (lambda line: None)
     path, fmt = split_format(path)
     read = dataclasses.replace(side.read, format=fmt or side.read.format)

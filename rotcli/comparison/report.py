@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 
+from ..errors import RotcliError
+from ..io import open_output
 from .metrics import STATISTICS
 
 _UNITS = {"trans": "pos", "rel_trans": "pos"}
@@ -117,9 +119,6 @@ def write_rows(output, result, ref_side, write, keep_est: bool, inputs) -> None:
     EST's interpolated quaternion (``est_qw..``) with ``keep_est``; one table for every
     group, so the groups must use the same REF rows."""
     import pyarrow as pa
-
-    from ..errors import RotcliError
-    from ..io import open_output
 
     rows = result.groups[0].result.rows
     for g in result.groups[1:]:

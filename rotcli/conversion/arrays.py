@@ -16,7 +16,7 @@ from ..engine.device import Choice
 from ..errors import InvalidRowsError, RotcliError, RotcliUsageError
 from ..reference import convert as ref
 from ..reference.sign import SIGN_MODES, default_sign, make_continuous
-from ..specs import Spec
+from ..specs import Spec, parse_spec
 
 
 @dataclass
@@ -162,8 +162,6 @@ class Converter:
         ``frame``: a :class:`rotcli.Frame` (axes, pre/post, invert) applied in the same
         pass; ``ref_quats``: (n, 4) unit quaternions (wxyz) of a --relative-to reference (``src``
         quat:wxyz): each row is written as ref^-1 q, in the same pass."""
-        from ..specs import parse_spec
-
         src = parse_spec(src, "src") if not isinstance(src, Spec) else src
         dst = parse_spec(dst, "dst") if not isinstance(dst, Spec) else dst
         a = np.asarray(a)

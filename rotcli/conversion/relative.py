@@ -24,7 +24,9 @@ from typing import Sequence
 
 from ..errors import RotcliUsageError
 from ..io.groups import RotationGroup
+from ..reference.sign import default_sign
 from ..specs import parse_spec
+from .arrays import Track
 
 QUAT = parse_spec("quat")
 _SEPARATORS = "_.:-/ "
@@ -97,9 +99,6 @@ def convert_batch_relative(tc, batch, ref: int, drop_reference: bool) -> dict:
     happens here, with its own spec in the message); then the reference is written with
     the whole frame, and every other group as r^-1 g with :func:`relative_frame`, each
     by one more kernel pass (the output conversion it needs anyway) plus one product."""
-    from .arrays import Track
-    from ..reference.sign import default_sign
-
     conv = tc.converter
     quats = []
     for gi, p in enumerate(tc.plans):

@@ -15,12 +15,12 @@ import numpy as np
 
 from ..errors import RotcliUsageError
 from ..io.arrays import float_column_to_numpy, numpy_to_arrow
-from ..io.columns import check_out_columns, check_out_names
+from ..io.columns import check_out_columns, check_out_names, TableColumns, find_groups
 from ..io.groups import RotationGroup
 from ..io.tablekinds import arrow_table, is_table
 from ..specs import Spec, parse_spec
 from .arrays import Converter, Track, convert_array
-from .relative import check_relative, reference_index
+from .relative import check_relative, reference_index, convert_batch_relative
 from .scratch import Scratch
 
 _QUAT = parse_spec("quat")
@@ -197,7 +197,6 @@ class TableConverter:
         produced = {}
         rel = None
         if self.reference is not None:  # {group index: values}, the dropped reference absent
-            from .relative import convert_batch_relative
 
             rel = convert_batch_relative(self, batch, self.reference, self.drop_reference)
         for gi, p in enumerate(self.plans):
@@ -386,7 +385,6 @@ def convert_table(
     src = parse_spec(from_, "from_") if from_ is not None else None
     if columns and src is None:
         raise RotcliUsageError("convert_table with columns= needs from_= as well")
-    from ..io.columns import TableColumns, find_groups
 
     # the one group finder, with its checks (the names as its messages have always said them)
     groups = find_groups(TableColumns(names, "table" if columns else "input"), [list(c) for c in columns or ()],

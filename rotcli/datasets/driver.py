@@ -18,6 +18,8 @@ from .common import Notes, check_existing, clean_temporaries, echo, execute, job
 from .inputs import expand_inputs, plan_outputs
 from .jobs import file_job, run_file
 from .progress import FilesProgress
+from .runner import make_runner
+from .shuffle_run import run_by
 
 _VERB = {"convert": "converted", "resample": "resampled"}
 
@@ -28,8 +30,6 @@ def run_dataset(verb: str, params: dict, job, *, jobs: int, scheduler: str | Non
     ``verb``: 'convert' or 'resample'; ``params``: the command's parsed parameters (where the
     files go); ``job``: its ConvertJob or ResampleJob, which every file runs with.
     """
-    from .runner import make_runner
-
     output = params.get("output")
     if output in (None, "-"):
         raise RotcliUsageError(
@@ -40,8 +40,6 @@ def run_dataset(verb: str, params: dict, job, *, jobs: int, scheduler: str | Non
     items = expand_inputs(params["inputs"], output)
     by = params.get("by") if verb == "resample" else None
     if by:
-        from .shuffle_run import run_by
-
         return run_by(params, job, items, output, jobs=jobs, scheduler=scheduler, fail_fast=fail_fast)
     outs = plan_outputs(items, output, params.get("output_format"))
     check_existing(outs, bool(params.get("overwrite")), [it.path for it in items])

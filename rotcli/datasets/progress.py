@@ -11,12 +11,11 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from ..io.options import format_from_path, split_gz
 
 
 def count_rows(path: str) -> tuple[int, bool]:
     """(rows, exact) of a file, cheaply."""
-    from ..io.options import format_from_path, split_gz
-
     fmt = format_from_path(path)
     if fmt == "parquet":
         import pyarrow.parquet as pq

@@ -27,6 +27,8 @@ from __future__ import annotations
 import os
 
 from ..errors import RotcliError, RotcliUsageError
+from ..io.textpieces import usable_cores
+from .jobs import describe_error
 
 DASK_HINT = 'pip install "rotcli[dask]"  (dask and distributed)'
 
@@ -132,7 +134,6 @@ class SpawnPool:
 
     def _start(self):
         parent, child = self._ctx.Pipe()
-        from ..io.textpieces import usable_cores
 
         share = max(1, usable_cores() // max(1, self.n))
         proc = self._ctx.Process(target=_worker_main, args=(child, share), daemon=True)
@@ -267,7 +268,6 @@ class DaskRunner:
             try:
                 res = fut.result()
             except Exception as exc:  # noqa: BLE001 - KilledWorker and the like: the worker, not the file
-                from .jobs import describe_error
 
                 if type(exc).__name__ == "KilledWorker":
                     res = _lost("its worker died every time it was tried (Dask KilledWorker); nothing was written")

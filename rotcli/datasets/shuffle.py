@@ -24,6 +24,7 @@ import hashlib
 import os
 from urllib.parse import quote
 
+from ..io import infer_types, open_output, open_table
 from .jobs import call_verb, describe_error
 
 DEFAULT_PARTITION = "__HIVE_DEFAULT_PARTITION__"
@@ -56,7 +57,6 @@ def _with_partitions(table, partitions):
 
 def _key_strings(arr) -> list:
     """The --by values of a column as text (None for null), after the usual type inference."""
-    from ..io import infer_types
     import pyarrow as pa
 
     arr = infer_types(pa.table({"k": arr})).column(0)
@@ -70,8 +70,6 @@ def split_file(task: dict) -> dict:
     import numpy as np
     import pyarrow as pa
     import pyarrow.parquet as pq
-
-    from ..io import open_table
 
     t0 = time.monotonic()
     path, by_cols = task["input"], task["by"]
@@ -139,8 +137,6 @@ def resample_track(task: dict) -> dict:
     import time
 
     import pyarrow.parquet as pq
-
-    from ..io import open_output
 
     t0 = time.monotonic()
     label, by_cols = task["label"], task["by"]

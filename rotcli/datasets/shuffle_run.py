@@ -9,9 +9,11 @@ import tempfile
 import time
 
 from ..errors import RotcliError, RotcliUsageError
+from ..io.options import normalise_format
 from .common import Notes, check_existing, clean_temporaries, echo, execute, job_files, summary
 from .jobs import file_job
 from .progress import FilesProgress
+from .runner import make_runner
 from .shuffle import gather, key_label, key_path, resample_track, split_file
 
 _EXT = {"csv": ".csv", "tsv": ".tsv", "txt": ".txt", "parquet": ".parquet"}
@@ -26,9 +28,6 @@ class _Keys:
 
 def run_by(params, job, items, outdir, *, jobs: int, scheduler, fail_fast: bool) -> None:
     """``params``: the resample command's parsed parameters; ``job``: its ResampleJob."""
-    from ..io.options import normalise_format
-    from .runner import make_runner
-
     by_cols = [c.strip() for c in params["by"].split(",")]
     if any(not c for c in by_cols):
         raise RotcliUsageError(f"--by {params['by']!r}: empty column name in the list", option="--by")

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import RotcliError
 from .device import Choice
-from .program import DEFAULT_VECTOR_WIDTH, get_program, is_cached
+from .program import DEFAULT_VECTOR_WIDTH, get_program, is_cached, KernelBuildError
 
 LOCAL_SIZE = 256
 
@@ -96,7 +96,6 @@ class DeviceContext:
             except (KeyError, self.cl.Error) as exc:
                 # a program without its kernels: a damaged driver cache (PoCL: a cut-short
                 # program.bc in a POCL_CACHE_DIR rotcli does not check)
-                from .program import KernelBuildError
 
                 raise KernelBuildError(
                     f"kernels/{program_name} ({self.precision}) built without its kernel {kernel_name} "

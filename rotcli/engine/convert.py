@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import RotcliError
-from ..specs import Spec
+from ..specs import Spec, parse_spec
 from .context import DeviceContext, ProgramRef
 
 
@@ -104,8 +104,6 @@ def conversion_program(ctx: DeviceContext, src: Spec, dst: Spec) -> ProgramRef:
 
 def relative_program(ctx: DeviceContext, dst: Spec) -> ProgramRef:
     """The program of the --relative-to pass into ``dst`` (one per output kind)."""
-    from ..specs import parse_spec
-
     return ProgramRef("convert.cl", f"convert_rel_{dst.code}", rows_per_item(ctx, parse_spec("quat"), dst),
                       (f"-DONLY_REL_OUT={dst.code}",), f"relative quat->{dst.kind}")
 

@@ -323,8 +323,6 @@ def resolve_precision(precision: str, fp64: bool):
     """(precision actually used, warning or None) for ``--precision auto|double|single``."""
     precision = (precision or "auto").lower()
     if precision not in ("auto", "double", "single"):
-        from ..errors import RotcliUsageError
-
         raise RotcliUsageError(
             f"--precision {precision!r}: use auto, double or single", option="--precision"
         )
@@ -333,8 +331,6 @@ def resolve_precision(precision: str, fp64: bool):
     if fp64:
         return "double", None
     if precision == "double":
-        from ..errors import RotcliUsageError
-
         raise RotcliUsageError(
             "--precision double: this device has no double precision (fp64); use --precision "
             "single (angular error up to ~1e-5 rad), --precision auto, or --device numpy",

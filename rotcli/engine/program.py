@@ -19,6 +19,7 @@ from importlib import resources
 from pathlib import Path
 
 from ..errors import RotcliError
+from .cachedir import kernel_cache_dir
 
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.M)
 
@@ -127,8 +128,6 @@ def _binary_path(context, src: str, options: list[str]) -> Path | None:
     import hashlib
 
     import pyopencl as cl
-
-    from .cachedir import kernel_cache_dir
 
     try:
         dev = context.devices[0]

@@ -27,6 +27,8 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import RotcliUsageError
+from ..reference.convert import STATUS_INVALID, convert, quat_from_rotmat, quat_multiply, quat_to_rotmat
+from ..specs import parse_spec
 
 # Presets of --axes: name -> MAP (new axis i = the old axis written at position i).
 AXES_PRESETS = {
@@ -76,17 +78,12 @@ def axes_matrix(text: str, option: str = "--axes") -> np.ndarray:
 
 def _quat_of_proper(m: np.ndarray) -> np.ndarray:
     """Unit quaternion (wxyz) of a 3x3 rotation matrix given exactly (Shepperd)."""
-    from ..reference.convert import quat_from_rotmat
-
     return quat_from_rotmat(np.asarray(m, dtype=np.float64)[None])[0]
 
 
 def parse_rotation(text: str, option: str) -> np.ndarray:
     """A constant rotation ``SPEC=VALUES`` (``euler:XYZ:deg=90,0,30``, ``quat=1,0,0,0``,
     ``rotvec=0.1,-0.2,0.3``) -> its unit quaternion (wxyz, float64)."""
-    from ..reference.convert import STATUS_INVALID, convert
-    from ..specs import parse_spec
-
     raw = str(text).strip()
     example = "such as euler:XYZ:deg=90,0,30, quat=1,0,0,0 or rotvec=0.1,-0.2,0.3"
     if "=" not in raw:
@@ -123,8 +120,6 @@ def _is_float(c: str) -> bool:
 
 def quat_mul(a, b) -> np.ndarray:
     """Hamilton product of two quaternions (wxyz), broadcast over leading axes."""
-    from ..reference.convert import quat_multiply
-
     return quat_multiply(np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64))
 
 
@@ -225,8 +220,6 @@ class Frame:
     def position_matrix(self) -> np.ndarray:
         """The 3x3 map of positions before --invert, PRE . P (t' = PRE P t): ``left`` is the
         quaternion of PRE . det(P) P."""
-        from ..reference.convert import quat_to_rotmat
-
         m = quat_to_rotmat(np.array([self.left], dtype=np.float64))[0] * self.handed
         return np.where(np.abs(m - np.round(m)) < 1e-15, np.round(m), m)  # a permutation stays exact
 

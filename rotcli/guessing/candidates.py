@@ -19,6 +19,7 @@ import numpy as np
 
 from ..comparison.sync import to_quat
 from ..errors import RotcliUsageError
+from ..frames import Frame
 
 AXES = "xyz"
 # The 12 sequences: no two neighbours equal; Tait-Bryan (three axes) first, then proper Euler
@@ -82,8 +83,6 @@ def candidate_quats(values: dict, cand: Candidate) -> tuple[np.ndarray, np.ndarr
     vals = np.stack([values[c] for c in cand.columns], axis=1)
     q, valid = to_quat(vals, cand.spec, "guess")
     if cand.invert or cand.axes:
-        from ..frames import Frame
-
         q = Frame.build(axes=cand.axes, invert=cand.invert).apply(q)
     return q, valid
 

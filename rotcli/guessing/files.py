@@ -17,6 +17,7 @@ import numpy as np
 
 from ..conversion.files import Notes, say_renamed
 from ..errors import RotcliError, RotcliUsageError
+from ..frames import axes_matrix
 from ..io import ReadOptions, find_groups, infer_types, open_table, resolve_names, split_columns
 from ..io.budget import WholeFile
 from ..io.timecols import time_candidates
@@ -24,7 +25,9 @@ from ..io.timecols import default_time_column, pick_time
 from ..specs import parse_spec
 from ..timebase import seconds as exact_seconds, unit_seconds
 from .candidates import Candidate
+from .gyro_names import find_gyro
 from .ranking import MAX_ROWS
+from .report import build_report
 
 _PLACEHOLDER = {3: "euler:xyz", 4: "quat", 9: "matrix"}  # -c without --from: a spec of that width
 
@@ -104,8 +107,6 @@ class GuessJob:
         elif self.invert or self.axes:
             raise RotcliUsageError("--invert and --axes go with --from (the convention to check)", option="--from")
         if self.axes is not None:
-            from ..frames import axes_matrix
-
             axes_matrix(self.axes)  # a bad MAP is a usage error now, not after reading
         if self.ref_from is not None:
             put(self, "ref_from", parse_spec(str(self.ref_from)).text)
@@ -155,7 +156,6 @@ def _read(path, read: ReadOptions, columns, from_spec, extra, time, time_unit, r
         if tell:
             say_renamed(src, say)
         if extra == "find":  # no --gyro: a triple found by name, if exactly one stands out
-            from .gyro_names import find_gyro
 
             found, note = find_gyro(src.columns, exclude=tuple(columns))
             if note and tell:
@@ -258,8 +258,6 @@ def guess_file(input, job: GuessJob, *, on_note=None) -> GuessResult:
     >>> res.report["findings"][0]
     'unit quaternions: norms 1 to 1'
     """
-    from .report import build_report
-
     say = Notes(on_note)
     tell = not job.quiet
     gyro = job.gyro or ("find" if job.find_gyro else ())

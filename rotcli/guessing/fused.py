@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..engine.guess import fit_sums_cl
+from ..frames import Frame
 from ..reference import rates as ref_rates
 from ..specs import parse_spec
 from .gyro import FRAMES, UNITS, Gyro, GyroFit
@@ -28,8 +30,6 @@ _CONJ = np.diag([1.0, -1.0, -1.0, -1.0])
 
 
 def _frame_matrix(cand) -> np.ndarray:
-    from ..frames import Frame
-
     f = Frame.build(axes=cand.axes, invert=cand.invert)
     return np.eye(4) if f is None else f.matrix
 
@@ -125,7 +125,6 @@ def device_fits(converter, seconds, values: dict, columns, convs, groups, gyro: 
     device (the caller keeps NumPy's)."""
     if converter is None or converter.choice.is_numpy or not groups:
         return None
-    from ..engine.guess import fit_sums_cl
 
     vals, ci, cm, valid = family(values, columns, [convs[k][0][0] for k in groups], converter)
     dt, lo, hi = windows(seconds, valid)

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..comparison.sync import best_shift, golden, median_step, moving_mean, smoothed_speed
+from ..rates import angular_velocity
 from ..reference.convert import quat_to_rotmat
 from ..errors import RotcliError
 
@@ -83,8 +84,6 @@ def track_at(t: np.ndarray, w: np.ndarray, tau: np.ndarray, segment) -> np.ndarr
 
 def rates(seconds: np.ndarray, q: np.ndarray, segment: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """(body, world) angular velocity (rad/s) of the track, each segment on its own."""
-    from ..rates import angular_velocity
-
     track, gap = segment, None
     if segment is not None:  # blocks apart by more than any step within them: one call, cut at the joins
         steps = np.diff(seconds)

@@ -7,7 +7,11 @@ import shlex
 
 import numpy as np
 
+from ..comparison.sync import to_quat
+from ..conversion.arrays import open_converter
 from ..errors import RotcliError
+from ..frames import AXES_PRESETS
+from .against_ref import rank_ref
 from .evidence import evidence
 from .gyro import make_gyro
 from .ranking import MAX_SHARE, MIN_MARGIN, rank_gyro
@@ -33,16 +37,11 @@ def _track(main):
 
 
 def build_report(main, ref, job, given, on_note=None) -> dict:
-    from ..frames import AXES_PRESETS
-
     origin, t, values = _track(main)
     presets = tuple(AXES_PRESETS) if job.axes_candidates else ()
     common = dict(given=given, axes_presets=presets, estimate_offset=job.estimate_offset,
                   offset_range=job.offset_range, max_rows=int(job.max_rows))
     if ref is not None:
-        from ..comparison.sync import to_quat
-        from .against_ref import rank_ref
-
         rvals = np.stack([ref.values[c] for c in ref.columns], axis=1)
         ok = np.isfinite(ref.seconds) & np.isfinite(rvals).all(axis=1)
         rq, _ = to_quat(rvals[ok], ref.spec, "--ref")
@@ -52,7 +51,6 @@ def build_report(main, ref, job, given, on_note=None) -> dict:
     if job.gyro:
         gv = np.stack([main.values[c] for c in job.gyro], axis=1)
         gyro = make_gyro(main.seconds - origin, gv, main.name)
-        from ..conversion.arrays import open_converter
 
         conv = open_converter(job.device, job.precision, on_note, rows=t.shape[0])
         ranking = rank_gyro(t, values, main.columns, gyro, converter=conv, **common)

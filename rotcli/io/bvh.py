@@ -37,6 +37,7 @@ from fractions import Fraction
 
 from ..errors import RotcliError, RotcliUsageError
 from ..timebase import SECONDS_MAX, SECONDS_MIN
+from .arrays import numpy_to_arrow
 from .reader import TableSource
 from .streams import open_binary, read_raw, short
 from .textscan import WHITESPACE, Header
@@ -436,8 +437,6 @@ class BvhSource(TableSource):
         """k * Frame Time for k in [start, start+rows): the double nearest to each exact product."""
         import numpy as np
         import pyarrow as pa
-
-        from .arrays import numpy_to_arrow
 
         p, q = self.frame_time.numerator, self.frame_time.denominator
         last = start + rows - 1

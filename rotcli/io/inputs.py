@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..errors import RotcliUsageError
+from ..errors import RotcliUsageError, RotcliError
 from .options import POSE_LAYOUTS, ReadOptions, format_from_path, normalise_format
 from .reader import TableSource
 
@@ -26,7 +26,6 @@ def open_table(path: str, opts: ReadOptions | None = None) -> TableSource:
     src = TableSource(path, opts)
     if fmt is None and [str(c).strip().upper() for c in src.columns] == ["HIERARCHY"]:
         src.close()  # a BVH piped in, or without its .bvh: read once, so it cannot be re-read as one
-        from ..errors import RotcliError
 
         raise RotcliError(f"{src.name}: this looks like a BVH file (it starts with HIERARCHY); give "
                           "--input-format bvh, or name it .bvh")

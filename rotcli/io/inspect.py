@@ -8,7 +8,10 @@ from typing import Sequence
 from ..errors import RotcliError, RotcliUsageError
 from .discover import _candidates, _FAMILY, _label, _natural_spec, derive_prefix, discover_groups
 from .numeric import text_type_name
-from .timecols import ColumnView, _is_iso as is_iso, describe, pick_time, time_candidates, to_seconds_scale
+from .textscan import delimiter_name
+from .timecols import (
+    ColumnView, _is_iso as is_iso, describe, pick_time, time_candidates, to_seconds_scale, numeric_times,
+    unit_from_name, unit_from_values)
 
 # Two gap rules, on purpose: `info` counts every step over 1.5 median steps (one dropped
 # frame is a gap worth knowing about); `plot` draws a band and breaks its speed line, and
@@ -209,8 +212,6 @@ def inspect_table(src) -> dict:
     cols = list(src.columns)
     report: dict = {"file": src.name, "format": src.format}
     if src.format != "parquet":
-        from .textscan import delimiter_name
-
         report["delimiter"] = delimiter_name(src.header.delimiter)
         report["data_line"] = src.header.data_line
         if src.header.vendor:
@@ -316,14 +317,10 @@ def find_time_column(columns: Sequence[str]) -> list[str]:
 
 def _time_values(col):
     """A time column's numbers (int64 exact, or float64), or None when it is not numbers."""
-    from .timecols import numeric_times
-
     return numeric_times(col)
 
 
 def _unit_scale(name: str, values) -> tuple[str, float]:
     """(unit, seconds per unit): from the name, else from the values (timecols)."""
-    from .timecols import unit_from_name, unit_from_values
-
     unit = unit_from_name(name) or unit_from_values(values)[0]
     return unit, to_seconds_scale(unit)

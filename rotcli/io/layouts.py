@@ -7,6 +7,7 @@ from __future__ import annotations
 from ..errors import RotcliUsageError
 from .columns import resolve_names, resolve_time, split_columns
 from .options import output_layout, unknown_extension_note
+from .writer import open_output
 
 
 class OutputPlan:
@@ -158,6 +159,5 @@ class OutputPlan:
             from .poses import PoseSink
 
             return PoseSink(self.output, wopts, inputs, self.pose)
-        from .writer import open_output
 
         return open_output(self.output, wopts, inputs=inputs)

@@ -6,6 +6,7 @@ import re
 from typing import Sequence
 
 from ..errors import RotcliError
+from .arrays import numpy_to_arrow
 
 # Cells that mean "no value" in a numeric column (besides the empty cell).
 NA_TOKENS = ("NA", "N/A", "n/a", "na", "null", "NULL", "Null", "None", "none", "#N/A", "-", "?")
@@ -23,8 +24,6 @@ _SMALL_CHUNK = 4096
 def _parse_simple(arr):
     """A small string array of simple numbers (or empty cells) -> float64 Arrow array, or None."""
     import numpy as np
-
-    from .arrays import numpy_to_arrow
 
     match = _SIMPLE_FLOAT.fullmatch
     vals = arr.to_pylist()

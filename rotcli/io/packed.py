@@ -20,6 +20,7 @@ from typing import Sequence
 
 from ..errors import RotcliError
 from .numeric import NA_TOKENS
+from .textscan import unique_names
 
 INNER = ","
 _SAMPLE_ROWS = 200
@@ -117,8 +118,6 @@ def detect(names: Sequence[str], rows: Sequence[Sequence[str]], *, datatype: str
 
 def expand_names(names: Sequence[str], packed: Sequence[Packed]) -> list[str]:
     """The table's column names with each packed column replaced, in place, by its parts."""
-    from .textscan import unique_names
-
     by = {p.name: p for p in packed}
     out: list[str] = []
     for n in names:

@@ -24,9 +24,16 @@ from typing import Sequence
 
 from ..errors import RotcliError, RotcliUsageError
 from ..specs import parse_spec
-from .atomic import error_for
+from .atomic import error_for, classify
+from .discover import _strip_unit
+from .inspect import _time_values, _unit_scale
+from .numeric import parse_float_column
 from .options import POSE_LAYOUTS
+from .position_units import POSITION_UNITS, declared_position_unit, scale_positions
 from .reader import TableSource
+from .streams import open_binary
+from .textscan import delimiter_name
+from .timecols import _combined, _is_iso, iso_to_ns, parse_time_option, resolve, time_candidates
 from .timetext import ns_integers, seconds_text
 from .writer import TableSink
 
@@ -89,7 +96,6 @@ class PoseSource(TableSource):
                     f"p_RS_R_x [m], ...' and name 8 or more columns (found {n}: "
                     f"{', '.join(self.columns[:4])}{', ...' if n > 4 else ''})")
             if self.header.delimiter != ",":  # a TUM file would have its seconds read as ns
-                from .textscan import delimiter_name
 
                 raise RotcliError(
                     f"{self.name}: not a EuRoC pose file: EuRoC is comma-separated with times in integer "
@@ -137,8 +143,6 @@ def _read_times(path: str):
     """The times file (one number a line, '#' comments and blank lines skipped) as text."""
     import pyarrow as pa
 
-    from .streams import open_binary
-
     raw, closable = open_binary(path)
     try:
         data = raw.read()
@@ -171,8 +175,6 @@ def find_positions(columns: Sequence[str], exclude: Sequence[str] = ()) -> list[
     """Triples of position columns found by name: x,y,z; tx..; p_*_x (EuRoC); pos_x;
     'Position X'; 'BODY X', Y, Z side by side (Qualisys names the body once, issue 30);
     units in brackets ignored."""
-    from .discover import _strip_unit
-
     found: dict = {}
     cols = [str(c) for c in columns]
     for i in range(len(cols) - 2):
@@ -249,7 +251,6 @@ def plan_pose_output(source, layout: str, groups, *, time: str | None = None, ti
             raise RotcliUsageError(f"{source.name}: {what} output needs the position columns: {why}; "
                                    "give --position X,Y,Z", option="--position")
         pos = found[0]
-    from .timecols import parse_time_option, time_candidates
 
     if time is not None:  # a column, or SECS+NSECS (ROS): as resample and info take it
         tcol = parse_time_option(time, names, source.name).label
@@ -277,7 +278,6 @@ def plan_pose_output(source, layout: str, groups, *, time: str | None = None, ti
                 f"({', '.join(groups[0].columns)}); give another column", option=option)
     unit = time_unit or getattr(source, "time_unit", None)
     plan = PosePlan(layout, tcol, unit, pos, rotation_names(layout), times_output, source.name)
-    from .position_units import POSITION_UNITS, declared_position_unit
 
     declared = declared_position_unit(source)
     if declared not in (None, "m"):
@@ -313,7 +313,6 @@ class PoseSink(TableSink):
             if plan.times_output == "-" and self.to_stdout:
                 raise RotcliUsageError("--times-output - and the poses cannot both go to stdout; give -o FILE "
                                        "or --times-output FILE", option="--times-output")
-            from .atomic import classify
 
             topts = dataclasses.replace(opts, format="txt", delimiter=" ")
             here = classify(path) if not self.to_stdout else None
@@ -364,8 +363,6 @@ class PoseSink(TableSink):
 
     def _time_unit(self, col) -> str:
         if self.plan.time_unit is None:
-            from .inspect import _time_values, _unit_scale
-
             vals = _time_values(col)
             unit, _ = _unit_scale(self.plan.time, vals) if vals is not None else ("s", 1.0)
             self.plan.time_unit = unit
@@ -377,8 +374,6 @@ class PoseSink(TableSink):
     def _time(self, table):
         """(the time column, its unit): secs+nsecs pairs and ISO-8601 text as int64 ns."""
         import pyarrow as pa
-
-        from .timecols import _combined, _is_iso, iso_to_ns, parse_time_option, resolve
 
         tc = parse_time_option(self.plan.time, table.column_names, self.plan.source_name)
         if tc.split:
@@ -466,8 +461,6 @@ class PoseSink(TableSink):
         import pyarrow as pa
         import pyarrow.compute as pc
 
-        from .numeric import parse_float_column
-
         col = table.column(name)
         if pa.types.is_string(col.type) or pa.types.is_large_string(col.type):
             values = parse_float_column(col, name, self.plan.source_name, self.rows)
@@ -475,8 +468,6 @@ class PoseSink(TableSink):
                 return pc.utf8_trim_whitespace(col)
             col = values
         if self.plan.position_factor != 1.0:
-            from .position_units import scale_positions
-
             return scale_positions(col, self.plan.position_factor)
         return col
 

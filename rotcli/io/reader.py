@@ -10,7 +10,8 @@ from .numeric import parse_float_column
 from .options import ReadOptions, format_from_path, normalise_format
 from .streams import LineStream, cr_only_lines, make_transform, open_binary, refuse_binary, short
 from .packed import INNER, Packed, Splitter, detect, header_datatype
-from .textscan import WHITESPACE, Header, delimiter_name, parse_delimiter, scan_header, split_line
+from .textscan import (
+    WHITESPACE, Header, delimiter_name, parse_delimiter, scan_header, split_line, duplicate_renames, unique_names)
 from .utf8cells import check_utf8, text_column
 
 
@@ -122,8 +123,6 @@ class TableSource:
         self.schema = self._pf.schema_arrow
         self.columns = list(self.schema.names)
         if len(set(self.columns)) != len(self.columns):
-            from .textscan import duplicate_renames, unique_names
-
             names = unique_names(self.columns)
             self.renamed = duplicate_renames(self.columns, names)
             self.columns = names

@@ -23,7 +23,8 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..errors import RotcliError, RotcliUsageError
-from ..timebase import median
+from ..timebase import median, exact
+from .arrays import float_column_to_numpy, int_column_to_numpy
 
 _WORDS = {"time", "timestamp", "timestamps", "t", "ts", "stamp", "date", "datetime", "%time", "#timestamp", "frame time", "times",
           "time_s", "#time"}
@@ -173,8 +174,6 @@ def numeric_times(col) -> np.ndarray | None:
     """A time column's numbers: int64 (exact) or float64; None when it is not numbers.
     (Through the buffers: pyarrow's to_numpy would import pandas, ~0.5 s.)"""
     import pyarrow as pa
-
-    from .arrays import float_column_to_numpy, int_column_to_numpy
 
     if isinstance(col, pa.ChunkedArray):
         col = col.combine_chunks()
@@ -388,7 +387,6 @@ def exact_decimal_time(tv: TimeValues, col, unit: str, start, end, new_times, ne
     import dataclasses
     from fractions import Fraction
 
-    from ..timebase import exact
     from .timetext import decimal_ns
 
     found = decimal_ns(col, unit, inexact_only=True) if len(tv.col.parts) == 1 else None

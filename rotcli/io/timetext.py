@@ -13,6 +13,8 @@ import re
 from decimal import Decimal, InvalidOperation
 
 from ..errors import RotcliError
+from .arrays import bool_column_to_numpy, int_column_to_numpy
+from .decimalbytes import plain_decimal_ns
 
 PLACES = {"s": 0, "ms": 3, "us": 6, "ns": 9}
 _INT = r"^\s*[-+]?[0-9]+\s*$"
@@ -176,9 +178,6 @@ def decimal_ns(col, unit: str, *, inexact_only: bool = False):
     import numpy as np
     import pyarrow as pa
     import pyarrow.compute as pc
-
-    from .arrays import bool_column_to_numpy, int_column_to_numpy
-    from .decimalbytes import plain_decimal_ns
 
     if isinstance(col, pa.ChunkedArray):
         col = col.combine_chunks()

@@ -17,6 +17,7 @@ from .options import WriteOptions, resolve_format, split_gz
 from .textrows import _format_floats, _format_rows, _needs_quoting  # noqa: F401 (tests)
 
 from .reader import NATIVE_STRING_KEY  # noqa: E402
+from .textscan import WHITESPACE, parse_delimiter
 
 # text output cut into this many row ranges, formatted at once (None: the usable cores;
 # rotcli.io.textpieces).  Tests set it to compare 1, 2 and 3 pieces.
@@ -78,8 +79,6 @@ class TableSink:
         self._float = check_float_format(opts.float_format)
         d = opts.delimiter
         if d is not None:
-            from .textscan import WHITESPACE, parse_delimiter
-
             d = parse_delimiter(d)
             if d == WHITESPACE:
                 d = " "

@@ -16,6 +16,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import RotcliError, RotcliUsageError
+from ..io import ReadOptions, RotationGroup, derive_prefix, find_groups, open_table
+from ..io.arrays import float_column_to_numpy
+from ..io.columns import resolve_time as named_time
+from ..io.options import FORMATS, normalise_format
+from ..io.readahead import read_ahead
+from ..io.timecols import exact_decimal_time
+from ..reference.convert import STATUS_GIMBAL
 from ..specs import Spec, parse_spec
 from .series import RatesView, angular_speed, angular_velocity_rows, finite_or_nan, gaps, sign_flips, unwrap_angles
 from .timeaxis import TimeAxis, resolve_time, time_request
@@ -90,8 +97,6 @@ class _Read:
             return unit
         unit = unit or self.time.unit
         if self.time.kind == "number" and self.time_text is not None:
-            from ..io.timecols import exact_decimal_time
-
             tv = exact_decimal_time(self.time, self.time_text, unit, None, None, None)[0]
             if tv.kind == "decimal":
                 self.time, unit = tv, "ns"
@@ -123,8 +128,6 @@ def prepare(input, ropts, converter, *, col_groups=None, from_spec=None, shown=N
     ``converter``: a :class:`rotcli.Converter`, or a function of the number of rows (the
     longest file's) that makes one once every file is read (a small job then needs no
     OpenCL device: see ``rotcli.cli.options.make_converter``)."""
-    from ..io import ReadOptions
-
     main = _read(input, ropts, time=time_col, auto=time_col is None,
                  pick=lambda src, req: _main_groups(src, req, col_groups, from_spec))
     notes = list(main.notes)
@@ -190,8 +193,6 @@ def compare_source(spec: str) -> tuple[str, str | None]:
     ends in ':NAME' is taken whole."""
     import os
 
-    from ..io.options import normalise_format
-
     text = str(spec)
     if os.path.exists(text) or ":" not in text:
         return text, None
@@ -201,15 +202,12 @@ def compare_source(spec: str) -> tuple[str, str | None]:
     except RotcliUsageError:
         if not os.path.exists(path):
             return text, None  # neither: open_table says that the file is missing
-        from ..io.options import FORMATS
 
         raise RotcliUsageError(f"--compare {text}: unknown format {fmt!r}; use FILE:FORMAT with one of "
                                f"{', '.join(FORMATS)}", option="--compare") from None
 
 
 def _main_groups(src, req, col_groups, from_spec):
-    from ..io import find_groups
-
     notes = []  # as convert and resample find them: -c checked (names that contradict --from), or found
     groups = find_groups(src, col_groups, from_spec, [c for c in src.columns if c not in req.parts],
                          on_note=notes.append)
@@ -227,8 +225,6 @@ def _main_groups(src, req, col_groups, from_spec):
 
 def _compare_groups(src, req, main: _Read):
     """For each of INPUT's groups, the same group in a --compare file (or None)."""
-    from ..io import RotationGroup, derive_prefix, find_groups
-
     have = set(src.columns)
     found = None
     out, notes = [], []
@@ -260,12 +256,6 @@ def _compare_groups(src, req, main: _Read):
 
 def _read(path, ropts, *, time, auto, pick, compare_to=None) -> _Read:
     """One file's rotation groups (``pick(src, request)``) as arrays, and its time."""
-    from ..io import open_table
-    from ..io.arrays import float_column_to_numpy
-    from ..io.readahead import read_ahead
-
-    from ..io.columns import resolve_time as named_time
-
     with open_table(path, ropts) as src:
         req = time_request(src, named_time(src, time), auto, compare_to)
         groups, notes = pick(src, req)
@@ -322,8 +312,6 @@ def _analyse(conv, a, spec, shown, x, unwrap, source, with_marks):
             else:
                 values = np.asarray(res.values, dtype=np.float64)
             if shown.kind == "euler":
-                from ..reference.convert import STATUS_GIMBAL
-
                 gimbal = np.flatnonzero(res.status & STATUS_GIMBAL)
         if shown.kind == "euler" and unwrap:
             values = unwrap_angles(values, shown.degrees)

@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import RotcliUsageError
+from ..io.atomic import AtomicFile
 from .decimate import M4, Bins
 from .figure import COLOURS, DPI, FORMATS, import_matplotlib
 
@@ -76,8 +78,6 @@ def build_error_figure(panels, xlabel: str, Figure=None):
 
 def check_plot_path(path: str, overwrite: bool) -> str:
     """The figure's format for ``path``, or a usage error (before any work is done)."""
-    from ..errors import RotcliUsageError
-
     fmt = FORMATS.get(os.path.splitext(path)[1].lower())
     if fmt is None:
         raise RotcliUsageError(f"--plot {path}: give a file name ending in .png, .svg or .pdf", option="--plot")
@@ -91,8 +91,6 @@ def check_plot_path(path: str, overwrite: bool) -> str:
 
 def render_errors(path: str, panels, overwrite: bool, inputs, xlabel: str) -> None:
     """Write the figure to ``path`` (.png, .svg or .pdf), through a temporary file."""
-    from ..io.atomic import AtomicFile
-
     fmt = check_plot_path(path, overwrite)
     matplotlib = import_matplotlib()
     import warnings

@@ -14,6 +14,7 @@ import os
 
 import numpy as np
 
+from ..errors import RotcliError
 from .decimate import M4, Bins, spans, with_breaks
 
 WIDTH_IN = 12.0
@@ -38,8 +39,6 @@ FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
 
 def import_matplotlib():
     """matplotlib, or the one line that says what to install."""
-    from ..errors import RotcliError
-
     try:
         import matplotlib
         from matplotlib.figure import Figure  # noqa: F401

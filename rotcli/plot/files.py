@@ -15,6 +15,7 @@ from ..conversion.arrays import Backend, open_converter  # the engine's Backend,
 from ..conversion.files import Notes
 from ..errors import RotcliUsageError
 from ..io import ReadOptions, split_columns
+from ..io.atomic import AtomicFile
 from ..skeleton.files import WorldTable
 from ..skeleton.options import SkeletonOptions
 from ..specs import Spec, parse_spec
@@ -193,7 +194,6 @@ def plot_file(input, output, job: PlotJob, *, on_note=None) -> PlotResult:
         data.source = input if world else data.source
     for line in data.notes if not job.quiet else ():
         say(line)
-    from ..io.atomic import AtomicFile
 
     with AtomicFile(path) as f:
         render(data, f, fmt)

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import RotcliError, RotcliUsageError
+from ..io.numeric import NA_TOKENS
+from ..io.timecols import ColumnView, parse_time_option, pick_time, time_candidates, to_seconds_scale
 
 _EPOCH_S = 1e5  # a first time beyond this many seconds is shown relative to itself
 
@@ -35,8 +37,6 @@ class TimeRequest:
 def time_request(src, time: str | None, auto: bool, compare_to: str | None = None) -> TimeRequest:
     """``time``: --time's text (or INPUT's time for a --compare file: used where the file has
     that column, else the file's own is found by its own rules); ``auto``: find one."""
-    from ..io.timecols import parse_time_option, time_candidates
-
     own = getattr(src, "time_column", None)
     if own is None and getattr(src, "hierarchy_text", None) is not None:
         own = "time"  # BVH
@@ -60,8 +60,6 @@ def time_request(src, time: str | None, auto: bool, compare_to: str | None = Non
 def resolve_time(req: TimeRequest, columns, raw: dict, rotation_columns):
     """(rotcli.io.timecols.TimeValues or None, a note or None) from the raw chunks read."""
     import pyarrow as pa
-
-    from ..io.timecols import ColumnView, pick_time
 
     def get(name):
         chunks = raw.get(name)
@@ -89,8 +87,6 @@ def resolve_time(req: TimeRequest, columns, raw: dict, rotation_columns):
 
 def _raise_not_times(source, tc, get):
     """--time names a column that is not times: name its first bad cell."""
-    from ..io.numeric import NA_TOKENS
-
     for part in tc.parts:
         for k, v in enumerate(get(part).to_pylist()):
             cell = (v if isinstance(v, str) else "" if v is None else str(v)).strip()
@@ -110,8 +106,6 @@ class TimeAxis:
     """Seconds (relative to the first time when that is an epoch stamp), or row numbers."""
 
     def __init__(self, tv, unit: str | None = None):
-        from ..io.timecols import to_seconds_scale
-
         self.tv = tv
         self.has_time = tv is not None
         if not self.has_time:
@@ -141,8 +135,6 @@ class TimeAxis:
     def x_in(self, t, n: int, unit: str | None) -> np.ndarray:
         """x of another file's ``n`` rows whose raw times ``t`` are in ``unit`` (a --compare
         file's own: TUM seconds beside EuRoC nanoseconds), on this axis."""
-        from ..io.timecols import to_seconds_scale
-
         if not self.has_time or t is None or unit is None or unit == self.unit:
             return self.x(t, n)
         x = t.astype(np.float64) * to_seconds_scale(unit)

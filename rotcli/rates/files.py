@@ -13,8 +13,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import RotcliUsageError
+from ..conversion.relative import relative_frame
+from ..errors import RotcliUsageError, RotcliError
+from ..io.arrays import float_column_to_numpy, int_column_to_numpy, numpy_to_arrow
+from ..io.timecols import (
+    SCALE, default_time_column, parse_time_option, pick_time, resolve, unit_from_name, unit_from_values)
+from ..io.timetext import PLACES, decimal_ns
 from ..specs import parse_spec
+from ..timebase import seconds, unit_seconds
 from . import options
 from .options import no_time_column, place, rate_names
 from .samples import RateStream
@@ -38,8 +44,6 @@ def split_out_columns(out_groups, groups, dst, rates):
 def find_time(src, first, time, time_unit):
     """(TimeCol, unit) of the input's time column as resample finds it: ``--time``, else the
     format's own, else the one `rotcli info` names, chosen on the first batch; None if none."""
-    from ..io.timecols import default_time_column, parse_time_option, pick_time
-
     own_unit = getattr(src, "time_unit", None)
     name = default_time_column(src, time)  # --time, else the format's own (BVH: time; TUM, EuRoC)
     try:
@@ -49,7 +53,6 @@ def find_time(src, first, time, time_unit):
             raise
         return None, None  # no time column recognised
     if values is None:  # numbers with empty cells (their rows get NaN rates), else a data error
-        from ..io.timecols import unit_from_name, unit_from_values
 
         tc = parse_time_option(name, first.column_names, src.name)
         v = _times_with_gaps(tc, first, f"{src.name}: ")
@@ -69,8 +72,6 @@ def exact_times(tc, unit, first):
     nanoseconds hold (:func:`exact_text`), else None.  Decided on the first batch from the
     text's form (not from whether a double would change it, which can differ from one chunk
     to the next)."""
-    from ..io.timetext import PLACES, decimal_ns
-
     if len(tc.parts) != 1 or unit == "ns":
         return None
     col = first.column(tc.parts[0])
@@ -86,9 +87,6 @@ def exact_times(tc, unit, first):
 def batch_times(tc, unit, batch, decimal=None, where=""):
     """The batch's times: int64 or float64 numbers in ``unit``; with ``decimal`` (the text's
     own unit) exact int64 ns."""
-    from ..io.timecols import SCALE, resolve
-    from ..io.timetext import decimal_ns
-
     if decimal is not None:
         found = decimal_ns(batch.column(tc.parts[0]), decimal)
         if found is not None:
@@ -106,9 +104,6 @@ def _times_with_gaps(tc, batch, where=""):
     text is a data error naming the column."""
     import pyarrow as pa
     import pyarrow.compute as pc
-
-    from ..errors import RotcliError
-    from ..io.arrays import float_column_to_numpy
 
     col = batch.column(tc.parts[0])
     if len(tc.parts) == 1 and pa.types.is_string(col.type):
@@ -171,7 +166,6 @@ class ConvertRates:
         if ns is not None:  # the first batch's times, read once
             self.decimal, self.unit, self._first = self.unit, "ns", (first, ns)
         if self.max_gap is not None:  # seconds -> the time column's units
-            from ..timebase import seconds, unit_seconds
 
             self.gap_units = float(seconds(self.max_gap, "--max-gap") / unit_seconds(self.unit))
 
@@ -191,8 +185,6 @@ class ConvertRates:
         out = []
         for gi in self.groups:
             if tc.reference is not None and gi != tc.reference:
-                from ..conversion.relative import relative_frame
-
                 res = conv.convert_array(plain(gi), QUAT, QUAT, frame=relative_frame(tc.frame),
                                          ref_quats=plain(tc.reference))
             else:
@@ -225,8 +217,6 @@ class ConvertRates:
             return {None: np.arange(n)}
         if len(self.by) == 1:
             import pyarrow.compute as pc
-
-            from ..io.arrays import int_column_to_numpy
 
             enc = pc.dictionary_encode(batch.column(self.by[0])).combine_chunks()
             codes = int_column_to_numpy(enc.indices.fill_null(-1))
@@ -297,8 +287,6 @@ class ConvertRates:
 
     def _emit(self):
         import pyarrow as pa
-
-        from ..io.arrays import numpy_to_arrow
 
         held = [w.head() for w in self.waiting.values() if w.n]
         total = sum(t.num_rows for t in self.pending)

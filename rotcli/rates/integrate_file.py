@@ -16,11 +16,18 @@ from typing import Sequence
 
 import numpy as np
 
+from ..conversion.arrays import Converter, open_converter
 from ..conversion.files import FileResult, Notes, NoProgress, say_renamed
 from ..errors import RotcliError, RotcliUsageError
-from ..io import ReadOptions, WriteOptions, open_table, resolve_names, split_columns
+from ..frames.constant import parse_rotation
+from ..io import ReadOptions, WriteOptions, open_table, resolve_names, split_columns, find_groups
+from ..io.arrays import float_column_to_numpy, numpy_to_arrow
+from ..io.layouts import OutputPlan
+from ..io.timecols import pick_time
 from ..specs import Spec, parse_spec
-from .integration import METHODS
+from ..timebase import seconds, unit_seconds
+from .files import exact_times
+from .integration import METHODS, integrate
 
 ALIASES = {"rk4": "magnus4"}  # the fourth-order method, by the name users look for
 
@@ -117,13 +124,9 @@ class IntegrateJob:
         if self.initial is not None and self.initial_from is not None:
             raise RotcliUsageError("--initial and --initial-from: give one of them", option="--initial")
         if self.initial is not None:
-            from ..frames.constant import parse_rotation
-
             put(self, "initial_quat", parse_rotation(self.initial, "--initial"))
         put(self, "bias", _floats(self.bias, "--bias", 3))
         if self.max_gap is not None:
-            from ..timebase import seconds
-
             seconds(self.max_gap, "--max-gap")
         out = [self.out_columns] if isinstance(self.out_columns, str) else (
             [",".join(self.out_columns)] if self.out_columns else [])
@@ -137,9 +140,6 @@ class IntegrateJob:
 
 def initial_from_file(path: str, read: ReadOptions, say) -> np.ndarray:
     """The first valid rotation of the first rotation group of ``path`` (unit quaternion, wxyz)."""
-    from ..conversion.arrays import Converter
-    from ..io import find_groups
-
     options = dataclasses.replace(read, format=None, times_file=None)
     with open_table(path, options) as src:
         groups = find_groups(src, (), None, on_note=say, tell=False)
@@ -190,14 +190,6 @@ def integrate_file(input, output, job: IntegrateJob, *, on_note=None, progress=N
     >>> np.round(np.loadtxt(out, delimiter=",", skiprows=1)[[5, 10], 4], 6)   # yaw at 0.5 s and 1 s
     array([45., 90.])
     """
-    from ..conversion.arrays import open_converter
-    from ..io.arrays import float_column_to_numpy, numpy_to_arrow
-    from ..io.layouts import OutputPlan
-    from ..io.timecols import pick_time
-    from ..timebase import seconds, unit_seconds
-    from .files import exact_times
-    from .integration import integrate
-
     say = Notes(on_note)
     tell = say.if_not(job.quiet)
     progress = progress or NoProgress()

@@ -24,7 +24,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..errors import RotcliUsageError
-from .convert import quat_multiply
+from .convert import quat_multiply, conj_times, to_quat
 
 
 def needs_rotations(frame, reference) -> bool:
@@ -38,8 +38,6 @@ def moves(frame, reference) -> bool:
 
 def quats_of(values: np.ndarray, spec) -> np.ndarray:
     """(n, k) rotations in ``spec`` -> (n, 4) unit quaternions (wxyz), NaN where not a rotation."""
-    from .convert import to_quat
-
     q, bad = to_quat(np.ascontiguousarray(values, dtype=np.float64), spec)
     q = np.array(q, dtype=np.float64)
     q[bad] = np.nan
@@ -91,8 +89,6 @@ def move_positions(frame, positions: Sequence, values: dict, quat: Callable | No
         if gi is not None and reference is not None and gi != reference:
             t = rotate(ref_q, t - ref_t, inverse=True)
             if invert:
-                from .convert import conj_times
-
                 q = conj_times(ref_q, _before_invert(frame, quat(gi)))
         elif invert and gi is not None:
             q = _before_invert(frame, quat(gi))

@@ -30,6 +30,7 @@ import math
 import numpy as np
 
 from ..errors import RotcliUsageError
+from .convert import to_quat
 
 KINDS = ("euler", "rotvec", "axisangle")
 _TURN = 2.0 * math.pi
@@ -134,8 +135,6 @@ class Unwrapper:
         continuous by whole turns, from the conversion's ``raw`` rows); a row that would not stay
         its rotation to 1e-12 rad keeps its own angles ``o``.  ``carry``: (s, a - s c) of the run
         the previous chunk ended in, so that a chunk boundary changes nothing."""
-        from .convert import to_quat
-
         p, sc = self.period, self.scale
         spec = dataclasses.replace(self.spec, degrees=False) if self.spec.degrees else self.spec
 

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..conversion.arrays import Converter
 from ..engine.backend import Backend
 from ..errors import RotcliError, RotcliUsageError
 from ..reference import resample as ref
@@ -59,7 +60,6 @@ def _converter(device, precision, converter=None):
     as ``--device`` with ``precision``) for the process."""
     if converter is not None:
         return converter
-    from ..conversion.arrays import Converter
 
     backend = Backend.of(device, precision)
     conv = _converters.get(backend.key)

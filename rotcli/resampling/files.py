@@ -19,6 +19,7 @@ from ..conversion.files import FileResult, Notes, RotationOptions, NoProgress, s
 from ..conversion.relative import reference_index
 from ..errors import RotcliError, RotcliUsageError, about
 from ..io import find_groups, infer_types, open_table, resolve_names, resolve_time
+from ..io.bvh_writer import frame_time_text
 from ..io.columns import check_out_columns
 from ..io.budget import WholeFile, output_bound
 from ..io.timecols import (OwnTimes, choose, default_time_column, own_unit, parse_time_option, resolve,
@@ -327,8 +328,6 @@ def _bvh_columns(src, rotation_columns):
 
 def _frame_time(rate, step) -> str:
     """BVH output: 'Frame Time:' for the output step (exactly 1/rate)."""
-    from ..io.bvh_writer import frame_time_text
-
     return frame_time_text(1 / exact(rate, "--rate") if rate is not None else exact(step, "--step"))
 
 

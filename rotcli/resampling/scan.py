@@ -22,6 +22,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from ..io import open_table
+from ..io.numeric import infer_column
+from ..io.timecols import numeric_times, unit_from_name, unit_from_values
+from ..timebase import relative
 
 STEP_LIMIT = 2_000_000  # distinct time steps kept (per run) to find a median exactly
 _MERGE_AT = 1 << 17  # steps held before they are merged into distinct values and counts
@@ -89,8 +93,6 @@ class TrackTimes:
         self._last_rel = None
 
     def add(self, t: np.ndarray, where) -> None:
-        from ..timebase import relative
-
         if self.last is not None:
             t_all = np.concatenate([np.asarray([self.last], dtype=t.dtype), t])
         else:
@@ -140,8 +142,6 @@ class TimeRep:
 
     def unit(self, name_unit):
         """(unit, why) as unit_from_values over the whole column."""
-        from ..io.timecols import unit_from_values
-
         step = self.raw_steps.median()
         # a few values with the same magnitude and median positive step (all unit_from_values reads)
         if self.kind == "i":
@@ -294,8 +294,6 @@ def batch_kind(arr, text: bool) -> tuple[object, str]:
     import pyarrow as pa
     import pyarrow.compute as pc
 
-    from ..io.numeric import infer_column
-
     arr = arr.combine_chunks() if isinstance(arr, pa.ChunkedArray) else arr
     typ = arr.type
     if text and (pa.types.is_string(typ) or pa.types.is_large_string(typ)):
@@ -316,8 +314,6 @@ def batch_kind(arr, text: bool) -> tuple[object, str]:
 def scan_input(path: str, read_options, numeric, time: str, by_cols, others, time_unit, max_gap=None) -> Scan:
     """Read ``path`` once (the same batches as the whole-file path) and gather a :class:`Scan`;
     :class:`Unstreamable` when the input is not sorted or a column cannot be decided in pieces."""
-    from ..io import open_table
-    from ..io.timecols import numeric_times, unit_from_name
     from ..io.timetext import decimal_ns
     from pyarrow import types as pa_types
 

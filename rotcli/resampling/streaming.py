@@ -26,8 +26,13 @@ import os
 
 import numpy as np
 
+from ..conversion.arrays import open_converter
 from ..errors import RotcliError, RotcliUsageError
+from ..io.options import format_from_path, normalise_format
+from ..io.readahead import steady_heap
+from ..io.timecols import SCALE, numeric_times
 from ..reference import resample as ref
+from ..specs import parse_spec
 from ..timebase import MAX_SAMPLES, exact, relative, seconds, unit_seconds
 from .arrays import _evaluate, _from_quat
 from .columns import circular, counter, keys_as_given, plan_columns, wrap_like
@@ -67,7 +72,6 @@ def whole_file_reason(job, input, src, plan, source) -> str | None:
         return "the time column is not one column named with --time"
     if plan.output in (None, "-"):  # an error found at a track's end would follow rows already written
         return "the output is stdout"
-    from ..io.options import format_from_path, normalise_format
 
     out_format = normalise_format(job.write.format, "--output-format") or format_from_path(
         None if plan.output in (None, "-") else plan.output) or "csv"
@@ -106,9 +110,6 @@ class Stream:
         self.worst = None
 
     def run(self, src, sink, converter, say, tell, progress) -> None:
-        from ..conversion.arrays import open_converter
-        from ..io.readahead import steady_heap
-
         steady_heap()  # as convert's stream: the windows' temporaries do not pile up in the heaps
         job, source, scan = self.job, self.source, self.scan
         self.where = f"{src.name}: "
@@ -119,7 +120,6 @@ class Stream:
         names = list(src.columns)
         self.names = names
         self.conv = converter or open_converter(job.backend, on_note=tell, rows=scan.rows)
-        from ..specs import parse_spec
 
         to = self.plan.dst(job.to_spec)
         plans = plan_groups(names, source.specs, parse_spec(to, "--to") if to is not None else None, None, source.time)
@@ -136,7 +136,6 @@ class Stream:
                 raise RotcliUsageError(f"--max-gap {self.gap!r}: must be a positive time", option="--max-gap")
         start, end = job.start, job.end
         if scan.decimal:  # --start/--end in the column's unit, as exact ns (exact_decimal_time)
-            from ..io.timecols import SCALE
 
             k = SCALE["ns"] // SCALE[scan.decimal[0]]
             start, end = (None if x is None else str(round(exact(x, o) * k))
@@ -185,7 +184,6 @@ class Stream:
         times (int64, float64, or exact ns)."""
         import pyarrow as pa
 
-        from ..io.timecols import numeric_times
         from ..io.timetext import decimal_ns
 
         time = self.source.time

@@ -6,11 +6,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..conversion.relative import check_relative, reference_index
+from ..conversion.relative import check_relative, reference_index, finish_relative
+from ..conversion.tables import position_plan
 from ..errors import RotcliError, RotcliUsageError
 from ..io.arrays import arrow_array, float_column_to_numpy, int_column_to_numpy, take_rows
 from ..io.tablekinds import arrow_table
+from ..io.timecols import exact_decimal_time, output_columns, parse_time_option, resolve
 from ..reference import resample as ref
+from ..reference.positions import move_positions
 from ..reference.unwrap import Unwrapper, check_unwrap_spec
 from ..specs import parse_spec
 from ..timebase import (
@@ -204,11 +207,9 @@ def resample_table(
     for c in by_cols:
         if c not in names:
             raise RotcliUsageError(f"--by column {c!r} is not in the table", option="--by")
-    from ..conversion.tables import position_plan
 
     plans.positions = position_plan(positions, frame, plans.reference, [g.label for g in plans.groups],
                                      [n for n in names if n not in by_cols and n != time], plans.owned)
-    from ..io.timecols import output_columns, parse_time_option, resolve
 
     tv = None
     if time not in names or pa.types.is_string(table.column(time).type):
@@ -217,7 +218,6 @@ def resample_table(
             raise TimeError(f"time column {time!r} is not numeric (type string); give a column of numbers "
                             "(seconds, nanoseconds, ...) or ISO-8601 text with --time")
         if tv.kind == "number":  # decimal text beyond a double's digits: exact int64 ns
-            from ..io.timecols import exact_decimal_time
 
             tv, start, end, new_times = exact_decimal_time(tv, table.column(time), time_unit, start, end,
                                                            new_times, new_times_ns)
@@ -365,7 +365,6 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
     elif need_q and not relative:
         outs = [_from_quat(q, g.out_spec, conv, plans.frame) for q, g in zip(outs, plans.groups)]
     if relative:  # rotcli/conversion/relative.py: on the resampled rotations
-        from ..conversion.relative import finish_relative
 
         outs = finish_relative(outs, plans.reference, plans.frame, [g.out_spec for g in plans.groups],
                                lambda q, d, f, r: _from_quat(q, d, conv, f, r), plans.drop_reference)
@@ -412,7 +411,6 @@ def _resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method, ex
         else:
             res[c] = col.take(pa.array(rows[prev]))
     if plans.positions:  # the frame on the resampled positions, as on the rotations
-        from ..reference.positions import move_positions
 
         pos = {c: np.asarray(res[c], dtype=np.float64) if isinstance(res[c], np.ndarray) else
                _float_values(res[c], None) for _, t in plans.positions for c in t}

@@ -20,15 +20,23 @@ import dataclasses
 import os
 import tempfile
 
+from ..conversion.files import ConvertJob, FileResult, Notes, convert_file
+from ..conversion.tables import convert
+from ..engine.backend import small_job_rows
 from ..errors import RotcliError, RotcliUsageError
-from .channels import BVH_UNIT
+from ..io import infer_types, open_output, open_table
+from ..io.options import format_from_path, normalise_format, output_layout
+from ..reference.convert import quat_multiply
+from ..specs import parse_spec
+from .channels import BVH_UNIT, rewrite_orders, scale_positions
+from .hierarchy import _listing, read_bvh
+from .kinematics import _axis_quats
+from .tables import _match, from_table, to_table
 
 _POSES = ("tum", "kitti", "euroc")
 
 
 def _formats(input, output, job) -> tuple:
-    from ..io.options import format_from_path, normalise_format, output_layout
-
     fmt = normalise_format(job.read.format, "--input-format") or format_from_path(input if isinstance(input, str)
                                                                                  else None)
     return fmt, output_layout(output, job.write.format)
@@ -97,8 +105,6 @@ def _stage(name, on_note, input):
 
 
 def _notes(on_note, tmp, name):
-    from ..conversion.files import Notes
-
     say = Notes(on_note)
     return say, (lambda line: say(line.replace(tmp, str(name))))
 
@@ -109,9 +115,6 @@ def _without(job, **fields):
 
 def _rewrite_bvh(input, output, job, opts, on_note, progress, again):
     """BVH -> temporary BVH (the verb, every other option) -> orders and units -> OUTPUT."""
-    from ..conversion.files import FileResult
-    from .hierarchy import read_bvh
-
     with _stage("stage.bvh", on_note, input) as (tmp, say, relay):
         again(input, tmp, _without(job, write=dataclasses.replace(job.write, format="bvh", overwrite=True)),
               on_note=relay, progress=progress)
@@ -124,8 +127,6 @@ def _rewrite_bvh(input, output, job, opts, on_note, progress, again):
 
 
 def _reshape(b, opts, near):
-    from .channels import rewrite_orders, scale_positions
-
     notes = list(b.notes)
     if opts.bvh_order:
         b = rewrite_orders(b, list(opts.bvh_order), near=near)
@@ -152,8 +153,6 @@ def write_bvh_to(b, output, job, inputs) -> None:
 
 def _bvh_then_world(input, output, job, opts, on_note, progress, again):
     """resample --global: the BVH resampled as a BVH, then its world rotations (convert)."""
-    from ..conversion.files import ConvertJob, FileResult, convert_file
-
     with _stage("stage.bvh", on_note, input) as (tmp, say, relay):
         inner = _without(job, to_spec=None, position=(), unwrap=None, **_WORLD_STAGE_OFF,
                          write=dataclasses.replace(job.write, format="bvh", overwrite=True))
@@ -170,8 +169,6 @@ _WORLD_STAGE_OFF = {"axes": None, "pre": (), "post": (), "invert": False, "relat
 
 
 def _convert_job(job, opts, *, to, time=None, read=None, **world):
-    from ..conversion.files import ConvertJob
-
     return ConvertJob(to_spec=to, device=job.device, precision=job.precision, unwrap=job.unwrap, quiet=job.quiet,
                       write=job.write, read=read or dataclasses.replace(job.read, format=None), time=time,
                       position=job.position if opts.skeleton else (), skeleton=opts,
@@ -181,8 +178,6 @@ def _convert_job(job, opts, *, to, time=None, read=None, **world):
 def _resample_then(input, output, job, opts, on_note, progress, again):
     """resample of a table with --skeleton: the table resampled (its own representation), then
     converted under the template."""
-    from ..conversion.files import FileResult, convert_file
-
     with _stage("stage.parquet", on_note, input) as (tmp, say, relay):
         inner = _without(job, to_spec=None, out_columns=(), unwrap=None,
                          write=dataclasses.replace(job.write, format="parquet", overwrite=True))
@@ -194,9 +189,6 @@ def _resample_then(input, output, job, opts, on_note, progress, again):
 
 
 def _table_with_template(input, output, job, opts, on_note):
-    from ..conversion.files import FileResult, Notes
-    from .hierarchy import read_bvh
-
     say = Notes(on_note)
     template = read_bvh(opts.skeleton, job.read.chunk_rows)
     table, time, name = _read_table(input, job, template)
@@ -224,7 +216,6 @@ def _table_with_template(input, output, job, opts, on_note):
 
 def _read_table(input, job, template):
     """(the table, its time column or None, the input's name); text columns as numbers where they are."""
-    from ..io import infer_types, open_table
     from ..io.timecols import pick_time
 
     with open_table(input, job.read) as src:
@@ -254,7 +245,6 @@ def _from_spec(cols, skel, job, name) -> str:
     """--from, else the representation whose default column names a joint has, else 'bvh' axis columns."""
     if job.from_spec is not None:
         return job.from_spec.text
-    from ..specs import parse_spec
 
     for text in _SPECS + tuple(f"euler:{s}{u}" for s in ("ZXY", "ZYX", "XYZ", "YXZ", "XZY", "YZX")
                                for u in (":deg", "")):
@@ -267,8 +257,6 @@ def _from_spec(cols, skel, job, name) -> str:
 
 def _from_table(table, template, job, opts, time, name):
     import numpy as np
-
-    from .tables import _match, from_table
 
     skel = template.skeleton
     cols = {c: table.column(c).to_numpy() for c in table.column_names}
@@ -298,8 +286,6 @@ def _from_table(table, template, job, opts, time, name):
         have = [i for i in skel.joints if skel.nodes[i].rotation_axes]
         missing = [skel.nodes[i].name for i in have if i not in rot]
         if missing:
-            from .hierarchy import _listing
-
             raise RotcliUsageError(
                 f"{name}: world rotations of {len(have) - len(missing)} joint(s), but the template {opts.skeleton} "
                 f"has {len(have)} joints with rotation channels (missing: {_listing(missing)}); a joint's local "
@@ -317,11 +303,6 @@ def _channels_as(cols, skel, from_) -> None:
     convert passes through) in a table of ``from_`` groups: its rotation in ``from_``'s names."""
     import numpy as np
 
-    from ..conversion.tables import convert
-    from ..reference.convert import quat_multiply
-    from ..specs import parse_spec
-    from .kinematics import _axis_quats
-
     spec = parse_spec(from_)
     for i in skel.joints:
         node = skel.nodes[i]
@@ -338,9 +319,6 @@ def _channels_as(cols, skel, from_) -> None:
 
 
 def _write_joint_table(b, table, time, output, job, opts, layout, inputs) -> None:
-    from ..io import open_output
-    from .tables import to_table
-
     if layout is not None:
         raise RotcliUsageError(f"--skeleton with {layout} output: write a table (.csv, .parquet, ...) or .bvh",
                                option="--skeleton")
@@ -349,8 +327,6 @@ def _write_joint_table(b, table, time, output, job, opts, layout, inputs) -> Non
                                option="--to")
     factor = opts.factor(BVH_UNIT, "BVH")
     if factor is not None:
-        from .channels import scale_positions
-
         b = scale_positions(b, factor)
     device = job.device if job.device is not None and b.frames >= _small() else "numpy"
     out = to_table(b, to=job.to_spec.text, space="global" if opts.world else "local", positions=opts.positions,
@@ -362,8 +338,6 @@ def _write_joint_table(b, table, time, output, job, opts, layout, inputs) -> Non
 
 
 def _small() -> int:
-    from ..engine.backend import small_job_rows
-
     return small_job_rows()
 
 
@@ -378,8 +352,6 @@ class WorldTable:
         self._dir = None
 
     def __enter__(self) -> str:
-        from ..conversion.files import ConvertJob, convert_file
-
         fmt, _ = _formats(self.input, None, ConvertJob(read=self.read))
         if fmt != "bvh":
             raise RotcliUsageError(f"plot --global draws the world rotations of a BVH's joints; {self.input} is not "

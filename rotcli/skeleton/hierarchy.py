@@ -21,6 +21,7 @@ from fractions import Fraction
 import numpy as np
 
 from ..errors import RotcliError, RotcliUsageError
+from ..io import ReadOptions, open_table
 
 _SPLIT = re.compile(r"(\s+)")
 
@@ -314,8 +315,6 @@ def read_bvh(path: str, chunk_rows: int = 262144) -> Bvh:
     >>> b.values.shape, b.skeleton.joint_names[:3], b.frame_time_text
     ((455, 60), ['Hips', 'Chest', 'Chest2'], '0.033333')
     """
-    from ..io import ReadOptions, open_table
-
     with open_table(path, ReadOptions(format="bvh", chunk_rows=chunk_rows)) as src:
         if getattr(src, "hierarchy_text", None) is None:
             raise RotcliUsageError(f"{path}: not a BVH file (a skeleton needs a HIERARCHY)", option="--skeleton")

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from ..errors import RotcliUsageError
 from .channels import UNITS, scale_factor
+from .hierarchy import Skeleton
 
 
 @dataclass(frozen=True)
@@ -107,7 +108,6 @@ def skeleton_report(src) -> dict | None:
     for another input."""
     if getattr(src, "hierarchy_text", None) is None:
         return None
-    from .hierarchy import Skeleton
 
     skel = Skeleton.from_source(src)
     nodes = [{"name": n.name, "parent": skel.nodes[n.parent].name if n.parent >= 0 else None,

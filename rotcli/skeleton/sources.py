@@ -20,6 +20,8 @@ from ..engine.backend import Backend
 from ..errors import RotcliUsageError
 from ..io.position_units import declared_position_unit, scale_positions
 from .channels import BVH_UNIT, POSE_UNIT
+from .hierarchy import Bvh, Skeleton
+from .kinematics import forward
 
 _POSE_FORMATS = ("tum", "kitti", "euroc")
 
@@ -69,7 +71,6 @@ class WorldSource(_Wrapped):
 
     def __init__(self, inner, opts, *, factor=None, device=None, precision="auto", tell=None):
         from .channels import scale_positions
-        from .hierarchy import Bvh, Skeleton
 
         super().__init__(inner)
         skel = Skeleton.from_source(inner)
@@ -125,8 +126,6 @@ class WorldSource(_Wrapped):
 
     def batches(self, numeric=()):
         import pyarrow as pa
-
-        from .kinematics import forward
 
         pos_cols = [k for k, c in enumerate(self.inner.channel_columns) if c.endswith("position")]
         for batch in self.inner.batches(numeric=self.inner.channel_columns):

@@ -18,7 +18,7 @@ import numpy as np
 from ..errors import RotcliError, RotcliUsageError
 from ..reference.convert import quat_multiply, to_quat
 from ..specs import parse_spec
-from .hierarchy import Bvh, _listing
+from .hierarchy import Bvh, _listing, Node
 from .kinematics import angles_of, forward, local_rotations, local_translations, rotate
 
 _CONJ = np.array([1.0, -1.0, -1.0, -1.0])
@@ -104,8 +104,6 @@ def _padded(axes: str) -> str:
 
 
 def _three(node, axes):
-    from .hierarchy import Node
-
     return Node(node.name, node.parent, node.offset, tuple(f"{a}rotation" for a in axes), 0, False, 0, 0)
 
 

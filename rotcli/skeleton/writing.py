@@ -6,6 +6,7 @@ import os
 import tempfile
 
 from ..io import WriteOptions
+from ..io.bvh_writer import BvhSink
 
 
 class _Template:
@@ -21,8 +22,6 @@ class _Template:
 def write_bvh(bvh, path: str, overwrite: bool = False) -> None:
     """Write ``bvh`` (HIERARCHY, then MOTION with its frames) to ``path`` atomically."""
     import pyarrow as pa
-
-    from ..io.bvh_writer import BvhSink
 
     cols = bvh.skeleton.channel_columns
     table = pa.table([pa.array(bvh.values[:, k]) for k in range(len(cols))], names=cols)
