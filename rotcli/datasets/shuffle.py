@@ -24,6 +24,8 @@ import hashlib
 import os
 from urllib.parse import quote
 
+import numpy as np
+
 from ..io import infer_types, open_output, open_table
 from .jobs import call_verb, describe_error
 
@@ -67,7 +69,6 @@ def split_file(task: dict) -> dict:
     """Round 1 for one file: its rows cut by key into ``scratch/<key dir>/f<index>.parquet``."""
     import time
 
-    import numpy as np
     import pyarrow as pa
     import pyarrow.parquet as pq
 

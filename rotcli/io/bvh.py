@@ -35,6 +35,8 @@ import re
 import threading
 from fractions import Fraction
 
+import numpy as np
+
 from ..errors import RotcliError, RotcliUsageError
 from ..timebase import SECONDS_MAX, SECONDS_MIN
 from .arrays import numpy_to_arrow
@@ -349,7 +351,6 @@ class BvhSource(TableSource):
 
     def _parse(self, lines: list, first_line: int, done: int):
         """Physical lines starting at line ``first_line`` -> a record batch of their frames (None: none)."""
-        import numpy as np
         import pyarrow as pa
         import pyarrow.csv as pcsv
 
@@ -397,7 +398,6 @@ class BvhSource(TableSource):
     def channel_text(self, name: str, frames):
         """The input's text of channel ``name`` at the frame numbers ``frames`` (an int64 array);
         None where a frame was not read or is not kept."""
-        import numpy as np
         import pyarrow as pa
 
         with self._text_lock:
@@ -435,7 +435,6 @@ class BvhSource(TableSource):
 
     def _times(self, start: int, rows: int):
         """k * Frame Time for k in [start, start+rows): the double nearest to each exact product."""
-        import numpy as np
         import pyarrow as pa
 
         p, q = self.frame_time.numerator, self.frame_time.denominator

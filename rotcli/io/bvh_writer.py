@@ -16,6 +16,8 @@ import dataclasses
 import re
 from fractions import Fraction
 
+import numpy as np
+
 from ..errors import RotcliError, RotcliUsageError
 from ..specs import parse_spec
 from .groups import RotationGroup
@@ -114,8 +116,6 @@ _OFFSET = re.compile(r"^(\s*OFFSET\s+)(\S+)(\s+)(\S+)(\s+)(\S+)(\s*)$", re.I)
 def move_offsets(hierarchy: str, m) -> str:
     """Every OFFSET (joints and End Sites) as m . OFFSET: a signed permutation moves the text (and
     its sign) exactly, anything else writes the shortest text of the product."""
-    import numpy as np
-
     m = np.asarray(m, dtype=np.float64)
     perm = bool(np.all(np.isin(m, (-1.0, 0.0, 1.0))) and np.all(np.abs(m).sum(axis=1) == 1))
     lines = hierarchy.split("\n")
@@ -224,7 +224,6 @@ class BvhSink(TableSink):
     def _as_given(self, t, table):
         """Float channels as text: the input's own where the value equals the input's at the
         row's frame, else the shortest text of the double (what the CSV writer writes)."""
-        import numpy as np
         import pyarrow as pa
         import pyarrow.compute as pc
 

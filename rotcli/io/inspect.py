@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
+import numpy as np
+
 from ..errors import RotcliError, RotcliUsageError
 from .discover import _candidates, _FAMILY, _label, _natural_spec, derive_prefix, discover_groups
 from .numeric import text_type_name
@@ -37,7 +39,6 @@ def _merge_type(a: str | None, b: str) -> str:
 
 def _lenient_float(col):
     """(float64 numpy array with NaN for empty/bad, count of non-empty non-numeric cells)."""
-    import numpy as np
     import pyarrow as pa
     import pyarrow.compute as pc
 
@@ -57,8 +58,6 @@ def _lenient_float(col):
 
 
 def time_stats(name: str, t, unit: str = "s", why: str | None = None) -> dict:
-    import numpy as np
-
     scale = to_seconds_scale(unit)
     out = {"column": name, "unit": unit, "rows": int(len(t))}
     if why:
@@ -100,8 +99,6 @@ def time_stats(name: str, t, unit: str = "s", why: str | None = None) -> dict:
 
 class _GroupStats:
     def __init__(self, columns, spec, kind):
-        import numpy as np
-
         self.columns = tuple(columns)
         self.spec = spec
         self.kind = kind  # quat, matrix, euler, other
@@ -207,8 +204,6 @@ def _header_texts(src, cols) -> dict:
 
 def inspect_table(src) -> dict:
     """Everything `rotcli info` prints, as a dict (JSON-ready)."""
-    import numpy as np
-
     cols = list(src.columns)
     report: dict = {"file": src.name, "format": src.format}
     if src.format != "parquet":

@@ -5,6 +5,8 @@ from __future__ import annotations
 import re
 from typing import Sequence
 
+import numpy as np
+
 from ..errors import RotcliError
 from .arrays import numpy_to_arrow
 
@@ -23,8 +25,6 @@ _SMALL_CHUNK = 4096
 
 def _parse_simple(arr):
     """A small string array of simple numbers (or empty cells) -> float64 Arrow array, or None."""
-    import numpy as np
-
     match = _SIMPLE_FLOAT.fullmatch
     vals = arr.to_pylist()
     out = np.empty(len(vals), dtype=np.float64)

@@ -18,6 +18,8 @@ import re
 from dataclasses import dataclass
 from typing import Sequence
 
+import numpy as np
+
 from ..errors import RotcliError
 from .numeric import NA_TOKENS
 from .textscan import unique_names
@@ -148,7 +150,6 @@ class Splitter:
         return pa.RecordBatch.from_arrays(arrays, names=self.out_names)
 
     def _split(self, col, p: Packed):
-        import numpy as np
         import pyarrow as pa
         import pyarrow.compute as pc
 

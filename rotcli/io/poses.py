@@ -22,6 +22,8 @@ import re
 from dataclasses import dataclass
 from typing import Sequence
 
+import numpy as np
+
 from ..errors import RotcliError, RotcliUsageError
 from ..specs import parse_spec
 from .atomic import error_for, classify
@@ -435,7 +437,6 @@ class PoseSink(TableSink):
     def _every_line(self, t, row0: int):
         """``t`` (the times of rows from ``row0``) with no missing or NaN time: a TUM line or a
         KITTI times line without one would be a short line that readers misparse."""
-        import numpy as np
         import pyarrow as pa
         import pyarrow.compute as pc
 

@@ -7,6 +7,8 @@ import io
 import os
 import sys
 
+import numpy as np
+
 from ..errors import RotcliError
 from .options import split_gz
 from .quoting import collapse_blanks, comment_dropper, last_line_end
@@ -162,8 +164,6 @@ class LineStream(io.RawIOBase):
         """Line ends counted, and regular = False at a quote or a blank line (issue 29: with
         NumPy, not bytes.count and two-byte searches, which took 0.2 s of CPU a 1e6-row CSV
         on the reader's thread, holding the GIL)."""
-        import numpy as np
-
         nl = np.frombuffer(block, dtype=np.uint8) == 10
         self._lines = int(np.count_nonzero(nl))
         if b'"' in block or (self._last == b"\n" and block[:1] in b"\r\n") or \

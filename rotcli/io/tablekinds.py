@@ -16,6 +16,8 @@ from __future__ import annotations
 
 from typing import Callable
 
+import numpy as np
+
 from ..errors import RotcliUsageError
 
 
@@ -64,7 +66,6 @@ def _to_polars(table):
 def writable_pandas(table):
     """``table.to_pandas()`` whose arrays pandas owns and may write: pyarrow's zero-copy
     arrays are read-only, which pandas < 3 exposes (pandas 3 copies on write anyway)."""
-    import numpy as np
     import pandas as pd
 
     df = table.to_pandas()

@@ -7,9 +7,10 @@ from __future__ import annotations
 
 import re
 
+import numpy as np
+
 
 def _format_floats(arr, spec):
-    import numpy as np
     import pyarrow as pa
 
     f, pct = spec
@@ -27,8 +28,6 @@ def _needs_quoting(col, special: bytes) -> bool:
     delimiter, a quote, CR or LF).  Looks at the UTF-8 data buffers directly: in UTF-8
     these ASCII bytes only ever stand for themselves (and pyarrow.compute, 30 ms to
     import, stays out of a small job)."""
-    import numpy as np
-
     for chunk in (col.chunks if hasattr(col, "chunks") else [col]):
         if len(chunk) == 0:
             continue
@@ -58,7 +57,6 @@ def _format_rows(t2, quote, delim):
 
 def _join_rows(cols, quote, delim) -> bytes:
     """Rows as CSV bytes, quoting (RFC 4180) only the cells that need it."""
-    import numpy as np
     import pyarrow as pa
     import pyarrow.compute as pc
 

@@ -12,6 +12,8 @@ from __future__ import annotations
 import re
 from decimal import Decimal, InvalidOperation
 
+import numpy as np
+
 from ..errors import RotcliError
 from .arrays import bool_column_to_numpy, int_column_to_numpy
 from .decimalbytes import plain_decimal_ns
@@ -51,7 +53,6 @@ def _numbers_only(col, name: str, where: str, row0: int) -> None:
     """Text seconds pass through as written, so each must read as a number (a TUM file's
     '1403715##524.93' was written at exit 0; found by the fuzz).  Missing times are refused
     by the writer, naming their row."""
-    import numpy as np
     import pyarrow as pa
     import pyarrow.compute as pc
 
@@ -107,7 +108,6 @@ def seconds_text(col, unit: str, name: str, where: str, row0: int = 0):
         and bool(pc.all(pc.match_substring_regex(col, _INT)).as_py())
     ):
         # integer counts of a unit: exact, in vectorised integer arithmetic
-        import numpy as np
 
         try:
             v = col.cast(pa.int64()).to_numpy(zero_copy_only=False)
@@ -133,8 +133,6 @@ def ns_integers(col, unit: str, name: str, where: str, row0: int = 0):
     col = _plain(col)
     factor = 10 ** (9 - PLACES[unit])
     if pa.types.is_integer(col.type):
-        import numpy as np
-
         v = col.cast(pa.int64()).to_numpy(zero_copy_only=False)
         if len(v) and np.abs(v).max() > (2 ** 63 - 1) // factor:
             raise RotcliError(f"{where}: column {name!r}: a time does not fit in 64-bit nanoseconds")
@@ -175,7 +173,6 @@ def decimal_ns(col, unit: str, *, inexact_only: bool = False):
     ``inexact_only``: None too when every cell is the shortest text of its double, so that the
     double gives back what was written (``0.01``, ``0.30000000000000004`` stay a float column;
     ``1403715524.907143168`` does not: its double reads back as ``1403715524.907143``)."""
-    import numpy as np
     import pyarrow as pa
     import pyarrow.compute as pc
 
@@ -235,7 +232,6 @@ def decimal_ns(col, unit: str, *, inexact_only: bool = False):
 def ns_decimal_text(ns, unit: str, digits: int):
     """int64 ns -> decimal text in ``unit``, with at least ``digits`` fraction digits (more where
     a time needs them, at most a ns's), the inverse of :func:`decimal_ns`."""
-    import numpy as np
     import pyarrow as pa
     import pyarrow.compute as pc
 

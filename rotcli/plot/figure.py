@@ -57,8 +57,6 @@ def render(data, out, fmt: str) -> None:
           "axes.titlesize": 10, "legend.fontsize": 8, "path.simplify": True}
     import warnings
 
-    import numpy as np
-
     # values near float's limits (1e308 in a time or a component) overflow inside matplotlib's
     # tick locator: its RuntimeWarnings are not the user's (issue 30: found by the fuzz)
     with matplotlib.rc_context(rc), np.errstate(over="ignore", invalid="ignore"), warnings.catch_warnings():

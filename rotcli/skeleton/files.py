@@ -20,6 +20,8 @@ import dataclasses
 import os
 import tempfile
 
+import numpy as np
+
 from ..conversion.files import ConvertJob, FileResult, Notes, convert_file
 from ..conversion.tables import convert
 from ..engine.backend import small_job_rows
@@ -256,8 +258,6 @@ def _from_spec(cols, skel, job, name) -> str:
 
 
 def _from_table(table, template, job, opts, time, name):
-    import numpy as np
-
     skel = template.skeleton
     cols = {c: table.column(c).to_numpy() for c in table.column_names}
     if job.position:
@@ -301,8 +301,6 @@ def _from_table(table, template, job, opts, time, name):
 def _channels_as(cols, skel, from_) -> None:
     """A joint given by its own BVH channel columns (``Knee_Xrotation``: a hinge that a plain
     convert passes through) in a table of ``from_`` groups: its rotation in ``from_``'s names."""
-    import numpy as np
-
     spec = parse_spec(from_)
     for i in skel.joints:
         node = skel.nodes[i]
