@@ -215,3 +215,104 @@ def test_help_imports_no_numerics():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=os.path.dirname(ROOT), env={**os.environ, "PYTHONPATH": os.path.dirname(ROOT)})
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+# Issue 23: imports sit at the top of modules.  A rotcli import inside a function is allowed
+# only where the importer's common paths (`rotcli --help`, the 100-row convert, resample of a
+# Parquet file, info, ...) do not load the target: it stays lazy so that they stay fast.  Each
+# `importer -> target` pair is listed under its reason (docs/architecture.md, "Imports").
+LAZY_IMPORTS = {
+    "the CLI's boundary: a command imports the library when it runs, so `rotcli --help` and each "
+    "command's --help load no numpy (test_help_imports_no_numerics)": {
+        "rotcli.cli.clean_options -> rotcli.clean.options", "rotcli.cli.compare -> rotcli.comparison.files",
+        "rotcli.cli.compare -> rotcli.comparison.reading", "rotcli.cli.compare -> rotcli.comparison.report",
+        "rotcli.cli.convert -> rotcli.conversion.files", "rotcli.cli.datasets -> rotcli.datasets.driver",
+        "rotcli.cli.datasets -> rotcli.datasets.inputs", "rotcli.cli.devices -> rotcli.conversion.arrays",
+        "rotcli.cli.devices -> rotcli.engine.device", "rotcli.cli.devices -> rotcli.engine.prebuild",
+        "rotcli.cli.guess -> rotcli.guessing.files", "rotcli.cli.guess -> rotcli.guessing.report",
+        "rotcli.cli.info -> rotcli.io", "rotcli.cli.info -> rotcli.io.inspect",
+        "rotcli.cli.info -> rotcli.skeleton.options", "rotcli.cli.integrate -> rotcli.rates.integrate_file",
+        "rotcli.cli.io_options -> rotcli.io", "rotcli.cli.main -> rotcli.cli.fields",
+        "rotcli.cli.mean -> rotcli.clean.meanfile", "rotcli.cli.options -> rotcli.conversion.arrays",
+        "rotcli.cli.options -> rotcli.io.columns", "rotcli.cli.options -> rotcli.specs",
+        "rotcli.cli.plot -> rotcli.plot.files", "rotcli.cli.resample -> rotcli.resampling.files",
+        "rotcli.cli.skeleton_options -> rotcli.skeleton.options",
+    },
+    "OpenCL: pyopencl, the contexts and the kernels load only when a device runs the job (the "
+    "small-job rule runs a 100-row file in NumPy)": {
+        "rotcli.clean.means -> rotcli.engine.clean", "rotcli.comparison.api -> rotcli.engine.compare",
+        "rotcli.conversion.arrays -> rotcli.engine.convert", "rotcli.conversion.arrays -> rotcli.engine.program",
+        "rotcli.conversion.scratch -> rotcli.engine.convert", "rotcli.engine.backend -> rotcli.engine.context",
+        "rotcli.engine.backend -> rotcli.engine.device", "rotcli.rates.samples -> rotcli.engine.rates",
+        "rotcli.resampling.arrays -> rotcli.engine.resample", "rotcli.skeleton.kinematics -> rotcli.engine.fk",
+    },
+    "matplotlib: only compare's --plot draws": {
+        "rotcli.comparison.files -> rotcli.plot.errors", "rotcli.comparison.report -> rotcli.plot.errors",
+    },
+    "an option's own stage, loaded only when the option is given (--angvel/--angacc, the clean "
+    "options, --axes/--pre/--post/--invert, --unwrap, positions, plot's angular speed)": {
+        "rotcli.clean.options -> rotcli.clean.files", "rotcli.conversion.files -> rotcli.frames",
+        "rotcli.conversion.files -> rotcli.rates.files", "rotcli.conversion.files -> rotcli.rates.options",
+        "rotcli.conversion.tables -> rotcli.reference.positions", "rotcli.conversion.tables -> rotcli.reference.unwrap",
+        "rotcli.plot.series -> rotcli.reference.rates", "rotcli.resampling.files -> rotcli.rates.files",
+        "rotcli.resampling.files -> rotcli.rates.resampled", "rotcli.skeleton.kinematics -> rotcli.reference.unwrap",
+    },
+    "a format's own modules, loaded only for that format or path (BVH in and out, TUM/KITTI/EuRoC, "
+    "text times, the parallel text writer, plot's read budget)": {
+        "rotcli.io.inputs -> rotcli.io.bvh", "rotcli.io.inputs -> rotcli.io.poses",
+        "rotcli.io.layouts -> rotcli.io.bvh_writer", "rotcli.io.layouts -> rotcli.io.poses",
+        "rotcli.io.timecols -> rotcli.io.timetext", "rotcli.io.writer -> rotcli.io.textpieces",
+        "rotcli.plot.data -> rotcli.io.budget", "rotcli.resampling.scan -> rotcli.io.timetext",
+        "rotcli.resampling.streaming -> rotcli.io.timetext", "rotcli.skeleton.files -> rotcli.io.bvh_writer",
+        "rotcli.skeleton.files -> rotcli.io.timecols", "rotcli.skeleton.files -> rotcli.skeleton.writing",
+        "rotcli.skeleton.hierarchy -> rotcli.skeleton.writing", "rotcli.skeleton.tables -> rotcli.io.bvh_writer",
+    },
+    "skeletons: `rotcli info` and BVH reading use the hierarchy without the conversion stack; "
+    "the --skeleton and --global runs' stages load when asked for": {
+        "rotcli.skeleton.kinematics -> rotcli.conversion.arrays", "rotcli.skeleton.kinematics -> rotcli.conversion.tables",
+        "rotcli.skeleton.tables -> rotcli.conversion.tables", "rotcli.skeleton.options -> rotcli.skeleton.files",
+        "rotcli.skeleton.options -> rotcli.skeleton.sources",
+    },
+}
+
+
+def _function_level_imports():
+    """`importer -> target` for every rotcli import inside a function, and the numpy ones."""
+    pairs, numpy, mods = set(), set(), dict(_modules())
+    for mod, path in mods.items():
+        pkg = mod if path.endswith("__init__.py") else mod.rsplit(".", 1)[0]
+        tree = ast.parse(open(path, encoding="utf-8").read())
+        for fn in ast.walk(tree):
+            if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                continue
+            for node in ast.walk(fn):
+                if isinstance(node, ast.ImportFrom):
+                    if node.level:
+                        base = pkg.split(".")
+                        target = ".".join(base[: len(base) - node.level + 1] + ([node.module] if node.module else []))
+                    else:
+                        target = node.module or ""
+                    if target.split(".")[0] == "numpy":
+                        numpy.add(mod)
+                    if not target.startswith("rotcli"):
+                        continue
+                    for a in node.names:
+                        sub = f"{target}.{a.name}"
+                        pairs.add(f"{mod} -> {sub if sub in mods else target}")
+                elif isinstance(node, ast.Import):
+                    for a in node.names:
+                        if a.name.startswith("rotcli"):
+                            pairs.add(f"{mod} -> {a.name}")
+                        if a.name.split(".")[0] == "numpy":
+                            numpy.add(mod)
+    return pairs, numpy
+
+
+def test_imports_sit_at_module_top():
+    """Issue 23: a rotcli import inside a function must be in LAZY_IMPORTS with its reason, and
+    numpy is imported at module top outside rotcli/cli/ (the --help path).  Planted bug: moving
+    `from .arrays import open_converter` in conversion/files.py back into convert_file fails this."""
+    pairs, numpy = _function_level_imports()
+    allowed = set().union(*LAZY_IMPORTS.values())
+    assert sorted(pairs - allowed) == [], "import at module top, or add the pair to LAZY_IMPORTS with its reason"
+    assert sorted(m for m in numpy if _part(m) != "cli") == []

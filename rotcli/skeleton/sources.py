@@ -19,7 +19,7 @@ import numpy as np
 from ..engine.backend import Backend
 from ..errors import RotcliUsageError
 from ..io.position_units import declared_position_unit, scale_positions
-from .channels import BVH_UNIT, POSE_UNIT
+from .channels import BVH_UNIT, POSE_UNIT, scale_positions as scale_bvh_positions
 from .hierarchy import Bvh, Skeleton
 from .kinematics import forward
 
@@ -70,12 +70,10 @@ class WorldSource(_Wrapped):
     time_column = "time"
 
     def __init__(self, inner, opts, *, factor=None, device=None, precision="auto", tell=None):
-        from .channels import scale_positions
-
         super().__init__(inner)
         skel = Skeleton.from_source(inner)
         if factor is not None and factor != 1.0:
-            skel = scale_positions(Bvh(skel, np.empty((0, skel.nchannels)), 1, "1"), factor).skeleton
+            skel = scale_bvh_positions(Bvh(skel, np.empty((0, skel.nchannels)), 1, "1"), factor).skeleton
         self.skel, self.factor, self.opts = skel, factor, opts
         self.picked = skel.select(opts.joints, opts.end_sites)
         ends = [skel.nodes[i].name for i in self.picked if skel.nodes[i].end]
