@@ -8,7 +8,8 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import RotcliError, RotcliUsageError
-from .discover import _candidates, _FAMILY, _label, _natural_spec, derive_prefix, discover_groups
+from .columns import find_groups
+from .discover import _candidates, _FAMILY, _label, _natural_spec, derive_prefix
 from .numeric import text_type_name
 from .textscan import delimiter_name
 from .timecols import (
@@ -215,7 +216,7 @@ def inspect_table(src) -> dict:
             report["notes"] = list(src.notes)
     hints: list[str] = []
     try:
-        groups = discover_groups(cols, None, src.name)
+        groups = find_groups(src, None, None, tell=False)
         report["groups_error"] = None
     except RotcliError as exc:
         groups = []

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..conversion.arrays import Backend, Converter, open_converter  # the engine's Backend, as conversion uses it
 from ..errors import RotcliError, RotcliUsageError
 from ..io import ReadOptions, RotationGroup, derive_prefix, find_groups, open_table
 from ..io.arrays import float_column_to_numpy
@@ -121,13 +122,18 @@ def parse_shown(text: str | None):
                                "angular velocity components)", option="--as") from None
 
 
-def prepare(input, ropts, converter, *, col_groups=None, from_spec=None, shown=None, time_col=None,
-            time_unit=None, compare=(), unwrap=True) -> PlotData:
+def prepare(input, ropts, backend, *, col_groups=None, from_spec=None, shown=None, time_col=None,
+            time_unit=None, compare=(), unwrap=True, on_note=None) -> PlotData:
     """Read INPUT (and the --compare files) and compute what the figure shows.
 
-    ``converter``: a :class:`rotcli.Converter`, or a function of the number of rows (the
-    longest file's) that makes one once every file is read (a small job then needs no
-    OpenCL device: see ``rotcli.cli.options.make_converter``)."""
+    ``backend``: a :class:`rotcli.Backend` (or a device, as ``--device``).  A named device is
+    opened at once (and checked); otherwise the converter is opened once every file is read,
+    for the longest file's row count, so that a small job needs no OpenCL device (the
+    backend's small-job rule).  An open :class:`rotcli.Converter` is used as it is.
+    ``on_note`` hears the converter's notes (NumPy fallback, kernel builds)."""
+    converter = backend if isinstance(backend, Converter) else None
+    if converter is None and Backend.of(backend).named:
+        converter = open_converter(backend, on_note=on_note)
     main = _read(input, ropts, time=time_col, auto=time_col is None,
                  pick=lambda src, req: _main_groups(src, req, col_groups, from_spec))
     notes = list(main.notes)
@@ -148,8 +154,8 @@ def prepare(input, ropts, converter, *, col_groups=None, from_spec=None, shown=N
                               "compare a file with times")
         notes += other.notes
         others.append((other, next(a.shape[0] for a in other.arrays if a is not None)))  # one matched
-    if callable(converter) and not hasattr(converter, "convert_array"):
-        converter = converter(max([rows] + [n for _, n in others]))
+    if converter is None:
+        converter = open_converter(backend, on_note=on_note, rows=max([rows] + [n for _, n in others]))
     tb = TimeAxis(main.time, main.exact_unit(time_unit or main.own_unit))
     x = tb.x(main.t, rows)
     groups = []

@@ -11,7 +11,7 @@ import os
 from dataclasses import dataclass, field, replace
 from typing import Sequence
 
-from ..conversion.arrays import Backend, open_converter  # the engine's Backend, as conversion uses it
+from ..conversion.arrays import Backend  # the engine's Backend, as conversion uses it
 from ..conversion.files import Notes
 from ..errors import RotcliUsageError
 from ..io import ReadOptions, split_columns
@@ -176,20 +176,13 @@ def plot_file(input, output, job: PlotJob, *, on_note=None) -> PlotResult:
         raise RotcliUsageError("--compare -: stdin can only be INPUT", option="--compare")
     say = Notes(on_note)
     tell = say.if_not(job.quiet)
-    # a named device is set up (and checked) at once; the default waits for the row count,
-    # so that a small file never starts OpenCL (see open_converter)
-    backend = Backend(job.device, job.precision)
-    if backend.named:
-        conv = open_converter(backend, job.precision, tell)
-    else:
-        def conv(rows):
-            return open_converter(backend, job.precision, tell, rows=rows)
     world = SkeletonOptions(world=True, joints=job.joints) if job.world else None
     with WorldTable(input, world, job.read, job.device, job.precision) if world \
             else contextlib.nullcontext(input) as source:
-        data = prepare(source, job.read if not world else replace(job.read, format="parquet"), conv,
-                       col_groups=list(map(list, job.columns)), from_spec=job.from_spec, shown=job.view,
-                       time_col=job.time, time_unit=job.time_unit, compare=job.compare, unwrap=job.unwrap)
+        data = prepare(source, job.read if not world else replace(job.read, format="parquet"),
+                       Backend(job.device, job.precision), col_groups=list(map(list, job.columns)),
+                       from_spec=job.from_spec, shown=job.view, time_col=job.time, time_unit=job.time_unit,
+                       compare=job.compare, unwrap=job.unwrap, on_note=tell)
         data.notes = [line.replace(source, input) for line in data.notes]
         data.source = input if world else data.source
     for line in data.notes if not job.quiet else ():
