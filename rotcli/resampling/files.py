@@ -27,6 +27,7 @@ from ..io.timecols import (OwnTimes, choose, default_time_column, own_unit, pars
 from ..io.timecols import pick_time  # noqa: F401 - the one rule (io/timecols.py); importable here as before
 from ..timebase import MAX_SAMPLES, check_time_base, exact, seconds
 from .streaming import plan_stream
+from .table_options import TableResample
 from .tables import require_rows, resample_table
 
 
@@ -291,16 +292,16 @@ def _resample_whole(table, src, plan, job, source: _SourcePlan, new_times, conve
     new_times_ns = times_in(own, "ns", True, unit) if own is not None else None  # exact decimals
     # --max-samples not given: the default bound, or fewer rows where memory is short
     bound = job.max_samples if job.max_samples is not None else output_bound(MAX_SAMPLES, table.num_columns)
-    return resample_table(
-        table, label, new_times=new_times, new_times_ns=new_times_ns, groups=source.specs, rate=job.rate, step=job.step, start=job.start,
-        end=job.end, time_unit=unit, method=job.method, to=plan.dst(job.to_spec), extrapolate=job.extrapolate,
-        max_gap=job.max_gap, by=source.by, sort=job.sort, dedupe=job.dedupe,
+    return resample_table(table, options=TableResample(
+        label, new_times=new_times, new_times_ns=new_times_ns, groups=source.specs, rate=job.rate, step=job.step,
+        start=job.start, end=job.end, time_unit=unit, method=job.method, to=plan.dst(job.to_spec),
+        extrapolate=job.extrapolate, max_gap=job.max_gap, by=source.by, sort=job.sort, dedupe=job.dedupe,
         converter=converter, source_name=src.name, unwrap=plan.unwrap, on_warning=say,
         max_samples=bound, frame=job.frame, relative_to=job.relative_to,
         drop_reference=job.drop_reference, positions=source.positions, linear=source.linear,
         angle_units=source.angle_units, declared_angle_unit=source.declared_angle_unit,
         on_note=tell or _ignore, clean=job.clean, rates=_curve_rates(job, source),
-    )
+    ))
 
 
 def _curve_rates(job, source):

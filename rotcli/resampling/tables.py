@@ -23,6 +23,7 @@ from ..timebase import (
 from .arrays import EXTRAPOLATE, METHODS, _converter, _from_quat, _resample_sorted_track
 from .columns import keys_as_given, long_gap, plan_columns, resample_other
 from .groupplan import output_layout, plan_groups
+from .table_options import TableResample
 from .tracks import _track_label, _tracks
 
 
@@ -64,47 +65,13 @@ def require_rows(table, where: str) -> None:
         raise RotcliError(f"{where}no data rows to resample (the input holds a header only)")
 
 
-def resample_table(
-    data,
-    time: str,
-    new_times=None,
-    new_times_ns=None,
-    groups=None,
-    *,
-    rate=None,
-    step=None,
-    start=None,
-    end=None,
-    time_unit: str = "s",
-    method: str = "squad",
-    to=None,
-    out_columns=None,
-    extrapolate: str = "error",
-    max_gap=None,
-    by=None,
-    sort: bool = False,
-    dedupe: str | None = None,
-    device=None,
-    precision: str = "auto",
-    converter=None,
-    source_name: str = "",
-    row_offset: int = 0,
-    unwrap: bool = False,
-    on_warning=None,
-    max_samples=None,
-    frame=None,
-    relative_to=None,
-    drop_reference: bool = False,
-    positions=(),
-    linear=(),
-    angle_units=None,
-    declared_angle_unit=None,
-    on_note=None,
-    clean=None,
-    rates=None,
-):
+def resample_table(data, time: str | None = None, new_times=None, new_times_ns=None, groups=None, *,
+                   options: TableResample | None = None, **keywords):
     """Resample the rotation groups of a table (pandas, pyarrow, polars or any Arrow PyCapsule
     stream: rotcli.io.tablekinds) onto new times.
+
+    The options are one :class:`rotcli.TableResample` (``options=``), or its fields given as
+    keywords, which make one (``TableResample.of``); the keywords are described here.
 
     ``time``: the time column (numbers in ``time_unit``, or a timestamp type).  The output
     time base is ``new_times`` (values in the time column's units; the same for every
@@ -156,7 +123,9 @@ def resample_table(
     time : str
         The time column.
     new_times, rate, step, start, end, groups, to, out_columns, by, ...
-        As described above.
+        As described above: the fields of :class:`rotcli.TableResample`, as keywords.
+    options : rotcli.TableResample, optional
+        All of them as one value (then give none of the others).
 
     Returns
     -------
@@ -179,65 +148,68 @@ def resample_table(
     """
     import pyarrow as pa
 
-    check_choice(method, METHODS, "--method")
-    check_choice(extrapolate, EXTRAPOLATE, "--extrapolate")
-    if dedupe is not None:
-        check_choice(dedupe, DEDUPE, "--dedupe")
+    o = TableResample.of(options, time, new_times, new_times_ns, groups, keywords)
+    time, time_unit, start, end, new_times = o.time, o.time_unit, o.start, o.end, o.new_times  # working values
+
+    check_choice(o.method, METHODS, "--method")
+    check_choice(o.extrapolate, EXTRAPOLATE, "--extrapolate")
+    if o.dedupe is not None:
+        check_choice(o.dedupe, DEDUPE, "--dedupe")
     unit = unit_seconds(time_unit)
     table, back = arrow_table(data, "resample_table")
     names = list(table.column_names)
-    where = f"{source_name}: " if source_name else ""
-    check_time_base(rate, step, None if new_times is None else "given")
+    where = f"{o.source_name}: " if o.source_name else ""
+    check_time_base(o.rate, o.step, None if new_times is None else "given")
     require_rows(table, where)
-    dst = parse_spec(to, "--to") if to is not None else None
-    plans = plan_groups(names, groups, dst, out_columns, time)
-    if unwrap:
+    dst = parse_spec(o.to, "--to") if o.to is not None else None
+    plans = plan_groups(names, o.groups, dst, o.out_columns, time)
+    if o.unwrap:
         for g in plans.groups:
             check_unwrap_spec(g.out_spec)
-    plans.unwrap = bool(unwrap)
+    plans.unwrap = bool(o.unwrap)
     if not plans.groups:
         raise RotcliUsageError("no rotation group to resample: give the columns with -c/--columns", option="--columns")
-    plans.frame, plans.rates = frame, rates
-    plans.clean = clean.for_grid(relative_to) if clean is not None else None  # rotcli.CleanOptions
-    check_relative(relative_to, drop_reference)
-    if relative_to is not None:
-        plans.reference = reference_index(plans.groups, relative_to)
-        plans.drop_reference = bool(drop_reference)
-    by_cols = [by] if isinstance(by, str) else list(by or [])
+    plans.frame, plans.rates = o.frame, o.rates
+    plans.clean = o.clean.for_grid(o.relative_to) if o.clean is not None else None  # rotcli.CleanOptions
+    check_relative(o.relative_to, o.drop_reference)
+    if o.relative_to is not None:
+        plans.reference = reference_index(plans.groups, o.relative_to)
+        plans.drop_reference = bool(o.drop_reference)
+    by_cols = [o.by] if isinstance(o.by, str) else list(o.by or [])
     for c in by_cols:
         if c not in names:
             raise RotcliUsageError(f"--by column {c!r} is not in the table", option="--by")
 
-    plans.positions = position_plan(positions, frame, plans.reference, [g.label for g in plans.groups],
+    plans.positions = position_plan(o.positions, o.frame, plans.reference, [g.label for g in plans.groups],
                                      [n for n in names if n not in by_cols and n != time], plans.owned)
 
     tv = None
     if time not in names or pa.types.is_string(table.column(time).type):
-        tv = resolve(parse_time_option(time, names, source_name or "input"), table.column)
+        tv = resolve(parse_time_option(time, names, o.source_name or "input"), table.column)
         if tv is None:
             raise TimeError(f"time column {time!r} is not numeric (type string); give a column of numbers "
                             "(seconds, nanoseconds, ...) or ISO-8601 text with --time")
         if tv.kind == "number":  # decimal text beyond a double's digits: exact int64 ns
 
             tv, start, end, new_times = exact_decimal_time(tv, table.column(time), time_unit, start, end,
-                                                           new_times, new_times_ns)
+                                                           new_times, o.new_times_ns)
         table = table.append_column(time, pa.array(tv.values)) if time not in names else \
             table.set_column(names.index(time), time, pa.array(tv.values))
         if tv.kind != "number":  # secs+nsecs and ISO text are int64 ns
             unit, time_unit = unit_seconds("ns"), "ns"
     time_parts = set(tv.col.parts) if tv is not None else {time}
-    warn = on_warning or _warn
+    warn = o.on_warning or _warn
     t_all, t_type = _time_column(table, time)
     is_ts = pa.types.is_timestamp(t_type) or pa.types.is_duration(t_type)
     plans.clean_scale = float(ts_unit(t_type) if is_ts else unit)
-    plans.say = lambda line: (warn if line.startswith("warning") else (on_note or warn))(line)
+    plans.say = lambda line: (warn if line.startswith("warning") else (o.on_note or warn))(line)
     t_np_dtype = np.int64 if t_all.dtype.kind == "i" else np.float64
     gap_units = None
-    if max_gap is not None:
-        g = seconds(max_gap, "--max-gap")
+    if o.max_gap is not None:
+        g = seconds(o.max_gap, "--max-gap")
         gap_units = float(g / (unit if not is_ts else ts_unit(t_type)))
-    if rates is not None:
-        rates.scale = float(ts_unit(t_type) if is_ts else unit)
+    if o.rates is not None:
+        o.rates.scale = float(ts_unit(t_type) if is_ts else unit)
     if new_times is not None:
         nt_given, _ = as_time_array(new_times, f"{where}new_times")
         if t_all.dtype.kind == "i" and nt_given.dtype.kind == "f":
@@ -249,13 +221,13 @@ def resample_table(
                     "give output times in the column's own units",
                     option="--times",
                 )
-    conv = _converter(device, precision, converter)
+    conv = _converter(o.device, o.precision, o.converter)
     kinds = {c: "float" if _float_kind(table.column(c).type) else "int" for c in names
              if c not in time_parts and c not in by_cols and c not in plans.owned
              and (_float_kind(table.column(c).type) or pa.types.is_integer(table.column(c).type))}
-    always_linear = set(linear) | {c for _, triple in positions for c in triple}
+    always_linear = set(o.linear) | {c for _, triple in o.positions for c in triple}
     rules = plan_columns(kinds, lambda c: _float_values(table.column(c), None), always_linear,
-                         declared_angle_unit, angle_units, where, on_note or warn)
+                         o.declared_angle_unit, o.angle_units, where, o.on_note or warn)
     worst = None
     if by_cols and table.column(0).num_chunks > 1:
         # one chunk per column: a take per track on a many-chunk column costs the whole
@@ -267,26 +239,26 @@ def resample_table(
     for rows in tracks:
         tt = t_all[rows]
         track_where = where + (_track_label(table, by_cols, rows[0]) if by_cols else "")
-        order = order_track(tt, sort, dedupe, f"{track_where}time column {time!r}", rows=rows + 1 + row_offset)
+        order = order_track(tt, o.sort, o.dedupe, f"{track_where}time column {time!r}", rows=rows + 1 + o.row_offset)
         if order is not None:
             rows, tt = rows[order], tt[order]
         if new_times is not None:
             nt = nt_given
         else:
-            nt = time_base(tt[0], tt[-1], rate=rate, step=step, start=start, end=end,
+            nt = time_base(tt[0], tt[-1], rate=o.rate, step=o.step, start=start, end=end,
                            time_unit=t_type.unit if is_ts else time_unit, dtype=t_np_dtype,
-                           max_samples=max_samples)
+                           max_samples=o.max_samples)
         total += np.shape(nt)[0]
-        check_samples(total, lambda: f"{where}{len(tracks)} tracks", max_samples,
-                      "--times" if new_times is not None else ("--rate" if rate is not None else "--step"))
+        check_samples(total, lambda: f"{where}{len(tracks)} tracks", o.max_samples,
+                      "--times" if new_times is not None else ("--rate" if o.rate is not None else "--step"))
         if gap_units is None and tt.shape[0] > 2:
             kind = "i" if tt.dtype.kind == "i" and np.asarray(nt).dtype.kind == "i" else "f"
             g = long_gap(relative(tt, tt[0], kind), relative(np.asarray(nt), tt[0], kind),
                          float(ts_unit(t_type) if is_ts else unit))
             if g is not None and g[3] and (worst is None or g[0] > worst[0][0]):
-                worst = (g, track_where, int(rows[g[1]]) + 1 + row_offset, int(rows[g[1] + 1]) + 1 + row_offset)
-        pieces.append(_resample_track(table, rows, tt, nt, plans, rules, time, by_cols, method,
-                                      extrapolate, gap_units, conv, track_where, time_parts))
+                worst = (g, track_where, int(rows[g[1]]) + 1 + o.row_offset, int(rows[g[1] + 1]) + 1 + o.row_offset)
+        pieces.append(_resample_track(table, rows, tt, nt, plans, rules, time, by_cols, o.method,
+                                      o.extrapolate, gap_units, conv, track_where, time_parts))
     if worst is not None:
         (gs, _, med, n_in), tw, r1, r2 = worst
         warn(f"warning: {tw}a gap of {gs:.6g} s between keys (rows {r1} and {r2}) is {gs / med:.0f}x the median "
@@ -295,8 +267,8 @@ def resample_table(
     out_names = output_layout(names, plans)
     if plans.clean is not None:  # --mark: each group's mark column after its outputs
         out_names = plans.clean.mark_layout(out_names, [(g.prefix, g.out_names) for g in plans.groups])
-    if rates is not None:
-        out_names = rates.layout(out_names, plans)
+    if o.rates is not None:
+        out_names = o.rates.layout(out_names, plans)
     cols = {}
     if tv is not None:
         nt_all = np.concatenate([p[time] for p in pieces])
