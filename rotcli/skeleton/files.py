@@ -24,7 +24,6 @@ import numpy as np
 
 from ..conversion.files import ConvertJob, FileResult, Notes, convert_file
 from ..conversion.tables import convert
-from ..engine.backend import small_job_rows
 from ..errors import RotcliError, RotcliUsageError
 from ..io import infer_types, open_output, open_table
 from ..io.options import format_from_path, normalise_format, output_layout
@@ -326,17 +325,13 @@ def _write_joint_table(b, table, time, output, job, opts, layout, inputs) -> Non
     factor = opts.factor(BVH_UNIT, "BVH")
     if factor is not None:
         b = scale_positions(b, factor)
-    device = job.device if job.device is not None and b.frames >= _small() else "numpy"
+    device = job.backend.sized(b.frames).device  # the small-job rule, as every verb
     out = to_table(b, to=job.to_spec.text, space="global" if opts.world else "local", positions=opts.positions,
                    end_sites=opts.end_sites, joints=opts.joints, device=device, precision=job.precision)
     if time is not None:
         out = out.set_column(0, time, table.column(time))
     with open_output(output, job.write, inputs=inputs) as sink:
         sink.write(out)
-
-
-def _small() -> int:
-    return small_job_rows()
 
 
 class WorldTable:
