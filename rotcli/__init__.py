@@ -21,6 +21,8 @@ The Python API (nothing heavy is imported until it is used)::
     q4 = rotcli.lowpass(times, quats, cutoff=5.0, order=2)  # clean tracks: docs/clean.md
 """
 
+import importlib
+
 __version__ = "0.1.0"
 
 __all__ = [
@@ -134,7 +136,6 @@ _WHERE = {
 def __getattr__(name):
     if name not in _WHERE:
         raise AttributeError(f"module 'rotcli' has no attribute {name!r}")
-    import importlib
 
     module, attr = _WHERE[name]
     return getattr(importlib.import_module(f"rotcli.{module}"), attr)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import click
 
 from .io_options import input_options, read_options_from, write_options_from
@@ -108,7 +110,6 @@ def compare(ref, est, as_json, plot, keep_est, quiet, **kw):
       rotcli compare gt.csv est.csv --delta 10f --consecutive-pairs --json
     """
     import dataclasses
-    import json
 
     from ..comparison.files import CompareJob, compare_files
     from ..comparison.reading import SideOptions

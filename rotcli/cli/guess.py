@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import click
 
 from .io_options import input_options, read_options_from
@@ -67,8 +69,6 @@ def guess(input, columns, gyro, ref, ref_columns, ref_from, from_spec, invert, a
                    device=device, precision=precision, read=read_options_from(io_kwargs), quiet=quiet)
     result = guess_file(input, job, on_note=note)
     if as_json:
-        import json
-
         click.echo(json.dumps(result.report, indent=2, allow_nan=False))
     else:
         click.echo(format_text(result.report, input))

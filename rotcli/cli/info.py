@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+import math
+
 import click
 
 from .io_options import input_options, read_options_from
@@ -52,16 +55,12 @@ def info(input, as_json, **io_kwargs):
     for w in report["warnings"]:
         click.echo(w, err=True)
     if as_json:
-        import json
-
         click.echo(json.dumps(_jsonable(report), indent=2, allow_nan=False))
     else:
         click.echo(format_report(report))
 
 
 def _jsonable(x):
-    import math
-
     if isinstance(x, dict):
         return {k: _jsonable(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):

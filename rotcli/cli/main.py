@@ -9,7 +9,10 @@ temporary file); a closed stdout ends quietly; a traceback is shown only with ``
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
+from importlib import import_module
 
 import click
 
@@ -40,7 +43,6 @@ class _LazyGroup(click.Group):
     def get_command(self, ctx, name):
         if name not in COMMANDS:
             return None
-        from importlib import import_module
 
         return getattr(import_module(f"{__package__}.{COMMANDS[name]}"), name)
 
@@ -94,8 +96,6 @@ _SIGNALS = ("SIGTERM", "SIGHUP")
 
 
 def _on_signal(signum, frame):
-    import signal
-
     for name in _SIGNALS:  # one is enough: a second one must not interrupt the cleanup
         if hasattr(signal, name):
             signal.signal(getattr(signal, name), signal.SIG_IGN)
@@ -104,9 +104,6 @@ def _on_signal(signum, frame):
 
 def _install_signal_handlers() -> dict:
     """SIGTERM/SIGHUP -> :class:`Terminated`; returns the handlers to put back."""
-    import signal
-    import threading
-
     saved = {}
     if threading.current_thread() is not threading.main_thread():
         return saved
@@ -126,8 +123,6 @@ def _install_signal_handlers() -> dict:
 
 
 def _restore_signal_handlers(saved: dict) -> None:
-    import signal
-
     for num, old in saved.items():
         try:
             signal.signal(num, old if old is not None else signal.SIG_DFL)
@@ -235,8 +230,6 @@ def _run(argv, debug) -> int:
         _quiet_stdout()
         code = 0
     except Terminated as exc:
-        import signal
-
         what = {getattr(signal, "SIGHUP", None): "hung up (SIGHUP)"}.get(exc.signum, "terminated (SIGTERM)")
         _echo_err(f"Error: {what}")
         code = 128 + exc.signum

@@ -25,6 +25,7 @@ dict and never raises, so an exception here is a lost worker.  ``stop()`` (for
 from __future__ import annotations
 
 import os
+import uuid
 
 from ..errors import RotcliError, RotcliUsageError
 from ..io.textpieces import usable_cores
@@ -251,8 +252,6 @@ class DaskRunner:
             self.client = distributed.Client(self._cluster, set_as_default=True)
 
     def run(self, fn, tasks):
-        import uuid
-
         from distributed import as_completed
 
         token = uuid.uuid4().hex[:8]

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import time
 from urllib.parse import quote
 
 import numpy as np
@@ -67,8 +68,6 @@ def _key_strings(arr) -> list:
 
 def split_file(task: dict) -> dict:
     """Round 1 for one file: its rows cut by key into ``scratch/<key dir>/f<index>.parquet``."""
-    import time
-
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -135,8 +134,6 @@ def _concat(tables):
 
 def resample_track(task: dict) -> dict:
     """Round 2 for one track: its pieces, in input order, through ``rotcli resample --by``."""
-    import time
-
     import pyarrow.parquet as pq
 
     t0 = time.monotonic()

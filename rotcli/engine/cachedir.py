@@ -26,10 +26,13 @@ temporary folder for this run, else to no cache, with one note.
 from __future__ import annotations
 
 import atexit
+import json
 import os
 import shutil
 import stat
+import struct
 import tempfile
+import time
 from pathlib import Path
 
 _private: list[str] = []  # temporary folders of this process, removed at exit
@@ -232,8 +235,6 @@ def _snapshot(pocl: Path, reuse: dict | None = None, since_ns: int = 0) -> dict:
 
 
 def _load_manifest(pocl: Path):
-    import json
-
     try:
         data = json.loads(_manifest_path(pocl).read_text(encoding="utf-8"))
     except FileNotFoundError:
@@ -252,8 +253,6 @@ def check_pocl_cache(pocl: Path) -> list[str]:
     run recorded (another variant, a killed run, an older rotcli) must be whole: a kernel
     library an ELF file with its sections and segments inside it, a program.bc LLVM
     bitcode.  An unreadable manifest trusts nothing."""
-    import time
-
     known = _load_manifest(pocl)
     now = _snapshot(pocl)
     removed, trusted = [], {}
@@ -318,8 +317,6 @@ def _whole(path: str) -> bool:
 def _elf_whole(path: str) -> bool:
     """A kernel library that is not cut short: its section headers and loaded segments lie
     inside the file (mapping a truncated one is the bus error)."""
-    import struct
-
     try:
         with open(path, "rb") as f:
             head = f.read(64)
@@ -347,8 +344,6 @@ def record_pocl_cache() -> None:
     """At the end of a run: note PoCL's files as they are now, with their SHA-256 (those
     of runs going on at the same time too: PoCL renames each file into place whole), so
     that the next run can tell damage from them."""
-    import json
-
     pocl = _pocl_checked
     if pocl is None or not pocl.is_dir():
         return

@@ -9,8 +9,10 @@ next to PoCL's own disk cache, which rotcli checks too (engine/cachedir.py).
 
 from __future__ import annotations
 
+import hashlib
 import os
 import re
+import sys
 import tempfile
 import warnings
 from contextlib import contextmanager
@@ -125,8 +127,6 @@ def is_cached(context, name: str, precision: str, vector_width: int, clang_sqrt:
 
 def _binary_path(context, src: str, options: list[str]) -> Path | None:
     """Where rotcli's binary cache keeps this program (None if the device will not say)."""
-    import hashlib
-
     import pyopencl as cl
 
     try:
@@ -166,8 +166,6 @@ def _from_binary_cache(context, path: Path | None, options: list[str]):
     truncated or corrupt binary handed to clCreateProgramWithBinary can crash the driver
     (PoCL: a segfault).  A damaged entry is removed, and the build from source replaces
     it.  Loading skips PoCL's front end (about 40 ms a program)."""
-    import hashlib
-
     import pyopencl as cl
 
     if path is None:
@@ -202,8 +200,6 @@ def _to_binary_cache(path: Path | None, prog) -> None:
     rotcli 0.1.0 skipped that by leaving an empty marker and storing the binary at the
     second build, which made a cold test run leave the cache half warm and made users
     compile each pair twice."""
-    import hashlib
-
     import pyopencl as cl
 
     if path is None:
@@ -243,8 +239,6 @@ class KernelBuildError(RotcliError):
 def _compiler_output_hidden():
     """Send what the driver's compiler writes to stderr (fd 2) to a scratch file."""
     try:
-        import sys
-
         sys.stderr.flush()
         saved = os.dup(2)
     except (OSError, ValueError, AttributeError):

@@ -8,7 +8,10 @@ memory stays bounded."""
 
 from __future__ import annotations
 
+import ctypes
+import os
 import queue
+import sys
 import threading
 from typing import Iterable, Iterator, TypeVar
 
@@ -83,12 +86,8 @@ def steady_heap() -> None:
     if _STEADY:
         return
     _STEADY.append(True)
-    import os
-    import sys
 
     try:
-        import ctypes
-
         if sys.platform.startswith("linux"):
             ctypes.CDLL(None).mallopt(-3, MMAP_THRESHOLD)  # M_MMAP_THRESHOLD (also stops its adjustment)
     except (OSError, AttributeError, ValueError):

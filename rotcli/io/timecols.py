@@ -16,8 +16,11 @@ A column that does not increase (whole seconds beside a finer column) is passed 
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from dataclasses import dataclass
+from decimal import Decimal
+from fractions import Fraction
 from typing import Callable, Sequence
 
 import numpy as np
@@ -384,9 +387,6 @@ def exact_decimal_time(tv: TimeValues, col, unit: str, start, end, new_times, ne
     (its TimeValues as exact int64 ns of kind 'decimal', and ``start``/``end``/``new_times``,
     given in ``unit``, in ns); anything else comes back as it was.  Finer than 1 ns: rounded
     half to even (docs/resampling.md)."""
-    import dataclasses
-    from fractions import Fraction
-
     from .timetext import decimal_ns
 
     found = decimal_ns(col, unit, inexact_only=True) if len(tv.col.parts) == 1 else None
@@ -442,8 +442,6 @@ def times_in(own: OwnTimes, unit: str, integer: bool, input_unit: str | None = N
     refuses by name), else the double nearest the exact value (issue 30: a EuRoC ns file onto
     a TUM file's seconds was read as seconds).  ``input_unit``: the input's unit, where
     ``unit`` is another (FILE's times without a unit of their own are in the input's)."""
-    from decimal import Decimal
-
     from .timetext import PLACES, _decimals
 
     v = own.tv.values

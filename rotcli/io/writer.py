@@ -7,6 +7,7 @@ import functools
 import io
 import os
 import re
+import stat
 import sys
 from typing import Sequence
 
@@ -404,8 +405,6 @@ def _any_text_input(inputs) -> bool:
 
 
 def _regular_file(path) -> bool:
-    import stat
-
     try:
         return stat.S_ISREG(os.stat(path).st_mode)
     except (OSError, ValueError, TypeError):

@@ -11,6 +11,7 @@ figure's resolution when they are drawn.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -197,8 +198,6 @@ def compare_source(spec: str) -> tuple[str, str | None]:
     """``--compare FILE[:FORMAT]`` -> (FILE, FORMAT or None: from its extension).  FORMAT is an
     --input-format name (tum, euroc, kitti, bvh, csv, tsv, txt, parquet); a file whose own name
     ends in ':NAME' is taken whole."""
-    import os
-
     text = str(spec)
     if os.path.exists(text) or ":" not in text:
         return text, None

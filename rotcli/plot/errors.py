@@ -9,6 +9,7 @@ their histogram on the right; translation errors, when there are positions, in a
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -93,7 +94,6 @@ def render_errors(path: str, panels, overwrite: bool, inputs, xlabel: str) -> No
     """Write the figure to ``path`` (.png, .svg or .pdf), through a temporary file."""
     fmt = check_plot_path(path, overwrite)
     matplotlib = import_matplotlib()
-    import warnings
 
     rc = {"svg.fonttype": "none", "pdf.fonttype": 42, "svg.hashsalt": "rotcli", "font.size": 9,
           "axes.titlesize": 10, "legend.fontsize": 8}

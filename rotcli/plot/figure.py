@@ -11,6 +11,7 @@ a few thousand points a line.
 from __future__ import annotations
 
 import os
+import warnings
 
 import numpy as np
 
@@ -55,7 +56,6 @@ def render(data, out, fmt: str) -> None:
 
     rc = {"svg.fonttype": "none", "pdf.fonttype": 42, "svg.hashsalt": "rotcli", "font.size": 9,
           "axes.titlesize": 10, "legend.fontsize": 8, "path.simplify": True}
-    import warnings
 
     # values near float's limits (1e308 in a time or a component) overflow inside matplotlib's
     # tick locator: its RuntimeWarnings are not the user's (issue 30: found by the fuzz)

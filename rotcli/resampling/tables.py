@@ -3,6 +3,8 @@ other columns (interpolated or held), tracks (``by``), and the output layout."""
 
 from __future__ import annotations
 
+import warnings
+
 
 import numpy as np
 
@@ -305,8 +307,6 @@ def _segments(tt, nt, kind):
 
 
 def _warn(msg):
-    import warnings
-
     warnings.warn(msg, UserWarning, stacklevel=3)
 
 
