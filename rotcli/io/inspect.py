@@ -14,7 +14,8 @@ from .numeric import text_type_name
 from .textscan import delimiter_name
 from .timecols import (
     ColumnView, _is_iso as is_iso, describe, pick_time, time_candidates, to_seconds_scale, numeric_times,
-    unit_from_name, unit_from_values)
+    unit_from_name, unit_from_values,
+)
 
 # Two gap rules, on purpose: `info` counts every step over 1.5 median steps (one dropped
 # frame is a gap worth knowing about); `plot` draws a band and breaks its speed line, and

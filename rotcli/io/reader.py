@@ -11,7 +11,8 @@ from .options import ReadOptions, format_from_path, normalise_format
 from .streams import LineStream, cr_only_lines, make_transform, open_binary, refuse_binary, short
 from .packed import INNER, Packed, Splitter, detect, header_datatype
 from .textscan import (
-    WHITESPACE, Header, delimiter_name, parse_delimiter, scan_header, split_line, duplicate_renames, unique_names)
+    WHITESPACE, Header, delimiter_name, parse_delimiter, scan_header, split_line, duplicate_renames, unique_names,
+)
 from .utf8cells import check_utf8, text_column
 
 

@@ -17,7 +17,8 @@ from ..conversion.relative import relative_frame
 from ..errors import RotcliUsageError, RotcliError
 from ..io.arrays import float_column_to_numpy, int_column_to_numpy, numpy_to_arrow
 from ..io.timecols import (
-    SCALE, default_time_column, parse_time_option, pick_time, resolve, unit_from_name, unit_from_values)
+    SCALE, default_time_column, parse_time_option, pick_time, resolve, unit_from_name, unit_from_values,
+)
 from ..io.timetext import PLACES, decimal_ns
 from ..specs import parse_spec
 from ..timebase import seconds, unit_seconds

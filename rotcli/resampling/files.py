@@ -23,7 +23,8 @@ from ..io.bvh_writer import frame_time_text
 from ..io.columns import check_out_columns
 from ..io.budget import WholeFile, output_bound
 from ..io.timecols import (OwnTimes, choose, default_time_column, own_unit, parse_time_option, resolve,
-                           time_candidates, times_in)
+                           time_candidates, times_in,
+)
 from ..io.timecols import pick_time  # noqa: F401 - the one rule (io/timecols.py); importable here as before
 from ..timebase import MAX_SAMPLES, check_time_base, exact, seconds
 from .streaming import plan_stream
