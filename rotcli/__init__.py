@@ -21,6 +21,8 @@ The Python API (nothing heavy is imported until it is used)::
     q4 = rotcli.lowpass(times, quats, cutoff=5.0, order=2)  # clean tracks: docs/clean.md
 """
 
+import importlib
+
 __version__ = "0.1.0"
 
 __all__ = [
@@ -34,6 +36,7 @@ __all__ = [
     "ResampleJob",
     "resample",
     "resample_table",
+    "TableResample",
     "parse_spec",
     "list_devices",
     "Converter",
@@ -89,6 +92,7 @@ _WHERE = {
     "Backend": ("engine.backend", "Backend"),
     "resample": ("resampling.arrays", "resample"),
     "resample_table": ("resampling.tables", "resample_table"),
+    "TableResample": ("resampling.table_options", "TableResample"),
     "resample_file": ("resampling.files", "resample_file"),
     "ResampleJob": ("resampling.files", "ResampleJob"),
     "guess_file": ("guessing.files", "guess_file"),
@@ -132,7 +136,6 @@ _WHERE = {
 def __getattr__(name):
     if name not in _WHERE:
         raise AttributeError(f"module 'rotcli' has no attribute {name!r}")
-    import importlib
 
     module, attr = _WHERE[name]
     return getattr(importlib.import_module(f"rotcli.{module}"), attr)

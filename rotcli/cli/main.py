@@ -9,11 +9,15 @@ temporary file); a closed stdout ends quietly; a traceback is shown only with ``
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
+from importlib import import_module
 
 import click
 
 from .. import __version__
+from ..errors import RotcliError, RotcliUsageError
 from .options import CONTEXT_SETTINGS
 
 
@@ -39,7 +43,6 @@ class _LazyGroup(click.Group):
     def get_command(self, ctx, name):
         if name not in COMMANDS:
             return None
-        from importlib import import_module
 
         return getattr(import_module(f"{__package__}.{COMMANDS[name]}"), name)
 
@@ -93,8 +96,6 @@ _SIGNALS = ("SIGTERM", "SIGHUP")
 
 
 def _on_signal(signum, frame):
-    import signal
-
     for name in _SIGNALS:  # one is enough: a second one must not interrupt the cleanup
         if hasattr(signal, name):
             signal.signal(getattr(signal, name), signal.SIG_IGN)
@@ -103,9 +104,6 @@ def _on_signal(signum, frame):
 
 def _install_signal_handlers() -> dict:
     """SIGTERM/SIGHUP -> :class:`Terminated`; returns the handlers to put back."""
-    import signal
-    import threading
-
     saved = {}
     if threading.current_thread() is not threading.main_thread():
         return saved
@@ -125,8 +123,6 @@ def _install_signal_handlers() -> dict:
 
 
 def _restore_signal_handlers(saved: dict) -> None:
-    import signal
-
     for num, old in saved.items():
         try:
             signal.signal(num, old if old is not None else signal.SIG_DFL)
@@ -234,8 +230,6 @@ def _run(argv, debug) -> int:
         _quiet_stdout()
         code = 0
     except Terminated as exc:
-        import signal
-
         what = {getattr(signal, "SIGHUP", None): "hung up (SIGHUP)"}.get(exc.signum, "terminated (SIGTERM)")
         _echo_err(f"Error: {what}")
         code = 128 + exc.signum
@@ -243,7 +237,6 @@ def _run(argv, debug) -> int:
         _echo_err("Error: interrupted")
         code = 130
     except Exception as exc:  # noqa: BLE001 - the one boundary where every error is reported
-        from ..errors import RotcliError, RotcliUsageError
 
         if debug:
             raise

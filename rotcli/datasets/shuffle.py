@@ -22,8 +22,12 @@ from __future__ import annotations
 
 import hashlib
 import os
+import time
 from urllib.parse import quote
 
+import numpy as np
+
+from ..io import infer_types, open_output, open_table
 from .jobs import call_verb, describe_error
 
 DEFAULT_PARTITION = "__HIVE_DEFAULT_PARTITION__"
@@ -56,7 +60,6 @@ def _with_partitions(table, partitions):
 
 def _key_strings(arr) -> list:
     """The --by values of a column as text (None for null), after the usual type inference."""
-    from ..io import infer_types
     import pyarrow as pa
 
     arr = infer_types(pa.table({"k": arr})).column(0)
@@ -65,13 +68,8 @@ def _key_strings(arr) -> list:
 
 def split_file(task: dict) -> dict:
     """Round 1 for one file: its rows cut by key into ``scratch/<key dir>/f<index>.parquet``."""
-    import time
-
-    import numpy as np
     import pyarrow as pa
     import pyarrow.parquet as pq
-
-    from ..io import open_table
 
     t0 = time.monotonic()
     path, by_cols = task["input"], task["by"]
@@ -136,11 +134,7 @@ def _concat(tables):
 
 def resample_track(task: dict) -> dict:
     """Round 2 for one track: its pieces, in input order, through ``rotcli resample --by``."""
-    import time
-
     import pyarrow.parquet as pq
-
-    from ..io import open_output
 
     t0 = time.monotonic()
     label, by_cols = task["label"], task["by"]

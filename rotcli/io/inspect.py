@@ -5,10 +5,17 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
+import numpy as np
+
 from ..errors import RotcliError, RotcliUsageError
-from .discover import _candidates, _FAMILY, _label, _natural_spec, derive_prefix, discover_groups
+from .columns import find_groups
+from .discover import _candidates, _FAMILY, _label, _natural_spec, derive_prefix
 from .numeric import text_type_name
-from .timecols import ColumnView, _is_iso as is_iso, describe, pick_time, time_candidates, to_seconds_scale
+from .textscan import delimiter_name
+from .timecols import (
+    ColumnView, _is_iso as is_iso, describe, pick_time, time_candidates, to_seconds_scale, numeric_times,
+    unit_from_name, unit_from_values,
+)
 
 # Two gap rules, on purpose: `info` counts every step over 1.5 median steps (one dropped
 # frame is a gap worth knowing about); `plot` draws a band and breaks its speed line, and
@@ -34,7 +41,6 @@ def _merge_type(a: str | None, b: str) -> str:
 
 def _lenient_float(col):
     """(float64 numpy array with NaN for empty/bad, count of non-empty non-numeric cells)."""
-    import numpy as np
     import pyarrow as pa
     import pyarrow.compute as pc
 
@@ -54,8 +60,6 @@ def _lenient_float(col):
 
 
 def time_stats(name: str, t, unit: str = "s", why: str | None = None) -> dict:
-    import numpy as np
-
     scale = to_seconds_scale(unit)
     out = {"column": name, "unit": unit, "rows": int(len(t))}
     if why:
@@ -97,8 +101,6 @@ def time_stats(name: str, t, unit: str = "s", why: str | None = None) -> dict:
 
 class _GroupStats:
     def __init__(self, columns, spec, kind):
-        import numpy as np
-
         self.columns = tuple(columns)
         self.spec = spec
         self.kind = kind  # quat, matrix, euler, other
@@ -204,13 +206,9 @@ def _header_texts(src, cols) -> dict:
 
 def inspect_table(src) -> dict:
     """Everything `rotcli info` prints, as a dict (JSON-ready)."""
-    import numpy as np
-
     cols = list(src.columns)
     report: dict = {"file": src.name, "format": src.format}
     if src.format != "parquet":
-        from .textscan import delimiter_name
-
         report["delimiter"] = delimiter_name(src.header.delimiter)
         report["data_line"] = src.header.data_line
         if src.header.vendor:
@@ -219,7 +217,7 @@ def inspect_table(src) -> dict:
             report["notes"] = list(src.notes)
     hints: list[str] = []
     try:
-        groups = discover_groups(cols, None, src.name)
+        groups = find_groups(src, None, None, tell=False)
         report["groups_error"] = None
     except RotcliError as exc:
         groups = []
@@ -316,14 +314,10 @@ def find_time_column(columns: Sequence[str]) -> list[str]:
 
 def _time_values(col):
     """A time column's numbers (int64 exact, or float64), or None when it is not numbers."""
-    from .timecols import numeric_times
-
     return numeric_times(col)
 
 
 def _unit_scale(name: str, values) -> tuple[str, float]:
     """(unit, seconds per unit): from the name, else from the values (timecols)."""
-    from .timecols import unit_from_name, unit_from_values
-
     unit = unit_from_name(name) or unit_from_values(values)[0]
     return unit, to_seconds_scale(unit)

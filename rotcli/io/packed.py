@@ -18,8 +18,11 @@ import re
 from dataclasses import dataclass
 from typing import Sequence
 
+import numpy as np
+
 from ..errors import RotcliError
 from .numeric import NA_TOKENS
+from .textscan import unique_names
 
 INNER = ","
 _SAMPLE_ROWS = 200
@@ -117,8 +120,6 @@ def detect(names: Sequence[str], rows: Sequence[Sequence[str]], *, datatype: str
 
 def expand_names(names: Sequence[str], packed: Sequence[Packed]) -> list[str]:
     """The table's column names with each packed column replaced, in place, by its parts."""
-    from .textscan import unique_names
-
     by = {p.name: p for p in packed}
     out: list[str] = []
     for n in names:
@@ -149,7 +150,6 @@ class Splitter:
         return pa.RecordBatch.from_arrays(arrays, names=self.out_names)
 
     def _split(self, col, p: Packed):
-        import numpy as np
         import pyarrow as pa
         import pyarrow.compute as pc
 

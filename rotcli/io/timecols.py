@@ -16,14 +16,18 @@ A column that does not increase (whole seconds beside a finer column) is passed 
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from dataclasses import dataclass
+from decimal import Decimal
+from fractions import Fraction
 from typing import Callable, Sequence
 
 import numpy as np
 
 from ..errors import RotcliError, RotcliUsageError
-from ..timebase import median
+from ..timebase import median, exact
+from .arrays import float_column_to_numpy, int_column_to_numpy
 
 _WORDS = {"time", "timestamp", "timestamps", "t", "ts", "stamp", "date", "datetime", "%time", "#timestamp", "frame time", "times",
           "time_s", "#time"}
@@ -173,8 +177,6 @@ def numeric_times(col) -> np.ndarray | None:
     """A time column's numbers: int64 (exact) or float64; None when it is not numbers.
     (Through the buffers: pyarrow's to_numpy would import pandas, ~0.5 s.)"""
     import pyarrow as pa
-
-    from .arrays import float_column_to_numpy, int_column_to_numpy
 
     if isinstance(col, pa.ChunkedArray):
         col = col.combine_chunks()
@@ -385,10 +387,6 @@ def exact_decimal_time(tv: TimeValues, col, unit: str, start, end, new_times, ne
     (its TimeValues as exact int64 ns of kind 'decimal', and ``start``/``end``/``new_times``,
     given in ``unit``, in ns); anything else comes back as it was.  Finer than 1 ns: rounded
     half to even (docs/resampling.md)."""
-    import dataclasses
-    from fractions import Fraction
-
-    from ..timebase import exact
     from .timetext import decimal_ns
 
     found = decimal_ns(col, unit, inexact_only=True) if len(tv.col.parts) == 1 else None
@@ -444,8 +442,6 @@ def times_in(own: OwnTimes, unit: str, integer: bool, input_unit: str | None = N
     refuses by name), else the double nearest the exact value (issue 30: a EuRoC ns file onto
     a TUM file's seconds was read as seconds).  ``input_unit``: the input's unit, where
     ``unit`` is another (FILE's times without a unit of their own are in the input's)."""
-    from decimal import Decimal
-
     from .timetext import PLACES, _decimals
 
     v = own.tv.values

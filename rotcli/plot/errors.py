@@ -9,10 +9,13 @@ their histogram on the right; translation errors, when there are positions, in a
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import RotcliUsageError
+from ..io.atomic import AtomicFile
 from .decimate import M4, Bins
 from .figure import COLOURS, DPI, FORMATS, import_matplotlib
 
@@ -76,8 +79,6 @@ def build_error_figure(panels, xlabel: str, Figure=None):
 
 def check_plot_path(path: str, overwrite: bool) -> str:
     """The figure's format for ``path``, or a usage error (before any work is done)."""
-    from ..errors import RotcliUsageError
-
     fmt = FORMATS.get(os.path.splitext(path)[1].lower())
     if fmt is None:
         raise RotcliUsageError(f"--plot {path}: give a file name ending in .png, .svg or .pdf", option="--plot")
@@ -91,11 +92,8 @@ def check_plot_path(path: str, overwrite: bool) -> str:
 
 def render_errors(path: str, panels, overwrite: bool, inputs, xlabel: str) -> None:
     """Write the figure to ``path`` (.png, .svg or .pdf), through a temporary file."""
-    from ..io.atomic import AtomicFile
-
     fmt = check_plot_path(path, overwrite)
     matplotlib = import_matplotlib()
-    import warnings
 
     rc = {"svg.fonttype": "none", "pdf.fonttype": 42, "svg.hashsalt": "rotcli", "font.size": 9,
           "axes.titlesize": 10, "legend.fontsize": 8}

@@ -11,9 +11,11 @@ a few thousand points a line.
 from __future__ import annotations
 
 import os
+import warnings
 
 import numpy as np
 
+from ..errors import RotcliError
 from .decimate import M4, Bins, spans, with_breaks
 
 WIDTH_IN = 12.0
@@ -38,8 +40,6 @@ FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
 
 def import_matplotlib():
     """matplotlib, or the one line that says what to install."""
-    from ..errors import RotcliError
-
     try:
         import matplotlib
         from matplotlib.figure import Figure  # noqa: F401
@@ -56,9 +56,6 @@ def render(data, out, fmt: str) -> None:
 
     rc = {"svg.fonttype": "none", "pdf.fonttype": 42, "svg.hashsalt": "rotcli", "font.size": 9,
           "axes.titlesize": 10, "legend.fontsize": 8, "path.simplify": True}
-    import warnings
-
-    import numpy as np
 
     # values near float's limits (1e308 in a time or a component) overflow inside matplotlib's
     # tick locator: its RuntimeWarnings are not the user's (issue 30: found by the fuzz)
