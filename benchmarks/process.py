@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .e2e import write_inputs
+from .e2e import _compile_bytecode, write_inputs
 from .timing import wall
 
 PY = sys.executable
@@ -207,6 +207,10 @@ def run(n_rows: int = 1_000_000, n_pairs: int = 5, log=print, rss_rows: int = 5_
         resample_rss_rows: int = 20_000_000, issue29: bool = True, issue24: bool = True) -> list[str]:
     import importlib.util
 
+    # rotcli byte-compiled as `pip install` leaves it, as benchmarks/e2e.py does: from a source
+    # tree under PYTHONDONTWRITEBYTECODE=1 each process compiled its ~75 modules again
+    # (0.2-0.26 s of CPU of the squad case, #29), a cost no installed rotcli pays
+    _compile_bytecode()
     have_polars = importlib.util.find_spec("polars") is not None
     lines = ["## The whole process against its floor", "",
              f"Alternating pairs, {n_pairs} of each; the ratio is the median of the pairs' ratios "

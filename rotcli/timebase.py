@@ -362,13 +362,15 @@ def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_u
             return kmax + 1
         k0, k1 = _part(part, kmax)
         # round(k * num / den), half up, exactly
-        if k1 * 2 * num < 2**62:
-            k = np.arange(k0, k1, dtype=np.int64)
-            off = (2 * k * num + den) // (2 * den)
+        if k1 * 2 * num < 2**62:  # in place, exact: no temporaries of the grid's size (#29)
+            out = np.arange(k0, k1, dtype=np.int64)
+            out *= 2 * num
+            out += den
+            out //= 2 * den
         else:
-            off = np.array([(2 * k * num + den) // (2 * den) for k in range(k0, k1)], dtype=np.int64)
-        out = np.int64(s0) + off
-        return out.astype(np.int64).view(dtype) if dtype.kind == "M" else out.astype(dtype)
+            out = np.array([(2 * k * num + den) // (2 * den) for k in range(k0, k1)], dtype=np.int64)
+        out += np.int64(s0)
+        return out.view(dtype) if dtype.kind == "M" else out.astype(dtype, copy=False)
     try:
         s0, e0 = float(start), float(end)
     except (TypeError, ValueError, OverflowError):
@@ -393,12 +395,22 @@ def time_base(first, last, *, rate=None, step=None, start=None, end=None, time_u
     # with integers below 2**53 is one correctly rounded division.
     c = math.lcm(s_f.denominator, dt.denominator)
     a, b = int(s_f * c), int(dt * c)
+    # In place: the same operations as `(a + arange * b).astype(float64) / c` without five
+    # temporaries of the grid's size (8 MB each at 1e6 samples, every page faulted afresh: #29)
     if max(abs(a), abs(a + kmax * b), c) < 2**53:
-        grid = (a + np.arange(k0, k1, dtype=np.int64) * b).astype(np.float64) / float(c)
+        k = np.arange(k0, k1, dtype=np.int64)
+        k *= b
+        k += a
+        grid = k.astype(np.float64)
+        del k
+        grid /= float(c)
     else:
-        grid = s0 + np.arange(k0, k1, dtype=np.float64) * dtf
+        grid = np.arange(k0, k1, dtype=np.float64)
+        grid *= dtf
+        grid += s0
     # ... and a sample that rounding put past the end is the end itself.
-    return np.minimum(grid, e0).astype(dtype)
+    np.minimum(grid, e0, out=grid)
+    return grid.astype(dtype, copy=False)
 
 
 def _part(part, kmax: int) -> tuple[int, int]:

@@ -153,6 +153,22 @@ def _guard_std_streams() -> None:
                 pass
 
 
+GC_THRESHOLD = 100_000  # young objects between collections of a command-line run (Python: 700)
+
+
+def _fewer_collections() -> None:
+    """A command-line run's garbage collector runs every 100,000 new objects, not 700 (#29).
+
+    The imports of numpy, pyarrow and pyopencl make ~70,000 objects that live for the whole
+    run; at Python's threshold the collector ran ~100 times during them, scanning them again
+    as they aged: 30-40 ms of a 0.7 s squad resample, for ~300 objects freed.  Cycles are still
+    collected, later; an in-process call (tests, notebooks) keeps its own settings."""
+    import gc
+
+    if gc.get_threshold()[0] < GC_THRESHOLD:
+        gc.set_threshold(GC_THRESHOLD, *gc.get_threshold()[1:])
+
+
 def _echo_err(line: str) -> None:
     try:
         click.echo(line, err=True)
@@ -166,6 +182,7 @@ def main(argv=None):
     debug = "--debug" in argv or os.environ.get("ROTCLI_DEBUG", "") not in ("", "0")
     if from_command_line:
         _guard_std_streams()
+        _fewer_collections()
     saved_handlers = _install_signal_handlers()
     try:
         code = _run(argv, debug)

@@ -235,9 +235,10 @@ def keys_as_given(out, vals, idx, frac, outside, tol=None):
     return out, at
 
 
-def long_gap(rel_k: np.ndarray, rel_n: np.ndarray, seconds_per_unit: float, factor: float = 10.0):
+def long_gap(rel_k: np.ndarray, rel_n, seconds_per_unit: float, factor: float = 10.0):
     """(largest gap, its position, median step, output samples inside long gaps) or None when no
-    step between keys is over ``factor`` times the median."""
+    step between keys is over ``factor`` times the median.  ``rel_n``: the output times, or a
+    function that makes them (called only when there is a long gap: #29)."""
     if rel_k.shape[0] < 3:
         return None
     d = np.diff(rel_k)
@@ -249,6 +250,8 @@ def long_gap(rel_k: np.ndarray, rel_n: np.ndarray, seconds_per_unit: float, fact
     if not d[k] > factor * med:
         return None
     long_ = np.flatnonzero(d > factor * med)
+    if callable(rel_n):
+        rel_n = rel_n()
     at = np.searchsorted(rel_k, rel_n, side="right") - 1
     inside = np.isin(at, long_) & (rel_n > rel_k[np.clip(at, 0, None)])
     return float(d[k]) * seconds_per_unit, k, med * seconds_per_unit, int(inside.sum())

@@ -281,7 +281,7 @@ def resample_table(
                       "--times" if new_times is not None else ("--rate" if rate is not None else "--step"))
         if gap_units is None and tt.shape[0] > 2:
             kind = "i" if tt.dtype.kind == "i" and np.asarray(nt).dtype.kind == "i" else "f"
-            g = long_gap(relative(tt, tt[0], kind), relative(np.asarray(nt), tt[0], kind),
+            g = long_gap(relative(tt, tt[0], kind), lambda: relative(np.asarray(nt), tt[0], kind),
                          float(ts_unit(t_type) if is_ts else unit))
             if g is not None and g[3] and (worst is None or g[0] > worst[0][0]):
                 worst = (g, track_where, int(rows[g[1]]) + 1 + row_offset, int(rows[g[1] + 1]) + 1 + row_offset)
