@@ -82,9 +82,10 @@ def test_sorted_track_with_other_columns_against_scipy_and_interp():
 
 def test_parquet_resample_imports_no_pandas(tmp_path):
     """`rotcli resample` of a Parquet file (float time, one quaternion group, squad) imports
-    neither pandas, pyarrow.compute nor numpy.ma, and its output matches scipy's slerp of
-    the keys at the keys' own times.  Planted bug: _time_column back on
-    ChunkedArray.to_numpy (which imports pandas) fails this."""
+    neither pandas, pyarrow.compute, numpy.ma nor rotcli.rates (no --angvel), and its output
+    matches scipy's slerp of the keys at the keys' own times.  Planted bugs: _time_column back
+    on ChunkedArray.to_numpy (which imports pandas), or RotationOptions importing
+    rotcli.rates.options without --angvel/--angacc (#29), fail this."""
     src = tmp_path / "keys.parquet"
     t = np.arange(N) / 10.0
     q = Rotation.random(N, random_state=8).as_quat(scalar_first=True)
@@ -96,7 +97,7 @@ def test_parquet_resample_imports_no_pandas(tmp_path):
             f" '-o', {str(out)!r}])\n"
             "except SystemExit as e:\n"
             "    assert not e.code, e.code\n"
-            "print(sorted({'pandas', 'pyarrow.compute', 'numpy.ma'} & set(sys.modules)))")
+            "print(sorted({'pandas', 'pyarrow.compute', 'numpy.ma', 'rotcli.rates'} & set(sys.modules)))")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
                          env={**os.environ, "PYTHONPATH": ROOT})
     assert res.returncode == 0, res.stderr[-2000:]

@@ -97,9 +97,12 @@ class RotationOptions:
         with about("drop_reference"):
             check_relative(self.relative_to, self.drop_reference)
         put(self, "frame", build_frame(self.axes, self.pre, self.post, self.invert))
-        from ..rates.options import rate_options  # --angvel/--angacc (docs/rates.md)
+        if self.angvel is None and self.angacc is None:
+            put(self, "rates", ())  # none asked: rotcli.rates (10-25 ms of imports) stays unloaded (#29)
+        else:
+            from ..rates.options import rate_options  # --angvel/--angacc (docs/rates.md)
 
-        put(self, "rates", rate_options(self.angvel, self.angacc))
+            put(self, "rates", rate_options(self.angvel, self.angacc))
 
     @property
     def backend(self) -> Backend:
