@@ -98,7 +98,7 @@ class RotationOptions:
             check_relative(self.relative_to, self.drop_reference)
         put(self, "frame", build_frame(self.axes, self.pre, self.post, self.invert))
         if self.angvel is None and self.angacc is None:
-            put(self, "rates", ())  # none asked: rotcli.rates (10-25 ms of imports) stays unloaded (#29)
+            put(self, "rates", ())  # none asked: rotcli.rates (3 ms of imports) stays unloaded (#29)
         else:
             from ..rates.options import rate_options  # --angvel/--angacc (docs/rates.md)
 
