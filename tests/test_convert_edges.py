@@ -19,6 +19,7 @@ from conftest import DTYPE, TOL, get_converter, tol
 from rotcli.conversion.arrays import Track
 from rotcli.conversion.tables import convert
 from rotcli.errors import InvalidRowsError
+from rotcli.reference.convert import STATUS_GIMBAL
 from rotcli.specs import all_specs, parse_spec
 
 SPECS = all_specs()
@@ -55,23 +56,6 @@ def assert_euler_ranges(dst, values, what=""):
 
 # ------------------------------------------------------------------ identity, 180 degrees
 
-def test_identity_from_every_spec_to_every_spec(conv):
-    ident = Rotation.identity(3)
-    inputs = [oracle.to_values(src, ident) for src in SPECS]
-    # the identity is written as scipy writes it (+0 or -0 alike), to an ulp of pi/2 in
-    # single (PoCL's float atan2(1, 1) may be one ulp off pi/4)
-    for dst in SPECS:
-        expected = oracle.to_values(dst, ident)
-        atol = 1e-15 if conv.precision == "double" else 2.5e-7 * (180 / np.pi if dst.degrees else 1)
-        # the identity is gimbal lock for proper Euler sequences (middle angle 0) only
-        proper = dst.kind == "euler" and dst.layout[0].lower() == dst.layout[2].lower()
-        for src, a in zip(SPECS, inputs):
-            res = run(conv, a, src, dst)
-            what = f"{src.text} -> {dst.text}"
-            assert res.n_invalid == 0 and res.n_gimbal == 3 * proper, what
-            assert np.abs(res.values - expected).max() <= atol, (what, res.values)
-
-
 HALF_TURN_AXES = [
     (1, 0, 0), (0, 1, 0), (0, 0, 1), (-1, 0, 0), (0, -1, 0), (0, 0, -1),
     (1, 1, 0), (1, -1, 0), (0, 1, 1), (0, 1, -1), (1, 0, 1), (-1, 0, 1),
@@ -85,17 +69,32 @@ def _half_turns():
     return Rotation.from_rotvec(np.pi * ax)
 
 
-def test_half_turns_every_pair(conv):
-    """180 degrees about the axes and diagonals: every pair is the right rotation (Gibbs
+def test_identity_and_half_turns_every_pair(conv):
+    """Every (source, output) pair, each converting one array: 3 identity rows, then 180
+    degrees about the axes and diagonals (one call a pair: the per-call cost is most of
+    this test's time, and the rows of a call are independent).
+
+    The identity is written as scipy writes it (+0 or -0 alike), to an ulp of pi/2 in
+    single (PoCL's float atan2(1, 1) may be one ulp off pi/4); it is gimbal lock for proper
+    Euler sequences (middle angle 0) only.  The half turns are the right rotation (Gibbs
     vectors are huge there: v / w with w = cos(pi/2) ~ 6e-17)."""
-    rot = _half_turns()
-    inputs = [oracle.to_values(src, rot) for src in SPECS]
+    ident, rot = Rotation.identity(3), _half_turns()
+    k = len(ident)
+    both = Rotation.concatenate([ident, rot])
+    inputs = [oracle.to_values(src, both) for src in SPECS]
     every = Rotation.concatenate([rot] * len(SPECS))
     for dst in SPECS:
+        expected = oracle.to_values(dst, ident)
+        atol = 1e-15 if conv.precision == "double" else 2.5e-7 * (180 / np.pi if dst.degrees else 1)
+        proper = dst.kind == "euler" and dst.layout[0].lower() == dst.layout[2].lower()
         outs = [run(conv, a, src, dst) for src, a in zip(SPECS, inputs)]
         for src, res in zip(SPECS, outs):
-            assert res.n_invalid == 0, f"{src.text} -> {dst.text}"
-        values = np.concatenate([r.values for r in outs])
+            what = f"{src.text} -> {dst.text}"
+            assert res.n_invalid == 0, what
+            gimbal = (res.status[:k] & STATUS_GIMBAL) != 0
+            assert gimbal.sum() == k * proper, what
+            assert np.abs(res.values[:k] - expected).max() <= atol, (what, res.values[:k])
+        values = np.concatenate([r.values[k:] for r in outs])
         err = oracle.angular_error(dst, values, every).reshape(len(SPECS), -1).max(axis=1)
         bad = [f"{src.text}: {e:.3g}" for src, e in zip(SPECS, err) if e > tol(conv)]
         assert not bad, f"to {dst.text}: " + ", ".join(bad)
