@@ -89,8 +89,28 @@ def check_output(conv, dst, outs, statuses, problems, values_tol=None):
 
 ROT_ALL = oracle.Rotation.concatenate([ROT] * len(SPECS))
 
+# Each output spec's tests (its four backend/precision conversions against scipy, then
+# OpenCL against NumPy in both precisions) are one xdist group: one worker runs them one
+# after the other, and the comparison reads the conversions the scipy tests made
+# (_converted) instead of converting the 59 sources again.  Without xdist (-n 0) the
+# scipy tests of every spec run first and the comparison converts again.
+DSTS = [pytest.param(s, id=s.text, marks=pytest.mark.xdist_group(f"pairs to {s.text}")) for s in SPECS]
 
-@pytest.mark.parametrize("dst", SPECS, ids=IDS)
+
+@lru_cache(maxsize=8)
+def _converted(backend, precision, dst):
+    """(values, status) of every source in SPECS order converted to ``dst`` (read-only)."""
+    conv = get_converter(backend, precision)
+    out = []
+    for src in SPECS:
+        r = conv.convert_array(_input(src).astype(DTYPE[precision]), src, dst)
+        r.values.setflags(write=False)
+        r.status.setflags(write=False)
+        out.append((r.values, r.status))
+    return tuple(out)
+
+
+@pytest.mark.parametrize("dst", DSTS)
 @pytest.mark.parametrize(
     "backend,precision",
     [("opencl", "double"), ("opencl", "single"), ("numpy", "double"), ("numpy", "single")],
@@ -101,29 +121,26 @@ def test_every_source_against_scipy(backend, precision, dst):
     of scipy's; Euler output in scipy's ranges and, in double, equal to scipy's as_euler
     within 1e-9 rad (room for the conditioning of near-gimbal rows)."""
     conv = get_converter(backend, precision)
-    results = [conv.convert_array(_input(src).astype(DTYPE[precision]), src, dst) for src in SPECS]
+    results = _converted(backend, precision, dst)
     problems: list[str] = []
     vt = None
     if precision == "double":
         vt = 1e-9 * (180 / np.pi if dst.degrees else 1.0)
-    check_output(conv, dst, [r.values for r in results], [r.status for r in results], problems, values_tol=vt)
+    check_output(conv, dst, [v for v, _ in results], [st for _, st in results], problems, values_tol=vt)
     assert not problems, f"{len(problems)} bad pair(s) to {dst.text}:\n" + "\n".join(problems)
 
 
-@pytest.mark.parametrize("dst", SPECS, ids=IDS)
+@pytest.mark.parametrize("dst", DSTS)
 @pytest.mark.parametrize("precision", ["double", "single"])
 def test_opencl_matches_numpy_reference(precision, dst):
-    cl = get_converter("opencl", precision)
-    ref = get_converter("numpy", precision)
+    get_converter("opencl", precision)  # the skip where there is no OpenCL device
     problems: list[str] = []
     v1, v2, s1, s2 = [], [], [], []
-    for src in SPECS:
-        a = _input(src).astype(DTYPE[precision])
-        r1, r2 = cl.convert_array(a, src, dst), ref.convert_array(a, src, dst)
-        v1.append(r1.values.astype(np.float64))
-        v2.append(r2.values.astype(np.float64))
-        s1.append(r1.status)
-        s2.append(r2.status)
+    for (val1, st1), (val2, st2) in zip(_converted("opencl", precision, dst), _converted("numpy", precision, dst)):
+        v1.append(val1.astype(np.float64))
+        v2.append(val2.astype(np.float64))
+        s1.append(st1)
+        s2.append(st2)
     v1, v2 = np.concatenate(v1), np.concatenate(v2)
     same_status = (np.concatenate(s1) == np.concatenate(s2)).reshape(len(SPECS), N).all(axis=1)
     err = oracle.angle_between(oracle.from_values(dst, v1), oracle.from_values(dst, v2))
