@@ -1,8 +1,10 @@
 """The kernel families of tests/test_oclgrind.py, run by a Converter on any device.
 
-``python tests/oclgrind_jobs.py OUT.npz LOCAL_SIZE TRANSFER_ROWS`` runs every job on the
-Oclgrind device (the test starts it with OCL_ICD_VENDORS and the OCLGRIND_* checks set)
-and saves each job's output; the test runs the same jobs on the NumPy reference path.
+``python tests/oclgrind_jobs.py OUT_FOLDER`` runs the PASSES on the Oclgrind device, one
+process for all of them (the test starts it with OCL_ICD_VENDORS and the OCLGRIND_* checks
+set), and saves each pass's outputs to OUT_FOLDER/ls{LOCAL_SIZE}.npz; before each pass it
+writes PASS_MARK with the work-group size on stderr, so that Oclgrind's reports (stderr)
+belong to a pass.  The test runs the same jobs on the NumPy reference path.
 Inputs are a few hundred rows (the simulator checks every access of every work-item), a
 row count that is no multiple of the work-group sizes, with invalid rows (NaN, zero,
 huge) among them.  The rates kernels (kernels/rates.cl) run on a smooth coning track with
@@ -12,6 +14,7 @@ scan recurses on its block totals at every work-group size run.
 
 from __future__ import annotations
 
+import functools
 import os
 import sys
 from typing import NamedTuple
@@ -22,6 +25,36 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 N_ROWS = 299  # not a multiple of 16, 64 or 256 (the work-group sizes run)
 LOCAL_SIZES = (16, 64)  # the work-group sizes tests/test_oclgrind.py runs
+
+# One job for each kernel (its entry point) at the second work-group size, beside the
+# first size's every job: the variants of a kernel (the other conversion pairs, the
+# unsorted and extrapolated resampling, the streamed and NaN-window means, the second
+# guess family, integrate's third method, the squad curves) differ inside the kernel, not
+# in how the work-items past the last row or a work-group's share of the work fall, and
+# Oclgrind takes about 2 ms a row of squad.  The work-group size matters in the scan
+# (local memory, recursing on its block totals: both frames here) and in the sorted
+# resampling's per-work-group search bounds (slerp and squad).
+SECOND_SIZE_JOBS = (  # the start of each job's name
+    "convert matrixcol-euler", "--relative-to with a frame", "slerp sorted", "squad sorted",
+    "angular_acceleration world", "angular_velocity slerp new_times body", "integrate zoh body",
+    "integrate midpoint world", "forward kinematics", "moving_mean mean:6", "compare sync and errors, body frame",
+    "guess quat:xyzw family",
+)
+# (work-group size, rows per double-buffered piece, the jobs run: None for all, else the
+# start of each one's name)
+PASSES = ((LOCAL_SIZES[0], 128, None), (LOCAL_SIZES[1], 1 << 18, SECOND_SIZE_JOBS))
+PASS_MARK = "== oclgrind_jobs pass, work-group size "
+
+
+def pass_jobs(names):
+    """The (name, job, spec) of jobs() that a pass with ``names`` (None: all; else the start
+    of each job's name, each matching one job) runs."""
+    every = jobs()
+    if names is None:
+        return every
+    picked = [[j for j in every if j[0].startswith(start)] for start in names]
+    assert all(len(p) == 1 for p in picked), [(n, len(p)) for n, p in zip(names, picked) if len(p) != 1]
+    return [j for j in every if any(j is p[0] for p in picked)]
 
 
 def scan_rows() -> int:
@@ -76,8 +109,10 @@ def _values(spec_text: str, r, bad: bool = True) -> np.ndarray:
     return a
 
 
+@functools.lru_cache(maxsize=None)
 def jobs():
-    """[(name, callable(converter) -> ndarray)], the same on every device."""
+    """[(name, callable(converter) -> ndarray, spec)], the same on every device (made once
+    a process: the test's collection, its reference and the passes read the one list)."""
     from rotcli.frames import Frame
     from rotcli.resampling.arrays import resample
     from rotcli.specs import parse_spec
@@ -369,18 +404,26 @@ def oclgrind_converter(local_size: int, transfer_rows: int, scans: list):
     return conv
 
 
-def main(path: str, local_size: int, transfer_rows: int) -> None:
+def main(folder: str) -> None:
+    """Every pass of PASSES in this one process (one Converter: the programs are built once;
+    every buffer of every pass stays alive, as oclgrind_converter says)."""
     scans = []
-    conv = oclgrind_converter(local_size, transfer_rows, scans)
+    conv = oclgrind_converter(PASSES[0][0], PASSES[0][1], scans)
     ctx = conv._ctx
-    results = {}
-    for name, job, _spec in jobs():
-        results[name] = job(conv)
-    results["(scans)"] = np.array(scans, dtype=np.int64).reshape(-1, 3)
-    results["(device)"] = np.array([ctx.unified, ctx.vector_width, ctx.convert_vector_width, ctx.local_size])
-    np.savez(path, **results)
+    for local_size, transfer_rows, names in PASSES:
+        ctx.local_size, ctx.transfer_rows = local_size, transfer_rows
+        scans.clear()
+        sys.stderr.flush()
+        os.write(2, f"{PASS_MARK}{local_size}\n".encode())
+        results = {}
+        for name, job, _spec in pass_jobs(names):
+            results[name] = job(conv)
+        results["(scans)"] = np.array(scans, dtype=np.int64).reshape(-1, 3)
+        results["(device)"] = np.array([ctx.unified, ctx.vector_width, ctx.convert_vector_width, ctx.local_size])
+        np.savez(os.path.join(folder, f"ls{local_size}.npz"), **results)
+    sys.stderr.flush()
 
 
 if __name__ == "__main__":
     sys.path.insert(0, ROOT)
-    main(sys.argv[1], int(sys.argv[2]), int(sys.argv[3]))
+    main(sys.argv[1])

@@ -33,6 +33,12 @@ channels on a non-root joint and End Sites, in dispatches of 100; the moving cho
 window sums (kernels/clean.cl) box and gaussian, whole and streamed, with NaN rows; guess's
 fits (kernels/guess.cl) of the quaternion family with an --axes preset and of nine Euler
 sequences and a rotation vector, over two work-items, a zero row, the gyro between the rows.
+
+Every job runs at work-group size 16 in pieces of 128 rows; at 64, in one piece, one job of
+each kernel (tests/oclgrind_jobs.py, SECOND_SIZE_JOBS: the variants of a kernel differ
+inside it, not in where its work-items past the last row fall), both frames of the scan
+and both sorted resampling methods (their work-group's share of the work), in the same
+process.
 """
 
 from __future__ import annotations
@@ -49,7 +55,8 @@ import pytest
 import oclgrind_jobs
 import oracle
 
-# one xdist worker runs the module: its Oclgrind runs (a module fixture, ~12 s) happen once
+# one xdist worker runs the module: its Oclgrind run (a module fixture, one process for
+# both work-group sizes, ~12 s) happens once
 pytestmark = [pytest.mark.oclgrind, pytest.mark.xdist_group("oclgrind")]
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -74,8 +81,8 @@ if LIB is None:
                 "apt-get is available): the Oclgrind tier is skipped", allow_module_level=True)
 
 CHECKS = {"OCLGRIND_CHECK_API": "1", "OCLGRIND_DATA_RACES": "1", "OCLGRIND_UNINITIALIZED": "1"}
-# (work-group size, rows per double-buffered piece)
-WORK_GROUPS = tuple(zip(oclgrind_jobs.LOCAL_SIZES, (128, 1 << 18)))
+# (work-group size, rows per double-buffered piece, the jobs: None for all)
+WORK_GROUPS = oclgrind_jobs.PASSES
 TOL = 1e-12  # rad, double precision
 
 
@@ -101,15 +108,21 @@ def _run(env, args, checks=True, timeout=300):
 
 @pytest.fixture(scope="module")
 def runs(env, tmp_path_factory):
-    """{work-group size: (saved outputs, stderr)} of tests/oclgrind_jobs.py on Oclgrind."""
+    """{work-group size: (saved outputs, stderr)} of tests/oclgrind_jobs.py on Oclgrind: one
+    process runs every pass; its stderr is cut at each pass's mark (what comes before the
+    first mark, the device's set-up, belongs to the first pass)."""
     folder = tmp_path_factory.mktemp("oclgrind-out")
-    done = {}
-    for ls, piece in WORK_GROUPS:
-        path = folder / f"ls{ls}.npz"
-        p = _run(env, [os.path.join(ROOT, "tests", "oclgrind_jobs.py"), str(path), str(ls), str(piece)])
-        assert p.returncode == 0, p.stderr.decode()[-2000:]
-        done[ls] = (dict(np.load(path)), p.stderr.decode())
-    return done
+    p = _run(env, [os.path.join(ROOT, "tests", "oclgrind_jobs.py"), str(folder)])
+    assert p.returncode == 0, p.stderr.decode()[-2000:]
+    err, pieces = p.stderr.decode(), []
+    for ls, _, _ in WORK_GROUPS:
+        mark = f"{oclgrind_jobs.PASS_MARK}{ls}\n"
+        assert err.count(mark) == 1, err[-2000:]
+        before, err = err.split(mark)
+        pieces.append(before)
+    pieces.append(err)  # [set-up, first pass, second pass, ...]
+    texts = [pieces[0] + pieces[1], *pieces[2:]]
+    return {ls: (dict(np.load(folder / f"ls{ls}.npz")), text) for (ls, _, _), text in zip(WORK_GROUPS, texts)}
 
 
 @pytest.fixture(scope="module")
@@ -127,7 +140,7 @@ def test_the_simulator_is_listed_marked_and_not_the_default(env):
     assert all(not d["default"] for d in found if d["simulator"])
 
 
-@pytest.mark.parametrize("ls", [ls for ls, _ in WORK_GROUPS])
+@pytest.mark.parametrize("ls", [ls for ls, _, _ in WORK_GROUPS])
 def test_oclgrind_reports_nothing(runs, ls):
     """Planted bugs caught: no `if (base >= m) return;` in the resample kernel ("Invalid read");
     USE_HOST_PTR buffers on Oclgrind ("uninitialized value"); sincos in rsincos ("FATAL");
@@ -147,8 +160,8 @@ def test_oclgrind_reports_nothing(runs, ls):
     assert oclgrind_jobs.N_ROWS % ls
 
 
-@pytest.mark.parametrize("ls", [ls for ls, _ in WORK_GROUPS])
-def test_integrate_scans_recurse_on_the_block_totals(runs, ls):
+@pytest.mark.parametrize("ls, names", [(ls, names) for ls, _, names in WORK_GROUPS], ids=[str(ls) for ls, _, _ in WORK_GROUPS])
+def test_integrate_scans_recurse_on_the_block_totals(runs, ls, names):
     """Each integrate job's scan has more steps than one block (ITEMS steps a work-item
     times the work-group size), so scan_block runs again on the block totals, then
     add_prefix; the steps are no multiple of the work-group size or the block.
@@ -157,7 +170,8 @@ def test_integrate_scans_recurse_on_the_block_totals(runs, ls):
 
     scans = [tuple(r) for r in runs[ls][0]["(scans)"]]
     steps = oclgrind_jobs.scan_rows() - 1
-    n_jobs = sum(name.startswith("integrate") for name, _, _ in oclgrind_jobs.jobs())
+    n_jobs = sum(name.startswith("integrate") for name, _, _ in oclgrind_jobs.pass_jobs(names))
+    assert n_jobs >= 2  # a body and a world frame at every size
     blocks = -(-steps // (ls * ITEMS))
     assert blocks > 1 and steps % ls and steps % (ls * ITEMS)
     assert scans == [(steps, blocks, ls), (blocks, 1, ls)] * n_jobs
@@ -174,8 +188,8 @@ def _angles(spec_text, got, want):
     return oracle.angle_between(oracle.from_values(spec, got[ok]), oracle.from_values(spec, want[ok]))
 
 
-@pytest.mark.parametrize("ls", [ls for ls, _ in WORK_GROUPS])
-@pytest.mark.parametrize("name", [name for name, _, _ in oclgrind_jobs.jobs()])
+@pytest.mark.parametrize("name, ls", [(name, ls) for ls, _, names in WORK_GROUPS
+                                      for name, _, _ in oclgrind_jobs.pass_jobs(names)])
 def test_results_agree_with_the_numpy_reference(runs, reference, ls, name):
     """Planted bug: 8 rows per work-item on Oclgrind (context.py, the old DEFAULT_VECTOR_WIDTH
     for every device): issue 34's resampling garbage (0 and 4.94e-324); add_prefix taking
