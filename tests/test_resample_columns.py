@@ -191,8 +191,11 @@ def test_angle_units_come_from_names_the_file_and_the_option_before_the_range(tm
     import pyarrow as pa
 
     table = pa.table({c: np.asarray(v, float) for c, v in cols.items()})
-    with pytest.warns(UserWarning, match="--angle-unit roll=deg"):  # the API says it too
+    with pytest.warns(UserWarning) as caught:  # the API says it too, once per column
         rotcli.resample_table(table, "time", step=0.005, device="numpy")
+    said = [str(w.message) for w in caught]
+    for c in ("knee_angle_r", "roll", "tilt"):
+        assert sum(f"column {c!r}" in m for m in said) == 1 and any(f"--angle-unit {c}=deg" in m for m in said), said
     bad = run(["resample", str(sto), "--time", "time", "--step", "0.005", "--angle-unit", "grad"])
     assert bad.code == 2 and "--angle-unit" in bad.err
 
