@@ -166,6 +166,22 @@ def pytest_addoption(parser):
                      help="also run the tests marked slow (or set ROTCLI_SLOW=1)")
 
 
+def slow_enabled() -> bool:
+    """--runslow or ROTCLI_SLOW=1 (pytest_configure passes --runslow on as ROTCLI_SLOW)."""
+    return os.environ.get("ROTCLI_SLOW", "") not in ("", "0")
+
+
+def fuzz_examples(n: int) -> int:
+    """A Hypothesis test's max_examples: ``n`` with --runslow or ROTCLI_SLOW=1, else at most
+    Hypothesis's default of 100 (the longer fuzz runs are the slow tier's)."""
+    return n if slow_enabled() else min(n, 100)
+
+
+def pytest_configure(config):
+    if config.getoption("--runslow"):  # before the test modules (and xdist's workers) read it
+        os.environ["ROTCLI_SLOW"] = "1"
+
+
 def pytest_collection_modifyitems(config, items):
     if config.getoption("--runslow") or os.environ.get("ROTCLI_SLOW", "") not in ("", "0"):
         return

@@ -122,6 +122,8 @@ def test_devices_build_all_in_a_fresh_process(opencl):
 # --- the compute-free paths of a small job: exactly what pyarrow.compute would give ----
 
 from hypothesis import given, settings  # noqa: E402
+
+from conftest import fuzz_examples  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 _number_text = st.one_of(
@@ -134,7 +136,7 @@ _number_text = st.one_of(
 )
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=fuzz_examples(300), deadline=None)
 @given(st.lists(_number_text, min_size=1, max_size=20))
 def test_small_chunks_parse_exactly_as_arrow(cells):
     import pyarrow as pa
@@ -163,7 +165,7 @@ def test_small_chunks_parse_exactly_as_arrow(cells):
     assert np.array_equal(full, got, equal_nan=True)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=fuzz_examples(200), deadline=None)
 @given(st.lists(st.one_of(st.none(), st.text(alphabet=st.sampled_from('ab,;\t"\r\n é€'), max_size=6)),
                 min_size=1, max_size=12), st.integers(0, 5), st.sampled_from([",", "\t", " ", ";"]))
 def test_the_quoting_check_sees_exactly_the_cells_that_need_quotes(cells, cut, delim):
