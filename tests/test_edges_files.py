@@ -28,7 +28,7 @@ from rotcli.io.atomic import classify
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ROTCLI = f"{sys.executable} -m rotcli"
-N = 100_000
+N = 30_000  # 2.7 MB: three of the reader's 1 MiB blocks (rotcli/io/streams.py BLOCK), ten of its first sample
 ARGS = "--from quat -c qw,qx,qy,qz --to quat:xyzw --device numpy -q"
 ARGV = ARGS.split()
 
