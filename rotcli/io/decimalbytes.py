@@ -35,11 +35,13 @@ def plain_decimal_ns(col, places: int):
     n = len(col)
     if n == 0 or col.type != pa.string() or col.null_count:
         return None
-    offs = np.frombuffer(col.buffers()[1], dtype=np.int32, count=n + 1, offset=4 * col.offset).astype(np.int64)
+    # int32 offsets and lengths (a string array's), so that the temporaries stay below the
+    # heap's mmap threshold: each new array of megabytes has its pages zeroed again
+    offs = np.frombuffer(col.buffers()[1], dtype=np.int32, count=n + 1, offset=4 * col.offset)
     data = col.buffers()[2]
     if data is None:
         return None
-    raw = np.frombuffer(data, dtype=np.uint8, count=int(offs[-1]))[offs[0]:]
+    raw = np.frombuffer(data, dtype=np.uint8, count=int(offs[-1]))[int(offs[0]):]
     lengths = np.diff(offs)
     if raw.size == 0 or int(raw.min()) < _MINUS or int(raw.max()) > _NINE or not lengths.all():
         return None
@@ -47,7 +49,10 @@ def plain_decimal_ns(col, places: int):
     has = dot >= 0
     if not has.any():
         return None
-    digits = int(np.where(has, lengths - 1 - dot, 0).max())
+    frac = lengths - dot
+    frac -= 1
+    frac[~has] = 0
+    digits = int(frac.max())
     if digits > places:
         return None  # finer than the unit: decimal_ns rounds half to even
     if int(lengths.max()) > 19 - places:  # else no cell has that many whole digits
@@ -59,8 +64,8 @@ def plain_decimal_ns(col, places: int):
     except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
         return None
     g = np.frombuffer(f.buffers()[1], dtype=np.float64, count=n, offset=8 * f.offset) * float(10 ** places)
-    if float(np.abs(g).max()) < _FLOAT_EXACT - 1:
-        return np.rint(g).astype(np.int64), digits
+    if max(float(g.max()), -float(g.min())) < _FLOAT_EXACT - 1:
+        return np.rint(g, out=g).astype(np.int64), digits
     v = _exact_cast(col, places, n)
     return None if v is None else (v, digits)
 

@@ -158,6 +158,7 @@ class ConvertRates:
         self.tell = tell
         self.nan_times = 0  # rows without a time: NaN rates
         self.held_noted = False
+        self._scratch = {}  # group -> _QuatScratch (the batch's quaternions, reused)
 
     def bind(self, src, first) -> None:
         """Find the time column on the first batch (a usage error naming --time if none)."""
@@ -177,7 +178,8 @@ class ConvertRates:
 
     def group_quats(self, batch):
         """[(unit quaternions (n, 4), valid (n,))] of the rate groups, as the output writes them:
-        after --axes/--pre/--post/--invert and --relative-to."""
+        after --axes/--pre/--post/--invert and --relative-to.  The quaternions may be a
+        buffer reused by the next batch (the streams copy them)."""
         tc, conv = self.tc, self.tc.converter
         raw = {}
 
@@ -197,7 +199,8 @@ class ConvertRates:
                                          ref_quats=plain(tc.reference))
             else:
                 a, _ = tc.group_input(batch, tc.plans[gi])
-                res = conv.convert_array(a, tc.plans[gi].src, QUAT, frame=tc.frame)
+                q, st = self._scratch.setdefault(gi, _QuatScratch()).get(a.shape[0], conv.dtype)
+                res = conv.convert_array(a, tc.plans[gi].src, QUAT, frame=tc.frame, out=q, status=st)
             out.append((np.asarray(res.values), ~res.invalid))
         return out
 
@@ -256,19 +259,59 @@ class ConvertRates:
             batch_times(self.tcol, self.unit, batch, self.decimal, self.where)
         if t.dtype.kind == "f":
             self.nan_times += int(np.count_nonzero(~np.isfinite(t)))
+        if not self.by:  # one track: its rows leave in order, as soon as every stream has them
+            self.rows_in += n
+            self.pending.append(out)
+            return self._emit_one([s.push_unit(t, q, v, view=True)
+                                   for s, (q, v) in zip(self._stream(None), self._per_stream(quats))])
         self._grow(out, n)
-        if not self.by:  # one track: the whole batch, not a copy of it
-            self._feed(None, np.arange(self.rows_in, self.rows_in + n), t, quats, final=False)
-        for label, rows in self._tracks(batch).items() if self.by else ():
+        for label, rows in self._tracks(batch).items():
             self._feed(label, rows + self.rows_in, t[rows], [(q[rows], v[rows]) for q, v in quats], final=False)
         self.rows_in += n
         return self._emit()
 
     def finish(self):
         """The rows still waiting for their last neighbours."""
+        if not self.by:
+            return self._emit_one([s.finish(view=True) for s in self.streams.get(None, ())])
         for label in list(self.streams):
             self._feed(label, np.empty(0, dtype=np.int64), None, None, final=True)
         return self._emit()
+
+    def _per_stream(self, quats):
+        """The (quaternions, valid) of each stream, in the streams' order (group, option)."""
+        return [quats[gi] for gi in range(len(self.groups)) for _ in self.rates]
+
+    def _emit_one(self, got):
+        """One track (no --by): the next rows of the pending tables, with the rates each
+        stream returned for them (views of its buffer: copied here into the new columns)."""
+        import pyarrow as pa
+
+        from ..io.arrays import numpy_to_arrow
+
+        m = got[0].shape[0] if got else 0
+        if any(g.shape[0] != m for g in got):  # every stream of a track holds its rows alike
+            raise AssertionError("rate streams of one track out of step")
+        if m == 0:
+            return None
+        table = pa.concat_tables(self.pending, promote_options="default") if len(self.pending) > 1 else self.pending[0]
+        head, rest = table.slice(0, m), table.slice(m)
+        self.pending = [rest] if rest.num_rows else []
+        produced = {}
+        streams = self.streams[None]
+        for k, (s, v) in enumerate(zip(streams, got)):
+            gi_index, r = divmod(k, len(self.rates))
+            names = self.names[self.groups[gi_index]]
+            cols = np.empty((3, m), dtype=v.dtype)  # contiguous columns, new memory (the writer holds them)
+            if s.factor != 1.0:
+                np.multiply(v.T, s.factor, out=cols)
+            else:
+                cols[...] = v.T
+            for j in range(3):
+                produced[names[3 * r + j]] = numpy_to_arrow(cols[j])
+        self.base += m
+        arrays = [produced[c] if c in produced else head.column(c) for c in self.output_columns]
+        return pa.table(arrays, names=self.output_columns)
 
     def _feed(self, label, rows, t, quats, final):
         streams = self._stream(label)
@@ -324,6 +367,19 @@ class ConvertRates:
         self.base += m
         arrays = [produced[c] if c in produced else head.column(c) for c in self.output_columns]
         return pa.table(arrays, names=self.output_columns)
+
+
+class _QuatScratch:
+    """A group's (n, 4) quaternions and status bytes of a batch, reused from batch to batch
+    (rotcli.conversion.scratch: a new array of megabytes has its pages zeroed again)."""
+
+    def __init__(self):
+        self.q = self.status = None
+
+    def get(self, n: int, dtype):
+        if self.q is None or self.q.shape[0] < n or self.q.dtype != dtype:
+            self.q, self.status = np.empty((n, 4), dtype=dtype), np.empty(n, dtype=np.uint8)
+        return self.q[:n], self.status[:n]
 
 
 class _Rows:

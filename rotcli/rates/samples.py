@@ -49,15 +49,16 @@ def time_scale(times, time_unit: str, where: str = ""):
     return t, float(unit_seconds(time_unit))
 
 
-def row_steps(t: np.ndarray, scale: float, first_row: int = 0, where: str = "") -> np.ndarray:
+def row_steps(t: np.ndarray, scale: float, first_row: int = 0, where: str = "", out=None) -> np.ndarray:
     """(n,) float64 steps in seconds, dt[i] = t[i+1] - t[i] (exact integer differences for
     integer times; the last is 0); a step that is not positive between two finite times
-    is an error naming the row (1-based, counted from ``first_row``)."""
+    is an error naming the row (1-based, counted from ``first_row``).  ``out``: an (n,)
+    float64 array to write them into (a stream's reused buffer)."""
     n = t.shape[0]
-    if t.dtype.kind == "i":
-        d = np.diff(t).astype(np.float64)
-    else:
-        d = np.diff(t)
+    dt = np.empty(n, dtype=np.float64) if out is None else out
+    d = dt[: max(n - 1, 0)]
+    # the integer difference is exact and rounded to float64 once, as np.diff(t).astype(float)
+    np.subtract(t[1:], t[:-1], out=d)
     with np.errstate(invalid="ignore"):
         bad = np.isfinite(d) & (d <= 0)
     if bad.any():
@@ -65,8 +66,9 @@ def row_steps(t: np.ndarray, scale: float, first_row: int = 0, where: str = "") 
         raise TimeError(
             f"{where}times: row {first_row + j + 1} has time {fmt_t(t[j])}, not after the row before "
             f"({fmt_t(t[j - 1])}); rates need strictly increasing times (sort the track first)", j)
-    dt = np.zeros(n, dtype=np.float64)
-    dt[: n - 1] = d * scale
+    np.multiply(d, scale, out=d)
+    if n:
+        dt[n - 1] = 0.0
     return dt
 
 
@@ -82,15 +84,16 @@ def to_quats(rotations, spec: Spec, conv: Converter, where: str = ""):
 
 
 def derive(q: np.ndarray, valid: np.ndarray, dt: np.ndarray, order: int, frame: str,
-           max_gap: float | None, conv: Converter) -> np.ndarray:
-    """(n, 3) rates of unit quaternions ``q`` (conv dtype) with steps ``dt`` (seconds)."""
+           max_gap: float | None, conv: Converter, out=None) -> np.ndarray:
+    """(n, 3) rates of unit quaternions ``q`` (conv dtype) with steps ``dt`` (seconds);
+    ``out``: an (n, 3) array of the converter's dtype the device may write them into."""
     n = q.shape[0]
     if n == 0:
         return np.empty((0, 3), dtype=conv.dtype)
     conn = ref.connected_steps(dt[: n - 1], valid, max_gap)
     left, right = ref.run_reach(conn, n)
     lo, hi = ref.windows(left, right, order)
-    got = conv.on_device(lambda ctx: engine_rates().derive_cl(ctx, q, dt, lo, hi, order, frame))
+    got = conv.on_device(lambda ctx: engine_rates().derive_cl(ctx, q, dt, lo, hi, order, frame, out))
     if got is not None:
         return got
     with np.errstate(invalid="ignore"):
@@ -143,7 +146,7 @@ class RateStream:
         self.time_unit = time_unit
         self.conv = get_converter(device, precision, converter)
         self.max_gap = None if max_gap is None else float(max_gap)
-        self._t = self._q = self._valid = None
+        self._win = _Window()  # the rows held (the carry) and the chunk after them
         self._done = 0  # rows of the carry already returned
         self._first_row = 0  # row number (0-based) of the carry's first row
         self._scale = None
@@ -151,15 +154,18 @@ class RateStream:
     def push(self, times, rotations) -> np.ndarray:
         return self._step(times, rotations, final=False)
 
-    def push_unit(self, times, quats, valid) -> np.ndarray:
+    def push_unit(self, times, quats, valid, view: bool = False) -> np.ndarray:
         """As :meth:`push`, for (n, 4) unit quaternions (wxyz, the converter's dtype) already
-        converted, with their ``valid`` mask (the file-level rate columns)."""
-        return self._step(times, (quats, valid), final=False)
+        converted, with their ``valid`` mask (the file-level rate columns).  ``view``: the
+        rates as a view of the stream's buffer, good until its next call, unscaled (the
+        caller applies :attr:`factor`)."""
+        return self._step(times, (quats, valid), final=False, view=view)
 
-    def finish(self) -> np.ndarray:
-        return self._step(None, None, final=True)
+    def finish(self, view: bool = False) -> np.ndarray:
+        return self._step(None, None, final=True, view=view)
 
-    def _step(self, times, rotations, final: bool) -> np.ndarray:
+    def _step(self, times, rotations, final: bool, view: bool = False) -> np.ndarray:
+        win = self._win
         if times is not None:
             t, scale = time_scale(times, self.time_unit, self.where)
             if isinstance(rotations, tuple):
@@ -171,30 +177,78 @@ class RateStream:
             self._scale = scale
             if t.dtype.kind == "f":
                 valid = valid & np.isfinite(t)
-            if self._t is not None:
-                if self._t.dtype != t.dtype:
-                    t = t.astype(np.float64)
-                    self._t = self._t.astype(np.float64)
-                t = np.concatenate([self._t, t])
-                q = np.concatenate([self._q, q])
-                valid = np.concatenate([self._valid, valid])
-        elif self._t is None:
+            t, q, valid = win.append(t, q, valid)
+        elif win.n == 0 and win.t is None:
             return np.empty((0, 3), dtype=self.conv.dtype)
         else:
-            t, q, valid = self._t, self._q, self._valid
+            t, q, valid = win.rows()
         n = t.shape[0]
         end = n if final else max(self._done, n - ref.REACH)
         if end <= self._done and not final:
-            self._t, self._q, self._valid = t, q, valid
             return np.empty((0, 3), dtype=self.conv.dtype)
-        dt = row_steps(t, self._scale, self._first_row, self.where)
+        dt = row_steps(t, self._scale, self._first_row, self.where, out=win.steps(n))
         gap = None if self.max_gap is None else self.max_gap * self._scale
-        out = derive(q, valid, dt, self.order, self.frame, gap, self.conv)[self._done:end]
+        out = derive(q, valid, dt, self.order, self.frame, gap, self.conv, out=win.rates(n, q.dtype))[self._done:end]
+        if not view:  # the buffer is reused by the next call
+            out = out * self.factor if self.factor != 1.0 else out.copy()
         keep = max(0, end - ref.REACH)
-        self._t, self._q, self._valid = t[keep:], q[keep:], valid[keep:]
+        win.drop(keep)
         self._first_row += keep
         self._done = end - keep
-        return out * self.factor if self.factor != 1.0 else out
+        return out
+
+
+class _Window:
+    """A stream's rows: the carry (the last rows of the chunks so far that a stencil still
+    needs) at the front of reused arrays, each chunk appended after it, so that a chunk is
+    not concatenated into new arrays, nor its steps and rates written into new ones (each
+    new array of a megabyte or more is mapped and its pages zeroed by the kernel again:
+    rotcli.conversion.scratch).  A view of them is good until the next chunk."""
+
+    def __init__(self):
+        self.t = self.q = self.v = self.dt = self.out = None
+        self.n = 0  # rows held
+
+    def append(self, t, q, valid):
+        """Views (times, quats, valid) of the carry followed by the chunk's rows."""
+        c, k = self.n, t.shape[0]
+        if self.t is not None and self.t.dtype != t.dtype:
+            # a chunk of other times (int64 ns, then floats with a blank cell): both as float64
+            self.t = self.t[:c].astype(np.float64)
+            t = t.astype(np.float64)
+        if self.t is None or self.t.shape[0] < c + k or self.q.dtype != q.dtype:
+            cap = c + k + 2 * ref.REACH  # the next chunk of the same size fits beside the carry
+            t2, q2, v2 = np.empty(cap, dtype=t.dtype), np.empty((cap, 4), dtype=q.dtype), np.empty(cap, dtype=bool)
+            if c:
+                t2[:c], q2[:c], v2[:c] = self.t[:c], self.q[:c], self.v[:c]
+            self.t, self.q, self.v = t2, q2, v2
+        self.t[c: c + k] = t
+        self.q[c: c + k] = q
+        self.v[c: c + k] = valid
+        self.n = c + k
+        return self.rows()
+
+    def rows(self):
+        return self.t[: self.n], self.q[: self.n], self.v[: self.n]
+
+    def steps(self, n):
+        if self.dt is None or self.dt.shape[0] < n:
+            self.dt = np.empty(max(n, self.t.shape[0]), dtype=np.float64)
+        return self.dt[:n]
+
+    def rates(self, n, dtype):
+        if self.out is None or self.out.shape[0] < n or self.out.dtype != dtype:
+            self.out = np.empty((max(n, self.t.shape[0]), 3), dtype=dtype)
+        return self.out[:n]
+
+    def drop(self, keep: int) -> None:
+        """Forget the first ``keep`` rows: the rest move to the front (a few rows)."""
+        rest = self.n - keep
+        if keep and rest:
+            self.t[:rest] = self.t[keep: self.n].copy()
+            self.q[:rest] = self.q[keep: self.n].copy()
+            self.v[:rest] = self.v[keep: self.n].copy()
+        self.n = rest
 
 
 def engine_rates():
