@@ -96,3 +96,28 @@ def test_pending_rates_buffer_against_a_plain_model():
         np.testing.assert_array_equal(out.T, model[:m])
         model = model[m:]
     assert rows.n == len(model)
+
+
+def test_stream_window_reuse_keeps_results_and_switches_time_type(conv):
+    """RateStream keeps its window (carry + chunk), steps and rates in reused arrays: what a
+    push returned stays as it was after later pushes, and a chunk of float times (a blank
+    cell) after int64 ones turns the window's times into float64, as the concatenation did.
+    Oracle: one call on the whole track, its times as float64 (whole numbers below 2**53:
+    the int64 and float64 steps are the same doubles); every engine.  Planted bugs: returning
+    the rates buffer itself (no copy: the device cases) and writing float times into the
+    int64 window each fail this."""
+    import rotcli
+    from rotcli.rates import RateStream
+
+    rng = np.random.default_rng(3)
+    n = 1500
+    t = np.cumsum(rng.integers(4_000_000, 6_000_000, n)).astype(np.int64)  # ns
+    ang = np.cumsum(rng.uniform(0.01, 0.05, n))
+    q = np.stack([np.cos(ang / 2), np.sin(ang / 2) * 0.6, np.sin(ang / 2) * 0.8, 0 * ang], axis=1)
+    tf = t.astype(np.float64)
+    tf[1100] = np.nan  # the blank cell of a later chunk
+    s = RateStream(time_unit="ns", converter=conv)
+    parts = [s.push(t[:600], q[:600]), s.push(t[600:1000], q[600:1000]), s.push(tf[1000:], q[1000:]), s.finish()]
+    got = np.concatenate(parts)
+    want = rotcli.angular_velocity(tf, q, time_unit="ns", converter=conv)
+    assert got.shape == want.shape and got.tobytes() == want.tobytes()
