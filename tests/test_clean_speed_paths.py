@@ -242,3 +242,48 @@ def test_streamed_despike_is_the_whole_tracks_for_every_chunk_size(spiky):
         first = int(np.flatnonzero(want)[0])
         assert f"{int(want.sum())} row(s) rejected as single-sample glitches (first: row {first + 1}, " \
                f"time {float(t[first])!r})" in res.err, res.err
+
+
+# ------------------------------------------------------------------------------ --fill near keys
+
+@pytest.mark.parametrize("engine", ["numpy", "opencl"])
+def test_fill_from_the_keys_near_its_gaps_is_resample_of_every_key(engine, monkeypatch):
+    """A few rows to fill resample from the keys around them only (clean/gaps.py _near_keys):
+    3,000 rows of 0.3 rad steps (keys far apart disagree in sign), 30% sign flips, unnormalised
+    keys, 1% missing rows (the first and last among them), 12 rejected rows: the filled rows
+    are the bytes of rotcli.resample of every key, squad and slerp, with and without --max-gap;
+    slerp also against scipy's Slerp (1e-12 rad).
+    Planted bug caught: the result's sign not set back across the runs of kept keys (38 of 85
+    rows negated, measured on 20,000 rows)."""
+    from scipy.spatial.transform import Slerp
+
+    from conftest import get_converter
+    from rotcli.clean import gaps
+
+    conv = get_converter(engine, "double")
+    rng = np.random.default_rng(29)
+    n = 3000
+    t = np.cumsum(rng.uniform(0.005, 0.015, n))
+    q = wander(n, rng, step=0.3) * rng.uniform(0.5, 2.0, n)[:, None]
+    missing = rng.random(n) < 0.01
+    missing[[0, 1, n - 1]] = True
+    q_in = q.copy()
+    q_in[missing] = np.nan
+    rej = np.zeros(n, dtype=bool)
+    rej[rng.choice(np.flatnonzero(~missing), 12, replace=False)] = True
+    key = ~missing & ~rej
+    todo = np.flatnonzero(~key)
+    taken = []
+    near = gaps._near_keys
+    monkeypatch.setattr(gaps, "_near_keys", lambda *a: taken.append(near(*a)) or taken[-1])
+    for method in ("squad", "slerp"):
+        for gap in (None, 0.05):
+            out, marks = rotcli.fill(t, q_in, method, max_gap=gap, rejected=rej, converter=conv)
+            ref = rotcli.resample(t[key], q[key], t[todo], method=method, extrapolate="nan", max_gap=gap,
+                                  converter=conv)
+            assert taken[-1] is not None and taken[-1][0].size < key.sum() / 2
+            assert out[todo].tobytes() == ref.tobytes(), (method, gap)
+            assert np.isnan(out[[0, 1, n - 1]]).all()
+    inner = np.isfinite(out[todo, 0])
+    ss = Slerp(t[key], Rotation.from_quat(q[key], scalar_first=True))
+    assert angle_between(ss(t[todo][inner]).as_quat(scalar_first=True), out[todo][inner]).max() < 1e-12

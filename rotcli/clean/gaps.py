@@ -83,11 +83,61 @@ def fill(times, quats, method: str = "squad", max_gap=None, rejected=None, devic
     out[todo] = np.nan
     got = np.zeros(q.shape[0], dtype=bool)
     if todo.size and key.sum() >= 2:
-        v = resample(t[key], out[key], t[todo], method=method, extrapolate="nan", max_gap=max_gap, device=device,
-                     converter=converter)
+        keys = np.flatnonzero(key)
+        near = _near_keys(out, q, t, keys, t[todo])
+        if near is None:
+            v = resample(t[key], out[key], t[todo], method=method, extrapolate="nan", max_gap=max_gap,
+                         device=device, converter=converter)
+        else:  # the keys around the gaps only: the same bits (see _near_keys)
+            sub, sign = near
+            v = resample(t[keys[sub]], out[keys[sub]], t[todo], method=method, extrapolate="nan",
+                         max_gap=max_gap, device=device, converter=converter)
+            v *= sign[:, None]
         out[todo] = v
         got[todo] = np.all(np.isfinite(v), axis=1)
     marks = np.full(q.shape[0], "key", dtype="<U8")
     marks[~key & ~rej] = np.where(got[~key & ~rej], "filled", "gap")
     marks[rej] = "rejected"
     return out, marks
+
+
+CONTEXT = (-3, 3)  # keys kept around each filled row's segment [j-1, j]: squad's reach is j-2 .. j+1
+
+
+def _near_keys(raw, qn, t, keys, tq):
+    """The keys (rows ``keys``) that :func:`rotcli.resample` needs for the rows to fill at
+    ``tq``, when they are few: (indices into ``keys``, the sign of each row's result), or None to resample
+    from every key.
+
+    A filled row of segment [j-1, j] depends on keys j-2 .. j+1 only (squad's tangents at
+    its two keys) and on the times relative to the first key; so keys j-3 .. j+2 of every
+    row, with the first key and the last (what lies outside them stays NaN), give the same
+    bits up to the sign that resample's alignment gives the keys.  That sign differs from
+    the whole track's where the parity of negative dot products of consecutive unit keys
+    (``qn``: ``raw`` normalised as rotcli.resampling does it, for norms inside (1e-150,
+    1e150)) differs: across each gap between runs of kept keys, by whether the two keys
+    that meet there disagree once aligned over the whole track.  Every step of slerp and
+    squad is odd in the keys (the same bits, negated), so the result's sign is set back."""
+    nk = keys.shape[0]
+    if tq.shape[0] * (CONTEXT[1] - CONTEXT[0]) * 4 > nk:
+        return None
+    n2 = np.einsum("ij,ij->i", raw, raw)[keys]  # resample normalises keys of other sizes otherwise
+    if not np.all((n2 > 1e-300) & (n2 < 1e300)):
+        return None
+    j = np.searchsorted(t[keys], tq, side="right")
+    keep = np.zeros(nk, dtype=bool)
+    keep[[0, nk - 1]] = True
+    for off in range(CONTEXT[0], CONTEXT[1]):
+        keep[np.clip(j + off, 0, nk - 1)] = True
+    sub = np.flatnonzero(keep)
+    qn = qn[keys]
+    neg = np.einsum("ij,ij->i", qn[1:], qn[:-1]) < 0  # the whole track's alignment (align_keys)
+    flip = np.zeros(nk, dtype=bool)
+    flip[1:] = (np.cumsum(neg) & 1).astype(bool)
+    qa = qn[sub] * np.where(flip[sub], -1.0, 1.0)[:, None]
+    apart = np.flatnonzero(np.diff(sub) > 1)  # the kept key before each gap between runs
+    turn = np.zeros(sub.shape[0], dtype=bool)
+    turn[apart + 1] = np.einsum("ij,ij->i", qa[apart + 1], qa[apart]) < 0
+    runs = np.where((np.cumsum(turn) & 1).astype(bool), -1.0, 1.0)
+    left = np.clip(np.searchsorted(sub, j, side="left") - 1, 0, sub.shape[0] - 1)  # the row's segment
+    return sub, runs[left]

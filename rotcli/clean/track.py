@@ -45,7 +45,6 @@ def clean_track(opts, t_sec, t_units, q, where: str = "", row_label=None, say=No
     interpolation and of the moving mean's window sums (rotcli.Converter)."""
     label = row_label or (lambda i: f"row {i + 1}")
     q = np.asarray(q, dtype=np.float64)
-    valid = np.isfinite(q).all(axis=1) & (np.einsum("ij,ij->i", np.nan_to_num(q), np.nan_to_num(q)) > 0)
     rejected = np.zeros(q.shape[0], dtype=bool)
     if opts.limit is not None:
         q, rejected, count, first = despike(t_sec, q, opts.limit)
@@ -56,6 +55,7 @@ def clean_track(opts, t_sec, t_units, q, where: str = "", row_label=None, say=No
     if opts.fill is not None:
         q, marks = fill(t_sec, q, opts.fill, max_gap=opts.gap, rejected=rejected, converter=converter)
     else:
+        valid = np.isfinite(q).all(axis=1) & (np.einsum("ij,ij->i", np.nan_to_num(q), np.nan_to_num(q)) > 0)
         marks = np.where(valid, "key", "gap").astype("<U8")
         marks[rejected] = "rejected"
     filled = marks == "filled"
