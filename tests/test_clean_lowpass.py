@@ -119,3 +119,27 @@ def test_without_scipy_one_clear_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "scipy.signal", None)
     with pytest.raises(RotcliError, match=r"needs scipy .*pip install rotcli\[clean\]"):
         rotcli.lowpass(np.arange(100) / 100.0, wander(100, RNG), 5.0)
+
+
+def test_the_distortion_check_skips_only_rows_that_cannot_distort(monkeypatch):
+    """The chart check computes rotation angles only for steps with a lifted tangent of 1.4 or
+    more (clean/filtering.py SAFE: closer rows cannot distort by 2); on 8 tumbling tracks the
+    error names the same row as the check of every step (SAFE = 0), and a track that passes
+    gives the same bits.  Planted bug caught: SAFE = 2.0, past pi/2, where the log map's ball
+    is no longer convex (2 of the 8 errors name a later row)."""
+    from rotcli.clean import filtering
+
+    def outcome(seed, step):
+        rng = np.random.default_rng(seed)
+        q = wander(3000, rng, step=step, flips=0.3)
+        try:
+            return rotcli.lowpass(np.arange(3000) / 100.0, q, 0.5, 4).tobytes()
+        except RotcliError as exc:
+            return str(exc)
+
+    cases = [(seed, 0.2) for seed in range(8)] + [(8, 0.01)]
+    got = [outcome(*c) for c in cases]
+    monkeypatch.setattr(filtering, "SAFE", 0.0)
+    want = [outcome(*c) for c in cases]
+    assert sum("too far from its chart" in str(g) for g in got) == 8
+    assert got == want

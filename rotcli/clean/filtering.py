@@ -43,6 +43,10 @@ OPTION = "--smooth lowpass"
 DECAY = 1e-20  # the transient left at a block's edge, relative to the tangent's size
 MIN_BLOCK = 2048
 DISTORTION = 2.0
+# Lifted tangents shorter than this (1.4 < pi/2) are not lifted (m = 0) and lie in a convex
+# ball of S^3 where the log map stretches by at most 1.4/sin(1.4) = 1.42: a step between two
+# such rows is at most 1.42 times its rotation angle, never DISTORTION (2) times.
+SAFE = 1.4
 
 
 def design(cutoff, order, rate):
@@ -106,7 +110,7 @@ def lift(u: np.ndarray) -> np.ndarray:
 GROUP = 64  # blocks of one shape filtered in one call (memory: GROUP x window x 4 doubles)
 
 
-def _charts_filter(sos, padlen, q, geo, blocks):
+def _charts_filter(sos, padlen, q, blocks):
     """The filtered tangents of ``blocks`` [(s, e, lo, hi, centre)], all of one window length
     hi - lo, in one pass each step (every step works row by row, and sosfiltfilt filters
     each signal on its own: the same bits as one block at a time); (s, e, lo, F) each, or
@@ -120,7 +124,14 @@ def _charts_filter(sos, padlen, q, geo, blocks):
         u[k] = lift(u[k])
     du = np.diff(u, axis=1)
     step = 2.0 * np.sqrt(np.einsum("...j,...j->...", du, du))
-    bad = step > DISTORTION * geo[idx[:, :-1]] + 1e-9
+    # a step between rows within SAFE of the centre cannot distort by 2 (below): only the
+    # others' rotation angles are computed
+    norm = np.sqrt(np.einsum("...j,...j->...", u, u))
+    far = np.nonzero(np.maximum(norm[:, 1:], norm[:, :-1]) >= SAFE)
+    bad = np.zeros(step.shape, dtype=bool)
+    if far[0].size:
+        rows = idx[:, :-1][far]
+        bad[far] = step[far] > DISTORTION * rotation_angle(q[rows], q[rows + 1]) + 1e-9
     if bad.any():
         k = int(np.flatnonzero(bad.any(axis=1))[0])
         i = int(np.flatnonzero(bad[k])[0])
@@ -140,7 +151,6 @@ def _too_far(j, u):
 def _filter_blocks(sos, padlen, q, plan, out):
     """Every block of ``plan`` [(s, e, lo, hi, centre)] filtered in its chart, written into
     ``out``; blocks of the same shape go together, a distortion is the first block's error."""
-    geo = rotation_angle(q[:-1], q[1:])
     shapes: dict = {}
     for b, item in enumerate(plan):
         shapes.setdefault((item[3] - item[2], item[0] - item[2], item[1] - item[0]), []).append(b)
@@ -148,7 +158,7 @@ def _filter_blocks(sos, padlen, q, plan, out):
     for members in shapes.values():
         for g in range(0, len(members), GROUP):
             part = members[g:g + GROUP]
-            f, err = _charts_filter(sos, padlen, q, geo, [plan[b] for b in part])
+            f, err = _charts_filter(sos, padlen, q, [plan[b] for b in part])
             if err is not None:  # the error of the first block (in the track's order) that has one
                 here = (part[err[0]],) + err[1:]
                 first = here if first is None or here[0] < first[0] else first
