@@ -64,8 +64,33 @@ def with_marks(table, marks, placed):
 
     for m, (name, after) in zip(marks, placed):
         i = table.column_names.index(after) + 1
-        table = table.add_column(i, name, pa.array(m, type=pa.string()))
+        table = table.add_column(i, name, _mark_array(m))
     return table
+
+
+def _mark_array(m):
+    """The Arrow strings of a mark column, built from their four words' bytes (pa.array of
+    the cells imports pandas, 0.4 s, and converts every cell)."""
+    import pyarrow as pa
+
+    from .gaps import MARKS
+
+    codes = np.zeros(m.shape[0], dtype=np.intp)
+    seen = m == MARKS[0]
+    for k, word in enumerate(MARKS[1:], 1):
+        hit = m == word
+        codes[hit] = k
+        seen |= hit
+    if not seen.all():  # pragma: no cover - clean_track writes only these words
+        return pa.array(m, type=pa.string())
+    table = np.zeros((len(MARKS), 8), dtype=np.uint8)
+    for k, word in enumerate(MARKS):
+        table[k, :len(word)] = np.frombuffer(word.encode(), dtype=np.uint8)
+    size = np.array([len(w) for w in MARKS], dtype=np.int32)[codes]
+    offsets = np.zeros(m.shape[0] + 1, dtype=np.int32)
+    np.cumsum(size, out=offsets[1:])
+    data = table[codes][np.arange(8) < size[:, None]]
+    return pa.Array.from_buffers(pa.string(), m.shape[0], [None, pa.py_buffer(offsets), pa.py_buffer(data)])
 
 
 class TrackTimes:
