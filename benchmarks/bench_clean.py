@@ -99,11 +99,13 @@ def bench(n: int, repeat: int, device: str | None, log=print, only=None) -> list
 
 def markdown(rows, device) -> list[str]:
     out = [f"### Clean options against plain convert ({device or 'default device'})", "",
-           "| option | rows | plain convert s | with the option s | ratio (target <= 1.5) | CPU s plain / option | CPU ratio | load |",
+           "| option | rows | plain convert s | with the option s | ratio (target <= 1.5) "
+           "| CPU s plain / option | CPU ratio | load |",
            "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         out.append(f"| `{r['what']}` | {r['n']:,} | {r['plain']:.3f} | {r['clean']:.3f} | {r['ratio']:.2f} | "
-                   f"{r['cpu_plain']:.2f} / {r['cpu_clean']:.2f} | {r['cpu_clean'] / r['cpu_plain']:.2f} | {r['load']} |")
+                   f"{r['cpu_plain']:.2f} / {r['cpu_clean']:.2f} | {r['cpu_clean'] / r['cpu_plain']:.2f} "
+                   f"| {r['load']} |")
     return out
 
 

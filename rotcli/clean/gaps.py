@@ -106,8 +106,8 @@ CONTEXT = (-3, 3)  # keys kept around each filled row's segment [j-1, j]: squad'
 
 def _near_keys(raw, qn, t, keys, tq):
     """The keys (rows ``keys``) that :func:`rotcli.resample` needs for the rows to fill at
-    ``tq``, when they are few: (indices into ``keys``, the sign of each row's result), or None to resample
-    from every key.
+    ``tq``, when they are few: (indices into ``keys``, the sign of each row's result), or
+    None to resample from every key.
 
     A filled row of segment [j-1, j] depends on keys j-2 .. j+1 only (squad's tangents at
     its two keys) and on the times relative to the first key; so keys j-3 .. j+2 of every
