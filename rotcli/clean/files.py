@@ -25,6 +25,7 @@ from ..io.timecols import parse_time_option, resolve, to_seconds_scale, default_
 from .means import MovingMean
 from .others import interpolate_others
 from .streamspike import only_despike, streamed_despike
+from .gaps import MARKS
 from .streamtare import only_tare, streamed_tare
 from .track import TrackResult, clean_track, keep_missing
 
@@ -61,8 +62,6 @@ def mark_columns(out_columns, groups, mark: bool) -> list:
 
 def with_marks(table, marks, placed):
     """``table`` with each group's mark column right after the group's output columns."""
-    import pyarrow as pa
-
     for m, (name, after) in zip(marks, placed):
         i = table.column_names.index(after) + 1
         table = table.add_column(i, name, _mark_array(m))
@@ -74,7 +73,6 @@ def _mark_array(m):
     the cells imports pandas, 0.4 s, and converts every cell)."""
     import pyarrow as pa
 
-    from .gaps import MARKS
 
     codes = np.zeros(m.shape[0], dtype=np.intp)
     seen = m == MARKS[0]

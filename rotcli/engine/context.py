@@ -13,6 +13,7 @@ import numpy as np
 from ..errors import RotcliError
 from .device import Choice
 from .program import DEFAULT_VECTOR_WIDTH, get_program, is_cached, KernelBuildError
+from .widths import widest_sound
 
 LOCAL_SIZE = 256
 
@@ -63,6 +64,14 @@ class DeviceContext:
         # `!` of a vector comparison, tests/test_oclgrind.py), which gave issue 34's
         # garbage with 8 rows per work-item.
         self.vector_width = DEFAULT_VECTOR_WIDTH[precision] if self.nontemporal else self.convert_vector_width
+        # Widths whose vectors the driver's built-ins get wrong (PoCL 3.0 on an AVX-512
+        # CPU its LLVM does not know: double8 and float16 came back as garbage) are never
+        # used: a probe kernel decides, once per machine (engine/widths.py)
+        cvw = self.convert_vector_width
+        want = max(2 * cvw if cvw > 1 and precision == "double" else cvw, self.vector_width)
+        self.sound_width = widest_sound(self.context, precision, want)
+        self.convert_vector_width = min(cvw, self.sound_width)
+        self.vector_width = min(self.vector_width, self.sound_width)
         # Memory shared with the host (PoCL on the CPU): zero-copy USE_HOST_PTR buffers.
         # A discrete GPU (and Oclgrind) reports False: device buffers and explicit copies.
         self.unified = bool(_query(dev, "host_unified_memory", False))

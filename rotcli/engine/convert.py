@@ -40,7 +40,7 @@ def rows_per_item(ctx: DeviceContext, src: Spec, dst: Spec) -> int:
     arithmetic: quat->mrp 2.1 -> 2.5, quat->matrix 4.1 -> 4.5, matrix->quat 5.5 -> 5.8."""
     vw = ctx.convert_vector_width
     if vw > 1 and ctx.precision == "double" and (src.kind in _LONG_CHAINS_IN or dst.kind in _LONG_CHAINS_OUT):
-        return 2 * vw
+        return min(2 * vw, getattr(ctx, "sound_width", 2 * vw))
     return vw
 
 

@@ -278,8 +278,6 @@ class ConvertRates:
         stream returned for them (views of its buffer: copied here into the new columns)."""
         import pyarrow as pa
 
-        from ..io.arrays import numpy_to_arrow
-
         m = got[0].shape[0] if got else 0
         if any(g.shape[0] != m for g in got):  # every stream of a track holds its rows alike
             raise AssertionError("rate streams of one track out of step")
