@@ -8,10 +8,10 @@
  * added); the gaussian's weights differ by the device's exp (an ulp or so).
  * Layout of out: per row k00 k01 k02 k03 k11 k12 k13 k22 k23 k33.
  *
- * window_means: the same sums, then the power iteration of rotcli/clean/common.py's
- * _top_eigvec from ref[r] (8 steps, the trace bound), operation for operation as NumPy
- * does it (every product, sum, square root and quotient correctly rounded in the same
- * order: the same bits).  Out per row: the 10 sums, then v0..v3 and done (1.0 where the
+ * window_means: the same sums (over windows it finds itself, four rows per work-item:
+ * below), then the power iteration of rotcli/clean/common.py's _top_eigvec from ref[r] (8
+ * steps, the trace bound), operation for operation as NumPy does it (every product, sum,
+ * square root and quotient correctly rounded in the same order: the same bits).  Out per row: the 10 sums, then v0..v3 and done (1.0 where the
  * bound proved convergence; the host solves the other rows with eigh).
  */
 #include "rotmath.h"
@@ -48,8 +48,10 @@ __kernel void window_sums(__global const real *q, __global const real *t, __glob
 
 #if USE_DOUBLE
 typedef double4 real4;
+typedef long4 mask4;
 #else
 typedef float4 real4;
+typedef int4 mask4;
 #endif
 #define POWER_STEPS 8
 #define POWER_TOL 1e-15
@@ -63,66 +65,111 @@ typedef float4 real4;
     o##3 = k03 * x##0 + k13 * x##1 + k23 * x##2 + k33 * x##3;
 #define SUMSQ(x) (x##0 * x##0 + x##1 * x##1 + x##2 * x##2 + x##3 * x##3)
 
+/* Four rows per work-item (rows 4g .. 4g+3 of `rows`), one per lane of a real4: each
+ * row's window [lo, hi) of the nt rows of the buffer (the box's rows i - before .. i + after,
+ * or the rows with |t_j - t_i| <= reach, found from row i outwards, as means.py's _windows
+ * finds them with searchsorted: the same rows), the terms of the union of the four windows in window order, each lane's weight 0 outside its
+ * own window or on a row that is not ok (an exact +-0 term leaves a sum's bits as they are:
+ * a sum that starts at +0 is never -0), and the power iteration lane by lane.  Every lane
+ * does the scalar kernel's operations in its order (vector +, *, / and sqrt are correctly
+ * rounded as the scalar ones; the gaussian's weights are the vector exp of the same
+ * arguments): the same bits, with the terms and the iteration in SIMD (PoCL does not
+ * vectorise a loop whose bounds differ between work-items). */
+#define LANES4(x) ((real4)((x)[0], (x)[1], (x)[2], (x)[3]))
+
 __kernel void window_means(__global const real *q, __global const real *t, __global const int *ok,
-                           __global const int *rows, __global const int *lo, __global const int *hi,
-                           const int gaussian, const real size, __global const real *ref,
+                           __global const int *rows, const int nt, const int before, const int after,
+                           const int gaussian, const real size, const real reach, __global const real *ref,
                            __global real *out, const int m)
 {
-    const int r = get_global_id(0);
-    if (r >= m)
+    const int r0 = 4 * get_global_id(0);
+    if (r0 >= m)
         return;
-    const int i = rows[r];
-    real k00 = 0, k01 = 0, k02 = 0, k03 = 0, k11 = 0, k12 = 0, k13 = 0, k22 = 0, k23 = 0, k33 = 0;
-    const int h = hi[r] - 1;
-    for (int j0 = lo[r]; j0 <= h; j0 += 4) {
-        /* the gaussian's weights four at a time: a vector exp is 6x faster than four scalar
-           ones in this loop on PoCL (the terms are still added one by one, in window order) */
-        real4 w = (real4)(1, 1, 1, 1);
+    int li[4], lo_[4], hi_[4];
+    real ti_[4], rf[4][4];
+    int jlo = nt, jhi = 0;
+    for (int l = 0; l < 4; ++l) {
+        const int r = min(r0 + l, m - 1);
+        const int on = r0 + l < m;  /* a lane past the last row: no terms, nothing written */
+        const int i = li[l] = rows[r];
+        int a = max(i - before, 0), b = min(i + after + 1, nt);  /* the box: means.py's _windows */
+        if (gaussian) {  /* searchsorted(t, t_i - reach, left), searchsorted(t, t_i + reach, right) */
+            const real tl = t[i] - reach, th = t[i] + reach;
+            for (a = i; a > 0 && t[a - 1] >= tl; --a)
+                ;
+            for (b = i; b < nt && t[b] <= th; ++b)
+                ;
+        }
+        lo_[l] = on ? a : 0;
+        hi_[l] = on ? b : 0;
+        ti_[l] = t[i];
+        for (int c = 0; c < 4; ++c)
+            rf[c][l] = ref[4 * r + c];
+        if (on) {
+            jlo = min(jlo, lo_[l]);
+            jhi = max(jhi, hi_[l]);
+        }
+    }
+    const mask4 wlo = (mask4)(lo_[0], lo_[1], lo_[2], lo_[3]), whi = (mask4)(hi_[0], hi_[1], hi_[2], hi_[3]);
+    const real4 ti = LANES4(ti_);
+    const real4 zero = (real4)(0, 0, 0, 0), one = (real4)(1, 1, 1, 1);
+    real4 k00 = zero, k01 = zero, k02 = zero, k03 = zero, k11 = zero, k12 = zero, k13 = zero, k22 = zero,
+          k23 = zero, k33 = zero;
+    for (int j = jlo; j < jhi; ++j) {
+        const mask4 in = ((mask4)(j) >= wlo) & ((mask4)(j) < whi) & (mask4)(ok[j] ? -1 : 0);
+        real4 w;
         if (gaussian) {
-            const real4 tj = (real4)(t[j0], t[min(j0 + 1, h)], t[min(j0 + 2, h)], t[min(j0 + 3, h)]);
-            const real4 d = (tj - t[i]) / size;
-            w = exp((real)-0.5 * d * d);
+            const real4 d = ((real4)(t[j]) - ti) / size;
+            w = select(zero, exp((real)-0.5 * d * d), in);
+        } else {
+            w = select(zero, one, in);
         }
-        const real wk[4] = {w.s0, w.s1, w.s2, w.s3};
-        for (int k = 0; k < 4 && j0 + k <= h; ++k) {
-            const int j = j0 + k;
-            if (!ok[j])
-                continue;
-            const real b0 = q[4 * j], b1 = q[4 * j + 1], b2 = q[4 * j + 2], b3 = q[4 * j + 3];
-            const real a0 = b0 * wk[k], a1 = b1 * wk[k], a2 = b2 * wk[k], a3 = b3 * wk[k];
-            k00 += a0 * b0; k01 += a0 * b1; k02 += a0 * b2; k03 += a0 * b3;
-            k11 += a1 * b1; k12 += a1 * b2; k13 += a1 * b3;
-            k22 += a2 * b2; k23 += a2 * b3;
-            k33 += a3 * b3;
-        }
+        const real4 b0 = (real4)(q[4 * j]), b1 = (real4)(q[4 * j + 1]), b2 = (real4)(q[4 * j + 2]),
+                    b3 = (real4)(q[4 * j + 3]);
+        const real4 a0 = b0 * w, a1 = b1 * w, a2 = b2 * w, a3 = b3 * w;
+        k00 += a0 * b0; k01 += a0 * b1; k02 += a0 * b2; k03 += a0 * b3;
+        k11 += a1 * b1; k12 += a1 * b2; k13 += a1 * b3;
+        k22 += a2 * b2; k23 += a2 * b3;
+        k33 += a3 * b3;
     }
-    __global real *o = out + 15 * (size_t)r;
-    o[0] = k00; o[1] = k01; o[2] = k02; o[3] = k03; o[4] = k11;
-    o[5] = k12; o[6] = k13; o[7] = k22; o[8] = k23; o[9] = k33;
-    if (k00 == 0 && k11 == 0 && k22 == 0 && k33 == 0) {  /* no valid row: the host writes NaN */
-        k00 = 1; k11 = 1; k22 = 1; k33 = 1;
-    }
-    real v0 = ref[4 * r], v1 = ref[4 * r + 1], v2 = ref[4 * r + 2], v3 = ref[4 * r + 3];
-    if (SUMSQ(v) == 0) {
-        v0 = 1; v1 = 0; v2 = 0; v3 = 0;
-    }
-    real n = sqrt(SUMSQ(v));
+    real sums[10][4];
+    vstore4(k00, 0, sums[0]); vstore4(k01, 0, sums[1]); vstore4(k02, 0, sums[2]); vstore4(k03, 0, sums[3]);
+    vstore4(k11, 0, sums[4]); vstore4(k12, 0, sums[5]); vstore4(k13, 0, sums[6]); vstore4(k22, 0, sums[7]);
+    vstore4(k23, 0, sums[8]); vstore4(k33, 0, sums[9]);
+    /* no valid row (the host writes NaN): the identity */
+    const mask4 none = (k00 == zero) & (k11 == zero) & (k22 == zero) & (k33 == zero);
+    k00 = select(k00, one, none); k11 = select(k11, one, none);
+    k22 = select(k22, one, none); k33 = select(k33, one, none);
+    real4 v0 = LANES4(rf[0]), v1 = LANES4(rf[1]), v2 = LANES4(rf[2]), v3 = LANES4(rf[3]);
+    const mask4 unset = SUMSQ(v) == zero;
+    v0 = select(v0, one, unset); v1 = select(v1, zero, unset);
+    v2 = select(v2, zero, unset); v3 = select(v3, zero, unset);
+    real4 n = sqrt(SUMSQ(v));
     v0 = v0 / n; v1 = v1 / n; v2 = v2 / n; v3 = v3 / n;
-    real u0, u1, u2, u3, step = 0;
+    real4 u0, u1, u2, u3, step = zero;
     for (int s = 0; s < POWER_STEPS; ++s) {
         MATVEC(u, v)
         n = sqrt(SUMSQ(u));
         u0 = u0 / n; u1 = u1 / n; u2 = u2 / n; u3 = u3 / n;
         if (s == POWER_STEPS - 1) {
-            const real d0 = u0 - v0, d1 = u1 - v1, d2 = u2 - v2, d3 = u3 - v3;
+            const real4 d0 = u0 - v0, d1 = u1 - v1, d2 = u2 - v2, d3 = u3 - v3;
             step = sqrt(SUMSQ(d));
         }
         v0 = u0; v1 = u1; v2 = u2; v3 = u3;
     }
     MATVEC(u, v)
-    const real rho = v0 * u0 + v1 * u1 + v2 * u2 + v3 * u3;
-    const real rr = (k00 + k11 + k22 + k33 - rho) / rho;
-    const int fin = isfinite(v0) && isfinite(v1) && isfinite(v2) && isfinite(v3);
-    const int done = rho > 0 && rr < (real)0.5 && step * rr / ((real)1 - rr) < (real)POWER_TOL && fin;
-    o[10] = v0; o[11] = v1; o[12] = v2; o[13] = v3; o[14] = done ? (real)1 : (real)0;
+    const real4 rho = v0 * u0 + v1 * u1 + v2 * u2 + v3 * u3;
+    const real4 rr = (k00 + k11 + k22 + k33 - rho) / rho;
+    const mask4 fin = isfinite(v0) & isfinite(v1) & isfinite(v2) & isfinite(v3);
+    const mask4 done = (rho > zero) & (rr < (real4)(0.5)) & (step * rr / (one - rr) < (real4)(POWER_TOL)) & fin;
+    real vec[5][4];
+    vstore4(v0, 0, vec[0]); vstore4(v1, 0, vec[1]); vstore4(v2, 0, vec[2]); vstore4(v3, 0, vec[3]);
+    vstore4(select(zero, one, done), 0, vec[4]);
+    for (int l = 0; l < 4 && r0 + l < m; ++l) {
+        __global real *o = out + 15 * (size_t)(r0 + l);
+        for (int c = 0; c < 10; ++c)
+            o[c] = sums[c][l];
+        for (int c = 0; c < 5; ++c)
+            o[10 + c] = vec[c][l];
+    }
 }

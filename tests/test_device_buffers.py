@@ -302,15 +302,13 @@ def test_device_buffers_window_sums_agree_with_zero_copy_and_numpy(contexts, mon
     raw = q.copy()
     ok = np.all(np.isfinite(q), axis=1)
     q[~ok] = 0.0
-    lo, hi = means._windows(t, kind, size)
     for rows in (np.arange(n), np.arange(1003, 3517)):
-        r = slice(rows[0], rows[-1] + 1)
-        want = means._window_means(t, q, ok, rows, lo[r], hi[r], kind, size)
+        want = means._window_means(t, q, ok, rows, kind, size)
         got = {}
         for name, ctx in (("zero-copy", contexts[0]), ("copies", contexts[1])):
             shim = _SentinelNumpy()
             monkeypatch.setattr(engine_clean, "np", shim)
-            got[name] = means._window_means(t, q, ok, rows, lo[r], hi[r], kind, size, ctx)
+            got[name] = means._window_means(t, q, ok, rows, kind, size, ctx)
             monkeypatch.undo()
             assert len(shim.tails) == 1 and shim.untouched(), name
         assert got["copies"].tobytes() == got["zero-copy"].tobytes()
@@ -319,7 +317,7 @@ def test_device_buffers_window_sums_agree_with_zero_copy_and_numpy(contexts, mon
         assert angle_between(want, got["copies"]).max() < 1e-14
     some = np.arange(0, n, 97)
     sc = np.array([_scipy_window(t, raw, i, kind, size) for i in some])
-    on_device = means._window_means(t, q, ok, some, lo[some], hi[some], kind, size, contexts[1])
+    on_device = means._window_means(t, q, ok, some, kind, size, contexts[1])
     assert angle_between(sc, on_device).max() < 1e-12
 
 
@@ -341,8 +339,7 @@ def test_an_opencl_error_filling_the_window_sums_buffers_is_one_error(contexts, 
     t = np.arange(50.0)
     q = np.tile([1.0, 0.0, 0.0, 0.0], (50, 1))
     ok = np.ones(50, bool)
-    lo, hi = means._windows(t, "mean", 3)
     with pytest.raises(RotcliError) as exc:
-        means._window_means(t, q, ok, np.arange(50), lo, hi, "mean", 3, ctx)
+        means._window_means(t, q, ok, np.arange(50), "mean", 3, ctx)
     assert ctx.choice.label in str(exc.value) and "try --device numpy" in str(exc.value)
     assert "OUT_OF_RESOURCES" in str(exc.value) and "\n" not in str(exc.value)

@@ -166,14 +166,22 @@ def track_means(labels, quats, weights=None, times=None, window=None) -> list:
 # --------------------------------------------------------------------------- moving means
 
 
-def _windows(t: np.ndarray, kind: str, size) -> tuple[np.ndarray, np.ndarray]:
-    """[lo_i, hi_i) of each row's window, in rows of this array."""
-    n = t.shape[0]
-    i = np.arange(n)
+def _bounds(kind: str, size) -> tuple[int, int, float]:
+    """(before, after, reach) of the windows: the box's rows i - before .. i + after, the
+    gaussian's rows with |t_j - t_i| <= reach."""
     if kind == "mean":
-        return np.maximum(i - (size - 1) // 2, 0), np.minimum(i + size // 2 + 1, n)
-    r = GAUSS_TRUNCATE * size
-    return np.searchsorted(t, t - r, side="left"), np.searchsorted(t, t + r, side="right")
+        return (size - 1) // 2, size // 2, 0.0
+    return 0, 0, GAUSS_TRUNCATE * size
+
+
+def _windows(t: np.ndarray, kind: str, size, rows=None) -> tuple[np.ndarray, np.ndarray]:
+    """[lo_i, hi_i) of each row's window (of ``rows``, default every row), in rows of this array."""
+    n = t.shape[0]
+    i = np.arange(n) if rows is None else rows
+    before, after, reach = _bounds(kind, size)
+    if kind == "mean":
+        return np.maximum(i - before, 0), np.minimum(i + after + 1, n)
+    return np.searchsorted(t, t[i] - reach, side="left"), np.searchsorted(t, t[i] + reach, side="right")
 
 
 def _window_k(t, q, ok, r, a, b, kind, size) -> np.ndarray:
@@ -210,28 +218,31 @@ def _window_k(t, q, ok, r, a, b, kind, size) -> np.ndarray:
     return k
 
 
-def _window_means(t, q, ok, rows, lo, hi, kind, size, ctx=None) -> np.ndarray:
-    """Means of the windows [lo, hi) of the given rows (all arrays of this buffer); ``ctx``:
-    an OpenCL context (double) that sums the windows (kernels/clean.cl)."""
+def _window_means(t, q, ok, rows, kind, size, ctx=None) -> np.ndarray:
+    """Means of the windows of the given rows (all arrays of this buffer); ``ctx``: an OpenCL
+    context (double) that finds and sums the windows (kernels/clean.cl)."""
     out = np.empty((rows.shape[0], 4))
+    if ctx is not None:
+        from ..engine.clean import symmetric, window_means_cl
+
+        ok32 = ok.astype(np.int32)  # once, not for each pass
     for s in range(0, rows.shape[0], ROWS_PER_PASS):
         r = rows[s:s + ROWS_PER_PASS]
-        a, b = lo[s:s + ROWS_PER_PASS], hi[s:s + ROWS_PER_PASS]
         ref = q[r].copy()
         has = ok[r]
         if not has.all():  # a NaN centre row: sign like the window's first valid row
-            for m in np.flatnonzero(~has):
-                v = np.flatnonzero(ok[a[m]:b[m]])
-                ref[m] = q[a[m] + v[0]] if v.size else 0.0
+            bad = np.flatnonzero(~has)
+            for m, a, b in zip(bad, *_windows(t, kind, size, r[bad])):
+                v = np.flatnonzero(ok[a:b])
+                ref[m] = q[a + v[0]] if v.size else 0.0
         if ctx is None:
-            k = _window_k(t, q, ok, r, a, b, kind, size)
+            k = _window_k(t, q, ok, r, *_windows(t, kind, size, r), kind, size)
             nothing = np.einsum("ijj->i", k) == 0
             k[nothing] = np.eye(4)
             res = _top_eigvec(k, ref)
-        else:  # the sums and the power iteration in kernels/clean.cl (the same bits), eigh here
-            from ..engine.clean import symmetric, window_means_cl
-
-            sums, vec, done = window_means_cl(ctx, t, q, ok, r, a, b, kind == "gaussian", size, ref)
+        else:  # the windows, sums and power iteration in kernels/clean.cl (the same bits), eigh here
+            sums, vec, done = window_means_cl(ctx, t, q, ok32, r, kind == "gaussian", size, ref,
+                                              _bounds(kind, size))
             # no valid row (a zero trace: the diagonal is >= 0): NaN, whatever eigh would say
             nothing = (sums[:, 0] == 0) & (sums[:, 4] == 0) & (sums[:, 7] == 0) & (sums[:, 9] == 0)
             need = ~done & ~nothing  # only these rows' matrices are built, for eigh
@@ -292,8 +303,7 @@ def moving_mean(times, quats, kind: str = "mean", size=3, device: str = "numpy",
     q, ok = as_quats(quats)
     t = as_times(times, q.shape[0])
     q[~ok] = 0.0
-    lo, hi = _windows(t, kind, size)
-    return _window_means(t, q, ok, np.arange(q.shape[0]), lo, hi, kind, size, _context(device, converter))
+    return _window_means(t, q, ok, np.arange(q.shape[0]), kind, size, _context(device, converter))
 
 
 class MovingMean:
@@ -339,7 +349,6 @@ class MovingMean:
 
     def _emit(self, final: bool) -> np.ndarray:
         t, n = self._t, self._t.shape[0]
-        lo, hi = _windows(t, self.kind, self.size)
         rows = np.arange(self._done, n)
         if not final:
             if self.kind == "mean":
@@ -347,10 +356,10 @@ class MovingMean:
             else:
                 complete = t[rows] + GAUSS_TRUNCATE * self.size < t[-1]
             rows = rows[complete]
-        out = _window_means(t, self._q, self._ok, rows, lo[rows], hi[rows], self.kind, self.size, self._ctx)
+        out = _window_means(t, self._q, self._ok, rows, self.kind, self.size, self._ctx)
         self._done += rows.shape[0]
         # keep only what the next rows' windows can reach
-        keep = int(lo[self._done]) if self._done < n else n
+        keep = int(_windows(t, self.kind, self.size, np.array([self._done]))[0][0]) if self._done < n else n
         if self.kind == "mean":
             keep = min(keep, max(self._done - (self.size - 1) // 2, 0))
         self._t, self._q, self._ok = self._t[keep:], self._q[keep:], self._ok[keep:]

@@ -41,25 +41,27 @@ def window_sums_cl(ctx: DeviceContext, t, q, ok, rows, lo, hi, gaussian: bool, s
     return out[:, _TRIU]
 
 
-def window_means_cl(ctx: DeviceContext, t, q, ok, rows, lo, hi, gaussian: bool, size: float, ref):
+def window_means_cl(ctx: DeviceContext, t, q, ok, rows, gaussian: bool, size: float, ref, bounds):
     """((m, 10) window sums K (:func:`symmetric` makes them matrices), (m, 4) power-iteration
     eigenvectors from ``ref`` (m, 4), (m,) whether each converged provably), by the
-    ``window_means`` kernel."""
+    ``window_means`` kernel (four rows per work-item, one in each lane of a vector), which
+    finds each row's window in the buffer ``t`` itself from ``bounds`` (before, after, reach:
+    rotcli/clean/means.py's _bounds, as its _windows does)."""
     m = rows.shape[0]
     if m == 0:
         return np.empty((0, 10)), np.empty((0, 4)), np.empty(0, dtype=bool)
     out = np.empty((m, 15), dtype=np.float64)
     i32 = np.int32
+    before, after, reach = bounds
     try:
         args = (ctx.in_buffer(np.ascontiguousarray(q, dtype=np.float64)),
                 ctx.in_buffer(np.ascontiguousarray(t, dtype=np.float64)),
                 ctx.in_buffer(np.ascontiguousarray(ok, dtype=i32)),
-                ctx.in_buffer(np.ascontiguousarray(rows, dtype=i32)),
-                ctx.in_buffer(np.ascontiguousarray(lo, dtype=i32)), ctx.in_buffer(np.ascontiguousarray(hi, dtype=i32)))
+                ctx.in_buffer(np.ascontiguousarray(rows, dtype=i32)))
         b_ref = ctx.in_buffer(np.ascontiguousarray(ref, dtype=np.float64))
         b_out = ctx.out_buffer(out)
-        ctx.launch(ctx.kernel_of(MEANS), ctx.global_size(m), *args, i32(gaussian), np.float64(size), b_ref, b_out,
-                   i32(m))
+        ctx.launch(ctx.kernel_of(MEANS), ctx.global_size(-(-m // 4)), *args, i32(t.shape[0]), i32(before),
+                   i32(after), i32(gaussian), np.float64(size), np.float64(reach), b_ref, b_out, i32(m))
         ctx.read_back(b_out, out)
     except ctx.cl.Error as exc:
         raise RotcliError(f"OpenCL error on {ctx.choice.label} while averaging {m} windows: {exc}; "

@@ -262,19 +262,31 @@ def resolve(tc: TimeCol, get: Callable, guess_unit: bool = True) -> TimeValues |
     return TimeValues(tc, v, unit, why, "number")
 
 
+EPOCH_UNITS = (("s", 1), ("ms", 10**3), ("us", 10**6), ("ns", 10**9))
+
+
+def _epoch_like(mag: float, k) -> bool:
+    """Whether ``mag`` is an epoch time of 2000..2040 in units of 1/k s."""
+    return 9.46e8 * k <= mag < 2.21e9 * k
+
+
 def unit_from_values(v: np.ndarray) -> tuple[str, str]:
-    """(unit, why) from epoch magnitudes, then (integers) from the median step."""
+    """(unit, why) from epoch magnitudes, then (integers) from the median step.  The step
+    (a median: 0.05 s of a 262,144-row chunk) is found only where it can decide: floats of
+    an epoch's magnitude, and integers."""
     fin = v[np.isfinite(v)] if v.dtype.kind == "f" else v
     if len(fin) == 0:
         return "s", "no values: seconds"
     mag = float(np.abs(fin.astype(np.float64)).max())
+    if v.dtype.kind != "i" and not any(_epoch_like(mag, k) for _, k in EPOCH_UNITS):
+        return "s", "seconds (no unit in the name)"  # as below, whatever the step
     d = np.diff(fin)
     d = d[d > 0]
     step = median(d) if len(d) else None
-    for unit, k in (("s", 1), ("ms", 10**3), ("us", 10**6), ("ns", 10**9)):
+    for unit, k in EPOCH_UNITS:
         # epoch 2000..2040, with a step that is plausible in that unit (ns since boot look like
         # epoch ms by magnitude, but step 1e7 "ms" at a time)
-        if 9.46e8 * k <= mag < 2.21e9 * k and (step is None or step / k <= 2.0):
+        if _epoch_like(mag, k) and (step is None or step / k <= 2.0):
             return unit, f"epoch {unit} (magnitude {mag:.3g})"
     if v.dtype.kind != "i" or step is None:
         return "s", "seconds (no unit in the name)"
