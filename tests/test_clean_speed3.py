@@ -130,3 +130,134 @@ def test_time_unit_guess_without_the_median_where_it_decides_nothing():
         assert unit_from_values(v) == want, (v[:3], want)
         seen.add(want[0])
     assert seen >= {"s", "ms", "us", "ns"}
+
+
+_CHILD = r"""
+import sys, threading
+BLOCK = sys.argv[1] == "block"
+if BLOCK:  # scipy.signal cannot be imported (as without rotcli[clean])
+    class Blocker:
+        def find_spec(self, name, path=None, target=None):
+            if name == "scipy.signal" or name.startswith("scipy.signal."):
+                raise ImportError("No module named 'scipy.signal' (blocked by the test)")
+    sys.meta_path.insert(0, Blocker())
+started = []
+start = threading.Thread.start
+def recording(self):
+    started.append((self.name, "scipy.signal" in sys.modules))
+    start(self)
+threading.Thread.start = recording
+from rotcli.cli.main import main
+from rotcli.clean import common
+try:
+    main(sys.argv[2:])
+except SystemExit as exc:
+    code = exc.code
+assert ("rotcli: import scipy.signal", False) in started, started
+assert not common._PRELOADING  # joined
+sys.stderr.write(f"exit {code}\n")
+"""
+
+
+def test_lowpass_imports_scipy_signal_while_the_input_is_read(tmp_path):
+    """`convert --smooth lowpass` starts importing scipy.signal on a thread before the input
+    is read (a fresh process, where nothing has imported it yet) and joins it where the
+    filter is designed: the output is scipy's sosfiltfilt of the angle (1,500 rows at 200 Hz
+    about one axis, order 4, 6 Hz; chunks of 1,024) to 1e-12 rad and byte-identical to this
+    process's, where scipy.signal is imported already (no thread).  Without scipy.signal
+    (the import blocked), the thread's failure is one clear error, exit 1.
+    Planted bugs caught: scipy_signal not joining the thread (the child's `not _PRELOADING`
+    fails); scipy_signal returning sys.modules['scipy.signal'] after the join (without
+    scipy: "internal error (KeyError: 'scipy.signal')", no 'pip install rotcli[clean]')."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+    from scipy.signal import butter, sosfiltfilt
+
+    from clirun import run
+
+    rng = np.random.default_rng(2704)
+    n, rate = 1500, 200.0
+    t = np.arange(n) / rate
+    axis = np.array([0.36, 0.48, 0.8])
+    ang = np.sin(2 * np.pi * 1.3 * t) + 0.05 * rng.standard_normal(n)
+    q = Rotation.from_rotvec(ang[:, None] * axis).as_quat(scalar_first=True)
+    q[rng.random(n) < 0.3] *= -1
+    src = tmp_path / "a.csv"
+    pacsv.write_csv(pa.table({"t": t, "qw": q[:, 0], "qx": q[:, 1], "qy": q[:, 2], "qz": q[:, 3]}), src)
+    out = tmp_path / "out.csv"
+    args = ["convert", str(src), "-o", str(out), "--to", "quat", "--smooth", "lowpass:6:4", "--chunk-rows", "1024",
+            "--device", "numpy", "-q"]
+    root = Path(__file__).resolve().parents[1]
+    env = {**__import__("os").environ, "PYTHONPATH": str(root)}
+    child = subprocess.run([sys.executable, "-c", _CHILD, "ok", *args], capture_output=True, text=True, cwd=root,
+                           env=env)
+    assert child.returncode == 0 and child.stderr.endswith("exit 0\n"), child.stderr
+    tab = pacsv.read_csv(out)
+    got = np.column_stack([tab.column(c).to_numpy() for c in ("qw", "qx", "qy", "qz")])
+    want = Rotation.from_rotvec(sosfiltfilt(butter(4, 6.0, fs=rate, output="sos"), ang)[:, None] * axis)
+    assert angle_between(got, want.as_quat(scalar_first=True)).max() < 1e-12
+    here = run(args[:2] + args[4:])  # to stdout
+    assert here.code == 0, here.err
+    assert here.out == out.read_bytes()
+    blocked = subprocess.run([sys.executable, "-c", _CHILD, "block", *args, "--overwrite"], capture_output=True,
+                             text=True, cwd=root, env=env)
+    lines = [ln for ln in blocked.stderr.splitlines() if ln.strip()]
+    assert blocked.returncode == 0 and lines[-1] == "exit 1", blocked.stderr
+    assert len(lines) == 2 and "needs scipy" in lines[0] and "pip install rotcli[clean]" in lines[0], lines
+
+
+def test_despike_and_fill_in_blocks_are_the_whole_tracks(monkeypatch):
+    """--despike's glitch test and --fill's key signs (_near_keys) run in blocks of rows
+    (glitches.BLOCK, gaps.BLOCK: 65,536) so that their temporaries stay small: with blocks
+    of 1,000 on 5,003 rows (glitches planted every 7th row, NaN rows, 30% sign flips), the
+    rejected rows are scipy's (the rule row by row, tests/test_clean_speed_paths.py) and the
+    output bitwise that of one block; the filled rows bitwise rotcli.resample's from every
+    key (slerp: scipy's Slerp to 1e-12 rad).
+    Planted bugs caught: the despike blocks overlapping by one row instead of two
+    (`rows[s:s + BLOCK + 1]`: a row at a block's end is never tested, the bytes differ from
+    one block's); _near_keys' blocks without the key after each (`keys[s:s + BLOCK]`: the
+    sign across each block boundary lost, the filled rows' bytes differ)."""
+    from scipy.spatial.transform import Slerp
+
+    from conftest import get_converter
+    from rotcli.clean import gaps, glitches
+    from test_clean_speed_paths import _oracle_glitches
+
+    rng = np.random.default_rng(2705)
+    n = 5003
+    t = np.cumsum(rng.uniform(0.008, 0.012, n))
+    q = wander(n, rng, step=0.004)
+    rows = np.arange(3, n - 1, 7)
+    bad = Rotation.from_rotvec(rng.normal(size=(rows.size, 3)))
+    ang = rng.uniform(np.radians(45), np.pi, rows.size)
+    bad = Rotation.from_rotvec(bad.as_rotvec() / np.linalg.norm(bad.as_rotvec(), axis=1)[:, None] * ang[:, None])
+    q[rows] = (Rotation.from_quat(q[rows], scalar_first=True) * bad).as_quat(scalar_first=True)
+    q[rows[::13] + 1] = np.nan
+    whole = rotcli.despike(t, q, 500.0)
+    monkeypatch.setattr(glitches, "BLOCK", 1000)
+    part = rotcli.despike(t, q, 500.0)
+    assert part[0].tobytes() == whole[0].tobytes() and np.array_equal(part[1], whole[1])
+    assert np.array_equal(part[1], _oracle_glitches(t, q, 500.0)) and part[2] > 600
+
+    conv = get_converter("opencl", "double")
+    smooth = wander(n, rng, step=0.3) * rng.uniform(0.5, 2.0, n)[:, None]
+    missing = rng.random(n) < 0.01
+    q_in = smooth.copy()
+    q_in[missing] = np.nan
+    key = ~missing
+    todo = np.flatnonzero(missing)
+    for method in ("squad", "slerp"):
+        ref = rotcli.resample(t[key], smooth[key], t[todo], method=method, extrapolate="nan", converter=conv)
+        monkeypatch.setattr(gaps, "BLOCK", 65536)
+        one = rotcli.fill(t, q_in, method, converter=conv)[0]
+        monkeypatch.setattr(gaps, "BLOCK", 1000)
+        got = rotcli.fill(t, q_in, method, converter=conv)[0]
+        assert got.tobytes() == one.tobytes(), method
+        assert got[todo].tobytes() == ref.tobytes(), method
+    inner = np.isfinite(got[todo, 0])
+    ss = Slerp(t[key], Rotation.from_quat(smooth[key], scalar_first=True))
+    assert angle_between(ss(t[todo][inner]).as_quat(scalar_first=True), got[todo][inner]).max() < 1e-12

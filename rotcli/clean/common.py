@@ -14,8 +14,37 @@ from ..reference.resample import rotation_angle
 UNIFORM_RTOL = 1e-6
 
 
+_PRELOADING: list = []  # the thread importing scipy.signal, while it runs
+
+
+def preload_scipy_signal() -> None:
+    """Start importing scipy.signal in a background thread (``--smooth lowpass``: about 1 s
+    of CPU, almost all of it the import of scipy.stats, scipy.special, scipy.optimize ...
+    that scipy.signal brings), so that it overlaps the reading of the input, which waits on
+    pyarrow's reader threads; :func:`scipy_signal` joins it.  A failed import is only
+    noted: :func:`scipy_signal` imports again and turns the error into its message."""
+    import sys
+    import threading
+
+    if "scipy.signal" in sys.modules or _PRELOADING:
+        return
+
+    def run():
+        try:
+            import scipy.signal  # noqa: F401
+        except Exception:  # raised again (or met again) by scipy_signal in the caller's thread
+            pass
+
+    th = threading.Thread(target=run, name="rotcli: import scipy.signal", daemon=True)
+    _PRELOADING.append(th)
+    th.start()
+
+
 def scipy_signal():
-    """scipy.signal, imported on first use; its absence is one clear error."""
+    """scipy.signal, imported on first use (or by :func:`preload_scipy_signal`'s thread,
+    joined here); its absence is one clear error."""
+    while _PRELOADING:
+        _PRELOADING.pop().join()
     try:
         import scipy.signal as signal
     except ImportError:

@@ -101,6 +101,7 @@ def fill(times, quats, method: str = "squad", max_gap=None, rejected=None, devic
 
 
 CONTEXT = (-3, 3)  # keys kept around each filled row's segment [j-1, j]: squad's reach is j-2 .. j+1
+BLOCK = 65536  # keys per block of _near_keys' norms and signs (row by row: the same bits)
 
 
 def _near_keys(raw, qn, t, keys, tq):
@@ -120,20 +121,24 @@ def _near_keys(raw, qn, t, keys, tq):
     nk = keys.shape[0]
     if tq.shape[0] * (CONTEXT[1] - CONTEXT[0]) * 4 > nk:
         return None
-    n2 = np.einsum("ij,ij->i", raw, raw)[keys]  # resample normalises keys of other sizes otherwise
-    if not np.all((n2 > 1e-300) & (n2 < 1e300)):
-        return None
+    neg = np.empty(max(nk - 1, 0), dtype=bool)  # the whole track's alignment (align_keys)
+    for s in range(0, nk, BLOCK):  # in blocks of keys: a few MB of temporaries, not 32 MB mappings
+        kb = keys[s:s + BLOCK + 1]
+        rb = raw[kb]
+        n2 = np.einsum("ij,ij->i", rb, rb)  # resample normalises keys of other sizes otherwise
+        if not np.all((n2 > 1e-300) & (n2 < 1e300)):
+            return None
+        qb = qn[kb]
+        neg[s:s + kb.shape[0] - 1] = np.einsum("ij,ij->i", qb[1:], qb[:-1]) < 0
     j = np.searchsorted(t[keys], tq, side="right")
     keep = np.zeros(nk, dtype=bool)
     keep[[0, nk - 1]] = True
     for off in range(CONTEXT[0], CONTEXT[1]):
         keep[np.clip(j + off, 0, nk - 1)] = True
     sub = np.flatnonzero(keep)
-    qn = qn[keys]
-    neg = np.einsum("ij,ij->i", qn[1:], qn[:-1]) < 0  # the whole track's alignment (align_keys)
     flip = np.zeros(nk, dtype=bool)
     flip[1:] = (np.cumsum(neg) & 1).astype(bool)
-    qa = qn[sub] * np.where(flip[sub], -1.0, 1.0)[:, None]
+    qa = qn[keys[sub]] * np.where(flip[sub], -1.0, 1.0)[:, None]
     apart = np.flatnonzero(np.diff(sub) > 1)  # the kept key before each gap between runs
     turn = np.zeros(sub.shape[0], dtype=bool)
     turn[apart + 1] = np.einsum("ij,ij->i", qa[apart + 1], qa[apart]) < 0

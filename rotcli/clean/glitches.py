@@ -23,6 +23,12 @@ from ..errors import RotcliUsageError
 from ..reference.resample import rotation_angle
 from .common import as_quats, as_times
 
+# Valid rows per call of glitches(): its temporaries (a dozen arrays of the rows) stay a few
+# MB, which the allocator reuses; over a whole 1e6-row track each was a fresh 8-32 MB mapping
+# whose page faults cost more system time than the arithmetic (0.1-0.3 s).  Every angle is
+# row by row (see glitches), so the blocks give the whole track's bits.
+BLOCK = 65536
+
 
 def despike(times, quats, deg_per_s) -> tuple[np.ndarray, np.ndarray, int, int | None]:
     """Single-sample glitches of a track become NaN.
@@ -68,7 +74,9 @@ def despike(times, quats, deg_per_s) -> tuple[np.ndarray, np.ndarray, int, int |
     t = as_times(times, q.shape[0])
     rows = np.flatnonzero(ok)
     rejected = np.zeros(q.shape[0], dtype=bool)
-    rejected[rows[1:-1][glitches(q[rows], t[rows], math.radians(limit))]] = True
+    for s in range(0, rows.shape[0] - 2, BLOCK):  # the valid rows in blocks, each with its two neighbours
+        r = rows[s:s + BLOCK + 2]
+        rejected[r[1:-1][glitches(q[r], t[r], math.radians(limit))]] = True
     q[rejected] = np.nan
     count = int(rejected.sum())
     return q, rejected, count, (int(np.flatnonzero(rejected)[0]) if count else None)

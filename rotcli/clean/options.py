@@ -13,6 +13,7 @@ import numpy as np
 
 from ..errors import RotcliUsageError
 from ..specs import parse_spec
+from .common import preload_scipy_signal
 from .means import parse_smooth_mean
 from .taring import MODES, up_axis
 from .track import clean_track
@@ -165,9 +166,17 @@ class CleanOptions:
         return (self.limit is None and self.fill is None and self.taring is None
                 and (self.smoothing is None or self.smoothing[0] != "lowpass"))
 
+    def preload(self) -> None:
+        """Before the input is read: a low-pass starts importing scipy.signal in the
+        background (rotcli.clean.common.preload_scipy_signal)."""
+        if self.smoothing is not None and self.smoothing[0] == "lowpass":
+            preload_scipy_signal()
+
     def convert_stage(self, src, table_converter, groups, plan, job, say=None, tell=None):
         """The stage of :func:`rotcli.convert_file` (rotcli.clean.files.ConvertStage)."""
         from .files import ConvertStage
+
+        self.preload()
 
         return ConvertStage(self, src, table_converter, groups, plan, time=job.time, time_unit=job.time_unit,
                             say=say, tell=tell, relative_to=job.relative_to)
@@ -185,6 +194,7 @@ class CleanOptions:
         if relative_to is not None:
             raise RotcliUsageError("the clean options do not work with --relative-to yet; resample with "
                                    "--relative-to first, then clean the output", option="--relative-to")
+        self.preload()
         return self
 
     def mark_layout(self, names, groups) -> list:
