@@ -218,14 +218,17 @@ def _window_k(t, q, ok, r, a, b, kind, size) -> np.ndarray:
     return k
 
 
-def _window_means(t, q, ok, rows, kind, size, ctx=None) -> np.ndarray:
+def _window_means(t, q, ok, rows, kind, size, ctx=None, scratch=None) -> np.ndarray:
     """Means of the windows of the given rows (all arrays of this buffer); ``ctx``: an OpenCL
-    context (double) that finds and sums the windows (kernels/clean.cl)."""
+    context (double) that finds and sums the windows (kernels/clean.cl), into ``scratch``
+    ((ROWS_PER_PASS, 15) float64, reused by every pass; by default one for this call)."""
     out = np.empty((rows.shape[0], 4))
     if ctx is not None:
-        from ..engine.clean import symmetric, window_means_cl
+        from ..engine.clean import means_scratch, symmetric, window_means_cl
 
         ok32 = ok.astype(np.int32)  # once, not for each pass
+        if scratch is None:
+            scratch = means_scratch(min(rows.shape[0], ROWS_PER_PASS))
     for s in range(0, rows.shape[0], ROWS_PER_PASS):
         r = rows[s:s + ROWS_PER_PASS]
         ref = q[r].copy()
@@ -242,7 +245,7 @@ def _window_means(t, q, ok, rows, kind, size, ctx=None) -> np.ndarray:
             res = _top_eigvec(k, ref)
         else:  # the windows, sums and power iteration in kernels/clean.cl (the same bits), eigh here
             sums, vec, done = window_means_cl(ctx, t, q, ok32, r, kind == "gaussian", size, ref,
-                                              _bounds(kind, size))
+                                              _bounds(kind, size), scratch)
             # no valid row (a zero trace: the diagonal is >= 0): NaN, whatever eigh would say
             nothing = (sums[:, 0] == 0) & (sums[:, 4] == 0) & (sums[:, 7] == 0) & (sums[:, 9] == 0)
             need = ~done & ~nothing  # only these rows' matrices are built, for eigh
@@ -333,6 +336,7 @@ class MovingMean:
         self._q = np.empty((0, 4))
         self._ok = np.empty(0, dtype=bool)
         self._done = 0  # rows of the buffer already written
+        self._scratch = None  # the kernel's output, for every pass of every chunk
 
     def push(self, times, quats) -> np.ndarray:
         q, ok = as_quats(quats)
@@ -356,7 +360,11 @@ class MovingMean:
             else:
                 complete = t[rows] + GAUSS_TRUNCATE * self.size < t[-1]
             rows = rows[complete]
-        out = _window_means(t, self._q, self._ok, rows, self.kind, self.size, self._ctx)
+        if self._ctx is not None and self._scratch is None:
+            from ..engine.clean import means_scratch
+
+            self._scratch = means_scratch(ROWS_PER_PASS)
+        out = _window_means(t, self._q, self._ok, rows, self.kind, self.size, self._ctx, self._scratch)
         self._done += rows.shape[0]
         # keep only what the next rows' windows can reach
         keep = int(_windows(t, self.kind, self.size, np.array([self._done]))[0][0]) if self._done < n else n

@@ -41,16 +41,18 @@ def window_sums_cl(ctx: DeviceContext, t, q, ok, rows, lo, hi, gaussian: bool, s
     return out[:, _TRIU]
 
 
-def window_means_cl(ctx: DeviceContext, t, q, ok, rows, gaussian: bool, size: float, ref, bounds):
+def window_means_cl(ctx: DeviceContext, t, q, ok, rows, gaussian: bool, size: float, ref, bounds, scratch=None):
     """((m, 10) window sums K (:func:`symmetric` makes them matrices), (m, 4) power-iteration
     eigenvectors from ``ref`` (m, 4), (m,) whether each converged provably), by the
     ``window_means`` kernel (four rows per work-item, one in each lane of a vector), which
     finds each row's window in the buffer ``t`` itself from ``bounds`` (before, after, reach:
-    rotcli/clean/means.py's _bounds, as its _windows does)."""
+    rotcli/clean/means.py's _bounds, as its _windows does).  ``scratch``: a float64 array of
+    at least (m, 15) that the kernel writes into (a caller's passes reuse it: a fresh 8 MB
+    output a pass was mapped and faulted in page by page); the sums returned are a view of it."""
     m = rows.shape[0]
     if m == 0:
         return np.empty((0, 10)), np.empty((0, 4)), np.empty(0, dtype=bool)
-    out = np.empty((m, 15), dtype=np.float64)
+    out = means_scratch(m) if scratch is None or scratch.shape[0] < m else scratch[:m]
     i32 = np.int32
     before, after, reach = bounds
     try:
@@ -67,6 +69,11 @@ def window_means_cl(ctx: DeviceContext, t, q, ok, rows, gaussian: bool, size: fl
         raise RotcliError(f"OpenCL error on {ctx.choice.label} while averaging {m} windows: {exc}; "
                           "try --device numpy") from None
     return out[:, :10], np.ascontiguousarray(out[:, 10:14]), out[:, 14] == 1.0
+
+
+def means_scratch(rows: int) -> np.ndarray:
+    """An output array of :func:`window_means_cl` for up to ``rows`` rows (its ``scratch``)."""
+    return np.empty((rows, 15), dtype=np.float64)
 
 
 def symmetric(sums: np.ndarray) -> np.ndarray:
