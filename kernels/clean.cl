@@ -74,8 +74,27 @@ typedef int4 mask4;
  * does the scalar kernel's operations in its order (vector +, *, / and sqrt are correctly
  * rounded as the scalar ones; the gaussian's weights are the vector exp of the same
  * arguments): the same bits, with the terms and the iteration in SIMD (PoCL does not
- * vectorise a loop whose bounds differ between work-items). */
-#define LANES4(x) ((real4)((x)[0], (x)[1], (x)[2], (x)[3]))
+ * vectorise a loop whose bounds differ between work-items).  The lanes are written out
+ * one by one (no private arrays: Oclgrind 21.10's uninitialised-value check crashed on
+ * them). */
+/* [lo, hi) of row i's window in the nt rows of the buffer (means.py's _windows) */
+inline int2 window_of(__global const real *t, const int i, const int nt, const int before, const int after,
+                      const int gaussian, const real reach)
+{
+    int a = max(i - before, 0), b = min(i + after + 1, nt);  /* the box */
+    if (gaussian) {  /* searchsorted(t, t_i - reach, left), searchsorted(t, t_i + reach, right) */
+        const real tl = t[i] - reach, th = t[i] + reach;
+        for (a = i; a > 0 && t[a - 1] >= tl; --a)
+            ;
+        for (b = i; b < nt && t[b] <= th; ++b)
+            ;
+    }
+    return (int2)(a, b);
+}
+
+/* column c of the rows r0 .. r0 + lanes - 1 of out (15 a row), from the lanes of x */
+#define STORE(c, x) { const real4 x_ = (x); o[c] = x_.s0; if (lanes > 1) o[15 + c] = x_.s1; \
+                      if (lanes > 2) o[30 + c] = x_.s2; if (lanes > 3) o[45 + c] = x_.s3; }
 
 __kernel void window_means(__global const real *q, __global const real *t, __global const int *ok,
                            __global const int *rows, const int nt, const int before, const int after,
@@ -85,33 +104,18 @@ __kernel void window_means(__global const real *q, __global const real *t, __glo
     const int r0 = 4 * get_global_id(0);
     if (r0 >= m)
         return;
-    int li[4], lo_[4], hi_[4];
-    real ti_[4], rf[4][4];
-    int jlo = nt, jhi = 0;
-    for (int l = 0; l < 4; ++l) {
-        const int r = min(r0 + l, m - 1);
-        const int on = r0 + l < m;  /* a lane past the last row: no terms, nothing written */
-        const int i = li[l] = rows[r];
-        int a = max(i - before, 0), b = min(i + after + 1, nt);  /* the box: means.py's _windows */
-        if (gaussian) {  /* searchsorted(t, t_i - reach, left), searchsorted(t, t_i + reach, right) */
-            const real tl = t[i] - reach, th = t[i] + reach;
-            for (a = i; a > 0 && t[a - 1] >= tl; --a)
-                ;
-            for (b = i; b < nt && t[b] <= th; ++b)
-                ;
-        }
-        lo_[l] = on ? a : 0;
-        hi_[l] = on ? b : 0;
-        ti_[l] = t[i];
-        for (int c = 0; c < 4; ++c)
-            rf[c][l] = ref[4 * r + c];
-        if (on) {
-            jlo = min(jlo, lo_[l]);
-            jhi = max(jhi, hi_[l]);
-        }
-    }
-    const mask4 wlo = (mask4)(lo_[0], lo_[1], lo_[2], lo_[3]), whi = (mask4)(hi_[0], hi_[1], hi_[2], hi_[3]);
-    const real4 ti = LANES4(ti_);
+    const int ra = r0, rb = min(r0 + 1, m - 1), rc = min(r0 + 2, m - 1), rd = min(r0 + 3, m - 1);
+    const int ia = rows[ra], ib = rows[rb], ic = rows[rc], id = rows[rd];
+    /* a lane past the last row (r0 + l >= m): no terms, nothing written */
+    const int2 none2 = (int2)(0, 0);
+    const int2 wa = window_of(t, ia, nt, before, after, gaussian, reach);
+    const int2 wb = r0 + 1 < m ? window_of(t, ib, nt, before, after, gaussian, reach) : none2;
+    const int2 wc = r0 + 2 < m ? window_of(t, ic, nt, before, after, gaussian, reach) : none2;
+    const int2 wd = r0 + 3 < m ? window_of(t, id, nt, before, after, gaussian, reach) : none2;
+    const int jlo = min(min(wa.x, r0 + 1 < m ? wb.x : nt), min(r0 + 2 < m ? wc.x : nt, r0 + 3 < m ? wd.x : nt));
+    const int jhi = max(max(wa.y, wb.y), max(wc.y, wd.y));
+    const mask4 wlo = (mask4)(wa.x, wb.x, wc.x, wd.x), whi = (mask4)(wa.y, wb.y, wc.y, wd.y);
+    const real4 ti = (real4)(t[ia], t[ib], t[ic], t[id]);
     const real4 zero = (real4)(0, 0, 0, 0), one = (real4)(1, 1, 1, 1);
     real4 k00 = zero, k01 = zero, k02 = zero, k03 = zero, k11 = zero, k12 = zero, k13 = zero, k22 = zero,
           k23 = zero, k33 = zero;
@@ -132,15 +136,18 @@ __kernel void window_means(__global const real *q, __global const real *t, __glo
         k22 += a2 * b2; k23 += a2 * b3;
         k33 += a3 * b3;
     }
-    real sums[10][4];
-    vstore4(k00, 0, sums[0]); vstore4(k01, 0, sums[1]); vstore4(k02, 0, sums[2]); vstore4(k03, 0, sums[3]);
-    vstore4(k11, 0, sums[4]); vstore4(k12, 0, sums[5]); vstore4(k13, 0, sums[6]); vstore4(k22, 0, sums[7]);
-    vstore4(k23, 0, sums[8]); vstore4(k33, 0, sums[9]);
+    __global real *o = out + 15 * (size_t)r0;
+    const int lanes = min(m - r0, 4);
+    STORE(0, k00) STORE(1, k01) STORE(2, k02) STORE(3, k03) STORE(4, k11)
+    STORE(5, k12) STORE(6, k13) STORE(7, k22) STORE(8, k23) STORE(9, k33)
     /* no valid row (the host writes NaN): the identity */
     const mask4 none = (k00 == zero) & (k11 == zero) & (k22 == zero) & (k33 == zero);
     k00 = select(k00, one, none); k11 = select(k11, one, none);
     k22 = select(k22, one, none); k33 = select(k33, one, none);
-    real4 v0 = LANES4(rf[0]), v1 = LANES4(rf[1]), v2 = LANES4(rf[2]), v3 = LANES4(rf[3]);
+    real4 v0 = (real4)(ref[4 * ra], ref[4 * rb], ref[4 * rc], ref[4 * rd]),
+          v1 = (real4)(ref[4 * ra + 1], ref[4 * rb + 1], ref[4 * rc + 1], ref[4 * rd + 1]),
+          v2 = (real4)(ref[4 * ra + 2], ref[4 * rb + 2], ref[4 * rc + 2], ref[4 * rd + 2]),
+          v3 = (real4)(ref[4 * ra + 3], ref[4 * rb + 3], ref[4 * rc + 3], ref[4 * rd + 3]);
     const mask4 unset = SUMSQ(v) == zero;
     v0 = select(v0, one, unset); v1 = select(v1, zero, unset);
     v2 = select(v2, zero, unset); v3 = select(v3, zero, unset);
@@ -162,14 +169,5 @@ __kernel void window_means(__global const real *q, __global const real *t, __glo
     const real4 rr = (k00 + k11 + k22 + k33 - rho) / rho;
     const mask4 fin = isfinite(v0) & isfinite(v1) & isfinite(v2) & isfinite(v3);
     const mask4 done = (rho > zero) & (rr < (real4)(0.5)) & (step * rr / (one - rr) < (real4)(POWER_TOL)) & fin;
-    real vec[5][4];
-    vstore4(v0, 0, vec[0]); vstore4(v1, 0, vec[1]); vstore4(v2, 0, vec[2]); vstore4(v3, 0, vec[3]);
-    vstore4(select(zero, one, done), 0, vec[4]);
-    for (int l = 0; l < 4 && r0 + l < m; ++l) {
-        __global real *o = out + 15 * (size_t)(r0 + l);
-        for (int c = 0; c < 10; ++c)
-            o[c] = sums[c][l];
-        for (int c = 0; c < 5; ++c)
-            o[10 + c] = vec[c][l];
-    }
+    STORE(10, v0) STORE(11, v1) STORE(12, v2) STORE(13, v3) STORE(14, select(zero, one, done))
 }
