@@ -48,7 +48,7 @@ def _test_cache_dir() -> str:
 
 
 # before anything imports rotcli.engine: the caches are settled once per process
-os.environ["ROTCLI_CACHE_DIR"] = _test_cache_dir()
+os.environ["ROTCLI_CACHE_DIR"] = _SESSION_CACHE = _test_cache_dir()
 os.environ.pop("POCL_CACHE_DIR", None)  # rotcli's own, checked PoCL cache below it
 
 # Angular error allowed against scipy (float64), SPEC section 3.
@@ -227,3 +227,21 @@ def pytest_sessionstart(session):
     line, todo = cache_line(_test_cache_dir(), _opencl_device_wanted())
     if todo:
         reporter.write_line(line)
+
+
+def seed_width_verdicts(cache) -> None:
+    """Copy the session's vector-width verdicts (rotcli/engine/widths.py: ``programs/width-*.txt``)
+    into the fresh kernel cache ``cache``, so that a run there does not probe the device's
+    widths again (0.3 s warm, up to 3.5 s cold, in a child process).  For the tests of the
+    caches' edges, which are about program binaries and notes, not about the probe
+    (tests/test_vector_widths.py tests that); the session's context makes the verdicts first."""
+    import shutil
+    from pathlib import Path
+
+    get_converter("opencl", "double")
+    src, dst = Path(_SESSION_CACHE) / "programs", Path(cache) / "programs"
+    if dst.resolve() == src.resolve():
+        return
+    dst.mkdir(parents=True, exist_ok=True)
+    for f in src.glob("width-*.txt"):
+        shutil.copy2(f, dst / f.name)

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import seed_width_verdicts
 from test_hostile_cli import leftovers
 
 from rotcli.conversion.arrays import Converter
@@ -116,6 +117,7 @@ def test_closed_standard_streams(small, tmp_path):
 
 # -- rotcli's program binaries ---------------------------------------------------------------
 def convert_in_a_process(src, cache, extra_env=None):
+    seed_width_verdicts(cache)
     env = {"ROTCLI_CACHE_DIR": str(cache), "ROTCLI_DEVICE": None}
     env.update(extra_env or {})
     p = bash(f"{ROTCLI} convert {src} {CL} -q", env=env)
@@ -267,6 +269,7 @@ def test_unusable_cache_folders_fall_back_with_one_note(small, tmp_path, opencl)
         "ROTCLI_CACHE_DIR a file": {"ROTCLI_CACHE_DIR": str(a_file)},
     }
     uid = os.getuid() if hasattr(os, "getuid") else "user"
+    seed_width_verdicts(tmp / f"rotcli-cache-{uid}")  # the fallback folder, as a first run leaves it
     for what, env in cases.items():
         p = bash(f"{ROTCLI} convert {small} {CL}", env={**base, **env})
         err = no_traceback(p)

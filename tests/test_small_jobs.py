@@ -80,6 +80,7 @@ def test_a_first_kernel_build_says_so_once(tmp_path, opencl):
     f = tmp_path / "in.csv"
     f.write_bytes(_csv(50))
     env = {"ROTCLI_CACHE_DIR": str(tmp_path / "cache"), "ROTCLI_SMALL_JOB_ROWS": "0"}
+    seed_width_verdicts(tmp_path / "cache")
     # quat -> quat is the cheapest program to build cold
     args = ["convert", f, "--from", "quat", "-c", "qw,qx,qy,qz", "--to", "quat:xyzw"]
     first = run_process(args, env=env)
@@ -123,7 +124,7 @@ def test_devices_build_all_in_a_fresh_process(opencl):
 
 from hypothesis import given, settings  # noqa: E402
 
-from conftest import fuzz_examples  # noqa: E402
+from conftest import fuzz_examples, seed_width_verdicts  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 _number_text = st.one_of(

@@ -151,3 +151,34 @@ def _where(ctx):
             if other == dev:
                 return p, d
     raise AssertionError("the context's device is not listed")
+
+
+def test_the_four_lane_means_kernel_runs_only_where_four_lanes_are_sound(monkeypatch):
+    """kernels/clean.cl's window_means fixes four rows a work-item in its source: on a device
+    whose built-ins get 4 lanes wrong, the moving means take NumPy's path (the same means),
+    and the kernel is never launched.  Planted bug: _context ignoring computes_width fails it.
+    """
+    import rotcli
+    from rotcli.clean import means
+    from rotcli.engine import clean as engine_clean
+
+    conv = get_converter("opencl", "double")
+    ctx = conv._ctx
+    assert means._context(None, conv) is ctx  # four lanes are sound here (or the probe says so)
+    launches = []
+    real = engine_clean.window_means_cl
+    monkeypatch.setattr(engine_clean, "window_means_cl", lambda *a, **k: launches.append(1) or real(*a, **k))
+    rng = np.random.default_rng(4)
+    n = 70_000  # above the chunk floor
+    t = np.arange(n) / 100.0
+    q = rng.standard_normal((n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    on_device = rotcli.moving_mean(t, q, "mean", 5, converter=conv)
+    assert launches
+    monkeypatch.setattr(type(ctx), "computes_width", lambda self, width: width < engine_clean.MEANS_LANES)
+    launches.clear()
+    assert means._context(None, conv) is None
+    fallback = rotcli.moving_mean(t, q, "mean", 5, converter=conv)
+    assert launches == []
+    assert np.array_equal(fallback, rotcli.moving_mean(t, q, "mean", 5))  # NumPy's, bitwise
+    assert np.array_equal(fallback, on_device)  # the box means are the same bits on both paths

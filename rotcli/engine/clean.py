@@ -15,6 +15,7 @@ from .context import DeviceContext, ProgramRef
 
 CLEAN = ProgramRef("clean.cl", "window_sums", 1, (), "clean")
 MEANS = ProgramRef("clean.cl", "window_means", 1, (), "clean")  # the same program
+MEANS_LANES = 4  # rows a work-item of window_means, one in each lane of a real4 (fixed in its source)
 _TRIU = np.array([[0, 1, 2, 3], [1, 4, 5, 6], [2, 5, 7, 8], [3, 6, 8, 9]])
 
 
@@ -62,7 +63,7 @@ def window_means_cl(ctx: DeviceContext, t, q, ok, rows, gaussian: bool, size: fl
                 ctx.in_buffer(np.ascontiguousarray(rows, dtype=i32)))
         b_ref = ctx.in_buffer(np.ascontiguousarray(ref, dtype=np.float64))
         b_out = ctx.out_buffer(out)
-        ctx.launch(ctx.kernel_of(MEANS), ctx.global_size(-(-m // 4)), *args, i32(t.shape[0]), i32(before),
+        ctx.launch(ctx.kernel_of(MEANS), ctx.global_size(-(-m // MEANS_LANES)), *args, i32(t.shape[0]), i32(before),
                    i32(after), i32(gaussian), np.float64(size), np.float64(reach), b_ref, b_out, i32(m))
         ctx.read_back(b_out, out)
     except ctx.cl.Error as exc:

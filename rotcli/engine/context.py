@@ -88,6 +88,12 @@ class DeviceContext:
         # quaternions, a piece (not measured: no GPU was available)
         self.transfer_rows = 1 << 18
 
+    def computes_width(self, width: int) -> bool:
+        """Whether this device's built-ins get vectors of ``width`` rows right (the probe of
+        engine/widths.py): for a kernel whose source fixes its lanes (kernels/clean.cl's
+        window_means: four), which must not run where that width is unsound."""
+        return width <= self.sound_width or widest_sound(self.context, self.precision, width) >= width
+
     def kernel(self, program_name: str, kernel_name: str, vector_width: int | None = None,
                defines: tuple = (), label: str | None = None):
         """A kernel of ``program_name`` built with ``vector_width`` rows per work-item
