@@ -28,7 +28,9 @@ def _fake_run(monkeypatch, outputs):
     def run(args, **_):
         asked.append([int(a) for a in args[5:]])
         out, rc = outputs[len(asked) - 1]
-        return subprocess.CompletedProcess(args, rc, out, "")
+        if rc == "hung":
+            raise subprocess.TimeoutExpired(args, widths._TIMEOUT_S, output=out.encode() or None)
+        return subprocess.CompletedProcess(args, rc, out.encode(), b"")
 
     monkeypatch.setattr(widths.subprocess, "run", run)
     return asked
@@ -72,6 +74,8 @@ def fake_device(monkeypatch, tmp_path):
         ([("bad 16\n", 0), ("ok 2\nok 4\n", -11)], 16, 4, [[16], [2, 4, 8]]),
         ([("", -11), ("", -11)], 8, 1, [[8], [2, 4]]),  # crashed at once: no width is sound
         ([("bad 2\n", 0)], 2, 1, [[2]]),
+        # a child that hangs at a width: killed at the timeout, that width unsound, kept
+        ([("", "hung"), ("ok 2\n", "hung")], 8, 2, [[8], [2, 4]]),
     ],
 )
 def test_the_widest_width_before_the_first_wrong_one(monkeypatch, fake_device, outputs, want, width, asked):

@@ -78,12 +78,16 @@ def _run_probe(where, precision: str, widths: list[int]) -> tuple[int, bool]:
     env.pop("PYTHONSTARTUP", None)
     args = [sys.executable, str(_PROBE), str(where[0]), str(where[1]), precision, *map(str, widths)]
     try:
-        run = subprocess.run(args, capture_output=True, text=True, timeout=_TIMEOUT_S, env=env,
-                             stdin=subprocess.DEVNULL)
+        run = subprocess.run(args, capture_output=True, timeout=_TIMEOUT_S, env=env, stdin=subprocess.DEVNULL)
+        out, stopped = run.stdout, run.returncode < 0  # killed by a signal: that width is unsound
+    except subprocess.TimeoutExpired as exc:
+        # hung at a width (killed after the timeout): unsound too, and kept, so that no later
+        # run waits for it again
+        out, stopped = exc.stdout, True
     except (OSError, subprocess.SubprocessError):
         return 1, False
-    width, seen = 1, run.returncode < 0  # killed by a signal: the width it was at is unsound
-    for line in run.stdout.splitlines():
+    width, seen = 1, stopped
+    for line in (out or b"").decode("ascii", "replace").splitlines():
         verdict, _, w = line.partition(" ")
         if not w.isdigit():
             continue
@@ -94,7 +98,7 @@ def _run_probe(where, precision: str, widths: list[int]) -> tuple[int, bool]:
     return width, seen
 
 
-_TIMEOUT_S = 120  # Oclgrind interprets the probe: seconds there, well under a second on PoCL
+_TIMEOUT_S = 60  # Oclgrind interprets the probe: 0.6 s there; PoCL compiling it cold, 1-3 s
 
 
 def _identity(dev, precision: str, want: int) -> tuple:
