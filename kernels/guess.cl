@@ -66,21 +66,6 @@ INLINE qv qmap(const cand_t *c, qv q)
     return r;
 }
 
-/* exp(v / 2), v a rotation vector (rates.cl's rotvec_quat) */
-INLINE qv rotvec_to_quat(real tx, real ty, real tz)
-{
-    const real a2 = tx * tx + ty * ty + tz * tz;
-    real c, f;
-    if (half_angle_series(a2, &c, &f)) { /* |v| > pi */
-        const real a = SQRT(a2);
-        const real sn = SINCOS(K(0.5) * a, &c);
-        f = sn / a;
-    }
-    qv r;
-    r.w = c; r.x = tx * f; r.y = ty * f; r.z = tz * f;
-    return r;
-}
-
 INLINE void add_frame(acc_t *a, const real *g, const real *w)
 {
     const acc_t g0 = g[0], g1 = g[1], g2 = g[2];
@@ -198,7 +183,7 @@ __kernel void fit_family(__global const real *vals, const int k, __global const 
             } else {
                 __global const real *pv = vals + (size_t)r * 3;
                 const real sc = c.unit ? sc1 : sc0;
-                x = rotvec_to_quat(pv[c.c0] * sc, pv[c.c1] * sc, pv[c.c2] * sc);
+                x = rotvec_quat(pv[c.c0] * sc, pv[c.c1] * sc, pv[c.c2] * sc);
             }
             if (c.framed) x = qmap(&c, x);
             if (c.kind == KIND_LINEAR) { /* products of unit quaternions are unit to rounding */

@@ -117,21 +117,6 @@ INLINE qv then(qv first, qv second, int world)
     return world ? qmul(second, first) : qmul(first, second);
 }
 
-/* exp(theta / 2): the unit quaternion of a rotation vector (rotcli.reference.rates.increments) */
-INLINE qv rotvec_quat(real tx, real ty, real tz)
-{
-    const real a2 = tx * tx + ty * ty + tz * tz;
-    real c, f;
-    if (half_angle_series(a2, &c, &f)) { /* |theta| > pi (or NaN) */
-        const real a = SQRT(a2);
-        const real sn = SINCOS(K(0.5) * a, &c);
-        f = sn / a;
-    }
-    qv r;
-    r.w = c; r.x = tx * f; r.y = ty * f; r.z = tz * f;
-    return r;
-}
-
 INLINE qv lload(__local real *l, int i)
 {
     qv r;

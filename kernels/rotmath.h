@@ -400,6 +400,24 @@ INLINE qv qmul(qv a, qv b)
     return r;
 }
 
+#if VW == 1
+/* exp(v / 2): the unit quaternion of a rotation vector v (rotcli.reference.rates.increments;
+ * kernels/rates.cl's integration, kernels/guess.cl's rotation-vector candidates) */
+INLINE qv rotvec_quat(real tx, real ty, real tz)
+{
+    const real a2 = tx * tx + ty * ty + tz * tz;
+    real c, f;
+    if (half_angle_series(a2, &c, &f)) { /* |v| > pi (or NaN) */
+        const real a = SQRT(a2);
+        const real sn = SINCOS(K(0.5) * a, &c);
+        f = sn / a;
+    }
+    qv r;
+    r.w = c; r.x = tx * f; r.y = ty * f; r.z = tz * f;
+    return r;
+}
+#endif
+
 INLINE qv qneg_where(qv q, iv m)
 {
     q.w = SEL(q.w, -q.w, m);

@@ -150,7 +150,7 @@ def test_oclgrind_reports_nothing(runs, ls):
     local memory"; the results stay right, Oclgrind runs work-items in turn), scan_block
     storing without `if (e < m)` and derive without `if (i >= n) return;` ("Invalid
     write" / "Invalid read"); fk.cl without `if (f >= n) return;` and clean.cl's
-    window_sums without `if (r >= m) return;` ("Invalid read"); guess.cl's fit_family without
+    window_means without `if (r0 >= m) return;` ("Invalid read"); guess.cl's fit_family without
     `if (it >= items) return;` ("Invalid read")."""
     saved, err = runs[ls]
     assert err.strip() == "", err[:3000]

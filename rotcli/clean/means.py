@@ -264,9 +264,9 @@ def _context(device, converter):
         converter = Converter(device, "double")
     if converter.precision != "double":
         return None
-    from ..engine.clean import CLEAN, MEANS_LANES
+    from ..engine.clean import MEANS, MEANS_LANES
 
-    ctx = converter.on_device(lambda ctx: (ctx.kernel_of(CLEAN), ctx)[1])
+    ctx = converter.on_device(lambda ctx: (ctx.kernel_of(MEANS), ctx)[1])
     # the means kernel takes MEANS_LANES rows a work-item in vectors: not where the driver's
     # built-ins get that width wrong (engine/widths.py); NumPy's path gives the same means
     return ctx if ctx is not None and ctx.computes_width(MEANS_LANES) else None

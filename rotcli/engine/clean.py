@@ -1,6 +1,6 @@
 """Dispatch of the moving chordal mean (kernels/clean.cl, docs/clean.md).
 
-``window_sums`` sums K = sum_j w_j q_j q_j^T over each row's window; ``window_means`` also runs
+``window_means`` sums K = sum_j w_j q_j q_j^T over each row's window and runs
 the power iteration of rotcli/clean/common.py on each K (the same bits), and the host
 (rotcli/clean/means.py) solves the rows it did not prove converged with eigh.  Double
 precision only: a single-precision context uses NumPy.
@@ -13,33 +13,9 @@ import numpy as np
 from ..errors import RotcliError
 from .context import DeviceContext, ProgramRef
 
-CLEAN = ProgramRef("clean.cl", "window_sums", 1, (), "clean")
-MEANS = ProgramRef("clean.cl", "window_means", 1, (), "clean")  # the same program
+MEANS = ProgramRef("clean.cl", "window_means", 1, (), "clean")
 MEANS_LANES = 4  # rows a work-item of window_means, one in each lane of a real4 (fixed in its source)
 _TRIU = np.array([[0, 1, 2, 3], [1, 4, 5, 6], [2, 5, 7, 8], [3, 6, 8, 9]])
-
-
-def window_sums_cl(ctx: DeviceContext, t, q, ok, rows, lo, hi, gaussian: bool, size: float) -> np.ndarray:
-    """(m, 4, 4) float64 window sums K of the given rows (arrays of one buffer, q zero where
-    not ok), computed by the ``window_sums`` kernel."""
-    m = rows.shape[0]
-    out = np.empty((m, 10), dtype=np.float64)
-    if m == 0:
-        return np.empty((0, 4, 4))
-    i32 = np.int32
-    try:  # the buffers too: on a device with its own memory in_buffer allocates and copies
-        args = (ctx.in_buffer(np.ascontiguousarray(q, dtype=np.float64)),
-                ctx.in_buffer(np.ascontiguousarray(t, dtype=np.float64)),
-                ctx.in_buffer(np.ascontiguousarray(ok, dtype=i32)),
-                ctx.in_buffer(np.ascontiguousarray(rows, dtype=i32)),
-                ctx.in_buffer(np.ascontiguousarray(lo, dtype=i32)), ctx.in_buffer(np.ascontiguousarray(hi, dtype=i32)))
-        b_out = ctx.out_buffer(out)
-        ctx.launch(ctx.kernel_of(CLEAN), ctx.global_size(m), *args, i32(gaussian), np.float64(size), b_out, i32(m))
-        ctx.read_back(b_out, out)
-    except ctx.cl.Error as exc:
-        raise RotcliError(f"OpenCL error on {ctx.choice.label} while averaging {m} windows: {exc}; "
-                          "try --device numpy") from None
-    return out[:, _TRIU]
 
 
 def window_means_cl(ctx: DeviceContext, t, q, ok, rows, gaussian: bool, size: float, ref, bounds, scratch=None):

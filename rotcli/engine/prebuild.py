@@ -11,7 +11,7 @@ import time
 
 from ..specs import KIND_CODES, parse_spec
 from .context import DeviceContext, ProgramRef
-from .clean import CLEAN
+from .clean import MEANS
 from .compare import COMPARE
 from .convert import conversion_program, relative_program
 from .fk import FK
@@ -26,13 +26,13 @@ _ONE_SPEC = {"euler": "euler:ZYX"}
 def programs(ctx: DeviceContext) -> list[ProgramRef]:
     """Every program a job may build on ``ctx``: the conversions, the --relative-to
     passes, resampling, the angular rates, forward kinematics, compare's sync and errors,
-    guess's fits, then (in double) the clean package's window sums."""
+    guess's fits, then (in double) the clean package's window means."""
     specs = [parse_spec(_ONE_SPEC.get(k, k)) for k in KIND_CODES]
     refs = [conversion_program(ctx, s, d) for s in specs for d in specs]
     refs += [relative_program(ctx, d) for d in specs]
     refs += [RESAMPLING, RATES, FK, COMPARE, guess_program(ctx)]
-    if ctx.precision == "double":  # the moving chordal mean's window sums: double only
-        refs.append(CLEAN)
+    if ctx.precision == "double":  # the moving chordal mean's windows: double only
+        refs.append(MEANS)
     return refs
 
 
